@@ -1,0 +1,101 @@
+cmake_minimum_required(VERSION 3.25)
+project(clutterpick VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(CLUTTERPICK_WERROR "Treat compiler warnings as errors" OFF)
+option(CLUTTERPICK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CLUTTERPICK_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(CLUTTERPICK_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+# Dependencies: all from Debian 12 (see the Makefile's DEB_PACKAGES).
+find_package(Qhull REQUIRED)  # mujocoConfig.cmake needs it
+find_package(mujoco REQUIRED)
+find_package(Torch REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+find_package(Threads REQUIRED)
+
+add_library(clutterpick_warnings INTERFACE)
+target_compile_options(clutterpick_warnings INTERFACE -Wall -Wextra -Wpedantic)
+if(CLUTTERPICK_WERROR)
+  target_compile_options(clutterpick_warnings INTERFACE -Werror)
+endif()
+if(CLUTTERPICK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# --- core: types, scene files, geometry, randomness -----------------------------------------
+add_library(clutterpick_core
+  src/core/action.cc
+  src/core/error.cc
+  src/core/geometry.cc
+  src/core/rng.cc
+  src/core/scene.cc
+  src/core/state.cc
+)
+add_library(clutterpick::core ALIAS clutterpick_core)
+target_include_directories(clutterpick_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(clutterpick_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt
+  PRIVATE clutterpick_warnings)
+
+# --- world: the MuJoCo robot cell --------------------------------------------------------------
+add_library(clutterpick_world
+  src/world/camera.cc
+  src/world/mjcf.cc
+  src/world/world.cc
+)
+add_library(clutterpick::world ALIAS clutterpick_world)
+target_link_libraries(clutterpick_world
+  PUBLIC clutterpick_core
+  PRIVATE mujoco::mujoco clutterpick_warnings)
+
+# --- eval: scene generation and episodes -------------------------------------------------------
+add_library(clutterpick_eval
+  src/eval/scene_generator.cc
+  src/eval/scripted_slide.cc
+)
+add_library(clutterpick::eval ALIAS clutterpick_eval)
+target_link_libraries(clutterpick_eval
+  PUBLIC clutterpick_world
+  PRIVATE clutterpick_warnings)
+
+# One target for users of the whole library.
+add_library(clutterpick INTERFACE)
+add_library(clutterpick::clutterpick ALIAS clutterpick)
+target_link_libraries(clutterpick INTERFACE clutterpick_core clutterpick_world clutterpick_eval)
+
+# --- the command-line program ------------------------------------------------------------------
+add_executable(clutterpick_cli
+  apps/clutterpick/main.cc
+  apps/clutterpick/commands.cc
+)
+set_target_properties(clutterpick_cli PROPERTIES OUTPUT_NAME clutterpick
+  RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_compile_definitions(clutterpick_cli PRIVATE
+  CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(clutterpick_cli PRIVATE clutterpick::clutterpick CLI11::CLI11
+  clutterpick_warnings)
+
+if(CLUTTERPICK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CLUTTERPICK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

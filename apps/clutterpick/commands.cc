@@ -1,0 +1,240 @@
+#include "commands.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "clutterpick/core/action.h"
+#include "clutterpick/core/error.h"
+#include "clutterpick/core/rng.h"
+#include "clutterpick/core/scene.h"
+#include "clutterpick/eval/scene_generator.h"
+#include "clutterpick/eval/scripted_slide.h"
+#include "clutterpick/world/world.h"
+
+namespace clutterpick::app {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::ordered_json;
+
+bool StderrIsTerminal() { return isatty(fileno(stderr)) != 0; }
+
+// Fixed decimals so that reports are stable and readable; -0 printed as 0.
+double Round(double x, int decimals) {
+  const double scale = std::pow(10.0, decimals);
+  const double rounded = std::round(x * scale) / scale;
+  return rounded == 0.0 ? 0.0 : rounded;
+}
+
+ordered_json Position(const core::Vec3& p) {
+  return ordered_json::array({Round(p.x(), 4), Round(p.y(), 4), Round(p.z(), 4)});
+}
+
+ordered_json StepJson(const std::string& text, const world::ActionResult& result,
+                      const std::vector<std::string>& ids) {
+  ordered_json step;
+  step["action"] = text;
+  step["ok"] = result.ok;
+  step["reason"] = result.ok ? ordered_json(nullptr) : ordered_json(result.reason);
+  step["fault"] = result.fault ? ordered_json(*result.fault) : ordered_json(nullptr);
+  step["collapse"] = result.collapse;
+  ordered_json collapsed = ordered_json::array();
+  for (int i : result.collapsed) collapsed.push_back(ids[i]);
+  step["collapsed"] = collapsed;
+  step["moving_amount_mm"] = Round(result.moving_amount_m * 1e3, 1);
+  ordered_json translation = ordered_json::object();
+  for (size_t i = 0; i < ids.size(); ++i) translation[ids[i]] = Round(result.translation_m[i] * 1e3, 1);
+  step["translation_mm"] = translation;
+  ordered_json objects = ordered_json::array();
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const world::ObjectReport& o = result.objects[i];
+    objects.push_back({{"id", ids[i]},
+                       {"pos", Position(o.pos)},
+                       {"yaw", Round(o.yaw, 4)},
+                       {"tilt_deg", Round(o.tilt_deg, 2)},
+                       {"lifted", o.lifted}});
+  }
+  step["objects"] = objects;
+  return step;
+}
+
+void WarnUnstable(const std::string& source, const world::SettleReport& report,
+                  const std::vector<std::string>& ids) {
+  if (report.fault) {
+    std::fprintf(stderr, "clutterpick: warning: %s: simulation fault while settling: %s\n",
+                 source.c_str(), report.fault->c_str());
+  } else if (!report.stable) {
+    std::fprintf(stderr,
+                 "clutterpick: warning: %s: unstable: \"%s\" moved %.1f mm while settling "
+                 "(largest tilt %.1f deg)%s\n",
+                 source.c_str(), ids[report.worst_object].c_str(), report.max_shift_m * 1e3,
+                 report.max_tilt_deg, report.settled ? "" : "; it did not come to rest");
+  }
+}
+
+std::vector<fs::path> SceneFiles(const fs::path& dir, const std::string& prefix) {
+  std::vector<fs::path> files;
+  if (!fs::is_directory(dir)) throw core::InputError(dir.string(), "", "not a directory");
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.path().extension() == ".json" && name.rfind(prefix, 0) == 0) files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+}  // namespace
+
+int Validate(const ValidateOptions& options) {
+  int status = 0;
+  for (const std::string& file : options.scenes) {
+    const core::Scene scene = core::LoadScene(file);  // throws on any invalid file: exit 2
+    std::string verdict = "ok";
+    if (options.settle) {
+      world::World world(scene);
+      const world::SettleReport report = world.Settle();
+      if (!report.stable) {
+        if (options.strict) {
+          throw core::InputError(file, "objects",
+                                 report.fault ? "simulation fault while settling: " + *report.fault
+                                              : fmt::format("unstable: \"{}\" moves {:.1f} mm while "
+                                                            "settling (largest tilt {:.1f} deg)",
+                                                            world.ids()[report.worst_object],
+                                                            report.max_shift_m * 1e3,
+                                                            report.max_tilt_deg));
+        }
+        WarnUnstable(file, report, world.ids());
+        verdict = "ok (unstable)";
+      } else {
+        verdict = fmt::format("ok, stable (largest shift {:.1f} mm)", report.max_shift_m * 1e3);
+      }
+    }
+    std::printf("%s: %s: %zu boxes, target \"%s\"\n", file.c_str(), verdict.c_str(),
+                scene.objects.size(), scene.target.c_str());
+  }
+  return status;
+}
+
+int Simulate(const SimulateOptions& options) {
+  const core::Scene scene = core::LoadScene(options.scene);
+  world::World world(scene);
+  // Parse every action before anything runs, so bad input costs no simulation and prints nothing.
+  std::vector<core::Action> actions;
+  for (const std::string& text : options.actions) actions.push_back(core::ParseAction(text, world.ids(), "--do"));
+
+  const world::SettleReport settle = world.Settle();
+  WarnUnstable(options.scene, settle, world.ids());
+  ordered_json document;
+  document["scene"] = scene.name;
+  document["stable"] = settle.stable;
+  ordered_json settled = ordered_json::array();
+  for (size_t i = 0; i < world.ids().size(); ++i) {
+    const world::ObjectReport o = world.Report(static_cast<int>(i));
+    settled.push_back({{"id", world.ids()[i]}, {"pos", Position(o.pos)}, {"yaw", Round(o.yaw, 4)}});
+  }
+  document["settled"] = settled;
+  document["steps"] = ordered_json::array();
+  std::string text;
+  for (size_t k = 0; k < actions.size(); ++k) {
+    if (StderrIsTerminal()) std::fprintf(stderr, "\r[%zu/%zu] %s", k + 1, actions.size(), options.actions[k].c_str());
+    const world::ActionResult result = world.Execute(actions[k]);
+    document["steps"].push_back(StepJson(options.actions[k], result, world.ids()));
+    if (!options.json) {
+      text += fmt::format("{}: {}{}, moving amount {:.1f} mm{}\n", options.actions[k],
+                          result.ok ? "ok" : "not done: " + result.reason,
+                          result.fault ? " (fault: " + *result.fault + ")" : "",
+                          result.moving_amount_m * 1e3, result.collapse ? ", COLLAPSE" : "");
+    }
+    if (result.fault) break;
+  }
+  if (StderrIsTerminal() && !actions.empty()) std::fprintf(stderr, "\n");
+  if (options.json) {
+    std::cout << document.dump(2) << "\n";
+  } else {
+    std::cout << fmt::format("{}: settled ({}), {} boxes\n", scene.name,
+                             settle.stable ? "stable" : "UNSTABLE", world.ids().size())
+              << text;
+  }
+  return 0;
+}
+
+int Generate(const GenerateOptions& options) {
+  core::Rng rng(options.seed);
+  const fs::path out(options.out_dir);
+  std::optional<core::Scene> base;
+  if (options.kind == "perturb") {
+    if (options.base.empty()) throw core::InputError("--base", "", "perturb needs a base scene");
+    base = core::LoadScene(options.base);
+  }
+  const std::string prefix = !options.prefix.empty() ? options.prefix : base ? base->name : "pile";
+  // Generate everything first: a failure leaves no partial output.
+  std::vector<core::Scene> scenes;
+  for (int k = 0; k < options.count; ++k) {
+    const std::string name = fmt::format("{}_{:03d}", prefix, k + 1);
+    core::Rng scene_rng = rng.Fork(static_cast<uint64_t>(k));
+    if (StderrIsTerminal()) std::fprintf(stderr, "\r%s (%d/%d)", name.c_str(), k + 1, options.count);
+    scenes.push_back(base ? eval::PerturbScene(*base, options.shift_m, options.turn_deg * M_PI / 180.0,
+                                               scene_rng, name)
+                          : eval::RandomPile(eval::PileConfig{}, scene_rng, name));
+  }
+  if (StderrIsTerminal()) std::fprintf(stderr, "\n");
+  fs::create_directories(out);
+  for (const core::Scene& scene : scenes) {
+    const fs::path file = out / (scene.name + ".json");
+    core::SaveScene(scene, file);
+    std::printf("%s\n", file.c_str());
+  }
+  return 0;
+}
+
+int Demo(const DemoOptions& options) {
+  const fs::path scenes_dir = options.scenes_dir.empty() ? fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes"
+                                                         : fs::path(options.scenes_dir);
+  const std::vector<fs::path> files = SceneFiles(scenes_dir, "pattern");
+  if (files.empty()) throw core::InputError(scenes_dir.string(), "", "no pattern*.json scenes found");
+  std::vector<core::Scene> scenes;
+  for (const fs::path& file : files) scenes.push_back(core::LoadScene(file));
+
+  ordered_json episodes = ordered_json::array();
+  std::string table =
+      "| scene | stable | action | target moved (mm) | moving amount (mm) | collapse |\n"
+      "|---|---|---|---:|---:|---|\n";
+  std::printf("Settling every pattern and running one scripted supported slide on each.\n\n");
+  std::printf("%-10s %-7s %-22s %12s %14s %s\n", "scene", "stable", "action", "target (mm)",
+              "others (mm)", "collapse");
+  for (const core::Scene& scene : scenes) {
+    world::World world(scene);
+    const world::SettleReport settle = world.Settle();
+    const core::Slide slide = eval::ScriptedSupportedSlide(world.TrueState());
+    const std::string action = core::FormatAction(slide, world.ids());
+    const world::ActionResult result = world.Slide(slide);
+    std::printf("%-10s %-7s %-22s %12.1f %14.1f %s%s\n", scene.name.c_str(), settle.stable ? "yes" : "NO",
+                action.c_str(), result.translation_m[0] * 1e3, result.moving_amount_m * 1e3,
+                result.collapse ? "YES" : "no", result.ok ? "" : ("  (" + result.reason + ")").c_str());
+    table += fmt::format("| {} | {} | `{}` | {:.1f} | {:.1f} | {} |\n", scene.name,
+                         settle.stable ? "yes" : "no", action, result.translation_m[0] * 1e3,
+                         result.moving_amount_m * 1e3, result.collapse ? "yes" : "no");
+    ordered_json episode = StepJson(action, result, world.ids());
+    episode["scene"] = scene.name;
+    episode["stable"] = settle.stable;
+    episodes.push_back(episode);
+  }
+  const fs::path out(options.out_dir);
+  fs::create_directories(out);
+  std::ofstream(out / "demo.json") << ordered_json{{"episodes", episodes}}.dump(2) << "\n";
+  std::ofstream(out / "demo.md") << "# clutterpick demo: one scripted supported slide per pattern\n\n"
+                                 << table;
+  std::printf("\nWrote %s and %s\n", (out / "demo.json").c_str(), (out / "demo.md").c_str());
+  return 0;
+}
+
+}  // namespace clutterpick::app

@@ -1,0 +1,44 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+// The subcommands of the `clutterpick` program. Each parses nothing itself (main.cc owns the
+// flags) and returns the process exit code: 0 success, 2 bad input, 1 internal failure.
+namespace clutterpick::app {
+
+struct ValidateOptions {
+  std::vector<std::string> scenes;
+  bool settle = true;
+  bool strict = false;  // an unstable scene is an error (benchmark scenes)
+};
+int Validate(const ValidateOptions& options);
+
+struct SimulateOptions {
+  std::string scene;
+  std::vector<std::string> actions;
+  bool json = false;
+  unsigned long seed = 0;
+};
+int Simulate(const SimulateOptions& options);
+
+struct GenerateOptions {
+  std::string kind;  // random | perturb
+  std::string base;  // scene to perturb
+  int count = 10;
+  std::string out_dir;
+  std::string prefix;
+  double shift_m = 0.015;
+  double turn_deg = 10.0;
+  unsigned long seed = 0;
+};
+int Generate(const GenerateOptions& options);
+
+struct DemoOptions {
+  std::string out_dir = "demo-out";
+  std::string scenes_dir;
+  unsigned long seed = 0;
+};
+int Demo(const DemoOptions& options);
+
+}  // namespace clutterpick::app

@@ -1,0 +1,6 @@
+find_package(benchmark REQUIRED)
+
+add_executable(world_bench world_bench.cc)
+target_link_libraries(world_bench PRIVATE clutterpick::world clutterpick::eval benchmark::benchmark
+  clutterpick_warnings)
+target_compile_definitions(world_bench PRIVATE CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

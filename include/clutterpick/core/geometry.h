@@ -1,0 +1,75 @@
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace clutterpick::core {
+
+using Vec2 = Eigen::Vector2d;
+using Vec3 = Eigen::Vector3d;
+
+// A rectangle in the table plane: centre (m), rotation about z (rad), half edge lengths (m).
+struct OrientedRect {
+  Vec2 center = Vec2::Zero();
+  double yaw = 0.0;
+  Vec2 half_extent = Vec2::Zero();
+
+  // Unit vectors of the rectangle's own x and y axes in the table frame.
+  Vec2 AxisX() const;
+  Vec2 AxisY() const;
+  // The four corners, counter-clockwise.
+  std::array<Vec2, 4> Corners() const;
+  double Area() const { return 4.0 * half_extent.x() * half_extent.y(); }
+  // Point in the rectangle grown by `margin_m` on every side (a negative margin shrinks it).
+  bool Contains(const Vec2& point, double margin_m = 0.0) const;
+  // The point expressed in the rectangle's own frame.
+  Vec2 ToLocal(const Vec2& point) const;
+};
+
+// A box resting face-down: centre (m), rotation about z (rad), full edge lengths (m).
+struct YawBox {
+  Vec3 center = Vec3::Zero();
+  double yaw = 0.0;
+  Vec3 size = Vec3::Zero();
+
+  OrientedRect Footprint() const;
+  double Bottom() const { return center.z() - 0.5 * size.z(); }
+  double Top() const { return center.z() + 0.5 * size.z(); }
+};
+
+// Signed area of a polygon given as vertices in order (positive when counter-clockwise).
+double PolygonArea(const std::vector<Vec2>& polygon);
+
+// Intersection of two convex counter-clockwise polygons (Sutherland-Hodgman); empty when they
+// do not overlap.
+std::vector<Vec2> ClipConvex(const std::vector<Vec2>& subject, const std::vector<Vec2>& clip);
+
+// Area (m^2) of the overlap of two oriented rectangles.
+double RectOverlapArea(const OrientedRect& a, const OrientedRect& b);
+
+// Area (m^2) of the part of `base` covered by the union of `covers`, exact (inclusion-exclusion
+// over the overlapping covers, pruned where an intersection is already empty).
+double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& covers);
+
+// Does the segment from `a` to `b` come within `margin_m` of the rectangle?
+bool SegmentIntersectsRect(const Vec2& a, const Vec2& b, const OrientedRect& rect,
+                           double margin_m);
+
+// Distance from `point` to the segment from `a` to `b`.
+double PointSegmentDistance(const Vec2& point, const Vec2& a, const Vec2& b);
+
+// Distance from `point` to the solid box (0 inside).
+double PointBoxDistance(const Vec3& point, const YawBox& box);
+
+// How deep two boxes interpenetrate (m) along their axis of least overlap; zero or negative
+// when they are apart. Exact for boxes that rotate only about z (5 separating axes suffice).
+double PenetrationDepth(const YawBox& a, const YawBox& b);
+
+// An angle wrapped into [-pi/2, pi/2): a rectangle maps onto itself under a half turn.
+double WrapHalfTurn(double yaw);
+// Smallest difference between two yaws modulo pi, in [0, pi/2].
+double YawDistance(double a, double b);
+
+}  // namespace clutterpick::core

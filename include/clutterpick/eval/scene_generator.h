@@ -1,0 +1,46 @@
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "clutterpick/core/rng.h"
+#include "clutterpick/core/scene.h"
+#include "clutterpick/world/world.h"
+
+namespace clutterpick::eval {
+
+// Parameters of the random pile generator used for large studies.
+struct PileConfig {
+  int min_boxes = 3;
+  int max_boxes = 10;
+  double min_edge_m = 0.04;
+  double max_edge_m = 0.14;
+  double min_height_m = 0.02;
+  double max_height_m = 0.06;
+  double target_min_edge_m = 0.08;  // the target is large enough to be slid and grasped
+  double stack_probability = 0.5;   // chance that a box is put on top of others
+  double target_stacked_probability = 0.25;
+  double spread_m = 0.09;           // boxes land within this distance of the target
+  int max_attempts = 200;           // whole piles tried before giving up
+};
+
+// Settles `scene` in a world and reports whether it is stable (DESIGN.md section 3: no box
+// moves more than 5 mm nor tilts more than 5 degrees).
+world::SettleReport CheckStability(const core::Scene& scene, const world::WorldConfig& config = {});
+
+// A random stable pile of boxes: the target on the table (or, sometimes, on other boxes), the
+// rest placed around and on top of it. Rejects and redraws unstable piles. Throws
+// std::runtime_error when no stable pile is found within the attempts.
+core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::string& name);
+
+// A stable random perturbation of `base`: every box shifted by up to `shift_m` and turned by up
+// to `turn_rad`, heights recomputed so that boxes rest on what is beneath them. Redraws until the
+// pile is valid and stable.
+core::Scene PerturbScene(const core::Scene& base, double shift_m, double turn_rad, core::Rng& rng,
+                         const std::string& name, int max_attempts = 200);
+
+// Puts each box (in the given order) down onto the table or the boxes already placed beneath it:
+// z becomes the highest top under its footprint plus half its height.
+void DropBoxes(core::Scene& scene, const std::vector<int>& order);
+
+}  // namespace clutterpick::eval

@@ -1,0 +1,15 @@
+#pragma once
+
+#include "clutterpick/core/action.h"
+#include "clutterpick/core/state.h"
+
+namespace clutterpick::eval {
+
+// A one-step rule for a supported slide, used by the demo until the planner exists and as a
+// reference in tests: support the box lying most on the target (else the nearest box), and slide
+// in the direction that uncovers the target most if nothing else moved, preferring directions
+// away from the supported box when several uncover it equally.
+core::Slide ScriptedSupportedSlide(const core::State& state,
+                                   double distance_m = core::kDefaultSlideDistanceM);
+
+}  // namespace clutterpick::eval

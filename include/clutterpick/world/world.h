@@ -1,0 +1,137 @@
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "clutterpick/core/action.h"
+#include "clutterpick/core/rng.h"
+#include "clutterpick/core/scene.h"
+#include "clutterpick/core/state.h"
+#include "clutterpick/world/camera.h"
+
+namespace clutterpick::world {
+
+// The parallel gripper of Remove and Grasp, shaped like a Robotiq 2F-140.
+struct GripperConfig {
+  double max_opening_m = 0.14;
+  double finger_thickness_m = 0.01;  // along the closing direction
+  double pad_width_m = 0.02;         // across it
+  double pad_height_m = 0.03;
+  double finger_height_m = 0.08;     // pad plus the finger link above it
+  double clearance_m = 0.015;        // between each open finger and the box it will grasp
+  double insertion_depth_m = 0.02;   // pads reach this far below the box's top
+  double grip_force_n = 20.0;
+  double lift_height_m = 0.15;
+};
+
+// Every physical parameter of the robot cell; defaults follow DESIGN.md section 4.2.
+struct WorldConfig {
+  double timestep_s = 0.002;
+  double fingertip_radius_m = 0.01;
+  double fingertip_friction = 1.0;
+  double press_force_n = 5.0;       // the pusher's downward force on the target's top
+  double slide_speed_mps = 0.05;
+  double approach_speed_mps = 0.05;
+  double settle_speed_mps = 1e-3;   // boxes are settled when every one moves slower than this
+  double settle_max_s = 4.0;
+  double unstable_shift_m = 0.005;  // settling a scene may move boxes this much ...
+  double unstable_tilt_deg = 5.0;   // ... and tilt them this much
+  double collapse_tilt_deg = 15.0;
+  double collapse_drop_m = 0.01;
+  GripperConfig gripper;
+  CameraConfig camera;
+};
+
+// Where and how the gripper closes on a box: jaw centre in the table plane, direction of the
+// closing axis (rad), and the opening between the finger pads before closing (m).
+struct GraspPose {
+  core::Vec2 center = core::Vec2::Zero();
+  double closing_yaw = 0.0;
+  double opening_m = 0.0;
+};
+
+// Pose of one object after an action, as `simulate --json` prints it.
+struct ObjectReport {
+  core::Vec3 pos = core::Vec3::Zero();
+  double yaw = 0.0;
+  double tilt_deg = 0.0;
+  bool lifted = false;  // taken out of the workspace by Remove or Grasp
+};
+
+struct ActionResult {
+  bool ok = false;                   // the action was carried out as commanded
+  std::string reason;                // why not, when !ok
+  std::optional<std::string> fault;  // the simulation became invalid (the World is then unusable)
+  bool collapse = false;             // a non-target box, not lifted, fell, tipped or left the table
+  std::vector<int> collapsed;        // which ones (State indices)
+  double moving_amount_m = 0.0;      // summed translation of non-target boxes not lifted
+  std::vector<double> translation_m;  // per object (State order): centre displacement
+  std::vector<ObjectReport> objects;  // per object (State order), after the action
+  int lifted_object = -1;            // State index lifted out, or -1
+  double sim_time_s = 0.0;           // simulated time the action took
+};
+
+struct SettleReport {
+  bool settled = false;  // velocities fell below the threshold within the time limit
+  bool stable = false;   // settled, and no box shifted or tilted beyond the thresholds
+  double max_shift_m = 0.0;
+  double max_tilt_deg = 0.0;
+  int worst_object = -1;  // State index of the box that moved most
+  std::optional<std::string> fault;
+};
+
+// The robot cell: a MuJoCo simulation of the pile, two fingertips, a parallel gripper and an
+// RGB-D camera. It is the planner's *world*; only its camera images may reach perception.
+// Objects are indexed in State order (target first; see core::TargetFirstOrder).
+class World {
+ public:
+  // Throws core::InputError when the scene cannot be turned into a valid MuJoCo model.
+  explicit World(const core::Scene& scene, const WorldConfig& config = {});
+  ~World();
+  World(World&&) noexcept;
+  World& operator=(World&&) noexcept;
+
+  // Lets the pile come to rest under gravity and reports how much it moved from the scene's
+  // poses. Call once before the first observation.
+  SettleReport Settle();
+
+  // Carries out an action and reports what happened. A Remove or Grasp uses the given pose,
+  // or NominalGraspPose of the box when none is given.
+  ActionResult Execute(const core::Action& action,
+                       const std::optional<GraspPose>& grasp_pose = std::nullopt);
+  // Slides object `slid_object` (the target unless told otherwise) as `slide` commands.
+  ActionResult Slide(const core::Slide& slide, int slid_object = 0);
+  ActionResult PickUp(int object, const std::optional<GraspPose>& grasp_pose, bool is_grasp);
+
+  // Lets the world run with the hands parked; false on a simulation fault.
+  bool Wait(double seconds);
+
+  // The simulator's true state; for evaluation, datasets and tests, never for the planner.
+  core::State TrueState() const;
+  ObjectReport Report(int object) const;
+  // A jaw pose across the box's narrower side that fits the gripper, from the true state.
+  std::optional<GraspPose> NominalGraspPose(int object) const;
+
+  // A camera frame, with noise drawn from `rng`; the hands are out of view.
+  RgbdImage Render(core::Rng& rng) const;
+
+  const std::vector<std::string>& ids() const;
+  const WorldConfig& config() const;
+  double sim_time_s() const;
+  long steps() const;
+  bool faulted() const;
+  // The generated MJCF document, for inspection.
+  const std::string& mjcf() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The MJCF document for boxes given in State order (target first).
+std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& table,
+                      const WorldConfig& config);
+
+}  // namespace clutterpick::world

@@ -1,0 +1,175 @@
+#include "clutterpick/core/geometry.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numbers>
+
+namespace clutterpick::core {
+
+Vec2 OrientedRect::AxisX() const { return {std::cos(yaw), std::sin(yaw)}; }
+Vec2 OrientedRect::AxisY() const { return {-std::sin(yaw), std::cos(yaw)}; }
+
+std::array<Vec2, 4> OrientedRect::Corners() const {
+  const Vec2 ex = AxisX() * half_extent.x();
+  const Vec2 ey = AxisY() * half_extent.y();
+  return {center - ex - ey, center + ex - ey, center + ex + ey, center - ex + ey};
+}
+
+Vec2 OrientedRect::ToLocal(const Vec2& point) const {
+  const Vec2 d = point - center;
+  return {d.dot(AxisX()), d.dot(AxisY())};
+}
+
+bool OrientedRect::Contains(const Vec2& point, double margin_m) const {
+  const Vec2 local = ToLocal(point);
+  return std::abs(local.x()) <= half_extent.x() + margin_m &&
+         std::abs(local.y()) <= half_extent.y() + margin_m;
+}
+
+OrientedRect YawBox::Footprint() const {
+  return {center.head<2>(), yaw, 0.5 * size.head<2>()};
+}
+
+double PolygonArea(const std::vector<Vec2>& polygon) {
+  double twice_area = 0.0;
+  for (size_t i = 0; i < polygon.size(); ++i) {
+    const Vec2& p = polygon[i];
+    const Vec2& q = polygon[(i + 1) % polygon.size()];
+    twice_area += p.x() * q.y() - q.x() * p.y();
+  }
+  return 0.5 * twice_area;
+}
+
+std::vector<Vec2> ClipConvex(const std::vector<Vec2>& subject, const std::vector<Vec2>& clip) {
+  std::vector<Vec2> output = subject;
+  for (size_t e = 0; e < clip.size() && !output.empty(); ++e) {
+    const Vec2& a = clip[e];
+    const Vec2& b = clip[(e + 1) % clip.size()];
+    const Vec2 edge = b - a;
+    // Positive on the inner (left) side of a counter-clockwise edge.
+    auto side = [&](const Vec2& p) { return edge.x() * (p.y() - a.y()) - edge.y() * (p.x() - a.x()); };
+    std::vector<Vec2> input;
+    input.swap(output);
+    for (size_t i = 0; i < input.size(); ++i) {
+      const Vec2& p = input[i];
+      const Vec2& q = input[(i + 1) % input.size()];
+      const double sp = side(p);
+      const double sq = side(q);
+      if (sp >= 0) output.push_back(p);
+      if ((sp >= 0) != (sq >= 0)) output.push_back(p + (q - p) * (sp / (sp - sq)));
+    }
+  }
+  if (output.size() < 3) output.clear();
+  return output;
+}
+
+namespace {
+
+std::vector<Vec2> ToPolygon(const OrientedRect& rect) {
+  const auto corners = rect.Corners();
+  return {corners.begin(), corners.end()};
+}
+
+}  // namespace
+
+double RectOverlapArea(const OrientedRect& a, const OrientedRect& b) {
+  return std::max(0.0, PolygonArea(ClipConvex(ToPolygon(a), ToPolygon(b))));
+}
+
+double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& covers) {
+  // Inclusion-exclusion: area(U_i A_i n B) = sum over non-empty subsets S of
+  // (-1)^(|S|+1) area(n_{i in S} A_i n B). Every intersection of convex sets is convex, so each
+  // term is one more clip; a subset whose intersection is empty prunes all of its supersets.
+  std::vector<std::vector<Vec2>> cover_polygons;
+  const std::vector<Vec2> base_polygon = ToPolygon(base);
+  for (const OrientedRect& cover : covers) {
+    if (RectOverlapArea(base, cover) > 0.0) cover_polygons.push_back(ToPolygon(cover));
+  }
+  double area = 0.0;
+  std::function<void(size_t, const std::vector<Vec2>&, int)> visit =
+      [&](size_t first, const std::vector<Vec2>& region, int depth) {
+        for (size_t i = first; i < cover_polygons.size(); ++i) {
+          std::vector<Vec2> next = ClipConvex(region, cover_polygons[i]);
+          const double next_area = PolygonArea(next);
+          if (next.empty() || next_area <= 0.0) continue;
+          area += (depth % 2 == 0 ? 1.0 : -1.0) * next_area;
+          visit(i + 1, next, depth + 1);
+        }
+      };
+  visit(0, base_polygon, 0);
+  return std::clamp(area, 0.0, base.Area());
+}
+
+bool SegmentIntersectsRect(const Vec2& a, const Vec2& b, const OrientedRect& rect,
+                           double margin_m) {
+  // Liang-Barsky clipping of the segment against the grown rectangle in its own frame.
+  const Vec2 p = rect.ToLocal(a);
+  const Vec2 d = rect.ToLocal(b) - p;
+  const Vec2 h = rect.half_extent + Vec2::Constant(margin_m);
+  double t0 = 0.0;
+  double t1 = 1.0;
+  for (int axis = 0; axis < 2; ++axis) {
+    for (double sign : {-1.0, 1.0}) {
+      // Constraint: sign * (p + t d) <= h.
+      const double denom = sign * d[axis];
+      const double num = h[axis] - sign * p[axis];
+      if (denom == 0.0) {
+        if (num < 0.0) return false;
+      } else if (denom > 0.0) {
+        t1 = std::min(t1, num / denom);
+      } else {
+        t0 = std::max(t0, num / denom);
+      }
+    }
+  }
+  return t0 <= t1;
+}
+
+double PointSegmentDistance(const Vec2& point, const Vec2& a, const Vec2& b) {
+  const Vec2 ab = b - a;
+  const double length_sq = ab.squaredNorm();
+  const double t = length_sq > 0.0 ? std::clamp((point - a).dot(ab) / length_sq, 0.0, 1.0) : 0.0;
+  return (a + t * ab - point).norm();
+}
+
+double PointBoxDistance(const Vec3& point, const YawBox& box) {
+  const OrientedRect footprint = box.Footprint();
+  const Vec2 local = footprint.ToLocal(point.head<2>());
+  const Vec3 excess(std::max(0.0, std::abs(local.x()) - 0.5 * box.size.x()),
+                    std::max(0.0, std::abs(local.y()) - 0.5 * box.size.y()),
+                    std::max(0.0, std::abs(point.z() - box.center.z()) - 0.5 * box.size.z()));
+  return excess.norm();
+}
+
+double PenetrationDepth(const YawBox& a, const YawBox& b) {
+  // Vertical axis.
+  double depth = std::min(a.Top(), b.Top()) - std::max(a.Bottom(), b.Bottom());
+  // In-plane axes of both rectangles (the edge cross products add nothing new when both boxes
+  // rotate only about z).
+  const OrientedRect ra = a.Footprint();
+  const OrientedRect rb = b.Footprint();
+  for (const Vec2& axis : {ra.AxisX(), ra.AxisY(), rb.AxisX(), rb.AxisY()}) {
+    auto project = [&](const OrientedRect& r) {
+      const double c = r.center.dot(axis);
+      const double h = r.half_extent.x() * std::abs(r.AxisX().dot(axis)) +
+                       r.half_extent.y() * std::abs(r.AxisY().dot(axis));
+      return std::pair{c - h, c + h};
+    };
+    const auto [a_lo, a_hi] = project(ra);
+    const auto [b_lo, b_hi] = project(rb);
+    depth = std::min(depth, std::min(a_hi, b_hi) - std::max(a_lo, b_lo));
+  }
+  return depth;
+}
+
+double WrapHalfTurn(double yaw) {
+  const double pi = std::numbers::pi;
+  double wrapped = std::fmod(yaw + 0.5 * pi, pi);
+  if (wrapped < 0.0) wrapped += pi;
+  return wrapped - 0.5 * pi;
+}
+
+double YawDistance(double a, double b) { return std::abs(WrapHalfTurn(a - b)); }
+
+}  // namespace clutterpick::core

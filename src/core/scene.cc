@@ -1,0 +1,267 @@
+#include "clutterpick/core/scene.h"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "clutterpick/core/error.h"
+
+namespace clutterpick::core {
+namespace {
+
+using nlohmann::json;
+
+// Walks a JSON document, remembering where it is so that every error names its path.
+class Reader {
+ public:
+  Reader(const std::string& source) : source_(source) {}
+
+  [[noreturn]] void Fail(const std::string& path, const std::string& problem) const {
+    throw InputError(source_, path, problem);
+  }
+
+  static std::string Describe(const json& value) {
+    std::string text = value.dump();
+    if (text.size() > 40) text = text.substr(0, 37) + "...";
+    return fmt::format("{} {}", value.type_name(), text);
+  }
+
+  void ExpectObject(const json& value, const std::string& path,
+                    const std::set<std::string>& allowed) const {
+    if (!value.is_object()) Fail(path, "expected an object, got " + Describe(value));
+    for (const auto& [key, unused] : value.items()) {
+      if (!allowed.contains(key)) {
+        std::string known;
+        for (const std::string& name : allowed) known += (known.empty() ? "" : ", ") + name;
+        Fail(Join(path, key), fmt::format("unknown key (expected one of: {})", known));
+      }
+    }
+  }
+
+  double Number(const json& value, const std::string& path, double lo, double hi,
+                const std::string& unit) const {
+    if (!value.is_number()) {
+      Fail(path, fmt::format("expected a number in [{}, {}]{}, got {}", lo, hi, unit,
+                             Describe(value)));
+    }
+    const double x = value.get<double>();
+    if (!std::isfinite(x) || x < lo || x > hi) {
+      Fail(path, fmt::format("expected a number in [{}, {}]{}, got {}", lo, hi, unit, x));
+    }
+    return x;
+  }
+
+  std::string String(const json& value, const std::string& path) const {
+    if (!value.is_string()) Fail(path, "expected a string, got " + Describe(value));
+    return value.get<std::string>();
+  }
+
+  template <int N>
+  Eigen::Matrix<double, N, 1> Vector(const json& value, const std::string& path, double lo,
+                                     double hi, const std::string& unit) const {
+    if (!value.is_array() || value.size() != N) {
+      Fail(path, fmt::format("expected an array of {} numbers, got {}", N, Describe(value)));
+    }
+    Eigen::Matrix<double, N, 1> out;
+    for (int i = 0; i < N; ++i) out[i] = Number(value[i], fmt::format("{}[{}]", path, i), lo, hi, unit);
+    return out;
+  }
+
+  static std::string Join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+
+ private:
+  const std::string& source_;
+};
+
+constexpr double kHuge = 1e3;  // a bound on any coordinate, so that absurd values are caught
+
+Box ParseBox(const Reader& reader, const json& value, const std::string& path) {
+  reader.ExpectObject(value, path, {"id", "size", "pos", "yaw", "mass", "friction"});
+  Box box;
+  if (!value.contains("id")) reader.Fail(path, "missing required key \"id\"");
+  box.id = reader.String(value["id"], path + ".id");
+  if (box.id.empty()) reader.Fail(path + ".id", "expected a non-empty string");
+  if (!value.contains("size")) reader.Fail(path, "missing required key \"size\"");
+  box.size = reader.Vector<3>(value["size"], path + ".size", kMinEdgeM, kMaxEdgeM, " m");
+  if (!value.contains("pos")) reader.Fail(path, "missing required key \"pos\"");
+  box.pos = reader.Vector<3>(value["pos"], path + ".pos", -kHuge, kHuge, " m");
+  if (value.contains("yaw")) box.yaw = reader.Number(value["yaw"], path + ".yaw", -kHuge, kHuge, " rad");
+  if (value.contains("mass")) box.mass = reader.Number(value["mass"], path + ".mass", 0.001, 50.0, " kg");
+  if (value.contains("friction")) {
+    box.friction = reader.Number(value["friction"], path + ".friction", 0.01, 2.0, "");
+  }
+  return box;
+}
+
+// Line and column (1-based) of a byte offset, for parse errors.
+std::pair<int, int> LineColumn(const std::string& text, size_t byte) {
+  int line = 1;
+  int column = 1;
+  for (size_t i = 0; i < std::min(byte, text.size()); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return {line, column};
+}
+
+std::string FormatNumber(double x) { return json(x).dump(); }
+
+std::string FormatVector(const auto& v) {
+  std::string out = "[";
+  for (int i = 0; i < v.size(); ++i) out += (i ? ", " : "") + FormatNumber(v[i]);
+  return out + "]";
+}
+
+}  // namespace
+
+int Scene::TargetIndex() const {
+  for (size_t i = 0; i < objects.size(); ++i) {
+    if (objects[i].id == target) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+Scene ParseScene(const std::string& text, const std::string& source) {
+  json document;
+  try {
+    document = json::parse(text);
+  } catch (const json::parse_error& error) {
+    const auto [line, column] = LineColumn(text, error.byte == 0 ? 0 : error.byte - 1);
+    std::string what = error.what();
+    // nlohmann's text starts "[json.exception.parse_error.101] parse error at line 1, column 2:".
+    const size_t colon = what.find(": ", what.find("parse error"));
+    const std::string detail = colon == std::string::npos ? what : what.substr(colon + 2);
+    throw InputError(source, "", fmt::format("invalid JSON at line {}, column {}: {}", line, column, detail));
+  }
+
+  const Reader reader(source);
+  reader.ExpectObject(document, "", {"format", "name", "table", "target", "objects"});
+  if (!document.is_object() || document.empty()) reader.Fail("", "expected a scene object");
+
+  Scene scene;
+  if (!document.contains("format")) reader.Fail("format", fmt::format("missing required key (expected \"{}\")", kSceneFormat));
+  const std::string format = reader.String(document["format"], "format");
+  if (format != kSceneFormat) {
+    reader.Fail("format", fmt::format("expected \"{}\", got \"{}\"", kSceneFormat, format));
+  }
+  scene.name = document.contains("name") ? reader.String(document["name"], "name")
+                                         : std::filesystem::path(source).stem().string();
+
+  if (document.contains("table")) {
+    const json& table = document["table"];
+    reader.ExpectObject(table, "table", {"size", "friction"});
+    if (table.contains("size")) scene.table.size = reader.Vector<2>(table["size"], "table.size", 0.1, 3.0, " m");
+    if (table.contains("friction")) {
+      scene.table.friction = reader.Number(table["friction"], "table.friction", 0.01, 2.0, "");
+    }
+  }
+
+  if (!document.contains("objects")) reader.Fail("objects", "missing required key (expected an array of 1 to 16 boxes)");
+  const json& objects = document["objects"];
+  if (!objects.is_array() || objects.empty() || objects.size() > kMaxObjects) {
+    reader.Fail("objects", fmt::format("expected an array of 1 to {} boxes, got {}", kMaxObjects,
+                                       objects.is_array() ? std::to_string(objects.size()) + " boxes"
+                                                          : Reader::Describe(objects)));
+  }
+  std::set<std::string> ids;
+  for (size_t i = 0; i < objects.size(); ++i) {
+    const std::string path = fmt::format("objects[{}]", i);
+    Box box = ParseBox(reader, objects[i], path);
+    if (!ids.insert(box.id).second) reader.Fail(path + ".id", fmt::format("duplicate id \"{}\"", box.id));
+    scene.objects.push_back(std::move(box));
+  }
+
+  if (!document.contains("target")) reader.Fail("target", "missing required key (expected the id of one object)");
+  scene.target = reader.String(document["target"], "target");
+  if (scene.TargetIndex() < 0) {
+    reader.Fail("target", fmt::format("\"{}\" is not the id of any object", scene.target));
+  }
+  ValidateSceneGeometry(scene, source);
+  return scene;
+}
+
+void ValidateSceneGeometry(const Scene& scene, const std::string& source) {
+  const Vec2 half_table = 0.5 * scene.table.size;
+  constexpr double kToleranceM = 1e-3;
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const Box& box = scene.objects[i];
+    const std::string path = fmt::format("objects[{}]", i);
+    for (const Vec2& corner : box.Geometry().Footprint().Corners()) {
+      if (std::abs(corner.x()) > half_table.x() + kToleranceM ||
+          std::abs(corner.y()) > half_table.y() + kToleranceM) {
+        throw InputError(source, path + ".pos",
+                         fmt::format("box \"{}\" reaches ({:.3f}, {:.3f}) m, outside the {:.2f} x "
+                                     "{:.2f} m table",
+                                     box.id, corner.x(), corner.y(), scene.table.size.x(),
+                                     scene.table.size.y()));
+      }
+    }
+    const double bottom = box.pos.z() - 0.5 * box.size.z();
+    if (bottom < -kMaxInterpenetrationM) {
+      throw InputError(source, path + ".pos[2]",
+                       fmt::format("box \"{}\" has its bottom at z = {:.4f} m, below the table top "
+                                   "(z = 0)",
+                                   box.id, bottom));
+    }
+    for (size_t j = 0; j < i; ++j) {
+      const double depth = PenetrationDepth(box.Geometry(), scene.objects[j].Geometry());
+      if (depth > kMaxInterpenetrationM) {
+        throw InputError(source, path,
+                         fmt::format("box \"{}\" interpenetrates objects[{}] (\"{}\") by {:.1f} mm "
+                                     "(at most {:.0f} mm allowed)",
+                                     box.id, j, scene.objects[j].id, depth * 1e3,
+                                     kMaxInterpenetrationM * 1e3));
+      }
+    }
+  }
+}
+
+Scene LoadScene(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "", "cannot open the file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return ParseScene(buffer.str(), path.string());
+}
+
+std::string DumpScene(const Scene& scene) {
+  std::string out = "{\n";
+  out += fmt::format("  \"format\": {},\n", json(kSceneFormat).dump());
+  out += fmt::format("  \"name\": {},\n", json(scene.name).dump());
+  out += fmt::format("  \"table\": {{\"size\": {}, \"friction\": {}}},\n",
+                     FormatVector(scene.table.size), FormatNumber(scene.table.friction));
+  out += fmt::format("  \"target\": {},\n", json(scene.target).dump());
+  out += "  \"objects\": [\n";
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const Box& box = scene.objects[i];
+    out += fmt::format(
+        "    {{\"id\": {}, \"size\": {}, \"pos\": {}, \"yaw\": {}, \"mass\": {}, \"friction\": {}}}{}\n",
+        json(box.id).dump(), FormatVector(box.size), FormatVector(box.pos), FormatNumber(box.yaw),
+        FormatNumber(box.mass), FormatNumber(box.friction), i + 1 < scene.objects.size() ? "," : "");
+  }
+  out += "  ]\n}\n";
+  return out;
+}
+
+void SaveScene(const Scene& scene, const std::filesystem::path& path) {
+  const std::filesystem::path temporary = path.string() + ".tmp";
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(path.string(), "", "cannot write the file");
+    out << DumpScene(scene);
+    if (!out) throw InputError(path.string(), "", "write failed");
+  }
+  std::filesystem::rename(temporary, path);
+}
+
+}  // namespace clutterpick::core

@@ -1,0 +1,37 @@
+#include "clutterpick/core/state.h"
+
+namespace clutterpick::core {
+
+std::vector<int> TargetFirstOrder(const Scene& scene) {
+  const int target = scene.TargetIndex();
+  std::vector<int> order;
+  if (target >= 0) order.push_back(target);
+  for (int i = 0; i < static_cast<int>(scene.objects.size()); ++i) {
+    if (i != target) order.push_back(i);
+  }
+  return order;
+}
+
+State StateFromScene(const Scene& scene) {
+  State state;
+  for (int index : TargetFirstOrder(scene)) {
+    const Box& box = scene.objects[index];
+    state.objects.push_back({box.pos, box.yaw, box.size, true});
+  }
+  return state;
+}
+
+double OcclusionRatio(const State& state) {
+  const ObjectState& target = state.target();
+  const OrientedRect top = target.Geometry().Footprint();
+  std::vector<OrientedRect> covers;
+  for (int i = 1; i < state.size(); ++i) {
+    const ObjectState& other = state.objects[i];
+    if (other.present && other.Top() > target.Top() + kAboveToleranceM) {
+      covers.push_back(other.Geometry().Footprint());
+    }
+  }
+  return CoveredArea(top, covers) / top.Area();
+}
+
+}  // namespace clutterpick::core

@@ -1,0 +1,143 @@
+#include "clutterpick/eval/scene_generator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "clutterpick/core/error.h"
+
+namespace clutterpick::eval {
+namespace {
+
+// The highest top, among boxes `placed`, under `footprint` (overlap above a sliver counts).
+double SupportHeight(const core::Scene& scene, const std::vector<int>& placed,
+                     const core::OrientedRect& footprint) {
+  double height = 0.0;
+  for (int j : placed) {
+    const core::YawBox other = scene.objects[j].Geometry();
+    if (core::RectOverlapArea(footprint, other.Footprint()) > 1e-6) height = std::max(height, other.Top());
+  }
+  return height;
+}
+
+bool Valid(const core::Scene& scene) {
+  try {
+    core::ValidateSceneGeometry(scene, scene.name);
+    return true;
+  } catch (const core::InputError&) {
+    return false;
+  }
+}
+
+}  // namespace
+
+world::SettleReport CheckStability(const core::Scene& scene, const world::WorldConfig& config) {
+  world::World world(scene, config);
+  return world.Settle();
+}
+
+void DropBoxes(core::Scene& scene, const std::vector<int>& order) {
+  std::vector<int> placed;
+  for (int i : order) {
+    core::Box& box = scene.objects[i];
+    box.pos.z() = SupportHeight(scene, placed, box.Geometry().Footprint()) + 0.5 * box.size.z();
+    placed.push_back(i);
+  }
+}
+
+core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::string& name) {
+  const double pi = std::numbers::pi;
+  for (int attempt = 0; attempt < config.max_attempts; ++attempt) {
+    core::Scene scene;
+    scene.name = name;
+    scene.target = "t";
+    const int count = config.min_boxes + rng.UniformInt(config.max_boxes - config.min_boxes + 1);
+    const bool target_stacked = rng.Bernoulli(config.target_stacked_probability);
+
+    auto random_box = [&](const std::string& id, double min_edge) {
+      core::Box box;
+      box.id = id;
+      box.size = {rng.Uniform(min_edge, config.max_edge_m), rng.Uniform(min_edge, config.max_edge_m),
+                  rng.Uniform(config.min_height_m, config.max_height_m)};
+      box.yaw = rng.Uniform(-0.5 * pi, 0.5 * pi);
+      box.mass = std::clamp(600.0 * box.size.prod(), 0.05, 1.0);  // cardboard with contents
+      return box;
+    };
+
+    // Boxes placed under a stacked target come first, so that it can rest on them.
+    std::vector<core::Box> boxes;
+    core::Box target = random_box("t", config.target_min_edge_m);
+    target.pos.head<2>() = core::Vec2(rng.Uniform(-0.08, 0.08), rng.Uniform(-0.06, 0.06));
+    int next_id = 1;
+    if (target_stacked) {
+      const int under = 1 + rng.UniformInt(2);
+      for (int k = 0; k < under; ++k) {
+        core::Box base = random_box(fmt::format("b{}", next_id++), 0.06);
+        base.size.z() = std::min(base.size.z(), 0.04);
+        base.pos.head<2>() = target.pos.head<2>() +
+                             core::Vec2(rng.Uniform(-0.04, 0.04), rng.Uniform(-0.04, 0.04));
+        boxes.push_back(base);
+      }
+    }
+    boxes.push_back(target);
+    while (static_cast<int>(boxes.size()) < count) {
+      core::Box box = random_box(fmt::format("b{}", next_id++), config.min_edge_m);
+      const double angle = rng.Uniform(0.0, 2.0 * pi);
+      const bool on_top = rng.Bernoulli(config.stack_probability);
+      const double distance = on_top ? rng.Uniform(0.0, 0.5 * config.spread_m)
+                                     : rng.Uniform(0.5 * config.spread_m, config.spread_m);
+      box.pos.head<2>() = target.pos.head<2>() + distance * core::Vec2(std::cos(angle), std::sin(angle));
+      boxes.push_back(box);
+    }
+    scene.objects = boxes;
+    // Keep boxes on the table: pull any overhanging one back inside.
+    for (core::Box& box : scene.objects) {
+      const core::OrientedRect rect = box.Geometry().Footprint();
+      double reach_x = 0.0, reach_y = 0.0;
+      for (const core::Vec2& corner : rect.Corners()) {
+        reach_x = std::max(reach_x, std::abs(corner.x() - box.pos.x()));
+        reach_y = std::max(reach_y, std::abs(corner.y() - box.pos.y()));
+      }
+      const core::Vec2 limit = 0.5 * scene.table.size - core::Vec2(reach_x, reach_y) - core::Vec2::Constant(0.005);
+      box.pos.x() = std::clamp(box.pos.x(), -limit.x(), limit.x());
+      box.pos.y() = std::clamp(box.pos.y(), -limit.y(), limit.y());
+    }
+    std::vector<int> order(scene.objects.size());
+    std::iota(order.begin(), order.end(), 0);
+    DropBoxes(scene, order);
+    if (!Valid(scene)) continue;
+    if (CheckStability(scene).stable) return scene;
+  }
+  throw std::runtime_error(fmt::format("no stable random pile found in {} attempts", config.max_attempts));
+}
+
+core::Scene PerturbScene(const core::Scene& base, double shift_m, double turn_rad, core::Rng& rng,
+                         const std::string& name, int max_attempts) {
+  // Boxes are put down again from the lowest up, so each lands on what supports it.
+  std::vector<int> order(base.objects.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return base.objects[a].pos.z() - 0.5 * base.objects[a].size.z() <
+           base.objects[b].pos.z() - 0.5 * base.objects[b].size.z();
+  });
+  for (int attempt = 0; attempt < max_attempts; ++attempt) {
+    core::Scene scene = base;
+    scene.name = name;
+    for (core::Box& box : scene.objects) {
+      box.pos.x() += rng.Uniform(-shift_m, shift_m);
+      box.pos.y() += rng.Uniform(-shift_m, shift_m);
+      box.yaw += rng.Uniform(-turn_rad, turn_rad);
+    }
+    DropBoxes(scene, order);
+    if (!Valid(scene)) continue;
+    if (CheckStability(scene).stable) return scene;
+  }
+  throw std::runtime_error(fmt::format("no stable perturbation of \"{}\" found in {} attempts",
+                                       base.name, max_attempts));
+}
+
+}  // namespace clutterpick::eval

@@ -1,0 +1,27 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test program per module; tests/<module>/ mirrors src/<module>/.
+function(clutterpick_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main clutterpick_warnings)
+  target_compile_definitions(${name} PRIVATE
+    CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CLUTTERPICK_CLI="$<TARGET_FILE:clutterpick_cli>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+clutterpick_add_test(core_test
+  SOURCES core/action_test.cc core/geometry_test.cc core/rng_test.cc core/scene_test.cc
+  LIBS clutterpick::core)
+clutterpick_add_test(world_test
+  SOURCES world/camera_test.cc world/world_test.cc
+  LIBS clutterpick::world)
+clutterpick_add_test(eval_test
+  SOURCES eval/scene_generator_test.cc eval/benchmark_scenes_test.cc
+  LIBS clutterpick::eval)
+clutterpick_add_test(cli_test
+  SOURCES apps/cli_test.cc
+  LIBS clutterpick::core)
+add_dependencies(cli_test clutterpick_cli)
