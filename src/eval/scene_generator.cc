@@ -13,6 +13,8 @@
 namespace clutterpick::eval {
 namespace {
 
+const std::string kTargetId = "t";
+
 // The highest top, among boxes `placed`, under `footprint` (overlap above a sliver counts).
 double SupportHeight(const core::Scene& scene, const std::vector<int>& placed,
                      const core::OrientedRect& footprint) {
@@ -22,6 +24,21 @@ double SupportHeight(const core::Scene& scene, const std::vector<int>& placed,
     if (core::RectOverlapArea(footprint, other.Footprint()) > 1e-6) height = std::max(height, other.Top());
   }
   return height;
+}
+
+// Generated values are rounded (0.1 mm, 1e-4 rad, 1 g) so that files read well; rounding comes
+// before the checks, so what is saved is exactly what was found stable.
+void RoundForFile(core::Scene& scene) {
+  // Multiply by the integer scale, then divide: the nearest double to the decimal value.
+  auto round = [](double x, double scale) { return std::round(x * scale) / scale; };
+  for (core::Box& box : scene.objects) {
+    for (int a = 0; a < 3; ++a) {
+      box.pos[a] = round(box.pos[a], 1e4);
+      box.size[a] = round(box.size[a], 1e3);
+    }
+    box.yaw = round(box.yaw, 1e4);
+    box.mass = round(box.mass, 1e3);
+  }
 }
 
 bool Valid(const core::Scene& scene) {
@@ -54,7 +71,7 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
   for (int attempt = 0; attempt < config.max_attempts; ++attempt) {
     core::Scene scene;
     scene.name = name;
-    scene.target = "t";
+    scene.target = kTargetId;
     const int count = config.min_boxes + rng.UniformInt(config.max_boxes - config.min_boxes + 1);
     const bool target_stacked = rng.Bernoulli(config.target_stacked_probability);
 
@@ -70,7 +87,7 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
 
     // Boxes placed under a stacked target come first, so that it can rest on them.
     std::vector<core::Box> boxes;
-    core::Box target = random_box("t", config.target_min_edge_m);
+    core::Box target = random_box(kTargetId, config.target_min_edge_m);
     target.pos.head<2>() = core::Vec2(rng.Uniform(-0.08, 0.08), rng.Uniform(-0.06, 0.06));
     int next_id = 1;
     if (target_stacked) {
@@ -108,7 +125,9 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
     }
     std::vector<int> order(scene.objects.size());
     std::iota(order.begin(), order.end(), 0);
+    RoundForFile(scene);  // sizes first, so that the heights below are exact
     DropBoxes(scene, order);
+    RoundForFile(scene);
     if (!Valid(scene)) continue;
     if (CheckStability(scene).stable) return scene;
   }
@@ -133,6 +152,7 @@ core::Scene PerturbScene(const core::Scene& base, double shift_m, double turn_ra
       box.yaw += rng.Uniform(-turn_rad, turn_rad);
     }
     DropBoxes(scene, order);
+    RoundForFile(scene);
     if (!Valid(scene)) continue;
     if (CheckStability(scene).stable) return scene;
   }
