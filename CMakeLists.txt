@@ -31,6 +31,11 @@ find_package(Threads REQUIRED)
 
 add_library(clutterpick_warnings INTERFACE)
 target_compile_options(clutterpick_warnings INTERFACE -Wall -Wextra -Wpedantic)
+# GCC 12 reports -Wrestrict inside libstdc++'s own std::string code at -O2 (GCC bug 105651);
+# it is a false positive that -Werror would turn into a broken build.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(clutterpick_warnings INTERFACE -Wno-restrict)
+endif()
 if(CLUTTERPICK_WERROR)
   target_compile_options(clutterpick_warnings INTERFACE -Werror)
 endif()

@@ -135,6 +135,8 @@ Scene ParseScene(const std::string& text, const std::string& source) {
   json document;
   try {
     document = json::parse(text);
+  } catch (const json::out_of_range& error) {
+    throw InputError(source, "", "invalid JSON: a number is out of range");
   } catch (const json::parse_error& error) {
     const auto [line, column] = LineColumn(text, error.byte == 0 ? 0 : error.byte - 1);
     std::string what = error.what();

@@ -49,11 +49,12 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
   const double r = config.fingertip_radius_m;
   const GripperConfig& g = config.gripper;
 
-  const Servo hand_xy{5000, kFingertipMass + kTranslationArmature, -40, 40};
-  const Servo pusher_z{5000, kFingertipMass + kTranslationArmature, -config.press_force_n, 100};
-  const Servo supporter_z{5000, kFingertipMass + kTranslationArmature, -40, 40};
+  const double kp = config.hand_stiffness_n_per_m;
+  const Servo hand_xy{kp, kFingertipMass + kTranslationArmature, -40, 40};
+  const Servo pusher_z{kp, kFingertipMass + kTranslationArmature, -config.press_force_n, 100};
+  const Servo supporter_z{kp, kFingertipMass + kTranslationArmature, -40, 40};
   const double gripper_inertia = kGripperMass + 2 * kFingerMass + kTranslationArmature;
-  const Servo gripper_xyz{5000, gripper_inertia, -150, 150};
+  const Servo gripper_xyz{kp, gripper_inertia, -150, 150};
   const Servo gripper_yaw{50, 0.05, -20, 20};
   const Servo finger{2000, kFingerMass + 0.1, -g.grip_force_n, g.grip_force_n};
 
@@ -64,7 +65,8 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
       "  <option timestep=\"{}\" integrator=\"Euler\" cone=\"elliptic\" iterations=\"100\" "
       "tolerance=\"1e-10\"/>\n",
       config.timestep_s);
-  xml += "  <size nconmax=\"500\" njmax=\"1500\"/>\n";
+  xml += fmt::format("  <size nconmax=\"{}\" njmax=\"{}\"/>\n", config.max_contacts,
+                     config.max_constraint_rows);
   xml += "  <worldbody>\n";
   xml += fmt::format(
       "    <geom name=\"floor\" type=\"plane\" size=\"10 10 0.1\" pos=\"0 0 -0.75\" group=\"1\" "

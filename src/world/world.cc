@@ -161,6 +161,17 @@ struct World::Impl {
         return false;
       }
     }
+    // Nothing in this cell moves this fast unless the integration has blown up.
+    constexpr double kRunawaySpeedMps = 5.0;
+    for (size_t i = 0; i < boxes.size(); ++i) {
+      const mjtNum* v = d->qvel + dof[i];
+      const double speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+      if (!removed[i] && speed > kRunawaySpeedMps) {
+        fault = fmt::format("\"{}\" moves at {:.1f} m/s at t = {:.3f} s: the simulation went unstable",
+                            ids[i], speed, d->time);
+        return false;
+      }
+    }
     return true;
   }
 
@@ -350,8 +361,15 @@ struct World::Impl {
     const double r = config.fingertip_radius_m;
     const double height = std::max(box.center.z(), box.Bottom() + r + 0.002);
     const double reach = std::max(0.0, half_length - r);
-    for (double fraction : {0.0, 0.3, -0.3, 0.6, -0.6}) {
-      const Vec2 xy = rect.center + n * (depth[face] + r + 0.002) + tangent * (fraction * reach);
+    // Best is where the drag's line of action (through the box's centre along the slide) meets
+    // the face: there the contact force has no moment about the box, which would otherwise pivot
+    // around the fingertip and slip off it.
+    const double aligned = std::clamp(depth[face] * direction.dot(tangent) /
+                                          std::max(direction.dot(n), 1e-6), -reach, reach);
+    for (double shift : {0.0, 0.01, -0.01, 0.02, -0.02, 0.04, -0.04}) {
+      const double offset = aligned + shift;
+      if (std::abs(offset) > reach + 1e-9) continue;
+      const Vec2 xy = rect.center + n * (depth[face] + r + 0.002) + tangent * offset;
       const Vec3 point(xy.x(), xy.y(), height);
       bool clear = true;
       for (int j = 0; j < state.size() && clear; ++j) {
@@ -368,7 +386,7 @@ struct World::Impl {
 
   // Where the pusher presses: a point of box s's top face that no higher box covers, from which
   // the fingertip can sweep `distance` along `direction` without running into another box or the
-  // supporter. Of those, the one nearest the face's centre.
+  // supporter. Of those, the one whose push line passes closest to the face's centre.
   std::optional<Vec3> PressPoint(int s, const Vec2& direction, double distance,
                                  const std::optional<Vec3>& supporter) const {
     const core::State state = State();
@@ -386,7 +404,11 @@ struct World::Impl {
       for (double b = -ay; b <= ay + 1e-9; b += std::max(kStep, ay > 0 ? ay / std::ceil(ay / kStep) : 1.0)) {
         const Vec2 p = rect.center + a * rect.AxisX() + b * rect.AxisY();
         const Vec2 end = p + distance * direction;
-        const double score = std::hypot(a, b);
+        // The push's moment arm about the centre turns the box; distance along the push matters
+        // less. So rank by the perpendicular offset first.
+        const Vec2 offset = p - rect.center;
+        const double score = std::abs(offset.x() * direction.y() - offset.y() * direction.x()) +
+                             0.25 * std::abs(offset.dot(direction));
         if (score >= best_score) continue;
         bool clear = true;
         for (int j = 0; j < state.size() && clear; ++j) {

@@ -29,9 +29,13 @@ struct GripperConfig {
 // Every physical parameter of the robot cell; defaults follow DESIGN.md section 4.2.
 struct WorldConfig {
   double timestep_s = 0.002;
+  // MuJoCo 2.2 preallocates its solver: dense matrices grow with the square of the row limit.
+  int max_contacts = 500;
+  int max_constraint_rows = 1500;
   double fingertip_radius_m = 0.01;
   double fingertip_friction = 1.0;
   double press_force_n = 5.0;       // the pusher's downward force on the target's top
+  double hand_stiffness_n_per_m = 5000.0;  // position-servo gain of the fingertips and gripper
   double slide_speed_mps = 0.05;
   double approach_speed_mps = 0.05;
   double settle_speed_mps = 1e-3;   // boxes are settled when every one moves slower than this

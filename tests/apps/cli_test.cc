@@ -1,0 +1,157 @@
+// The command line as a user meets it: exit codes, one-line errors, byte-identical output.
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Outcome {
+  int exit_code;
+  std::string out;
+  std::string err;
+};
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+Outcome RunCli(const std::string& args) {
+  static int counter = 0;
+  const fs::path dir = fs::path(testing::TempDir()) / ("cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  fs::create_directories(dir);
+  const std::string command = std::string(CLUTTERPICK_CLI) + " " + args + " > " + (dir / "out").string() +
+                              " 2> " + (dir / "err").string() + " < /dev/null";
+  const int status = std::system(command.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(dir / "out"), Slurp(dir / "err")};
+}
+
+fs::path WriteFile(const std::string& name, const std::string& text) {
+  const fs::path path = fs::path(testing::TempDir()) / name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+const std::string kScene = R"({"format": "clutterpick.scene/1", "name": "two_stack", "target": "t",
+  "objects": [{"id": "t", "size": [0.14, 0.10, 0.03], "pos": [0, 0, 0.015]},
+              {"id": "b1", "size": [0.05, 0.05, 0.04], "pos": [0, 0, 0.05]}]})";
+
+std::string SceneWith(const std::string& from, const std::string& to) {
+  std::string text = kScene;
+  return text.replace(text.find(from), from.size(), to);
+}
+
+struct BadFile {
+  std::string name;
+  std::string text;
+  std::string path;  // the JSON path the message must name
+};
+
+void PrintTo(const BadFile& bad, std::ostream* os) { *os << bad.name; }
+
+class BadSceneCliTest : public testing::TestWithParam<BadFile> {};
+
+TEST_P(BadSceneCliTest, ExitsTwoWithOneLineNamingFileAndPathAndPrintsNothing) {
+  const BadFile& bad = GetParam();
+  const fs::path file = WriteFile(bad.name + ".json", bad.text);
+  for (const std::string command : {"validate", "simulate"}) {
+    const Outcome outcome = RunCli(command + " " + file.string());
+    EXPECT_EQ(outcome.exit_code, 2) << command << ": " << outcome.err;
+    EXPECT_TRUE(outcome.out.empty()) << outcome.out;
+    ASSERT_FALSE(outcome.err.empty());
+    EXPECT_EQ(outcome.err.find('\n'), outcome.err.size() - 1) << "more than one line: " << outcome.err;
+    EXPECT_NE(outcome.err.find(file.string()), std::string::npos) << outcome.err;
+    EXPECT_NE(outcome.err.find(bad.path), std::string::npos) << outcome.err;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Files, BadSceneCliTest,
+    testing::Values(BadFile{"bad_json", "{\"format\": \"clutterpick.scene/1\",", "invalid JSON"},
+                    BadFile{"negative_size", SceneWith("[0.05, 0.05, 0.04]", "[0.05, -0.05, 0.04]"), "objects[1].size[1]"},
+                    BadFile{"huge_size", SceneWith("[0.05, 0.05, 0.04]", "[0.05, 0.05, 40]"), "objects[1].size[2]"},
+                    BadFile{"unknown_key", SceneWith("\"name\"", "\"nmae\""), "nmae"},
+                    BadFile{"no_target", SceneWith("\"target\": \"t\",", ""), "target"},
+                    BadFile{"interpenetrating", SceneWith("[0, 0, 0.05]", "[0, 0, 0.03]"), "objects[1]"},
+                    BadFile{"off_table", SceneWith("[0, 0, 0.05]", "[0.5, 0, 0.05]"), "objects[1].pos"}),
+    [](const testing::TestParamInfo<BadFile>& info) { return info.param.name; });
+
+TEST(CliTest, MissingFileAndBadFlagsExitTwo) {
+  EXPECT_EQ(RunCli("validate /nonexistent.json").exit_code, 2);
+  EXPECT_EQ(RunCli("simulate").exit_code, 2);
+  EXPECT_EQ(RunCli("frobnicate").exit_code, 2);
+  EXPECT_EQ(RunCli("").exit_code, 2);
+  const fs::path scene = WriteFile("flags.json", kScene);
+  const Outcome bad_action = RunCli("simulate " + scene.string() + " --do 'slide 99 0.03'");
+  EXPECT_EQ(bad_action.exit_code, 2);
+  EXPECT_NE(bad_action.err.find("slide 99 0.03"), std::string::npos) << bad_action.err;
+  EXPECT_TRUE(bad_action.out.empty());
+  EXPECT_EQ(RunCli("simulate " + scene.string() + " --do 'remove nobody'").exit_code, 2);
+}
+
+TEST(CliTest, EverySubcommandHasHelp) {
+  for (const std::string command : {"", "validate ", "simulate ", "generate ", "demo "}) {
+    const Outcome outcome = RunCli(command + "--help");
+    EXPECT_EQ(outcome.exit_code, 0) << command;
+    EXPECT_NE(outcome.out.find("Usage"), std::string::npos) << command << outcome.out;
+  }
+}
+
+TEST(CliTest, SimulatePrintsTheDocumentedJsonByteForByteTheSameEachTime) {
+  const fs::path scene = WriteFile("simulate.json", kScene);
+  const std::string args = "simulate " + scene.string() +
+                           " --do 'slide 0 0.03 b1' --do 'slide 4 0.03' --do 'remove b1' --do grasp --json --seed 3";
+  const Outcome first = RunCli(args);
+  const Outcome second = RunCli(args);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  EXPECT_EQ(first.out, second.out);
+  const nlohmann::json document = nlohmann::json::parse(first.out);
+  EXPECT_EQ(document["scene"], "two_stack");
+  ASSERT_EQ(document["settled"].size(), 2u);
+  EXPECT_EQ(document["settled"][0]["id"], "t");
+  ASSERT_EQ(document["steps"].size(), 4u);
+  const nlohmann::json& slide = document["steps"][0];
+  EXPECT_EQ(slide["action"], "slide 0 0.03 b1");
+  EXPECT_TRUE(slide["ok"]);
+  EXPECT_TRUE(slide["fault"].is_null());
+  EXPECT_FALSE(slide["collapse"]);
+  EXPECT_GT(slide["translation_mm"]["t"].get<double>(), 25.0);
+  EXPECT_LT(slide["translation_mm"]["b1"].get<double>(), 5.0);
+  EXPECT_EQ(slide["moving_amount_mm"], slide["translation_mm"]["b1"]);
+  for (const char* key : {"id", "pos", "yaw", "tilt_deg", "lifted"}) {
+    EXPECT_TRUE(slide["objects"][0].contains(key)) << key;
+  }
+  EXPECT_TRUE(document["steps"][2]["objects"][1]["lifted"]);
+  EXPECT_TRUE(document["steps"][3]["ok"]);
+  EXPECT_TRUE(document["steps"][3]["objects"][0]["lifted"]);
+}
+
+TEST(CliTest, ValidateAcceptsTheShippedScenesStrictly) {
+  const Outcome outcome = RunCli(std::string("validate --strict ") + CLUTTERPICK_SOURCE_DIR + "/scenes/pattern01.json " +
+                              CLUTTERPICK_SOURCE_DIR + "/scenes/pattern07.json");
+  EXPECT_EQ(outcome.exit_code, 0) << outcome.err;
+  EXPECT_NE(outcome.out.find("stable"), std::string::npos);
+}
+
+TEST(CliTest, StrictValidationRejectsAnUnstableScene) {
+  // A box balanced on the target's edge, mostly overhanging: it topples while settling.
+  const fs::path scene = WriteFile("unstable.json", SceneWith("[0, 0, 0.05]", "[0.12, 0, 0.05]"));
+  const Outcome lenient = RunCli("validate " + scene.string());
+  EXPECT_EQ(lenient.exit_code, 0);
+  EXPECT_NE(lenient.err.find("unstable"), std::string::npos) << lenient.err;
+  const Outcome strict = RunCli("validate --strict " + scene.string());
+  EXPECT_EQ(strict.exit_code, 2);
+  EXPECT_NE(strict.err.find("unstable"), std::string::npos) << strict.err;
+}
+
+}  // namespace

@@ -1,0 +1,83 @@
+#include "clutterpick/core/geometry.h"
+
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+namespace clutterpick::core {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+OrientedRect Rect(double x, double y, double yaw, double sx, double sy) {
+  return {Vec2(x, y), yaw, Vec2(0.5 * sx, 0.5 * sy)};
+}
+
+TEST(GeometryTest, OverlapOfAxisAlignedRectanglesIsTheirIntersection) {
+  // [0, 2] x [0, 1] and [1, 3] x [0.5, 1.5]: overlap [1, 2] x [0.5, 1] = 0.5.
+  EXPECT_NEAR(RectOverlapArea(Rect(1, 0.5, 0, 2, 1), Rect(2, 1, 0, 2, 1)), 0.5, 1e-12);
+  EXPECT_NEAR(RectOverlapArea(Rect(0, 0, 0, 1, 1), Rect(5, 0, 0, 1, 1)), 0.0, 1e-12);
+}
+
+TEST(GeometryTest, OverlapOfSquareAndItsDiamondIsTheOctagon) {
+  // A unit square and the same square turned 45 degrees overlap in a regular octagon of
+  // area 2 (sqrt 2 - 1) (for unit side: 8 triangles cut from the diamond's corners).
+  const double expected = 2.0 * (std::sqrt(2.0) - 1.0);
+  EXPECT_NEAR(RectOverlapArea(Rect(0, 0, 0, 1, 1), Rect(0, 0, kPi / 4, 1, 1)), expected, 1e-12);
+  // Invariant under a half turn of either rectangle.
+  EXPECT_NEAR(RectOverlapArea(Rect(0, 0, kPi, 1, 1), Rect(0, 0, kPi / 4 + kPi, 1, 1)), expected, 1e-12);
+}
+
+TEST(GeometryTest, CoveredAreaCountsOverlappingCoversOnce) {
+  const OrientedRect base = Rect(0, 0, 0, 4, 2);  // area 8
+  // Two covers over [-2, 0] x [-1, 1] and [-1, 1] x [-1, 1]: union [-2, 1] x [-1, 1] = 6.
+  EXPECT_NEAR(CoveredArea(base, {Rect(-1, 0, 0, 2, 2), Rect(0, 0, 0, 2, 2)}), 6.0, 1e-12);
+  // A third cover wholly inside the union changes nothing; one beyond the base adds only its part.
+  EXPECT_NEAR(CoveredArea(base, {Rect(-1, 0, 0, 2, 2), Rect(0, 0, 0, 2, 2), Rect(-0.5, 0, 0, 1, 1),
+                                 Rect(2.5, 0, 0, 2, 4)}),
+              7.0, 1e-12);
+  EXPECT_NEAR(CoveredArea(base, {Rect(0, 0, 0.3, 10, 10)}), 8.0, 1e-12);
+}
+
+TEST(GeometryTest, PenetrationDepthOfStackedAndSideBySideBoxes) {
+  const YawBox table_box{Vec3(0, 0, 0.02), 0.0, Vec3(0.1, 0.1, 0.04)};
+  // Resting exactly on top: touching, depth 0; sunk 3 mm: depth 3 mm.
+  EXPECT_NEAR(PenetrationDepth(table_box, {Vec3(0.02, 0, 0.06), 0.4, Vec3(0.05, 0.05, 0.04)}), 0.0, 1e-12);
+  EXPECT_NEAR(PenetrationDepth(table_box, {Vec3(0.02, 0, 0.057), 0.4, Vec3(0.05, 0.05, 0.04)}), 0.003, 1e-12);
+  // Side by side with a 1 cm gap: separated by 1 cm.
+  EXPECT_NEAR(PenetrationDepth(table_box, {Vec3(0.11, 0, 0.02), 0.0, Vec3(0.1, 0.1, 0.04)}), -0.01, 1e-12);
+  // A diamond whose corner pokes 5 mm into the side face: the corner reaches
+  // 0.05 + 0.05 sqrt 2 - d past the centre line.
+  const double h = 0.025 * std::sqrt(2.0);
+  EXPECT_NEAR(PenetrationDepth(table_box, {Vec3(0.05 + h - 0.005, 0, 0.02), kPi / 4, Vec3(0.05, 0.05, 0.04)}),
+              0.005, 1e-9);
+}
+
+TEST(GeometryTest, SegmentAgainstRectangle) {
+  const OrientedRect r = Rect(0, 0, 0, 2, 2);
+  EXPECT_TRUE(SegmentIntersectsRect(Vec2(-3, 0), Vec2(3, 0), r, 0.0));
+  EXPECT_FALSE(SegmentIntersectsRect(Vec2(-3, 1.5), Vec2(3, 1.5), r, 0.0));
+  EXPECT_TRUE(SegmentIntersectsRect(Vec2(-3, 1.5), Vec2(3, 1.5), r, 0.6));
+  EXPECT_FALSE(SegmentIntersectsRect(Vec2(2, 2), Vec2(3, 3), r, 0.0));
+  EXPECT_NEAR(PointSegmentDistance(Vec2(0, 1), Vec2(-1, 0), Vec2(1, 0)), 1.0, 1e-12);
+  EXPECT_NEAR(PointSegmentDistance(Vec2(3, 0), Vec2(-1, 0), Vec2(1, 0)), 2.0, 1e-12);
+}
+
+TEST(GeometryTest, YawIsMeasuredModuloHalfTurn) {
+  EXPECT_NEAR(WrapHalfTurn(kPi), 0.0, 1e-12);
+  EXPECT_NEAR(WrapHalfTurn(0.75 * kPi), -0.25 * kPi, 1e-12);
+  EXPECT_NEAR(YawDistance(0.1, kPi - 0.1), 0.2, 1e-12);
+  EXPECT_NEAR(YawDistance(-0.5 * kPi + 0.01, 0.5 * kPi - 0.01), 0.02, 1e-12);
+}
+
+TEST(GeometryTest, PointBoxDistance) {
+  const YawBox box{Vec3(0, 0, 0.5), kPi / 2, Vec3(2, 1, 1)};  // turned: x-extent 1, y-extent 2
+  EXPECT_NEAR(PointBoxDistance(Vec3(0, 0, 0.5), box), 0.0, 1e-12);
+  EXPECT_NEAR(PointBoxDistance(Vec3(1.5, 0, 0.5), box), 1.0, 1e-12);
+  EXPECT_NEAR(PointBoxDistance(Vec3(0, 1.5, 0.5), box), 0.5, 1e-12);
+  EXPECT_NEAR(PointBoxDistance(Vec3(0, 0, 2.0), box), 1.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace clutterpick::core

@@ -1,0 +1,200 @@
+#include "clutterpick/world/world.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "clutterpick/core/scene.h"
+
+namespace clutterpick::world {
+namespace {
+
+using core::Vec2;
+using core::Vec3;
+
+core::Box MakeBox(const std::string& id, Vec3 size, Vec3 pos, double yaw = 0.0) {
+  core::Box box;
+  box.id = id;
+  box.size = size;
+  box.pos = pos;
+  box.yaw = yaw;
+  return box;
+}
+
+core::Scene MakeScene(std::vector<core::Box> boxes) {
+  core::Scene scene;
+  scene.name = "test";
+  scene.target = "t";
+  scene.objects = std::move(boxes);
+  core::ValidateSceneGeometry(scene, scene.name);
+  return scene;
+}
+
+// A small box resting in the middle of a large flat target.
+core::Scene SmallBoxOnLargeTarget() {
+  return MakeScene({MakeBox("t", {0.20, 0.16, 0.03}, {0, 0, 0.015}),
+                    MakeBox("s", {0.05, 0.05, 0.04}, {0, 0, 0.05})});
+}
+
+class LoneBoxSlideTest : public testing::TestWithParam<int> {};
+
+TEST_P(LoneBoxSlideTest, MovesTheCommandedDistanceInTheCommandedDirection) {
+  const int direction = GetParam();
+  World world(MakeScene({MakeBox("t", {0.10, 0.08, 0.04}, {0, 0, 0.02}, 0.2)}));
+  ASSERT_TRUE(world.Settle().stable);
+  const Vec2 start = world.TrueState().objects[0].pos.head<2>();
+  const ActionResult result = world.Slide({direction, 0.03, core::kNoSupport});
+  ASSERT_TRUE(result.ok) << result.reason;
+  EXPECT_FALSE(result.fault);
+  const Vec2 moved = world.TrueState().objects[0].pos.head<2>() - start;
+  const Vec2 u = core::SlideDirectionVector(direction);
+  EXPECT_NEAR(moved.dot(u), 0.03, 0.005);
+  EXPECT_LT(std::abs(moved.dot(Vec2(-u.y(), u.x()))), 0.005);
+  EXPECT_NEAR(result.translation_m[0], 0.03, 0.005);
+  EXPECT_EQ(result.moving_amount_m, 0.0);  // there are no other boxes to move
+  EXPECT_FALSE(result.collapse);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllSixteenDirections, LoneBoxSlideTest, testing::Range(0, 16));
+
+TEST(WorldTest, SupportHoldsTheBoxOnTopWhileTheTargetSlidesOut) {
+  // Slides along a face normal of the supported box, where the fingertip pushes straight back.
+  for (int direction : {0, 4, 8, 12}) {
+    World world(SmallBoxOnLargeTarget());
+    ASSERT_TRUE(world.Settle().stable);
+    const ActionResult result = world.Slide({direction, 0.03, 1});
+    ASSERT_TRUE(result.ok) << result.reason;
+    EXPECT_GE(result.translation_m[0], 0.025) << "direction " << direction;
+    EXPECT_LT(result.translation_m[1], 0.005) << "direction " << direction;
+    EXPECT_NEAR(result.moving_amount_m, result.translation_m[1], 1e-12);
+    EXPECT_FALSE(result.collapse);
+  }
+}
+
+TEST(WorldTest, SupportWeakensAsTheSlideTurnsAwayFromTheFaceNormal) {
+  // A point contact with friction 1 resists drag within 45 degrees of its normal; at the cone's
+  // edge it holds less than head-on, yet far more than no support at all.
+  auto drag = [](int direction, int support) {
+    World world(SmallBoxOnLargeTarget());
+    world.Settle();
+    return world.Slide({direction, 0.03, support}).translation_m[1];
+  };
+  const double head_on = drag(0, 1);
+  const double oblique = drag(2, 1);
+  const double unsupported = drag(2, core::kNoSupport);
+  EXPECT_LT(head_on, oblique);
+  EXPECT_LT(oblique, 0.5 * unsupported);
+}
+
+TEST(WorldTest, WithoutSupportFrictionDragsTheBoxOnTopAlong) {
+  World world(SmallBoxOnLargeTarget());
+  ASSERT_TRUE(world.Settle().stable);
+  const ActionResult result = world.Slide({0, 0.03, core::kNoSupport});
+  ASSERT_TRUE(result.ok) << result.reason;
+  EXPECT_GE(result.translation_m[0], 0.025);
+  EXPECT_GT(result.translation_m[1], 0.015);
+}
+
+TEST(WorldTest, ABoxWhoseSupportIsSlidAwayFallsAndIsACollapse) {
+  World world(MakeScene({MakeBox("t", {0.12, 0.12, 0.03}, {0, 0, 0.015}),
+                         MakeBox("b", {0.05, 0.05, 0.04}, {0, 0, 0.05})}));
+  ASSERT_TRUE(world.Settle().stable);
+  const double z_before = world.TrueState().objects[1].pos.z();
+  const ActionResult result = world.Slide({0, 0.12, 1});
+  ASSERT_TRUE(result.ok) << result.reason;
+  EXPECT_TRUE(result.collapse);
+  ASSERT_EQ(result.collapsed, std::vector<int>{1});
+  EXPECT_LT(world.TrueState().objects[1].pos.z(), z_before - 0.02);  // it dropped to the table
+}
+
+TEST(WorldTest, AStablePileLeftAloneStaysPut) {
+  World world(MakeScene({MakeBox("t", {0.12, 0.08, 0.03}, {0, 0, 0.015}),
+                         MakeBox("n", {0.08, 0.08, 0.03}, {0.11, 0, 0.015}),
+                         MakeBox("b", {0.10, 0.08, 0.03}, {0.065, 0, 0.045}, 0.1),
+                         MakeBox("c", {0.06, 0.06, 0.03}, {0.06, 0.0, 0.075}, 0.5)}));
+  ASSERT_TRUE(world.Settle().stable);
+  const core::State before = world.TrueState();
+  ASSERT_TRUE(world.Wait(5.0));
+  const core::State after = world.TrueState();
+  for (int i = 0; i < before.size(); ++i) {
+    EXPECT_LT((after.objects[i].pos - before.objects[i].pos).norm(), 0.001) << world.ids()[i];
+  }
+}
+
+TEST(WorldTest, GraspLiftsAnUnobstructedBoxOutOfTheWorkspace) {
+  World world(MakeScene({MakeBox("t", {0.06, 0.10, 0.05}, {0, 0, 0.025}, 0.4),
+                         MakeBox("n", {0.06, 0.06, 0.05}, {0.15, 0, 0.025})}));
+  ASSERT_TRUE(world.Settle().stable);
+  const ActionResult result = world.Execute(core::Grasp{});
+  ASSERT_TRUE(result.ok) << result.reason;
+  EXPECT_EQ(result.lifted_object, 0);
+  EXPECT_TRUE(result.objects[0].lifted);
+  EXPECT_FALSE(world.TrueState().objects[0].present);
+  EXPECT_FALSE(result.collapse);
+  EXPECT_LT(result.translation_m[1], 0.001);  // the neighbour was not touched
+}
+
+TEST(WorldTest, RemoveTakesABoxOffTheTargetWithoutDisturbingIt) {
+  World world(SmallBoxOnLargeTarget());
+  ASSERT_TRUE(world.Settle().stable);
+  const ActionResult result = world.Execute(core::Remove{1});
+  ASSERT_TRUE(result.ok) << result.reason;
+  EXPECT_EQ(result.lifted_object, 1);
+  EXPECT_LT(result.translation_m[0], 0.002);
+}
+
+TEST(WorldTest, GraspFailsAndLiftsNothingWhenNeighboursLeaveNoRoomForAFinger) {
+  // Neighbours 5 mm away on both jaw sides: less than a 10 mm finger.
+  World world(MakeScene({MakeBox("t", {0.06, 0.16, 0.05}, {0, 0, 0.025}),
+                         MakeBox("l", {0.06, 0.16, 0.05}, {-0.065, 0, 0.025}),
+                         MakeBox("r", {0.06, 0.16, 0.05}, {0.065, 0, 0.025})}));
+  ASSERT_TRUE(world.Settle().stable);
+  const ActionResult result = world.Execute(core::Grasp{});
+  EXPECT_FALSE(result.ok);
+  EXPECT_NE(result.reason.find("collided"), std::string::npos) << result.reason;
+  EXPECT_EQ(result.lifted_object, -1);
+  for (const ObjectReport& object : result.objects) EXPECT_FALSE(object.lifted);
+  EXPECT_TRUE(world.TrueState().objects[0].present);
+  EXPECT_LT(world.TrueState().objects[0].pos.z(), 0.03);
+}
+
+TEST(WorldTest, ASlideWithNoClearPressPointIsRejectedAndNothingMoves) {
+  // A lid covers the whole target: the pusher has nowhere to come down.
+  World world(MakeScene({MakeBox("t", {0.08, 0.08, 0.03}, {0, 0, 0.015}),
+                         MakeBox("lid", {0.12, 0.12, 0.02}, {0, 0, 0.04})}));
+  ASSERT_TRUE(world.Settle().stable);
+  const core::State before = world.TrueState();
+  const ActionResult result = world.Slide({0, 0.03, core::kNoSupport});
+  EXPECT_FALSE(result.ok);
+  EXPECT_NE(result.reason.find("no visible point"), std::string::npos) << result.reason;
+  EXPECT_EQ(world.TrueState().objects[0].pos, before.objects[0].pos);
+}
+
+TEST(WorldTest, ASimulationFaultIsReportedNotACrash) {
+  // MuJoCo warns when its constraint rows run out mid-simulation; the world must report that as
+  // a fault and refuse to go on, not crash or carry on with a wrong state.
+  WorldConfig config;
+  config.max_constraint_rows = 8;
+  World world(SmallBoxOnLargeTarget(), config);
+  const SettleReport settle = world.Settle();
+  const ActionResult result = world.Slide({0, 0.03, 1});
+  ASSERT_TRUE(world.faulted());
+  EXPECT_TRUE(settle.fault.has_value() || result.fault.has_value());
+  EXPECT_FALSE(result.ok);
+  // Once faulted, every further action is refused, not attempted.
+  const ActionResult after = world.Execute(core::Grasp{});
+  EXPECT_FALSE(after.ok);
+  EXPECT_TRUE(after.fault.has_value());
+}
+
+TEST(WorldTest, SameSceneSameOutcome) {
+  auto run = [] {
+    World world(SmallBoxOnLargeTarget());
+    world.Settle();
+    return world.Slide({3, 0.03, 1}).objects[1].pos;
+  };
+  EXPECT_EQ(run(), run());
+}
+
+}  // namespace
+}  // namespace clutterpick::world
