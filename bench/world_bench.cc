@@ -55,7 +55,7 @@ BENCHMARK(BM_MujocoSteps)->Unit(benchmark::kMillisecond);
 void BM_SupportedSlide(benchmark::State& state) {
   world::World settled(TenBoxPile());
   settled.Settle();
-  const core::Slide slide = eval::ScriptedSupportedSlide(settled.TrueState());
+  const core::Slide slide = eval::ScriptedSupportedSlides(settled.TrueState()).front();
   for (auto _ : state) {
     state.PauseTiming();
     world::World world(TenBoxPile());

@@ -214,9 +214,14 @@ int Demo(const DemoOptions& options) {
   for (const core::Scene& scene : scenes) {
     world::World world(scene);
     const world::SettleReport settle = world.Settle();
-    const core::Slide slide = eval::ScriptedSupportedSlide(world.TrueState());
-    const std::string action = core::FormatAction(slide, world.ids());
-    const world::ActionResult result = world.Slide(slide);
+    // The best-ranked slide that the world can carry out (a refused one leaves it untouched).
+    world::ActionResult result;
+    std::string action;
+    for (const core::Slide& slide : eval::ScriptedSupportedSlides(world.TrueState())) {
+      action = core::FormatAction(slide, world.ids());
+      result = world.Slide(slide);
+      if (result.ok || result.fault) break;
+    }
     std::printf("%-10s %-7s %-22s %12.1f %14.1f %s%s\n", scene.name.c_str(), settle.stable ? "yes" : "NO",
                 action.c_str(), result.translation_m[0] * 1e3, result.moving_amount_m * 1e3,
                 result.collapse ? "YES" : "no", result.ok ? "" : ("  (" + result.reason + ")").c_str());

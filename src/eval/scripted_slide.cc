@@ -1,10 +1,11 @@
 #include "clutterpick/eval/scripted_slide.h"
 
+#include <algorithm>
 #include <limits>
 
 namespace clutterpick::eval {
 
-core::Slide ScriptedSupportedSlide(const core::State& state, double distance_m) {
+std::vector<core::Slide> ScriptedSupportedSlides(const core::State& state, double distance_m) {
   core::Slide slide;
   slide.distance_m = distance_m;
   const core::ObjectState& target = state.target();
@@ -36,19 +37,21 @@ core::Slide ScriptedSupportedSlide(const core::State& state, double distance_m) 
     away = (target.pos - state.objects[slide.support].pos).head<2>();
     if (away.norm() > 1e-9) away.normalize();
   }
-  double best_score = std::numeric_limits<double>::infinity();
+  std::vector<std::pair<double, core::Slide>> ranked;
   for (int k = 0; k < core::kSlideDirections; ++k) {
     const core::Vec2 u = core::SlideDirectionVector(k);
     core::State moved = state;
     moved.objects[0].pos.head<2>() += distance_m * u;
     // Occlusion first; alignment with "away" breaks near-ties.
-    const double score = core::OcclusionRatio(moved) - 1e-3 * u.dot(away);
-    if (score < best_score - 1e-12) {
-      best_score = score;
-      slide.direction = k;
-    }
+    core::Slide candidate = slide;
+    candidate.direction = k;
+    ranked.push_back({core::OcclusionRatio(moved) - 1e-3 * u.dot(away), candidate});
   }
-  return slide;
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first - 1e-12; });
+  std::vector<core::Slide> slides;
+  for (const auto& [score, candidate] : ranked) slides.push_back(candidate);
+  return slides;
 }
 
 }  // namespace clutterpick::eval

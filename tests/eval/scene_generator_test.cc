@@ -57,9 +57,11 @@ TEST(ScriptedSlideTest, SupportsTheBoxOnTheTargetAndUncoversIt) {
   state.objects.push_back({{0, 0, 0.015}, 0.0, {0.12, 0.08, 0.03}, true});
   state.objects.push_back({{0.05, 0, 0.045}, 0.0, {0.06, 0.06, 0.03}, true});   // on the +x end
   state.objects.push_back({{-0.12, 0.1, 0.015}, 0.0, {0.05, 0.05, 0.03}, true});  // aside
-  const core::Slide slide = ScriptedSupportedSlide(state);
-  EXPECT_EQ(slide.support, 1);
-  EXPECT_EQ(slide.direction, 8);  // straight away from it, along -x
+  const std::vector<core::Slide> slides = ScriptedSupportedSlides(state);
+  ASSERT_EQ(slides.size(), 16u);
+  EXPECT_EQ(slides[0].support, 1);
+  EXPECT_EQ(slides[0].direction, 8);  // straight away from it, along -x
+  EXPECT_EQ(slides[15].direction, 0);  // straight into it uncovers least
 }
 
 }  // namespace
