@@ -19,8 +19,10 @@ const core::Scene& TenBoxPile() {
   static const core::Scene scene = [] {
     core::Scene pile = core::LoadScene(CLUTTERPICK_SOURCE_DIR "/scenes/pattern09.json");
     pile.name = "bench10";
-    const double extra[5][6] = {{0.18, 0.10, 0.08, 0.08, 0.04, 0.0},  {0.18, -0.10, 0.08, 0.08, 0.04, 0.0},
-                                {0.18, 0.10, 0.06, 0.06, 0.03, 0.3},  {-0.20, -0.15, 0.10, 0.06, 0.05, 0.2},
+    const double extra[5][6] = {{0.18, 0.10, 0.08, 0.08, 0.04, 0.0},
+                                {0.18, -0.10, 0.08, 0.08, 0.04, 0.0},
+                                {0.18, 0.10, 0.06, 0.06, 0.03, 0.3},
+                                {-0.20, -0.15, 0.10, 0.06, 0.05, 0.2},
                                 {0.18, -0.10, 0.05, 0.05, 0.03, -0.4}};
     for (int k = 0; k < 5; ++k) {
       core::Box box;
@@ -34,7 +36,8 @@ const core::Scene& TenBoxPile() {
     for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
     eval::DropBoxes(pile, order);
     core::ValidateSceneGeometry(pile, pile.name);
-    if (!eval::CheckStability(pile).stable) throw std::runtime_error("the 10-box bench pile is unstable");
+    if (!eval::CheckStability(pile).stable)
+      throw std::runtime_error("the 10-box bench pile is unstable");
     return pile;
   }();
   return scene;

@@ -52,7 +52,8 @@ ordered_json StepJson(const std::string& text, const world::ActionResult& result
   step["collapsed"] = collapsed;
   step["moving_amount_mm"] = Round(result.moving_amount_m * 1e3, 1);
   ordered_json translation = ordered_json::object();
-  for (size_t i = 0; i < ids.size(); ++i) translation[ids[i]] = Round(result.translation_m[i] * 1e3, 1);
+  for (size_t i = 0; i < ids.size(); ++i)
+    translation[ids[i]] = Round(result.translation_m[i] * 1e3, 1);
   step["translation_mm"] = translation;
   ordered_json objects = ordered_json::array();
   for (size_t i = 0; i < ids.size(); ++i) {
@@ -86,7 +87,8 @@ std::vector<fs::path> SceneFiles(const fs::path& dir, const std::string& prefix)
   if (!fs::is_directory(dir)) throw core::InputError(dir.string(), "", "not a directory");
   for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();
-    if (entry.path().extension() == ".json" && name.rfind(prefix, 0) == 0) files.push_back(entry.path());
+    if (entry.path().extension() == ".json" && name.rfind(prefix, 0) == 0)
+      files.push_back(entry.path());
   }
   std::sort(files.begin(), files.end());
   return files;
@@ -105,12 +107,12 @@ int Validate(const ValidateOptions& options) {
       if (!report.stable) {
         if (options.strict) {
           throw core::InputError(file, "objects",
-                                 report.fault ? "simulation fault while settling: " + *report.fault
-                                              : fmt::format("unstable: \"{}\" moves {:.1f} mm while "
-                                                            "settling (largest tilt {:.1f} deg)",
-                                                            world.ids()[report.worst_object],
-                                                            report.max_shift_m * 1e3,
-                                                            report.max_tilt_deg));
+                                 report.fault
+                                     ? "simulation fault while settling: " + *report.fault
+                                     : fmt::format("unstable: \"{}\" moves {:.1f} mm while "
+                                                   "settling (largest tilt {:.1f} deg)",
+                                                   world.ids()[report.worst_object],
+                                                   report.max_shift_m * 1e3, report.max_tilt_deg));
         }
         WarnUnstable(file, report, world.ids());
         verdict = "ok (unstable)";
@@ -129,7 +131,8 @@ int Simulate(const SimulateOptions& options) {
   world::World world(scene);
   // Parse every action before anything runs, so bad input costs no simulation and prints nothing.
   std::vector<core::Action> actions;
-  for (const std::string& text : options.actions) actions.push_back(core::ParseAction(text, world.ids(), "--do"));
+  for (const std::string& text : options.actions)
+    actions.push_back(core::ParseAction(text, world.ids(), "--do"));
 
   const world::SettleReport settle = world.Settle();
   WarnUnstable(options.scene, settle, world.ids());
@@ -145,7 +148,8 @@ int Simulate(const SimulateOptions& options) {
   document["steps"] = ordered_json::array();
   std::string text;
   for (size_t k = 0; k < actions.size(); ++k) {
-    if (StderrIsTerminal()) std::fprintf(stderr, "\r[%zu/%zu] %s", k + 1, actions.size(), options.actions[k].c_str());
+    if (StderrIsTerminal())
+      std::fprintf(stderr, "\r[%zu/%zu] %s", k + 1, actions.size(), options.actions[k].c_str());
     const world::ActionResult result = world.Execute(actions[k]);
     document["steps"].push_back(StepJson(options.actions[k], result, world.ids()));
     if (!options.json) {
@@ -181,9 +185,10 @@ int Generate(const GenerateOptions& options) {
   for (int k = 0; k < options.count; ++k) {
     const std::string name = fmt::format("{}_{:03d}", prefix, k + 1);
     core::Rng scene_rng = rng.Fork(static_cast<uint64_t>(k));
-    if (StderrIsTerminal()) std::fprintf(stderr, "\r%s (%d/%d)", name.c_str(), k + 1, options.count);
-    scenes.push_back(base ? eval::PerturbScene(*base, options.shift_m, options.turn_deg * M_PI / 180.0,
-                                               scene_rng, name)
+    if (StderrIsTerminal())
+      std::fprintf(stderr, "\r%s (%d/%d)", name.c_str(), k + 1, options.count);
+    scenes.push_back(base ? eval::PerturbScene(*base, options.shift_m,
+                                               options.turn_deg * M_PI / 180.0, scene_rng, name)
                           : eval::RandomPile(eval::PileConfig{}, scene_rng, name));
   }
   if (StderrIsTerminal()) std::fprintf(stderr, "\n");
@@ -197,10 +202,12 @@ int Generate(const GenerateOptions& options) {
 }
 
 int Demo(const DemoOptions& options) {
-  const fs::path scenes_dir = options.scenes_dir.empty() ? fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes"
-                                                         : fs::path(options.scenes_dir);
+  const fs::path scenes_dir = options.scenes_dir.empty()
+                                  ? fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes"
+                                  : fs::path(options.scenes_dir);
   const std::vector<fs::path> files = SceneFiles(scenes_dir, "pattern");
-  if (files.empty()) throw core::InputError(scenes_dir.string(), "", "no pattern*.json scenes found");
+  if (files.empty())
+    throw core::InputError(scenes_dir.string(), "", "no pattern*.json scenes found");
   std::vector<core::Scene> scenes;
   for (const fs::path& file : files) scenes.push_back(core::LoadScene(file));
 
@@ -222,9 +229,10 @@ int Demo(const DemoOptions& options) {
       result = world.Slide(slide);
       if (result.ok || result.fault) break;
     }
-    std::printf("%-10s %-7s %-22s %12.1f %14.1f %s%s\n", scene.name.c_str(), settle.stable ? "yes" : "NO",
-                action.c_str(), result.translation_m[0] * 1e3, result.moving_amount_m * 1e3,
-                result.collapse ? "YES" : "no", result.ok ? "" : ("  (" + result.reason + ")").c_str());
+    std::printf("%-10s %-7s %-22s %12.1f %14.1f %s%s\n", scene.name.c_str(),
+                settle.stable ? "yes" : "NO", action.c_str(), result.translation_m[0] * 1e3,
+                result.moving_amount_m * 1e3, result.collapse ? "YES" : "no",
+                result.ok ? "" : ("  (" + result.reason + ")").c_str());
     table += fmt::format("| {} | {} | `{}` | {:.1f} | {:.1f} | {} |\n", scene.name,
                          settle.stable ? "yes" : "no", action, result.translation_m[0] * 1e3,
                          result.moving_amount_m * 1e3, result.collapse ? "yes" : "no");
@@ -236,8 +244,9 @@ int Demo(const DemoOptions& options) {
   const fs::path out(options.out_dir);
   fs::create_directories(out);
   std::ofstream(out / "demo.json") << ordered_json{{"episodes", episodes}}.dump(2) << "\n";
-  std::ofstream(out / "demo.md") << "# clutterpick demo: one scripted supported slide per pattern\n\n"
-                                 << table;
+  std::ofstream(out / "demo.md")
+      << "# clutterpick demo: one scripted supported slide per pattern\n\n"
+      << table;
   std::printf("\nWrote %s and %s\n", (out / "demo.json").c_str(), (out / "demo.md").c_str());
   return 0;
 }

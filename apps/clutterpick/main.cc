@@ -21,34 +21,49 @@ int main(int argc, char** argv) {
   app.set_help_all_flag("--help-all", "Print help for every subcommand");
 
   app::ValidateOptions validate;
-  CLI::App* validate_cmd = app.add_subcommand("validate", "Check scene files (schema, geometry, stability)");
-  validate_cmd->add_option("scenes", validate.scenes, "Scene files (clutterpick.scene/1)")->required();
+  CLI::App* validate_cmd =
+      app.add_subcommand("validate", "Check scene files (schema, geometry, stability)");
+  validate_cmd->add_option("scenes", validate.scenes, "Scene files (clutterpick.scene/1)")
+      ->required();
   validate_cmd->add_flag("!--no-settle", validate.settle, "Skip the settling (stability) check");
   validate_cmd->add_flag("--strict", validate.strict, "Treat an unstable scene as an error");
 
   app::SimulateOptions simulate;
-  CLI::App* simulate_cmd = app.add_subcommand("simulate", "Settle a scene and carry out actions in the world");
+  CLI::App* simulate_cmd =
+      app.add_subcommand("simulate", "Settle a scene and carry out actions in the world");
   simulate_cmd->add_option("scene", simulate.scene, "Scene file")->required();
-  simulate_cmd->add_option("--do", simulate.actions,
-                           "An action: \"slide DIR DIST [SUPPORT_ID]\", \"remove ID\" or \"grasp\" (repeatable)");
+  simulate_cmd->add_option(
+      "--do", simulate.actions,
+      "An action: \"slide DIR DIST [SUPPORT_ID]\", \"remove ID\" or \"grasp\" (repeatable)");
   simulate_cmd->add_flag("--json", simulate.json, "Print one JSON document");
   simulate_cmd->add_option("--seed", simulate.seed, "Random seed")->default_val(0);
 
   app::GenerateOptions generate;
-  CLI::App* generate_cmd = app.add_subcommand("generate", "Write random stable piles or perturbations of a scene");
-  generate_cmd->add_option("kind", generate.kind, "random | perturb")->required()->check(CLI::IsMember({"random", "perturb"}));
+  CLI::App* generate_cmd =
+      app.add_subcommand("generate", "Write random stable piles or perturbations of a scene");
+  generate_cmd->add_option("kind", generate.kind, "random | perturb")
+      ->required()
+      ->check(CLI::IsMember({"random", "perturb"}));
   generate_cmd->add_option("--base", generate.base, "Scene to perturb (perturb only)");
-  generate_cmd->add_option("--count", generate.count, "How many scenes")->default_val(10)->check(CLI::Range(1, 100000));
+  generate_cmd->add_option("--count", generate.count, "How many scenes")
+      ->default_val(10)
+      ->check(CLI::Range(1, 100000));
   generate_cmd->add_option("--out", generate.out_dir, "Output directory")->required();
-  generate_cmd->add_option("--prefix", generate.prefix, "File name prefix (default: pile or the base's name)");
-  generate_cmd->add_option("--shift", generate.shift_m, "Largest shift of a box (m, perturb)")->default_val(0.015)->check(CLI::Range(0.0, 0.1));
-  generate_cmd->add_option("--turn", generate.turn_deg, "Largest turn of a box (degrees, perturb)")->default_val(10.0)->check(CLI::Range(0.0, 90.0));
+  generate_cmd->add_option("--prefix", generate.prefix,
+                           "File name prefix (default: pile or the base's name)");
+  generate_cmd->add_option("--shift", generate.shift_m, "Largest shift of a box (m, perturb)")
+      ->default_val(0.015)
+      ->check(CLI::Range(0.0, 0.1));
+  generate_cmd->add_option("--turn", generate.turn_deg, "Largest turn of a box (degrees, perturb)")
+      ->default_val(10.0)
+      ->check(CLI::Range(0.0, 90.0));
   generate_cmd->add_option("--seed", generate.seed, "Random seed")->default_val(0);
 
   app::DemoOptions demo;
   CLI::App* demo_cmd = app.add_subcommand("demo", "The main job on the shipped scenes");
   demo_cmd->add_option("--out", demo.out_dir, "Output directory")->default_val("demo-out");
-  demo_cmd->add_option("--scenes", demo.scenes_dir, "Scene directory (default: the shipped scenes/)");
+  demo_cmd->add_option("--scenes", demo.scenes_dir,
+                       "Scene directory (default: the shipped scenes/)");
   demo_cmd->add_option("--seed", demo.seed, "Random seed")->default_val(0);
 
   try {

@@ -41,8 +41,7 @@ Action ParseAction(const std::string& text, const std::vector<std::string>& ids,
   std::istringstream in(text);
   std::vector<std::string> words;
   for (std::string word; in >> word;) words.push_back(word);
-  const std::string usage =
-      "expected \"slide DIR DIST [SUPPORT_ID]\", \"remove ID\" or \"grasp\"";
+  const std::string usage = "expected \"slide DIR DIST [SUPPORT_ID]\", \"remove ID\" or \"grasp\"";
   if (words.empty()) throw InputError(source, text, usage);
 
   if (words[0] == "grasp" && words.size() == 1) return Grasp{};
@@ -71,9 +70,9 @@ Action ParseAction(const std::string& text, const std::vector<std::string>& ids,
     }
     if (used != words[2].size() || !std::isfinite(slide.distance_m) || slide.distance_m <= 0.0 ||
         slide.distance_m > 0.3) {
-      throw InputError(source, text,
-                       fmt::format("slide distance must be a number in (0, 0.3] m, got \"{}\"",
-                                   words[2]));
+      throw InputError(
+          source, text,
+          fmt::format("slide distance must be a number in (0, 0.3] m, got \"{}\"", words[2]));
     }
     if (words.size() == 4) {
       slide.support = IndexOf(ids, words[3], text, source);

@@ -27,9 +27,7 @@ bool OrientedRect::Contains(const Vec2& point, double margin_m) const {
          std::abs(local.y()) <= half_extent.y() + margin_m;
 }
 
-OrientedRect YawBox::Footprint() const {
-  return {center.head<2>(), yaw, 0.5 * size.head<2>()};
-}
+OrientedRect YawBox::Footprint() const { return {center.head<2>(), yaw, 0.5 * size.head<2>()}; }
 
 double PolygonArea(const std::vector<Vec2>& polygon) {
   double twice_area = 0.0;
@@ -48,7 +46,9 @@ std::vector<Vec2> ClipConvex(const std::vector<Vec2>& subject, const std::vector
     const Vec2& b = clip[(e + 1) % clip.size()];
     const Vec2 edge = b - a;
     // Positive on the inner (left) side of a counter-clockwise edge.
-    auto side = [&](const Vec2& p) { return edge.x() * (p.y() - a.y()) - edge.y() * (p.x() - a.x()); };
+    auto side = [&](const Vec2& p) {
+      return edge.x() * (p.y() - a.y()) - edge.y() * (p.x() - a.x());
+    };
     std::vector<Vec2> input;
     input.swap(output);
     for (size_t i = 0; i < input.size(); ++i) {

@@ -45,8 +45,8 @@ class Reader {
   double Number(const json& value, const std::string& path, double lo, double hi,
                 const std::string& unit) const {
     if (!value.is_number()) {
-      Fail(path, fmt::format("expected a number in [{}, {}]{}, got {}", lo, hi, unit,
-                             Describe(value)));
+      Fail(path,
+           fmt::format("expected a number in [{}, {}]{}, got {}", lo, hi, unit, Describe(value)));
     }
     const double x = value.get<double>();
     if (!std::isfinite(x) || x < lo || x > hi) {
@@ -67,7 +67,8 @@ class Reader {
       Fail(path, fmt::format("expected an array of {} numbers, got {}", N, Describe(value)));
     }
     Eigen::Matrix<double, N, 1> out;
-    for (int i = 0; i < N; ++i) out[i] = Number(value[i], fmt::format("{}[{}]", path, i), lo, hi, unit);
+    for (int i = 0; i < N; ++i)
+      out[i] = Number(value[i], fmt::format("{}[{}]", path, i), lo, hi, unit);
     return out;
   }
 
@@ -91,8 +92,10 @@ Box ParseBox(const Reader& reader, const json& value, const std::string& path) {
   box.size = reader.Vector<3>(value["size"], path + ".size", kMinEdgeM, kMaxEdgeM, " m");
   if (!value.contains("pos")) reader.Fail(path, "missing required key \"pos\"");
   box.pos = reader.Vector<3>(value["pos"], path + ".pos", -kHuge, kHuge, " m");
-  if (value.contains("yaw")) box.yaw = reader.Number(value["yaw"], path + ".yaw", -kHuge, kHuge, " rad");
-  if (value.contains("mass")) box.mass = reader.Number(value["mass"], path + ".mass", 0.001, 50.0, " kg");
+  if (value.contains("yaw"))
+    box.yaw = reader.Number(value["yaw"], path + ".yaw", -kHuge, kHuge, " rad");
+  if (value.contains("mass"))
+    box.mass = reader.Number(value["mass"], path + ".mass", 0.001, 50.0, " kg");
   if (value.contains("friction")) {
     box.friction = reader.Number(value["friction"], path + ".friction", 0.01, 2.0, "");
   }
@@ -143,7 +146,8 @@ Scene ParseScene(const std::string& text, const std::string& source) {
     // nlohmann's text starts "[json.exception.parse_error.101] parse error at line 1, column 2:".
     const size_t colon = what.find(": ", what.find("parse error"));
     const std::string detail = colon == std::string::npos ? what : what.substr(colon + 2);
-    throw InputError(source, "", fmt::format("invalid JSON at line {}, column {}: {}", line, column, detail));
+    throw InputError(source, "",
+                     fmt::format("invalid JSON at line {}, column {}: {}", line, column, detail));
   }
 
   const Reader reader(source);
@@ -151,7 +155,8 @@ Scene ParseScene(const std::string& text, const std::string& source) {
   if (!document.is_object() || document.empty()) reader.Fail("", "expected a scene object");
 
   Scene scene;
-  if (!document.contains("format")) reader.Fail("format", fmt::format("missing required key (expected \"{}\")", kSceneFormat));
+  if (!document.contains("format"))
+    reader.Fail("format", fmt::format("missing required key (expected \"{}\")", kSceneFormat));
   const std::string format = reader.String(document["format"], "format");
   if (format != kSceneFormat) {
     reader.Fail("format", fmt::format("expected \"{}\", got \"{}\"", kSceneFormat, format));
@@ -162,28 +167,33 @@ Scene ParseScene(const std::string& text, const std::string& source) {
   if (document.contains("table")) {
     const json& table = document["table"];
     reader.ExpectObject(table, "table", {"size", "friction"});
-    if (table.contains("size")) scene.table.size = reader.Vector<2>(table["size"], "table.size", 0.1, 3.0, " m");
+    if (table.contains("size"))
+      scene.table.size = reader.Vector<2>(table["size"], "table.size", 0.1, 3.0, " m");
     if (table.contains("friction")) {
       scene.table.friction = reader.Number(table["friction"], "table.friction", 0.01, 2.0, "");
     }
   }
 
-  if (!document.contains("objects")) reader.Fail("objects", "missing required key (expected an array of 1 to 16 boxes)");
+  if (!document.contains("objects"))
+    reader.Fail("objects", "missing required key (expected an array of 1 to 16 boxes)");
   const json& objects = document["objects"];
   if (!objects.is_array() || objects.empty() || objects.size() > kMaxObjects) {
-    reader.Fail("objects", fmt::format("expected an array of 1 to {} boxes, got {}", kMaxObjects,
-                                       objects.is_array() ? std::to_string(objects.size()) + " boxes"
-                                                          : Reader::Describe(objects)));
+    reader.Fail("objects",
+                fmt::format("expected an array of 1 to {} boxes, got {}", kMaxObjects,
+                            objects.is_array() ? std::to_string(objects.size()) + " boxes"
+                                               : Reader::Describe(objects)));
   }
   std::set<std::string> ids;
   for (size_t i = 0; i < objects.size(); ++i) {
     const std::string path = fmt::format("objects[{}]", i);
     Box box = ParseBox(reader, objects[i], path);
-    if (!ids.insert(box.id).second) reader.Fail(path + ".id", fmt::format("duplicate id \"{}\"", box.id));
+    if (!ids.insert(box.id).second)
+      reader.Fail(path + ".id", fmt::format("duplicate id \"{}\"", box.id));
     scene.objects.push_back(std::move(box));
   }
 
-  if (!document.contains("target")) reader.Fail("target", "missing required key (expected the id of one object)");
+  if (!document.contains("target"))
+    reader.Fail("target", "missing required key (expected the id of one object)");
   scene.target = reader.String(document["target"], "target");
   if (scene.TargetIndex() < 0) {
     reader.Fail("target", fmt::format("\"{}\" is not the id of any object", scene.target));
@@ -218,11 +228,11 @@ void ValidateSceneGeometry(const Scene& scene, const std::string& source) {
     for (size_t j = 0; j < i; ++j) {
       const double depth = PenetrationDepth(box.Geometry(), scene.objects[j].Geometry());
       if (depth > kMaxInterpenetrationM) {
-        throw InputError(source, path,
-                         fmt::format("box \"{}\" interpenetrates objects[{}] (\"{}\") by {:.1f} mm "
-                                     "(at most {:.0f} mm allowed)",
-                                     box.id, j, scene.objects[j].id, depth * 1e3,
-                                     kMaxInterpenetrationM * 1e3));
+        throw InputError(
+            source, path,
+            fmt::format("box \"{}\" interpenetrates objects[{}] (\"{}\") by {:.1f} mm "
+                        "(at most {:.0f} mm allowed)",
+                        box.id, j, scene.objects[j].id, depth * 1e3, kMaxInterpenetrationM * 1e3));
       }
     }
   }
@@ -247,9 +257,11 @@ std::string DumpScene(const Scene& scene) {
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     const Box& box = scene.objects[i];
     out += fmt::format(
-        "    {{\"id\": {}, \"size\": {}, \"pos\": {}, \"yaw\": {}, \"mass\": {}, \"friction\": {}}}{}\n",
+        "    {{\"id\": {}, \"size\": {}, \"pos\": {}, \"yaw\": {}, \"mass\": {}, \"friction\": "
+        "{}}}{}\n",
         json(box.id).dump(), FormatVector(box.size), FormatVector(box.pos), FormatNumber(box.yaw),
-        FormatNumber(box.mass), FormatNumber(box.friction), i + 1 < scene.objects.size() ? "," : "");
+        FormatNumber(box.mass), FormatNumber(box.friction),
+        i + 1 < scene.objects.size() ? "," : "");
   }
   out += "  ]\n}\n";
   return out;

@@ -21,7 +21,8 @@ double SupportHeight(const core::Scene& scene, const std::vector<int>& placed,
   double height = 0.0;
   for (int j : placed) {
     const core::YawBox other = scene.objects[j].Geometry();
-    if (core::RectOverlapArea(footprint, other.Footprint()) > 1e-6) height = std::max(height, other.Top());
+    if (core::RectOverlapArea(footprint, other.Footprint()) > 1e-6)
+      height = std::max(height, other.Top());
   }
   return height;
 }
@@ -78,7 +79,8 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
     auto random_box = [&](const std::string& id, double min_edge) {
       core::Box box;
       box.id = id;
-      box.size = {rng.Uniform(min_edge, config.max_edge_m), rng.Uniform(min_edge, config.max_edge_m),
+      box.size = {rng.Uniform(min_edge, config.max_edge_m),
+                  rng.Uniform(min_edge, config.max_edge_m),
                   rng.Uniform(config.min_height_m, config.max_height_m)};
       box.yaw = rng.Uniform(-0.5 * pi, 0.5 * pi);
       box.mass = std::clamp(600.0 * box.size.prod(), 0.05, 1.0);  // cardboard with contents
@@ -95,8 +97,8 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
       for (int k = 0; k < under; ++k) {
         core::Box base = random_box(fmt::format("b{}", next_id++), 0.06);
         base.size.z() = std::min(base.size.z(), 0.04);
-        base.pos.head<2>() = target.pos.head<2>() +
-                             core::Vec2(rng.Uniform(-0.04, 0.04), rng.Uniform(-0.04, 0.04));
+        base.pos.head<2>() =
+            target.pos.head<2>() + core::Vec2(rng.Uniform(-0.04, 0.04), rng.Uniform(-0.04, 0.04));
         boxes.push_back(base);
       }
     }
@@ -107,7 +109,8 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
       const bool on_top = rng.Bernoulli(config.stack_probability);
       const double distance = on_top ? rng.Uniform(0.0, 0.5 * config.spread_m)
                                      : rng.Uniform(0.5 * config.spread_m, config.spread_m);
-      box.pos.head<2>() = target.pos.head<2>() + distance * core::Vec2(std::cos(angle), std::sin(angle));
+      box.pos.head<2>() =
+          target.pos.head<2>() + distance * core::Vec2(std::cos(angle), std::sin(angle));
       boxes.push_back(box);
     }
     scene.objects = boxes;
@@ -119,7 +122,8 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
         reach_x = std::max(reach_x, std::abs(corner.x() - box.pos.x()));
         reach_y = std::max(reach_y, std::abs(corner.y() - box.pos.y()));
       }
-      const core::Vec2 limit = 0.5 * scene.table.size - core::Vec2(reach_x, reach_y) - core::Vec2::Constant(0.005);
+      const core::Vec2 limit =
+          0.5 * scene.table.size - core::Vec2(reach_x, reach_y) - core::Vec2::Constant(0.005);
       box.pos.x() = std::clamp(box.pos.x(), -limit.x(), limit.x());
       box.pos.y() = std::clamp(box.pos.y(), -limit.y(), limit.y());
     }
@@ -131,7 +135,8 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
     if (!Valid(scene)) continue;
     if (CheckStability(scene).stable) return scene;
   }
-  throw std::runtime_error(fmt::format("no stable random pile found in {} attempts", config.max_attempts));
+  throw std::runtime_error(
+      fmt::format("no stable random pile found in {} attempts", config.max_attempts));
 }
 
 core::Scene PerturbScene(const core::Scene& base, double shift_m, double turn_rad, core::Rng& rng,

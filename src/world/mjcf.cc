@@ -93,9 +93,12 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
   for (const char* hand : {"pusher", "supporter"}) {
     const Servo& z = std::string(hand) == "pusher" ? pusher_z : supporter_z;
     xml += fmt::format("    <body name=\"{}\" pos=\"0 0 0\">\n", hand);
-    xml += "      " + Joint(std::string(hand) + "_x", "slide", "1 0 0", hand_xy, kTranslationArmature) + "\n";
-    xml += "      " + Joint(std::string(hand) + "_y", "slide", "0 1 0", hand_xy, kTranslationArmature) + "\n";
-    xml += "      " + Joint(std::string(hand) + "_z", "slide", "0 0 1", z, kTranslationArmature) + "\n";
+    xml += "      " +
+           Joint(std::string(hand) + "_x", "slide", "1 0 0", hand_xy, kTranslationArmature) + "\n";
+    xml += "      " +
+           Joint(std::string(hand) + "_y", "slide", "0 1 0", hand_xy, kTranslationArmature) + "\n";
+    xml += "      " + Joint(std::string(hand) + "_z", "slide", "0 0 1", z, kTranslationArmature) +
+           "\n";
     xml += fmt::format(
         "      <geom name=\"{}\" type=\"sphere\" size=\"{}\" mass=\"{}\" friction=\"{} 0.005 "
         "0.0001\" group=\"2\" contype=\"2\" conaffinity=\"1\" rgba=\"0.9 0.9 0.9 1\"/>\n",

@@ -143,10 +143,14 @@ struct World::Impl {
     if (warnings != warnings_seen) {
       for (int w = 0; w < mjNWARNING; ++w) {
         if (d->warning[w].number > 0) {
-          static const char* kNames[] = {"near-singular inertia", "contact list full",
-                                         "constraint list full", "visual geom list full",
-                                         "bad qpos",     "bad qvel",
-                                         "bad qacc",     "bad ctrl"};
+          static const char* kNames[] = {"near-singular inertia",
+                                         "contact list full",
+                                         "constraint list full",
+                                         "visual geom list full",
+                                         "bad qpos",
+                                         "bad qvel",
+                                         "bad qacc",
+                                         "bad ctrl"};
           fault = fmt::format("MuJoCo warning at t = {:.3f} s: {}", d->time,
                               w < 8 ? kNames[w] : "unknown");
           break;
@@ -167,8 +171,9 @@ struct World::Impl {
       const mjtNum* v = d->qvel + dof[i];
       const double speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
       if (!removed[i] && speed > kRunawaySpeedMps) {
-        fault = fmt::format("\"{}\" moves at {:.1f} m/s at t = {:.3f} s: the simulation went unstable",
-                            ids[i], speed, d->time);
+        fault =
+            fmt::format("\"{}\" moves at {:.1f} m/s at t = {:.3f} s: the simulation went unstable",
+                        ids[i], speed, d->time);
         return false;
       }
     }
@@ -223,10 +228,14 @@ struct World::Impl {
 
   // --- reading the state -------------------------------------------------------------------------
 
-  Vec3 BoxPos(int i) const { return {d->qpos[qpos[i]], d->qpos[qpos[i] + 1], d->qpos[qpos[i] + 2]}; }
+  Vec3 BoxPos(int i) const {
+    return {d->qpos[qpos[i]], d->qpos[qpos[i] + 1], d->qpos[qpos[i] + 2]};
+  }
 
   // Rotation matrix (row-major) of box i from its quaternion.
-  void BoxRotation(int i, mjtNum rotation[9]) const { mju_quat2Mat(rotation, d->qpos + qpos[i] + 3); }
+  void BoxRotation(int i, mjtNum rotation[9]) const {
+    mju_quat2Mat(rotation, d->qpos + qpos[i] + 3);
+  }
 
   double BoxYaw(int i) const {
     mjtNum rotation[9];
@@ -253,7 +262,8 @@ struct World::Impl {
     double total = 0.0;
     for (int c = 0; c < d->ncon; ++c) {
       const mjContact& contact = d->contact[c];
-      if ((contact.geom1 == a && contact.geom2 == b) || (contact.geom1 == b && contact.geom2 == a)) {
+      if ((contact.geom1 == a && contact.geom2 == b) ||
+          (contact.geom1 == b && contact.geom2 == a)) {
         mjtNum force[6];
         mj_contactForce(m, d, c, force);
         total += std::abs(force[0]);
@@ -287,7 +297,8 @@ struct World::Impl {
     return name ? name : "an unnamed geom";
   }
 
-  // --- moving the hands ----------------------------------------------------------------------------
+  // --- moving the hands
+  // ----------------------------------------------------------------------------
 
   // Places a hand (free space only: the robot's approach moves are not the physics of interest).
   void PlaceHand(const HandJoints& hand, const Vec3& position) {
@@ -364,8 +375,8 @@ struct World::Impl {
     // Best is where the drag's line of action (through the box's centre along the slide) meets
     // the face: there the contact force has no moment about the box, which would otherwise pivot
     // around the fingertip and slip off it.
-    const double aligned = std::clamp(depth[face] * direction.dot(tangent) /
-                                          std::max(direction.dot(n), 1e-6), -reach, reach);
+    const double aligned = std::clamp(
+        depth[face] * direction.dot(tangent) / std::max(direction.dot(n), 1e-6), -reach, reach);
     for (double shift : {0.0, 0.01, -0.01, 0.02, -0.02, 0.04, -0.04}) {
       const double offset = aligned + shift;
       if (std::abs(offset) > reach + 1e-9) continue;
@@ -400,8 +411,10 @@ struct World::Impl {
     double best_score = 1e9;
     const double ax = std::max(0.0, rect.half_extent.x() - r);
     const double ay = std::max(0.0, rect.half_extent.y() - r);
-    for (double a = -ax; a <= ax + 1e-9; a += std::max(kStep, ax > 0 ? ax / std::ceil(ax / kStep) : 1.0)) {
-      for (double b = -ay; b <= ay + 1e-9; b += std::max(kStep, ay > 0 ? ay / std::ceil(ay / kStep) : 1.0)) {
+    for (double a = -ax; a <= ax + 1e-9;
+         a += std::max(kStep, ax > 0 ? ax / std::ceil(ax / kStep) : 1.0)) {
+      for (double b = -ay; b <= ay + 1e-9;
+           b += std::max(kStep, ay > 0 ? ay / std::ceil(ay / kStep) : 1.0)) {
         const Vec2 p = rect.center + a * rect.AxisX() + b * rect.AxisY();
         const Vec2 end = p + distance * direction;
         // The push's moment arm about the centre turns the box; distance along the push matters
@@ -455,8 +468,8 @@ struct World::Impl {
         const Vec3& p = after.objects[i].pos;
         const bool tipped = BoxTiltDeg(i) > config.collapse_tilt_deg;
         const bool dropped = before.objects[i].pos.z() - p.z() > config.collapse_drop_m;
-        const bool off_table = std::abs(p.x()) > half_table.x() || std::abs(p.y()) > half_table.y() ||
-                               p.z() < 0.0;
+        const bool off_table =
+            std::abs(p.x()) > half_table.x() || std::abs(p.y()) > half_table.y() || p.z() < 0.0;
         if (tipped || dropped || off_table) result.collapsed.push_back(static_cast<int>(i));
       }
     }
@@ -477,8 +490,7 @@ struct World::Impl {
     return result;
   }
 
-  ActionResult Finish(const core::State& before, double t0,
-                      bool ok, const std::string& reason) {
+  ActionResult Finish(const core::State& before, double t0, bool ok, const std::string& reason) {
     ParkRobot();
     if (!fault) SettleBoxes(0.2);
     Sync();
@@ -492,7 +504,8 @@ struct World::Impl {
 
 // --- World ---------------------------------------------------------------------------------------
 
-World::World(const core::Scene& scene, const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
+World::World(const core::Scene& scene, const WorldConfig& config)
+    : impl_(std::make_unique<Impl>()) {
   InstallMujocoHandlers();
   Impl& w = *impl_;
   w.config = config;
@@ -520,7 +533,8 @@ World::World(const core::Scene& scene, const WorldConfig& config) : impl_(std::m
     std::snprintf(error, sizeof(error), "%s", e.what());
   }
   mj_deleteVFS(vfs.get());
-  if (!w.m) throw core::InputError(scene.name, "", std::string("MuJoCo rejected the scene: ") + error);
+  if (!w.m)
+    throw core::InputError(scene.name, "", std::string("MuJoCo rejected the scene: ") + error);
   w.d = mj_makeData(w.m);
 
   for (size_t i = 0; i < w.boxes.size(); ++i) {
@@ -563,12 +577,14 @@ SettleReport World::Settle() {
     }
     report.max_tilt_deg = std::max(report.max_tilt_deg, tilt);
   }
-  report.stable = report.settled && !report.fault && report.max_shift_m <= w.config.unstable_shift_m &&
+  report.stable = report.settled && !report.fault &&
+                  report.max_shift_m <= w.config.unstable_shift_m &&
                   report.max_tilt_deg <= w.config.unstable_tilt_deg;
   return report;
 }
 
-ActionResult World::Execute(const core::Action& action, const std::optional<GraspPose>& grasp_pose) {
+ActionResult World::Execute(const core::Action& action,
+                            const std::optional<GraspPose>& grasp_pose) {
   if (const auto* slide = std::get_if<core::Slide>(&action)) return Slide(*slide);
   if (const auto* remove = std::get_if<core::Remove>(&action)) {
     return PickUp(remove->object, grasp_pose, false);
@@ -604,9 +620,10 @@ ActionResult World::Slide(const core::Slide& slide, int slid_object) {
       w.PressPoint(slid_object, direction, slide.distance_m,
                    support ? std::optional<Vec3>(support->first) : std::nullopt);
   if (!press) {
-    return w.Rejected(fmt::format("no visible point on top of \"{}\" lets the pusher slide it {:g} m "
-                                  "in direction {} without hitting another box",
-                                  w.ids[slid_object], slide.distance_m, slide.direction));
+    return w.Rejected(
+        fmt::format("no visible point on top of \"{}\" lets the pusher slide it {:g} m "
+                    "in direction {} without hitting another box",
+                    w.ids[slid_object], slide.distance_m, slide.direction));
   }
 
   const core::State before = w.State();
@@ -622,15 +639,16 @@ ActionResult World::Slide(const core::Slide& slide, int slid_object) {
     Vec3 goal = start;
     goal.head<2>() -= travel * normal;
     bool touching = false;
-    if (!w.Run(duration,
-               [&](double t) {
-                 const double s = std::min(1.0, t / duration);
-                 w.CommandHand(w.supporter, start + s * (goal - start));
-               },
-               [&] {
-                 touching = w.ContactForce(w.supporter.geom, box_geom) > 0.2;
-                 return touching;
-               })) {
+    if (!w.Run(
+            duration,
+            [&](double t) {
+              const double s = std::min(1.0, t / duration);
+              w.CommandHand(w.supporter, start + s * (goal - start));
+            },
+            [&] {
+              touching = w.ContactForce(w.supporter.geom, box_geom) > 0.2;
+              return touching;
+            })) {
       return w.Finish(before, t0, false, "");
     }
     // Hold here: the servo's stiffness resists the box being dragged along.
@@ -669,8 +687,8 @@ ActionResult World::Slide(const core::Slide& slide, int slid_object) {
     data[1] = 0.0;
     data[2] = -r;
     for (int row = 0; row < 3; ++row) {  // R^T * offset: the contact in the box's frame
-      data[3 + row] = rotation[row] * offset[0] + rotation[3 + row] * offset[1] +
-                      rotation[6 + row] * offset[2];
+      data[3 + row] =
+          rotation[row] * offset[0] + rotation[3 + row] * offset[1] + rotation[6 + row] * offset[2];
     }
     w.m->eq_active[e] = 1;
   }
@@ -741,13 +759,15 @@ ActionResult World::PickUp(int object, const std::optional<GraspPose>& grasp_pos
   const double z_goal = pad_bottom + 0.5 * g.pad_height_m;
   // Start just above everything under the open gripper's footprint.
   const double finger_offset = 0.5 * pose->opening_m + 0.5 * g.finger_thickness_m;
-  const core::OrientedRect sweep{pose->center, pose->closing_yaw,
-                                 core::Vec2(finger_offset + 0.5 * g.finger_thickness_m, 0.5 * g.pad_width_m)};
+  const core::OrientedRect sweep{
+      pose->center, pose->closing_yaw,
+      core::Vec2(finger_offset + 0.5 * g.finger_thickness_m, 0.5 * g.pad_width_m)};
   double highest = box.Top();
   for (int j = 0; j < n; ++j) {
     if (!before.objects[j].present) continue;
     const core::YawBox other = before.objects[j].Geometry();
-    if (core::RectOverlapArea(sweep, other.Footprint()) > 0.0) highest = std::max(highest, other.Top());
+    if (core::RectOverlapArea(sweep, other.Footprint()) > 0.0)
+      highest = std::max(highest, other.Top());
   }
   const Vec3 start(pose->center.x(), pose->center.y(), highest + 0.01 + 0.5 * g.pad_height_m);
   w.PlaceGripper(start, pose->closing_yaw, finger_offset);
@@ -756,15 +776,17 @@ ActionResult World::PickUp(int object, const std::optional<GraspPose>& grasp_pos
   const double descent = std::max(0.0, start.z() - z_goal) / 0.1;
   int collided = -1;
   auto finger_touch = [&] {
-    for (int s = 0; s < 2 && collided < 0; ++s) collided = w.TouchedGeom(w.gripper.finger_geom[s], 0.05);
+    for (int s = 0; s < 2 && collided < 0; ++s)
+      collided = w.TouchedGeom(w.gripper.finger_geom[s], 0.05);
     return collided >= 0;
   };
-  if (!w.Run(descent + 0.05,
-             [&](double t) {
-               w.d->ctrl[w.gripper.actuator[2]] =
-                   start.z() + std::min(1.0, t / std::max(descent, 1e-9)) * (z_goal - start.z());
-             },
-             finger_touch)) {
+  if (!w.Run(
+          descent + 0.05,
+          [&](double t) {
+            w.d->ctrl[w.gripper.actuator[2]] =
+                start.z() + std::min(1.0, t / std::max(descent, 1e-9)) * (z_goal - start.z());
+          },
+          finger_touch)) {
     return w.Finish(before, t0, false, "");
   }
   if (collided >= 0) {
@@ -791,7 +813,8 @@ ActionResult World::PickUp(int object, const std::optional<GraspPose>& grasp_pos
   const double z_closed = w.d->qpos[w.gripper.qpos[2]];
   const double lift_time = g.lift_height_m / 0.1;
   if (!w.Run(lift_time + 0.2, [&](double t) {
-        w.d->ctrl[w.gripper.actuator[2]] = z_closed + std::min(1.0, t / lift_time) * g.lift_height_m;
+        w.d->ctrl[w.gripper.actuator[2]] =
+            z_closed + std::min(1.0, t / lift_time) * g.lift_height_m;
       })) {
     return w.Finish(before, t0, false, "");
   }

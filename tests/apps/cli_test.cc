@@ -28,10 +28,12 @@ std::string Slurp(const fs::path& path) {
 
 Outcome RunCli(const std::string& args) {
   static int counter = 0;
-  const fs::path dir = fs::path(testing::TempDir()) / ("cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  const fs::path dir = fs::path(testing::TempDir()) /
+                       ("cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
   fs::create_directories(dir);
-  const std::string command = std::string(CLUTTERPICK_CLI) + " " + args + " > " + (dir / "out").string() +
-                              " 2> " + (dir / "err").string() + " < /dev/null";
+  const std::string command = std::string(CLUTTERPICK_CLI) + " " + args + " > " +
+                              (dir / "out").string() + " 2> " + (dir / "err").string() +
+                              " < /dev/null";
   const int status = std::system(command.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(dir / "out"), Slurp(dir / "err")};
 }
@@ -69,7 +71,8 @@ TEST_P(BadSceneCliTest, ExitsTwoWithOneLineNamingFileAndPathAndPrintsNothing) {
     EXPECT_EQ(outcome.exit_code, 2) << command << ": " << outcome.err;
     EXPECT_TRUE(outcome.out.empty()) << outcome.out;
     ASSERT_FALSE(outcome.err.empty());
-    EXPECT_EQ(outcome.err.find('\n'), outcome.err.size() - 1) << "more than one line: " << outcome.err;
+    EXPECT_EQ(outcome.err.find('\n'), outcome.err.size() - 1)
+        << "more than one line: " << outcome.err;
     EXPECT_NE(outcome.err.find(file.string()), std::string::npos) << outcome.err;
     EXPECT_NE(outcome.err.find(bad.path), std::string::npos) << outcome.err;
   }
@@ -77,13 +80,16 @@ TEST_P(BadSceneCliTest, ExitsTwoWithOneLineNamingFileAndPathAndPrintsNothing) {
 
 INSTANTIATE_TEST_SUITE_P(
     Files, BadSceneCliTest,
-    testing::Values(BadFile{"bad_json", "{\"format\": \"clutterpick.scene/1\",", "invalid JSON"},
-                    BadFile{"negative_size", SceneWith("[0.05, 0.05, 0.04]", "[0.05, -0.05, 0.04]"), "objects[1].size[1]"},
-                    BadFile{"huge_size", SceneWith("[0.05, 0.05, 0.04]", "[0.05, 0.05, 40]"), "objects[1].size[2]"},
-                    BadFile{"unknown_key", SceneWith("\"name\"", "\"nmae\""), "nmae"},
-                    BadFile{"no_target", SceneWith("\"target\": \"t\",", ""), "target"},
-                    BadFile{"interpenetrating", SceneWith("[0, 0, 0.05]", "[0, 0, 0.03]"), "objects[1]"},
-                    BadFile{"off_table", SceneWith("[0, 0, 0.05]", "[0.5, 0, 0.05]"), "objects[1].pos"}),
+    testing::Values(
+        BadFile{"bad_json", "{\"format\": \"clutterpick.scene/1\",", "invalid JSON"},
+        BadFile{"negative_size", SceneWith("[0.05, 0.05, 0.04]", "[0.05, -0.05, 0.04]"),
+                "objects[1].size[1]"},
+        BadFile{"huge_size", SceneWith("[0.05, 0.05, 0.04]", "[0.05, 0.05, 40]"),
+                "objects[1].size[2]"},
+        BadFile{"unknown_key", SceneWith("\"name\"", "\"nmae\""), "nmae"},
+        BadFile{"no_target", SceneWith("\"target\": \"t\",", ""), "target"},
+        BadFile{"interpenetrating", SceneWith("[0, 0, 0.05]", "[0, 0, 0.03]"), "objects[1]"},
+        BadFile{"off_table", SceneWith("[0, 0, 0.05]", "[0.5, 0, 0.05]"), "objects[1].pos"}),
     [](const testing::TestParamInfo<BadFile>& info) { return info.param.name; });
 
 TEST(CliTest, MissingFileAndBadFlagsExitTwo) {
@@ -109,8 +115,9 @@ TEST(CliTest, EverySubcommandHasHelp) {
 
 TEST(CliTest, SimulatePrintsTheDocumentedJsonByteForByteTheSameEachTime) {
   const fs::path scene = WriteFile("simulate.json", kScene);
-  const std::string args = "simulate " + scene.string() +
-                           " --do 'slide 0 0.03 b1' --do 'slide 4 0.03' --do 'remove b1' --do grasp --json --seed 3";
+  const std::string args =
+      "simulate " + scene.string() +
+      " --do 'slide 0 0.03 b1' --do 'slide 4 0.03' --do 'remove b1' --do grasp --json --seed 3";
   const Outcome first = RunCli(args);
   const Outcome second = RunCli(args);
   ASSERT_EQ(first.exit_code, 0) << first.err;
@@ -137,8 +144,9 @@ TEST(CliTest, SimulatePrintsTheDocumentedJsonByteForByteTheSameEachTime) {
 }
 
 TEST(CliTest, ValidateAcceptsTheShippedScenesStrictly) {
-  const Outcome outcome = RunCli(std::string("validate --strict ") + CLUTTERPICK_SOURCE_DIR + "/scenes/pattern01.json " +
-                              CLUTTERPICK_SOURCE_DIR + "/scenes/pattern07.json");
+  const Outcome outcome =
+      RunCli(std::string("validate --strict ") + CLUTTERPICK_SOURCE_DIR +
+             "/scenes/pattern01.json " + CLUTTERPICK_SOURCE_DIR + "/scenes/pattern07.json");
   EXPECT_EQ(outcome.exit_code, 0) << outcome.err;
   EXPECT_NE(outcome.out.find("stable"), std::string::npos);
 }

@@ -20,17 +20,17 @@ TEST(ActionTest, DirectionsAreMultiplesOf22AndAHalfDegrees) {
 }
 
 TEST(ActionTest, TextFormRoundTrips) {
-  for (const Action& action :
-       {Action(Slide{3, 0.03, 2}), Action(Slide{15, 0.05, kNoSupport}), Action(Remove{1}), Action(Grasp{})}) {
+  for (const Action& action : {Action(Slide{3, 0.03, 2}), Action(Slide{15, 0.05, kNoSupport}),
+                               Action(Remove{1}), Action(Grasp{})}) {
     EXPECT_EQ(ParseAction(FormatAction(action, kIds), kIds, "test"), action);
   }
   EXPECT_EQ(FormatAction(Slide{3, 0.03, 2}, kIds), "slide 3 0.03 b2");
 }
 
 TEST(ActionTest, BadTextIsRejectedWithTheOffendingText) {
-  for (const std::string bad : {"", "slide", "slide 16 0.03", "slide -1 0.03", "slide 2x 0.03",
-                                "slide 2 0", "slide 2 nan", "slide 2 0.03 zz", "slide 2 0.03 t",
-                                "remove t", "remove", "grasp now", "push 3"}) {
+  for (const std::string bad :
+       {"", "slide", "slide 16 0.03", "slide -1 0.03", "slide 2x 0.03", "slide 2 0", "slide 2 nan",
+        "slide 2 0.03 zz", "slide 2 0.03 t", "remove t", "remove", "grasp now", "push 3"}) {
     try {
       ParseAction(bad, kIds, "--do");
       ADD_FAILURE() << "accepted \"" << bad << "\"";

@@ -26,7 +26,8 @@ TEST(GeometryTest, OverlapOfSquareAndItsDiamondIsTheOctagon) {
   const double expected = 2.0 * (std::sqrt(2.0) - 1.0);
   EXPECT_NEAR(RectOverlapArea(Rect(0, 0, 0, 1, 1), Rect(0, 0, kPi / 4, 1, 1)), expected, 1e-12);
   // Invariant under a half turn of either rectangle.
-  EXPECT_NEAR(RectOverlapArea(Rect(0, 0, kPi, 1, 1), Rect(0, 0, kPi / 4 + kPi, 1, 1)), expected, 1e-12);
+  EXPECT_NEAR(RectOverlapArea(Rect(0, 0, kPi, 1, 1), Rect(0, 0, kPi / 4 + kPi, 1, 1)), expected,
+              1e-12);
 }
 
 TEST(GeometryTest, CoveredAreaCountsOverlappingCoversOnce) {
@@ -43,14 +44,18 @@ TEST(GeometryTest, CoveredAreaCountsOverlappingCoversOnce) {
 TEST(GeometryTest, PenetrationDepthOfStackedAndSideBySideBoxes) {
   const YawBox table_box{Vec3(0, 0, 0.02), 0.0, Vec3(0.1, 0.1, 0.04)};
   // Resting exactly on top: touching, depth 0; sunk 3 mm: depth 3 mm.
-  EXPECT_NEAR(PenetrationDepth(table_box, {Vec3(0.02, 0, 0.06), 0.4, Vec3(0.05, 0.05, 0.04)}), 0.0, 1e-12);
-  EXPECT_NEAR(PenetrationDepth(table_box, {Vec3(0.02, 0, 0.057), 0.4, Vec3(0.05, 0.05, 0.04)}), 0.003, 1e-12);
+  EXPECT_NEAR(PenetrationDepth(table_box, {Vec3(0.02, 0, 0.06), 0.4, Vec3(0.05, 0.05, 0.04)}), 0.0,
+              1e-12);
+  EXPECT_NEAR(PenetrationDepth(table_box, {Vec3(0.02, 0, 0.057), 0.4, Vec3(0.05, 0.05, 0.04)}),
+              0.003, 1e-12);
   // Side by side with a 1 cm gap: separated by 1 cm.
-  EXPECT_NEAR(PenetrationDepth(table_box, {Vec3(0.11, 0, 0.02), 0.0, Vec3(0.1, 0.1, 0.04)}), -0.01, 1e-12);
+  EXPECT_NEAR(PenetrationDepth(table_box, {Vec3(0.11, 0, 0.02), 0.0, Vec3(0.1, 0.1, 0.04)}), -0.01,
+              1e-12);
   // A diamond whose corner pokes 5 mm into the side face: the corner reaches
   // 0.05 + 0.05 sqrt 2 - d past the centre line.
   const double h = 0.025 * std::sqrt(2.0);
-  EXPECT_NEAR(PenetrationDepth(table_box, {Vec3(0.05 + h - 0.005, 0, 0.02), kPi / 4, Vec3(0.05, 0.05, 0.04)}),
+  EXPECT_NEAR(PenetrationDepth(table_box,
+                               {Vec3(0.05 + h - 0.005, 0, 0.02), kPi / 4, Vec3(0.05, 0.05, 0.04)}),
               0.005, 1e-9);
 }
 

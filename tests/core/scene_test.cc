@@ -53,7 +53,9 @@ struct BadScene {
   std::string problem;  // a fragment of the problem it must state
 };
 
-void PrintTo(const BadScene& bad, std::ostream* os) { *os << "path \"" << bad.path << "\": " << bad.problem; }
+void PrintTo(const BadScene& bad, std::ostream* os) {
+  *os << "path \"" << bad.path << "\": " << bad.problem;
+}
 
 class BadSceneTest : public testing::TestWithParam<BadScene> {};
 
@@ -75,27 +77,36 @@ INSTANTIATE_TEST_SUITE_P(
     testing::Values(
         BadScene{"{\"format\": ", "", "invalid JSON at line 1"},
         BadScene{"[1, 2]", "", "expected an object"},
-        BadScene{With("clutterpick.scene/1", "clutterpick.scene/2"), "format", "expected \"clutterpick.scene/1\""},
+        BadScene{With("clutterpick.scene/1", "clutterpick.scene/2"), "format",
+                 "expected \"clutterpick.scene/1\""},
         BadScene{With("\"format\": \"clutterpick.scene/1\",", ""), "format", "missing"},
         BadScene{With("\"target\": \"t\"", "\"target\": \"zz\""), "target", "not the id"},
         BadScene{With("\"target\": \"t\",", ""), "target", "missing"},
         BadScene{With("\"name\"", "\"colour\""), "colour", "unknown key"},
-        BadScene{With("\"mass\": 0.25", "\"mass\": 0.25, \"color\": 1"), "objects[1].color", "unknown key"},
-        BadScene{With("[0.10, 0.10, 0.05]", "[0.10, -0.10, 0.05]"), "objects[1].size[1]", "[0.01, 0.4]"},
-        BadScene{With("[0.10, 0.10, 0.05]", "[0.10, 0.10, 5.0]"), "objects[1].size[2]", "[0.01, 0.4]"},
+        BadScene{With("\"mass\": 0.25", "\"mass\": 0.25, \"color\": 1"), "objects[1].color",
+                 "unknown key"},
+        BadScene{With("[0.10, 0.10, 0.05]", "[0.10, -0.10, 0.05]"), "objects[1].size[1]",
+                 "[0.01, 0.4]"},
+        BadScene{With("[0.10, 0.10, 0.05]", "[0.10, 0.10, 5.0]"), "objects[1].size[2]",
+                 "[0.01, 0.4]"},
         BadScene{With("[0.10, 0.10, 0.05]", "[0.10, 0.10]"), "objects[1].size", "array of 3"},
-        BadScene{With("[0.10, 0.10, 0.05]", "[0.10, \"a\", 0.05]"), "objects[1].size[1]", "got string"},
+        BadScene{With("[0.10, 0.10, 0.05]", "[0.10, \"a\", 0.05]"), "objects[1].size[1]",
+                 "got string"},
         BadScene{With("\"yaw\": 0.3", "\"yaw\": 1e999"), "", "out of range"},
         BadScene{With("\"yaw\": 0.3", "\"yaw\": NaN"), "", "invalid JSON"},
         BadScene{With("\"mass\": 0.25", "\"mass\": 0"), "objects[1].mass", "[0.001, 50]"},
-        BadScene{With("\"friction\": 0.6", "\"friction\": true"), "objects[1].friction", "got boolean"},
+        BadScene{With("\"friction\": 0.6", "\"friction\": true"), "objects[1].friction",
+                 "got boolean"},
         BadScene{With("\"id\": \"b1\"", "\"id\": \"t\""), "objects[1].id", "duplicate"},
         BadScene{With("\"id\": \"b1\", ", ""), "objects[1]", "missing required key \"id\""},
         BadScene{With("[0.03, 0.00, 0.065]", "[0.28, 0.00, 0.065]"), "objects[1].pos", "outside"},
-        BadScene{With("[0.03, 0.00, 0.065]", "[0.03, 0.00, 0.055]"), "objects[1]", "interpenetrates objects[0]"},
-        BadScene{With("[0.00, 0.00, 0.020]", "[0.00, 0.00, 0.010]"), "objects[0].pos[2]", "below the table"},
+        BadScene{With("[0.03, 0.00, 0.065]", "[0.03, 0.00, 0.055]"), "objects[1]",
+                 "interpenetrates objects[0]"},
+        BadScene{With("[0.00, 0.00, 0.020]", "[0.00, 0.00, 0.010]"), "objects[0].pos[2]",
+                 "below the table"},
         BadScene{With("\"objects\": [", "\"objects\": [], \"x\": ["), "x", "unknown key"},
-        BadScene{"{\"format\": \"clutterpick.scene/1\", \"target\": \"t\", \"objects\": []}", "objects", "1 to 16"}));
+        BadScene{"{\"format\": \"clutterpick.scene/1\", \"target\": \"t\", \"objects\": []}",
+                 "objects", "1 to 16"}));
 
 TEST(SceneTest, SmallInterpenetrationIsTolerated) {
   // 1.5 mm of overlap is within the 2 mm an approximate file may have.

@@ -35,8 +35,9 @@ TEST(BenchmarkScenesTest, TheSuiteHasTenPatternsAndTenEachOfScenesAAndB) {
 
 TEST(BenchmarkScenesTest, TargetIsOnTheTableInPatterns1To2And6To10AndStackedIn3To5) {
   for (int k = 1; k <= 10; ++k) {
-    const core::Scene scene = core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) /
-                                              "scenes" / ("pattern" + std::string(k < 10 ? "0" : "") + std::to_string(k) + ".json"));
+    const core::Scene scene =
+        core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" /
+                        ("pattern" + std::string(k < 10 ? "0" : "") + std::to_string(k) + ".json"));
     const core::State state = core::StateFromScene(scene);
     const double bottom = state.target().pos.z() - 0.5 * state.target().size.z();
     const bool stacked = bottom > 0.005;

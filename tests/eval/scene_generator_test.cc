@@ -21,7 +21,8 @@ TEST(SceneGeneratorTest, RandomPilesAreValidStableAndReproducible) {
     EXPECT_LE(static_cast<int>(scene.objects.size()), config.max_boxes);
     EXPECT_NO_THROW(core::ParseScene(core::DumpScene(scene), "generated"));
     EXPECT_TRUE(CheckStability(scene).stable);
-    for (const core::Box& box : scene.objects) stacked_boxes += box.pos.z() - 0.5 * box.size.z() > 0.005;
+    for (const core::Box& box : scene.objects)
+      stacked_boxes += box.pos.z() - 0.5 * box.size.z() > 0.005;
   }
   EXPECT_GT(stacked_boxes, 0) << "no pile had a stacked box";
 }
@@ -55,12 +56,12 @@ TEST(SceneGeneratorTest, PerturbationsKeepTheBoxesAndStayWithinTheirBounds) {
 TEST(ScriptedSlideTest, SupportsTheBoxOnTheTargetAndUncoversIt) {
   core::State state;
   state.objects.push_back({{0, 0, 0.015}, 0.0, {0.12, 0.08, 0.03}, true});
-  state.objects.push_back({{0.05, 0, 0.045}, 0.0, {0.06, 0.06, 0.03}, true});   // on the +x end
+  state.objects.push_back({{0.05, 0, 0.045}, 0.0, {0.06, 0.06, 0.03}, true});     // on the +x end
   state.objects.push_back({{-0.12, 0.1, 0.015}, 0.0, {0.05, 0.05, 0.03}, true});  // aside
   const std::vector<core::Slide> slides = ScriptedSupportedSlides(state);
   ASSERT_EQ(slides.size(), 16u);
   EXPECT_EQ(slides[0].support, 1);
-  EXPECT_EQ(slides[0].direction, 8);  // straight away from it, along -x
+  EXPECT_EQ(slides[0].direction, 8);   // straight away from it, along -x
   EXPECT_EQ(slides[15].direction, 0);  // straight into it uncovers least
 }
 

@@ -54,8 +54,7 @@ double RectOverlapArea(const OrientedRect& a, const OrientedRect& b);
 double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& covers);
 
 // Does the segment from `a` to `b` come within `margin_m` of the rectangle?
-bool SegmentIntersectsRect(const Vec2& a, const Vec2& b, const OrientedRect& rect,
-                           double margin_m);
+bool SegmentIntersectsRect(const Vec2& a, const Vec2& b, const OrientedRect& rect, double margin_m);
 
 // Distance from `point` to the segment from `a` to `b`.
 double PointSegmentDistance(const Vec2& point, const Vec2& a, const Vec2& b);

@@ -20,8 +20,8 @@ struct PileConfig {
   double target_min_edge_m = 0.08;  // the target is large enough to be slid and grasped
   double stack_probability = 0.5;   // chance that a box is put on top of others
   double target_stacked_probability = 0.25;
-  double spread_m = 0.09;           // boxes land within this distance of the target
-  int max_attempts = 200;           // whole piles tried before giving up
+  double spread_m = 0.09;  // boxes land within this distance of the target
+  int max_attempts = 200;  // whole piles tried before giving up
 };
 
 // Settles `scene` in a world and reports whether it is stable (DESIGN.md section 3: no box

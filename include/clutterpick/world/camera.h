@@ -14,9 +14,9 @@ struct CameraConfig {
   int height = 480;
   double fov_x_deg = 69.0;
   double fov_y_deg = 54.0;
-  double height_m = 1.0;              // optical centre above the table centre, looking down
+  double height_m = 1.0;               // optical centre above the table centre, looking down
   double noise_sigma_at_1m_m = 0.001;  // depth noise grows with depth squared, as in stereo
-  double quantum_m = 1e-4;            // depth quantisation
+  double quantum_m = 1e-4;             // depth quantisation
 };
 
 using Rgb = std::array<uint8_t, 3>;

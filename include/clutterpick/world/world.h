@@ -19,9 +19,9 @@ struct GripperConfig {
   double finger_thickness_m = 0.01;  // along the closing direction
   double pad_width_m = 0.02;         // across it
   double pad_height_m = 0.03;
-  double finger_height_m = 0.08;     // pad plus the finger link above it
-  double clearance_m = 0.015;        // between each open finger and the box it will grasp
-  double insertion_depth_m = 0.02;   // pads reach this far below the box's top
+  double finger_height_m = 0.08;    // pad plus the finger link above it
+  double clearance_m = 0.015;       // between each open finger and the box it will grasp
+  double insertion_depth_m = 0.02;  // pads reach this far below the box's top
   double grip_force_n = 20.0;
   double lift_height_m = 0.15;
 };
@@ -34,11 +34,11 @@ struct WorldConfig {
   int max_constraint_rows = 1500;
   double fingertip_radius_m = 0.01;
   double fingertip_friction = 1.0;
-  double press_force_n = 5.0;       // the pusher's downward force on the target's top
+  double press_force_n = 5.0;              // the pusher's downward force on the target's top
   double hand_stiffness_n_per_m = 5000.0;  // position-servo gain of the fingertips and gripper
   double slide_speed_mps = 0.05;
   double approach_speed_mps = 0.05;
-  double settle_speed_mps = 1e-3;   // boxes are settled when every one moves slower than this
+  double settle_speed_mps = 1e-3;  // boxes are settled when every one moves slower than this
   double settle_max_s = 4.0;
   double unstable_shift_m = 0.005;  // settling a scene may move boxes this much ...
   double unstable_tilt_deg = 5.0;   // ... and tilt them this much
@@ -73,8 +73,8 @@ struct ActionResult {
   double moving_amount_m = 0.0;      // summed translation of non-target boxes not lifted
   std::vector<double> translation_m;  // per object (State order): centre displacement
   std::vector<ObjectReport> objects;  // per object (State order), after the action
-  int lifted_object = -1;            // State index lifted out, or -1
-  double sim_time_s = 0.0;           // simulated time the action took
+  int lifted_object = -1;             // State index lifted out, or -1
+  double sim_time_s = 0.0;            // simulated time the action took
 };
 
 struct SettleReport {
