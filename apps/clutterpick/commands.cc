@@ -97,7 +97,6 @@ std::vector<fs::path> SceneFiles(const fs::path& dir, const std::string& prefix)
 }  // namespace
 
 int Validate(const ValidateOptions& options) {
-  int status = 0;
   for (const std::string& file : options.scenes) {
     const core::Scene scene = core::LoadScene(file);  // throws on any invalid file: exit 2
     std::string verdict = "ok";
@@ -123,7 +122,7 @@ int Validate(const ValidateOptions& options) {
     std::printf("%s: %s: %zu boxes, target \"%s\"\n", file.c_str(), verdict.c_str(),
                 scene.objects.size(), scene.target.c_str());
   }
-  return status;
+  return 0;
 }
 
 int Simulate(const SimulateOptions& options) {

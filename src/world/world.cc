@@ -411,10 +411,14 @@ struct World::Impl {
     double best_score = 1e9;
     const double ax = std::max(0.0, rect.half_extent.x() - r);
     const double ay = std::max(0.0, rect.half_extent.y() - r);
-    for (double a = -ax; a <= ax + 1e-9;
-         a += std::max(kStep, ax > 0 ? ax / std::ceil(ax / kStep) : 1.0)) {
-      for (double b = -ay; b <= ay + 1e-9;
-           b += std::max(kStep, ay > 0 ? ay / std::ceil(ay / kStep) : 1.0)) {
+    // A grid of at most kStep spacing, edges and centre lines included (an even count of steps;
+    // the tolerance keeps 0.14 / 0.005 from rounding up to 29).
+    const int nx = 2 * static_cast<int>(std::ceil(ax / kStep - 1e-9));
+    const int ny = 2 * static_cast<int>(std::ceil(ay / kStep - 1e-9));
+    for (int ix = 0; ix <= nx; ++ix) {
+      const double a = nx > 0 ? -ax + 2.0 * ax * ix / nx : 0.0;
+      for (int iy = 0; iy <= ny; ++iy) {
+        const double b = ny > 0 ? -ay + 2.0 * ay * iy / ny : 0.0;
         const Vec2 p = rect.center + a * rect.AxisX() + b * rect.AxisY();
         const Vec2 end = p + distance * direction;
         // The push's moment arm about the centre turns the box; distance along the push matters
