@@ -68,17 +68,21 @@ ordered_json StepJson(const std::string& text, const world::ActionResult& result
   return step;
 }
 
+// What went wrong while settling, in one phrase; empty when the scene is stable.
+std::string DescribeInstability(const world::SettleReport& report,
+                                const std::vector<std::string>& ids) {
+  if (report.fault) return "simulation fault while settling: " + *report.fault;
+  if (report.stable) return "";
+  return fmt::format("unstable: \"{}\" moved {:.1f} mm while settling (largest tilt {:.1f} deg){}",
+                     ids[report.worst_object], report.max_shift_m * 1e3, report.max_tilt_deg,
+                     report.settled ? "" : "; it did not come to rest");
+}
+
 void WarnUnstable(const std::string& source, const world::SettleReport& report,
                   const std::vector<std::string>& ids) {
-  if (report.fault) {
-    std::fprintf(stderr, "clutterpick: warning: %s: simulation fault while settling: %s\n",
-                 source.c_str(), report.fault->c_str());
-  } else if (!report.stable) {
-    std::fprintf(stderr,
-                 "clutterpick: warning: %s: unstable: \"%s\" moved %.1f mm while settling "
-                 "(largest tilt %.1f deg)%s\n",
-                 source.c_str(), ids[report.worst_object].c_str(), report.max_shift_m * 1e3,
-                 report.max_tilt_deg, report.settled ? "" : "; it did not come to rest");
+  const std::string problem = DescribeInstability(report, ids);
+  if (!problem.empty()) {
+    std::fprintf(stderr, "clutterpick: warning: %s: %s\n", source.c_str(), problem.c_str());
   }
 }
 
@@ -105,13 +109,7 @@ int Validate(const ValidateOptions& options) {
       const world::SettleReport report = world.Settle();
       if (!report.stable) {
         if (options.strict) {
-          throw core::InputError(file, "objects",
-                                 report.fault
-                                     ? "simulation fault while settling: " + *report.fault
-                                     : fmt::format("unstable: \"{}\" moves {:.1f} mm while "
-                                                   "settling (largest tilt {:.1f} deg)",
-                                                   world.ids()[report.worst_object],
-                                                   report.max_shift_m * 1e3, report.max_tilt_deg));
+          throw core::InputError(file, "objects", DescribeInstability(report, world.ids()));
         }
         WarnUnstable(file, report, world.ids());
         verdict = "ok (unstable)";

@@ -89,16 +89,15 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
         0.5 * b.size.z(), b.mass, b.friction, Rgba(ObjectColor(static_cast<int>(i))));
   }
 
-  // Two fingertips, each a sphere on three servoed slide joints (x, y, z).
-  for (const char* hand : {"pusher", "supporter"}) {
-    const Servo& z = std::string(hand) == "pusher" ? pusher_z : supporter_z;
+  // Two fingertips, each a sphere on three servoed slide joints (x, y, z); they differ only in
+  // the vertical servo (the pusher's presses with a bounded force).
+  const std::pair<std::string, Servo> fingertips[] = {{"pusher", pusher_z},
+                                                      {"supporter", supporter_z}};
+  for (const auto& [hand, z] : fingertips) {
     xml += fmt::format("    <body name=\"{}\" pos=\"0 0 0\">\n", hand);
-    xml += "      " +
-           Joint(std::string(hand) + "_x", "slide", "1 0 0", hand_xy, kTranslationArmature) + "\n";
-    xml += "      " +
-           Joint(std::string(hand) + "_y", "slide", "0 1 0", hand_xy, kTranslationArmature) + "\n";
-    xml += "      " + Joint(std::string(hand) + "_z", "slide", "0 0 1", z, kTranslationArmature) +
-           "\n";
+    xml += "      " + Joint(hand + "_x", "slide", "1 0 0", hand_xy, kTranslationArmature) + "\n";
+    xml += "      " + Joint(hand + "_y", "slide", "0 1 0", hand_xy, kTranslationArmature) + "\n";
+    xml += "      " + Joint(hand + "_z", "slide", "0 0 1", z, kTranslationArmature) + "\n";
     xml += fmt::format(
         "      <geom name=\"{}\" type=\"sphere\" size=\"{}\" mass=\"{}\" friction=\"{} 0.005 "
         "0.0001\" group=\"2\" contype=\"2\" conaffinity=\"1\" rgba=\"0.9 0.9 0.9 1\"/>\n",
@@ -143,11 +142,10 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
   xml += "  </equality>\n";
 
   xml += "  <actuator>\n";
-  for (const char* hand : {"pusher", "supporter"}) {
-    const Servo& z = std::string(hand) == "pusher" ? pusher_z : supporter_z;
-    xml += Actuator(std::string(hand) + "_x", hand_xy);
-    xml += Actuator(std::string(hand) + "_y", hand_xy);
-    xml += Actuator(std::string(hand) + "_z", z);
+  for (const auto& [hand, z] : fingertips) {
+    xml += Actuator(hand + "_x", hand_xy);
+    xml += Actuator(hand + "_y", hand_xy);
+    xml += Actuator(hand + "_z", z);
   }
   xml += Actuator("gripper_x", gripper_xyz);
   xml += Actuator("gripper_y", gripper_xyz);

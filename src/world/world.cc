@@ -26,6 +26,11 @@ const Vec3 kPusherPark(-1.5, 0.0, 1.5);
 const Vec3 kSupporterPark(1.5, 0.0, 1.5);
 const Vec3 kGripperPark(0.0, 1.5, 1.5);
 
+// Fraction of a timed move done after `t_s` of `duration_s`, in [0, 1]; 1 for a zero duration.
+double Progress(double t_s, double duration_s) {
+  return std::min(1.0, t_s / std::max(duration_s, 1e-9));
+}
+
 // MuJoCo reports problems through global callbacks. Route them into exceptions and counters
 // instead of its defaults (write MUJOCO_LOG.TXT; exit() on errors). Installed once.
 void InstallMujocoHandlers() {
@@ -65,7 +70,6 @@ struct World::Impl {
   mjModel* m = nullptr;
   mjData* d = nullptr;
 
-  std::vector<int> body;
   std::vector<int> geom;
   std::vector<int> qpos;
   std::vector<int> dof;
@@ -82,12 +86,11 @@ struct World::Impl {
     if (m) mj_deleteModel(m);
   }
 
-  int Joint(const std::string& name, int* qpos_adr, int* dof_adr) const {
+  void Joint(const std::string& name, int* qpos_adr, int* dof_adr) const {
     const int id = mj_name2id(m, mjOBJ_JOINT, name.c_str());
     if (id < 0) throw std::logic_error("MJCF lacks joint " + name);
     *qpos_adr = m->jnt_qposadr[id];
     *dof_adr = m->jnt_dofadr[id];
-    return id;
   }
   int Actuator(const std::string& name) const {
     const int id = mj_name2id(m, mjOBJ_ACTUATOR, name.c_str());
@@ -168,8 +171,7 @@ struct World::Impl {
     // Nothing in this cell moves this fast unless the integration has blown up.
     constexpr double kRunawaySpeedMps = 5.0;
     for (size_t i = 0; i < boxes.size(); ++i) {
-      const mjtNum* v = d->qvel + dof[i];
-      const double speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+      const double speed = LinearSpeed(i);
       if (!removed[i] && speed > kRunawaySpeedMps) {
         fault =
             fmt::format("\"{}\" moves at {:.1f} m/s at t = {:.3f} s: the simulation went unstable",
@@ -196,16 +198,14 @@ struct World::Impl {
   // Kinematics of the current qpos, so positions read from mjData are up to date.
   void Sync() { mj_forward(m, d); }
 
-  double MaxBoxSpeed(double* angular) const {
-    double linear = 0.0;
-    *angular = 0.0;
-    for (size_t i = 0; i < boxes.size(); ++i) {
-      if (removed[i]) continue;
-      const mjtNum* v = d->qvel + dof[i];
-      linear = std::max(linear, std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
-      *angular = std::max(*angular, std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]));
-    }
-    return linear;
+  // Speeds of box i from its free joint's velocity (linear m/s, angular rad/s).
+  double LinearSpeed(int i) const {
+    const mjtNum* v = d->qvel + dof[i];
+    return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  }
+  double AngularSpeed(int i) const {
+    const mjtNum* v = d->qvel + dof[i] + 3;
+    return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
   }
 
   // Runs until every box is slower than the threshold for 50 ms (at least `min_s`, at most the
@@ -218,9 +218,12 @@ struct World::Impl {
     const int min_steps = static_cast<int>(std::ceil(min_s / m->opt.timestep));
     for (int k = 0; k < steps; ++k) {
       if (!Step()) return false;
-      double angular = 0.0;
-      const double linear = MaxBoxSpeed(&angular);
-      quiet = (linear < config.settle_speed_mps && angular < angular_limit) ? quiet + 1 : 0;
+      bool at_rest = true;
+      for (size_t i = 0; i < boxes.size() && at_rest; ++i) {
+        at_rest = removed[i] ||
+                  (LinearSpeed(i) < config.settle_speed_mps && AngularSpeed(i) < angular_limit);
+      }
+      quiet = at_rest ? quiet + 1 : 0;
       if (quiet >= needed && k >= min_steps) return true;
     }
     return false;
@@ -543,7 +546,6 @@ World::World(const core::Scene& scene, const WorldConfig& config)
 
   for (size_t i = 0; i < w.boxes.size(); ++i) {
     const std::string name = fmt::format("obj{}", i);
-    w.body.push_back(mj_name2id(w.m, mjOBJ_BODY, name.c_str()));
     w.geom.push_back(mj_name2id(w.m, mjOBJ_GEOM, name.c_str()));
     int q = 0, v = 0;
     w.Joint(name, &q, &v);
@@ -642,17 +644,12 @@ ActionResult World::Slide(const core::Slide& slide, int slid_object) {
     const double duration = travel / (0.4 * w.config.approach_speed_mps);
     Vec3 goal = start;
     goal.head<2>() -= travel * normal;
-    bool touching = false;
     if (!w.Run(
             duration,
             [&](double t) {
-              const double s = std::min(1.0, t / duration);
-              w.CommandHand(w.supporter, start + s * (goal - start));
+              w.CommandHand(w.supporter, start + Progress(t, duration) * (goal - start));
             },
-            [&] {
-              touching = w.ContactForce(w.supporter.geom, box_geom) > 0.2;
-              return touching;
-            })) {
+            [&] { return w.ContactForce(w.supporter.geom, box_geom) > 0.2; })) {
       return w.Finish(before, t0, false, "");
     }
     // Hold here: the servo's stiffness resists the box being dragged along.
@@ -666,7 +663,7 @@ ActionResult World::Slide(const core::Slide& slide, int slid_object) {
   w.PlaceHand(w.pusher, above);
   const double descent = (above.z() - below.z()) / w.config.approach_speed_mps;
   if (!w.Run(descent + 0.15, [&](double t) {
-        w.CommandHand(w.pusher, above + std::min(1.0, t / descent) * (below - above));
+        w.CommandHand(w.pusher, above + Progress(t, descent) * (below - above));
       })) {
     return w.Finish(before, t0, false, "");
   }
@@ -706,7 +703,7 @@ ActionResult World::Slide(const core::Slide& slide, int slid_object) {
   constexpr double kIntegralGain = 30.0;  // 1/s
   Vec2 integral = Vec2::Zero();
   if (!w.Run(duration + 0.3, [&](double t) {
-        const Vec2 path = slide_start + std::min(1.0, t / duration) * slide.distance_m * direction;
+        const Vec2 path = slide_start + Progress(t, duration) * slide.distance_m * direction;
         integral += kIntegralGain * dt * (path - w.HandPosition(w.pusher).head<2>());
         Vec3 target = below;
         target.head<2>() = path + integral;
@@ -720,7 +717,7 @@ ActionResult World::Slide(const core::Slide& slide, int slid_object) {
   const Vec3 pusher_end = w.HandPosition(w.pusher);
   const Vec3 supporter_end = w.HandPosition(w.supporter);
   if (!w.Run(0.3, [&](double t) {
-        const double s = std::min(1.0, t / 0.3);
+        const double s = Progress(t, 0.3);
         w.CommandHand(w.pusher, pusher_end + Vec3(0, 0, 0.03 * s));
         if (support) {
           Vec3 back = supporter_end;
@@ -777,7 +774,7 @@ ActionResult World::PickUp(int object, const std::optional<GraspPose>& grasp_pos
   w.PlaceGripper(start, pose->closing_yaw, finger_offset);
 
   // 1. Come down; any touch of a finger on the way is a collision and the grasp fails.
-  const double descent = std::max(0.0, start.z() - z_goal) / 0.1;
+  const double descent = std::max(0.0, start.z() - z_goal) / g.speed_mps;
   int collided = -1;
   auto finger_touch = [&] {
     for (int s = 0; s < 2 && collided < 0; ++s)
@@ -788,7 +785,7 @@ ActionResult World::PickUp(int object, const std::optional<GraspPose>& grasp_pos
           descent + 0.05,
           [&](double t) {
             w.d->ctrl[w.gripper.actuator[2]] =
-                start.z() + std::min(1.0, t / std::max(descent, 1e-9)) * (z_goal - start.z());
+                start.z() + Progress(t, descent) * (z_goal - start.z());
           },
           finger_touch)) {
     return w.Finish(before, t0, false, "");
@@ -815,10 +812,9 @@ ActionResult World::PickUp(int object, const std::optional<GraspPose>& grasp_pos
 
   // 3. Lift.
   const double z_closed = w.d->qpos[w.gripper.qpos[2]];
-  const double lift_time = g.lift_height_m / 0.1;
+  const double lift_time = g.lift_height_m / g.speed_mps;
   if (!w.Run(lift_time + 0.2, [&](double t) {
-        w.d->ctrl[w.gripper.actuator[2]] =
-            z_closed + std::min(1.0, t / lift_time) * g.lift_height_m;
+        w.d->ctrl[w.gripper.actuator[2]] = z_closed + Progress(t, lift_time) * g.lift_height_m;
       })) {
     return w.Finish(before, t0, false, "");
   }

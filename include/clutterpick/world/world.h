@@ -24,6 +24,7 @@ struct GripperConfig {
   double insertion_depth_m = 0.02;  // pads reach this far below the box's top
   double grip_force_n = 20.0;
   double lift_height_m = 0.15;
+  double speed_mps = 0.1;  // coming down and lifting
 };
 
 // Every physical parameter of the robot cell; defaults follow DESIGN.md section 4.2.
