@@ -102,21 +102,6 @@ Box ParseBox(const Reader& reader, const json& value, const std::string& path) {
   return box;
 }
 
-// Line and column (1-based) of a byte offset, for parse errors.
-std::pair<int, int> LineColumn(const std::string& text, size_t byte) {
-  int line = 1;
-  int column = 1;
-  for (size_t i = 0; i < std::min(byte, text.size()); ++i) {
-    if (text[i] == '\n') {
-      ++line;
-      column = 1;
-    } else {
-      ++column;
-    }
-  }
-  return {line, column};
-}
-
 std::string FormatNumber(double x) { return json(x).dump(); }
 
 std::string FormatVector(const auto& v) {
@@ -138,21 +123,20 @@ Scene ParseScene(const std::string& text, const std::string& source) {
   json document;
   try {
     document = json::parse(text);
-  } catch (const json::out_of_range& error) {
+  } catch (const json::out_of_range&) {
     throw InputError(source, "", "invalid JSON: a number is out of range");
   } catch (const json::parse_error& error) {
-    const auto [line, column] = LineColumn(text, error.byte == 0 ? 0 : error.byte - 1);
-    std::string what = error.what();
-    // nlohmann's text starts "[json.exception.parse_error.101] parse error at line 1, column 2:".
-    const size_t colon = what.find(": ", what.find("parse error"));
-    const std::string detail = colon == std::string::npos ? what : what.substr(colon + 2);
+    // nlohmann's text is "[json.exception.parse_error.101] parse error at line 1, column 2: ...";
+    // keep it from "parse error" on, which already names the line and column.
+    const std::string what = error.what();
+    const size_t start = what.find("parse error");
     throw InputError(source, "",
-                     fmt::format("invalid JSON at line {}, column {}: {}", line, column, detail));
+                     "invalid JSON: " + (start == std::string::npos ? what : what.substr(start)));
   }
 
   const Reader reader(source);
   reader.ExpectObject(document, "", {"format", "name", "table", "target", "objects"});
-  if (!document.is_object() || document.empty()) reader.Fail("", "expected a scene object");
+  if (document.empty()) reader.Fail("", "expected a scene object, got {}");
 
   Scene scene;
   if (!document.contains("format"))

@@ -75,8 +75,8 @@ TEST_P(BadSceneTest, IsRejectedNamingThePath) {
 INSTANTIATE_TEST_SUITE_P(
     Rules, BadSceneTest,
     testing::Values(
-        BadScene{"{\"format\": ", "", "invalid JSON at line 1"},
-        BadScene{"[1, 2]", "", "expected an object"},
+        BadScene{"{\"format\": ", "", "invalid JSON: parse error at line 1, column 12"},
+        BadScene{"{}", "", "expected a scene object"}, BadScene{"[1, 2]", "", "expected an object"},
         BadScene{With("clutterpick.scene/1", "clutterpick.scene/2"), "format",
                  "expected \"clutterpick.scene/1\""},
         BadScene{With("\"format\": \"clutterpick.scene/1\",", ""), "format", "missing"},
