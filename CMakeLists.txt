@@ -49,6 +49,7 @@ add_library(clutterpick_core
   src/core/action.cc
   src/core/error.cc
   src/core/geometry.cc
+  src/core/observation.cc
   src/core/rng.cc
   src/core/scene.cc
   src/core/state.cc
@@ -70,6 +71,22 @@ target_link_libraries(clutterpick_world
   PUBLIC clutterpick_core
   PRIVATE mujoco::mujoco clutterpick_warnings)
 
+# --- perception: segmentation, boxes, graspability, prior belief ----------------------------
+add_library(clutterpick_perception
+  src/perception/belief.cc
+  src/perception/depth_view.cc
+  src/perception/graspability.cc
+  src/perception/hypotheses.cc
+  src/perception/observation_model.cc
+  src/perception/perception.cc
+  src/perception/perception_io.cc
+  src/perception/segmentation.cc
+)
+add_library(clutterpick::perception ALIAS clutterpick_perception)
+target_link_libraries(clutterpick_perception
+  PUBLIC clutterpick_world
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs clutterpick_warnings)
+
 # --- eval: scene generation and episodes -------------------------------------------------------
 add_library(clutterpick_eval
   src/eval/scene_generator.cc
@@ -77,13 +94,14 @@ add_library(clutterpick_eval
 )
 add_library(clutterpick::eval ALIAS clutterpick_eval)
 target_link_libraries(clutterpick_eval
-  PUBLIC clutterpick_world
+  PUBLIC clutterpick_world clutterpick_perception
   PRIVATE clutterpick_warnings)
 
 # One target for users of the whole library.
 add_library(clutterpick INTERFACE)
 add_library(clutterpick::clutterpick ALIAS clutterpick)
-target_link_libraries(clutterpick INTERFACE clutterpick_core clutterpick_world clutterpick_eval)
+target_link_libraries(clutterpick INTERFACE clutterpick_core clutterpick_world
+  clutterpick_perception clutterpick_eval)
 
 # --- the command-line program ------------------------------------------------------------------
 add_executable(clutterpick_cli

@@ -25,3 +25,6 @@ clutterpick_add_test(cli_test
   SOURCES apps/cli_test.cc
   LIBS clutterpick::core)
 add_dependencies(cli_test clutterpick_cli)
+clutterpick_add_test(perception_test
+  SOURCES perception/perception_test.cc
+  LIBS clutterpick::perception clutterpick::eval)

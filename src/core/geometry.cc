@@ -64,41 +64,95 @@ std::vector<Vec2> ClipConvex(const std::vector<Vec2>& subject, const std::vector
   return output;
 }
 
-namespace {
-
-std::vector<Vec2> ToPolygon(const OrientedRect& rect) {
+std::vector<Vec2> RectPolygon(const OrientedRect& rect) {
   const auto corners = rect.Corners();
   return {corners.begin(), corners.end()};
 }
 
-}  // namespace
-
 double RectOverlapArea(const OrientedRect& a, const OrientedRect& b) {
-  return std::max(0.0, PolygonArea(ClipConvex(ToPolygon(a), ToPolygon(b))));
+  return std::max(0.0, PolygonArea(ClipConvex(RectPolygon(a), RectPolygon(b))));
 }
 
-double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& covers) {
+double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<Vec2>>& covers) {
   // Inclusion-exclusion: area(U_i A_i n B) = sum over non-empty subsets S of
   // (-1)^(|S|+1) area(n_{i in S} A_i n B). Every intersection of convex sets is convex, so each
   // term is one more clip; a subset whose intersection is empty prunes all of its supersets.
-  std::vector<std::vector<Vec2>> cover_polygons;
-  const std::vector<Vec2> base_polygon = ToPolygon(base);
-  for (const OrientedRect& cover : covers) {
-    if (RectOverlapArea(base, cover) > 0.0) cover_polygons.push_back(ToPolygon(cover));
+  std::vector<const std::vector<Vec2>*> overlapping;
+  for (const std::vector<Vec2>& cover : covers) {
+    if (PolygonArea(ClipConvex(base, cover)) > 0.0) overlapping.push_back(&cover);
   }
   double area = 0.0;
   std::function<void(size_t, const std::vector<Vec2>&, int)> visit =
       [&](size_t first, const std::vector<Vec2>& region, int depth) {
-        for (size_t i = first; i < cover_polygons.size(); ++i) {
-          std::vector<Vec2> next = ClipConvex(region, cover_polygons[i]);
+        for (size_t i = first; i < overlapping.size(); ++i) {
+          std::vector<Vec2> next = ClipConvex(region, *overlapping[i]);
           const double next_area = PolygonArea(next);
           if (next.empty() || next_area <= 0.0) continue;
           area += (depth % 2 == 0 ? 1.0 : -1.0) * next_area;
           visit(i + 1, next, depth + 1);
         }
       };
-  visit(0, base_polygon, 0);
-  return std::clamp(area, 0.0, base.Area());
+  visit(0, base, 0);
+  return std::clamp(area, 0.0, std::max(0.0, PolygonArea(base)));
+}
+
+double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& covers) {
+  std::vector<std::vector<Vec2>> cover_polygons;
+  cover_polygons.reserve(covers.size());
+  for (const OrientedRect& cover : covers) cover_polygons.push_back(RectPolygon(cover));
+  return CoveredArea(RectPolygon(base), cover_polygons);
+}
+
+std::vector<Vec2> ConvexHull(std::vector<Vec2> points) {
+  std::sort(points.begin(), points.end(), [](const Vec2& a, const Vec2& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  if (points.size() < 3) return points;
+  auto cross = [](const Vec2& o, const Vec2& a, const Vec2& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  std::vector<Vec2> hull(2 * points.size());
+  size_t k = 0;
+  for (size_t i = 0; i < points.size(); ++i) {  // lower hull
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  for (size_t i = points.size() - 1, lower = k + 1; i > 0; --i) {  // upper hull
+    while (k >= lower && cross(hull[k - 2], hull[k - 1], points[i - 1]) <= 0) --k;
+    hull[k++] = points[i - 1];
+  }
+  hull.resize(k - 1);
+  return hull;
+}
+
+bool ConvexContains(const std::vector<Vec2>& polygon, const Vec2& point, double margin_m) {
+  if (polygon.size() < 3) return false;
+  for (size_t e = 0; e < polygon.size(); ++e) {
+    const Vec2& a = polygon[e];
+    const Vec2& b = polygon[(e + 1) % polygon.size()];
+    const Vec2 edge = b - a;
+    const double length = edge.norm();
+    if (length == 0.0) continue;
+    // Signed distance to the inner (left) side of the edge.
+    const double inside = (edge.x() * (point.y() - a.y()) - edge.y() * (point.x() - a.x())) / length;
+    if (inside < margin_m) return false;
+  }
+  return true;
+}
+
+bool SegmentIntersection(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2& q1,
+                         Vec2* crossing) {
+  const Vec2 r = p1 - p0;
+  const Vec2 s = q1 - q0;
+  const double denom = r.x() * s.y() - r.y() * s.x();
+  if (denom == 0.0) return false;  // parallel
+  const Vec2 d = q0 - p0;
+  const double t = (d.x() * s.y() - d.y() * s.x()) / denom;
+  const double u = (d.x() * r.y() - d.y() * r.x()) / denom;
+  if (t < 0.0 || t > 1.0 || u < 0.0 || u > 1.0) return false;
+  *crossing = p0 + t * r;
+  return true;
 }
 
 bool SegmentIntersectsRect(const Vec2& a, const Vec2& b, const OrientedRect& rect,

@@ -21,13 +21,15 @@ State StateFromScene(const Scene& scene) {
   return state;
 }
 
-double OcclusionRatio(const State& state) {
-  const ObjectState& target = state.target();
-  const OrientedRect top = target.Geometry().Footprint();
+double OcclusionRatio(const State& state) { return OcclusionRatio(state, 0); }
+
+double OcclusionRatio(const State& state, int object) {
+  const ObjectState& base = state.objects[object];
+  const OrientedRect top = base.Geometry().Footprint();
   std::vector<OrientedRect> covers;
-  for (int i = 1; i < state.size(); ++i) {
+  for (int i = 0; i < state.size(); ++i) {
     const ObjectState& other = state.objects[i];
-    if (other.present && other.Top() > target.Top() + kAboveToleranceM) {
+    if (i != object && other.present && other.Top() > base.Top() + kAboveToleranceM) {
       covers.push_back(other.Geometry().Footprint());
     }
   }

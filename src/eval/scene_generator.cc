@@ -55,7 +55,7 @@ bool Valid(const core::Scene& scene) {
 
 world::SettleReport CheckStability(const core::Scene& scene, const world::WorldConfig& config) {
   world::World world(scene, config);
-  return world.Settle();
+  return world.Settle(/*stop_when_unstable=*/true);
 }
 
 void DropBoxes(core::Scene& scene, const std::vector<int>& order) {
@@ -67,8 +67,50 @@ void DropBoxes(core::Scene& scene, const std::vector<int>& order) {
   }
 }
 
+namespace {
+
+// Pulls a box that overhangs the table back inside it.
+void KeepOnTable(const core::Table& table, core::Box& box) {
+  const core::OrientedRect rect = box.Geometry().Footprint();
+  double reach_x = 0.0, reach_y = 0.0;
+  for (const core::Vec2& corner : rect.Corners()) {
+    reach_x = std::max(reach_x, std::abs(corner.x() - box.pos.x()));
+    reach_y = std::max(reach_y, std::abs(corner.y() - box.pos.y()));
+  }
+  const core::Vec2 limit =
+      0.5 * table.size - core::Vec2(reach_x, reach_y) - core::Vec2::Constant(0.005);
+  box.pos.x() = std::clamp(box.pos.x(), -limit.x(), limit.x());
+  box.pos.y() = std::clamp(box.pos.y(), -limit.y(), limit.y());
+}
+
+// Adds `box` to the pile, dropped onto what is beneath it; false (and the scene unchanged)
+// when the pile would be invalid or unstable.
+bool TryAdd(core::Scene& scene, core::Box box) {
+  KeepOnTable(scene.table, box);
+  core::Scene next = scene;
+  next.objects.push_back(box);
+  RoundForFile(next);  // sizes first, so that the height below is exact
+  std::vector<int> placed(next.objects.size() - 1);
+  std::iota(placed.begin(), placed.end(), 0);
+  core::Box& added = next.objects.back();
+  added.pos.z() =
+      SupportHeight(next, placed, added.Geometry().Footprint()) + 0.5 * added.size.z();
+  RoundForFile(next);
+  // Boxes that go under a stacked target come before it: check them as a pile of their own.
+  core::Scene check = next;
+  if (check.TargetIndex() < 0) check.target = check.objects.front().id;
+  if (!Valid(check) || !CheckStability(check).stable) return false;
+  scene = std::move(next);
+  return true;
+}
+
+}  // namespace
+
 core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::string& name) {
   const double pi = std::numbers::pi;
+  // Boxes go down one at a time and each must leave the pile stable, so a pile grows to its
+  // drawn size instead of being rejected whole (which favoured small piles).
+  constexpr int kTriesPerBox = 12;
   for (int attempt = 0; attempt < config.max_attempts; ++attempt) {
     core::Scene scene;
     scene.name = name;
@@ -87,53 +129,40 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
       return box;
     };
 
-    // Boxes placed under a stacked target come first, so that it can rest on them.
-    std::vector<core::Box> boxes;
+    // Boxes under a stacked target come first, so that it can rest on them.
     core::Box target = random_box(kTargetId, config.target_min_edge_m);
     target.pos.head<2>() = core::Vec2(rng.Uniform(-0.08, 0.08), rng.Uniform(-0.06, 0.06));
     int next_id = 1;
+    bool ok = true;
     if (target_stacked) {
       const int under = 1 + rng.UniformInt(2);
-      for (int k = 0; k < under; ++k) {
+      for (int k = 0; k < under && ok; ++k) {
         core::Box base = random_box(fmt::format("b{}", next_id++), 0.06);
         base.size.z() = std::min(base.size.z(), 0.04);
         base.pos.head<2>() =
             target.pos.head<2>() + core::Vec2(rng.Uniform(-0.04, 0.04), rng.Uniform(-0.04, 0.04));
-        boxes.push_back(base);
+        ok = TryAdd(scene, base);
       }
     }
-    boxes.push_back(target);
-    while (static_cast<int>(boxes.size()) < count) {
-      core::Box box = random_box(fmt::format("b{}", next_id++), config.min_edge_m);
+    if (!ok || !TryAdd(scene, target)) continue;
+
+    int failures = 0;
+    while (static_cast<int>(scene.objects.size()) < count && failures < kTriesPerBox) {
+      core::Box box = random_box(fmt::format("b{}", next_id), config.min_edge_m);
       const double angle = rng.Uniform(0.0, 2.0 * pi);
       const bool on_top = rng.Bernoulli(config.stack_probability);
       const double distance = on_top ? rng.Uniform(0.0, 0.5 * config.spread_m)
                                      : rng.Uniform(0.5 * config.spread_m, config.spread_m);
       box.pos.head<2>() =
           target.pos.head<2>() + distance * core::Vec2(std::cos(angle), std::sin(angle));
-      boxes.push_back(box);
-    }
-    scene.objects = boxes;
-    // Keep boxes on the table: pull any overhanging one back inside.
-    for (core::Box& box : scene.objects) {
-      const core::OrientedRect rect = box.Geometry().Footprint();
-      double reach_x = 0.0, reach_y = 0.0;
-      for (const core::Vec2& corner : rect.Corners()) {
-        reach_x = std::max(reach_x, std::abs(corner.x() - box.pos.x()));
-        reach_y = std::max(reach_y, std::abs(corner.y() - box.pos.y()));
+      if (TryAdd(scene, box)) {
+        ++next_id;
+        failures = 0;
+      } else {
+        ++failures;
       }
-      const core::Vec2 limit =
-          0.5 * scene.table.size - core::Vec2(reach_x, reach_y) - core::Vec2::Constant(0.005);
-      box.pos.x() = std::clamp(box.pos.x(), -limit.x(), limit.x());
-      box.pos.y() = std::clamp(box.pos.y(), -limit.y(), limit.y());
     }
-    std::vector<int> order(scene.objects.size());
-    std::iota(order.begin(), order.end(), 0);
-    RoundForFile(scene);  // sizes first, so that the heights below are exact
-    DropBoxes(scene, order);
-    RoundForFile(scene);
-    if (!Valid(scene)) continue;
-    if (CheckStability(scene).stable) return scene;
+    if (static_cast<int>(scene.objects.size()) >= config.min_boxes) return scene;
   }
   throw std::runtime_error(
       fmt::format("no stable random pile found in {} attempts", config.max_attempts));

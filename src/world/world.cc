@@ -210,7 +210,9 @@ struct World::Impl {
 
   // Runs until every box is slower than the threshold for 50 ms (at least `min_s`, at most the
   // configured limit). Returns whether it came to rest; false also on a fault.
-  bool SettleBoxes(double min_s) {
+  // Steps until every box is at rest (true) or the time limit passes (false); `give_up`, when
+  // set, is asked every few steps and ends the settling early (false) when it says so.
+  bool SettleBoxes(double min_s, const std::function<bool()>& give_up = {}) {
     const int needed = static_cast<int>(std::ceil(0.05 / m->opt.timestep));
     const double angular_limit = 0.02;  // rad/s
     int quiet = 0;
@@ -225,6 +227,7 @@ struct World::Impl {
       }
       quiet = at_rest ? quiet + 1 : 0;
       if (quiet >= needed && k >= min_steps) return true;
+      if (give_up && k % 10 == 0 && give_up()) return false;
     }
     return false;
   }
@@ -566,11 +569,24 @@ World::~World() = default;
 World::World(World&&) noexcept = default;
 World& World::operator=(World&&) noexcept = default;
 
-SettleReport World::Settle() {
+SettleReport World::Settle(bool stop_when_unstable) {
   Impl& w = *impl_;
   const core::State before = w.State();
   SettleReport report;
-  report.settled = w.SettleBoxes(0.3);
+  std::function<bool()> unstable;
+  if (stop_when_unstable) {
+    unstable = [&w, &before] {
+      for (size_t i = 0; i < w.boxes.size(); ++i) {
+        const double shift = (w.BoxPos(static_cast<int>(i)) - before.objects[i].pos).norm();
+        if (shift > w.config.unstable_shift_m ||
+            w.BoxTiltDeg(static_cast<int>(i)) > w.config.unstable_tilt_deg) {
+          return true;
+        }
+      }
+      return false;
+    };
+  }
+  report.settled = w.SettleBoxes(0.3, unstable);
   w.Sync();
   report.fault = w.fault;
   const core::State after = w.State();

@@ -53,6 +53,24 @@ double RectOverlapArea(const OrientedRect& a, const OrientedRect& b);
 // over the overlapping covers, pruned where an intersection is already empty).
 double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& covers);
 
+// The same for a convex counter-clockwise polygon covered by convex counter-clockwise polygons.
+double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<Vec2>>& covers);
+
+// Convex hull of a point set, counter-clockwise, without collinear points (Andrew's monotone
+// chain). Fewer than three distinct points give what there is.
+std::vector<Vec2> ConvexHull(std::vector<Vec2> points);
+
+// Is `point` inside the convex counter-clockwise polygon, at least `margin_m` from its boundary
+// (a negative margin grows the polygon)?
+bool ConvexContains(const std::vector<Vec2>& polygon, const Vec2& point, double margin_m = 0.0);
+
+// Where the segments p0-p1 and q0-q1 cross, if they do.
+bool SegmentIntersection(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2& q1,
+                         Vec2* crossing);
+
+// The corners of a rectangle as a counter-clockwise polygon.
+std::vector<Vec2> RectPolygon(const OrientedRect& rect);
+
 // Does the segment from `a` to `b` come within `margin_m` of the rectangle?
 bool SegmentIntersectsRect(const Vec2& a, const Vec2& b, const OrientedRect& rect, double margin_m);
 

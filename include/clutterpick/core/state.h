@@ -39,5 +39,7 @@ inline constexpr double kAboveToleranceM = 1e-3;
 // Fraction of the target's top face hidden from a top-down camera by higher boxes, in [0, 1]:
 // exact polygon overlap of the target's top with the union of the footprints above it.
 double OcclusionRatio(const State& state);
+// The same for any present object of the state.
+double OcclusionRatio(const State& state, int object);
 
 }  // namespace clutterpick::core

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "clutterpick/core/geometry.h"
+#include "clutterpick/core/observation.h"
 
 namespace clutterpick::world {
 
@@ -19,7 +20,7 @@ struct CameraConfig {
   double quantum_m = 1e-4;             // depth quantisation
 };
 
-using Rgb = std::array<uint8_t, 3>;
+using core::Rgb;
 
 // Every box is printed cardboard of one flat colour; the target's colour is known to the robot.
 inline constexpr Rgb kTargetColor{220, 30, 30};

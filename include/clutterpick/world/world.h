@@ -99,8 +99,10 @@ class World {
   World& operator=(World&&) noexcept;
 
   // Lets the pile come to rest under gravity and reports how much it moved from the scene's
-  // poses. Call once before the first observation.
-  SettleReport Settle();
+  // poses. Call once before the first observation. With `stop_when_unstable`, stops as soon as
+  // a box has moved or tilted beyond the instability thresholds (a quick stability check; the
+  // pile is then left in motion).
+  SettleReport Settle(bool stop_when_unstable = false);
 
   // Carries out an action and reports what happened. A Remove or Grasp uses the given pose,
   // or NominalGraspPose of the box when none is given.

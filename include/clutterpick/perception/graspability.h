@@ -1,0 +1,81 @@
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/state.h"
+#include "clutterpick/world/world.h"
+
+namespace clutterpick::perception {
+
+// Fast graspability evaluation after Domae et al. (ICRA 2014), DESIGN.md section 4.3. The
+// parallel gripper is a contact mask (the band between the pads, which must hold the object) and
+// two collision masks (the finger footprints, which must be free down to the insertion depth).
+// Both are slid over binarised maps for every orientation and opening; the binary "graspable
+// here" map is blurred so that a grasp surrounded by graspable positions (robust to position
+// error) scores near 1 and an isolated lucky fit scores low.
+struct GraspabilityConfig {
+  world::GripperConfig gripper;
+  int orientations = 12;            // closing directions over pi
+  double opening_step_m = 0.02;     // openings step, up to the gripper's maximum
+  double finger_margin_m = 0.003;   // the finger footprints are grown by this much
+  double min_contact_m = 0.01;      // the object fills the pads' width over at least this
+  double blur_sigma_m = 0.004;      // Gaussian blur of the graspable map (position error)
+  double threshold = 0.5;           // graspable when the score exceeds this ...
+  double max_occlusion = 0.1;       // ... and the object's occlusion ratio is below this
+  double image_cell_m = 0.002;      // map resolution on a camera image (about one pixel)
+  double state_cell_m = 0.004;      // on a predicted state (the planner's hot loop)
+};
+
+struct GraspEvaluation {
+  double score = 0.0;  // in [0, 1]
+  std::optional<world::GraspPose> pose;  // the best grasp, when the score is positive
+  double occlusion = 0.0;
+  bool graspable = false;  // score > threshold and occlusion < max_occlusion
+};
+
+// Cell classes of the binarised maps.
+inline constexpr uint8_t kCellObject = 1;     // the object's own visible top
+inline constexpr uint8_t kCellCollision = 2;  // something above the insertion level
+
+// The evaluation itself, on maps filled by a caller-supplied classifier of table-plane points.
+// An evaluator owns its buffers so that repeated calls (thousands per planning decision) do not
+// allocate once they have grown to size.
+class GraspabilityEvaluator {
+ public:
+  explicit GraspabilityEvaluator(const GraspabilityConfig& config = {});
+
+  // `classify(xy)` returns kCellObject and/or kCellCollision bits for a table-plane point.
+  // `center` and `radius_m` bound the object's top; `cell_m` is the map resolution.
+  GraspEvaluation Evaluate(const std::function<uint8_t(const core::Vec2&)>& classify,
+                           const core::Vec2& center, double radius_m, double cell_m);
+
+  // The same test on a state (a predicted state inside the planner): a height map of the boxes
+  // rasterised directly around `object`, never a rendered image. Includes the occlusion rule.
+  GraspEvaluation EvaluateOnState(const core::State& state, int object);
+
+  const GraspabilityConfig& config() const { return config_; }
+
+ private:
+  struct NearbyBox {
+    core::OrientedRect rect;
+    double top;
+    int index;
+  };
+
+  GraspabilityConfig config_;
+  std::vector<NearbyBox> nearby_;     // boxes of a state that reach the map
+  std::vector<uint8_t> base_;          // axis-aligned map around the object
+  std::vector<uint8_t> rotated_;       // the same map in the gripper's frame
+  std::vector<int> object_sum_;        // integral images of the rotated map
+  std::vector<int> collision_sum_;
+  std::vector<float> graspable_;       // binary graspable map of one opening
+  std::vector<float> row_blurred_;
+  std::vector<float> blurred_;
+  std::vector<float> kernel_;
+};
+
+}  // namespace clutterpick::perception

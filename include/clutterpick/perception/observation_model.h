@@ -1,0 +1,38 @@
+#pragma once
+
+#include <vector>
+
+#include "clutterpick/core/observation.h"
+#include "clutterpick/core/state.h"
+#include "clutterpick/world/camera.h"
+
+namespace clutterpick::perception {
+
+// What the camera would show of one box of a state: the paper's observation model Z, computed
+// from geometry instead of a rendered image. The visible part of a top is its rectangle minus
+// the perspective silhouettes of the higher boxes projected onto its plane through the camera
+// centre, so a tall box hides what lies beyond it exactly as it does in the image.
+struct PredictedBox {
+  bool visible = false;
+  core::Vec2 center = core::Vec2::Zero();  // bounding box of the visible part, in the box's frame
+  double yaw = 0.0;
+  core::Vec2 size = core::Vec2::Zero();
+  double visible_area_m2 = 0.0;
+  double visible_fraction = 0.0;
+};
+
+// One entry per object of the state (absent objects are not visible). A top is visible when
+// more than `min_visible_area_m2` of it can be seen (segmentation's smallest region).
+std::vector<PredictedBox> PredictObservation(const core::State& state,
+                                             const world::CameraIntrinsics& camera,
+                                             double min_visible_area_m2 = 1.0e-4);
+
+// The belief update's test (DESIGN.md section 4.6): the largest distance between a predicted
+// and an observed centre over the boxes both show, matched by colour (`colors[i]` is object i's);
+// infinity when a box is seen where the prediction hides it or the other way round. Tops too
+// small to be certain of either way (less than `marginal_area_m2` visible) are not compared.
+double ObservationError(const std::vector<PredictedBox>& predicted,
+                        const std::vector<core::Rgb>& colors, const core::Observation& observed,
+                        double marginal_area_m2 = 3.0e-4);
+
+}  // namespace clutterpick::perception

@@ -1,0 +1,231 @@
+#include "clutterpick/perception/graspability.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace clutterpick::perception {
+
+using core::Vec2;
+
+GraspabilityEvaluator::GraspabilityEvaluator(const GraspabilityConfig& config) : config_(config) {}
+
+namespace {
+
+// Sum of an integral image over the inclusive cell rectangle [i0, i1] x [j0, j1], clipped.
+int BoxSum(const std::vector<int>& sum, int n, int i0, int i1, int j0, int j1) {
+  i0 = std::max(i0, 0);
+  j0 = std::max(j0, 0);
+  i1 = std::min(i1, n - 1);
+  j1 = std::min(j1, n - 1);
+  if (i0 > i1 || j0 > j1) return 0;
+  const int stride = n + 1;
+  return sum[(j1 + 1) * stride + (i1 + 1)] - sum[j0 * stride + (i1 + 1)] -
+         sum[(j1 + 1) * stride + i0] + sum[j0 * stride + i0];
+}
+
+void Integrate(const std::vector<uint8_t>& map, int n, uint8_t bit, std::vector<int>& sum) {
+  const int stride = n + 1;
+  sum.assign(static_cast<size_t>(stride) * stride, 0);
+  for (int j = 0; j < n; ++j) {
+    int row = 0;
+    for (int i = 0; i < n; ++i) {
+      row += (map[j * n + i] & bit) ? 1 : 0;
+      sum[(j + 1) * stride + (i + 1)] = sum[j * stride + (i + 1)] + row;
+    }
+  }
+}
+
+}  // namespace
+
+GraspEvaluation GraspabilityEvaluator::Evaluate(
+    const std::function<uint8_t(const Vec2&)>& classify, const Vec2& center, double radius_m,
+    double cell_m) {
+  const world::GripperConfig& g = config_.gripper;
+  const double blur_radius_m = 3.0 * config_.blur_sigma_m;
+  // The gripper's frame must reach the outer face of a fully open finger around every point of
+  // the object; the axis-aligned base map must hold that frame at every orientation.
+  const double reach_m = radius_m + 0.5 * g.max_opening_m + g.finger_thickness_m +
+                         config_.finger_margin_m + blur_radius_m;
+  const int half_rotated = static_cast<int>(std::ceil(reach_m / cell_m));
+  const int half_base = static_cast<int>(std::ceil(reach_m * std::numbers::sqrt2 / cell_m)) + 1;
+  const int n_base = 2 * half_base + 1;
+  const int n = 2 * half_rotated + 1;
+
+  base_.assign(static_cast<size_t>(n_base) * n_base, 0);
+  for (int j = 0; j < n_base; ++j) {
+    for (int i = 0; i < n_base; ++i) {
+      base_[j * n_base + i] = classify(center + cell_m * Vec2(i - half_base, j - half_base));
+    }
+  }
+
+  // Mask extents in cells, measured from the gripper's centre along its closing axis (x') and
+  // across it (y'). A cell belongs to a mask when its centre lies inside.
+  const int pad_half = static_cast<int>(std::floor(0.5 * g.pad_width_m / cell_m));
+  const int finger_pad_half =
+      static_cast<int>(std::ceil((0.5 * g.pad_width_m + config_.finger_margin_m) / cell_m));
+  const int pad_cells = 2 * pad_half + 1;
+  const int min_contact_cells =
+      pad_cells * std::max(1, static_cast<int>(std::lround(config_.min_contact_m / cell_m)));
+
+  const int blur_half = static_cast<int>(std::ceil(blur_radius_m / cell_m));
+  kernel_.resize(2 * blur_half + 1);
+  double kernel_total = 0.0;
+  for (int k = -blur_half; k <= blur_half; ++k) {
+    const double x = k * cell_m / config_.blur_sigma_m;
+    kernel_[k + blur_half] = static_cast<float>(std::exp(-0.5 * x * x));
+    kernel_total += kernel_[k + blur_half];
+  }
+  for (float& k : kernel_) k = static_cast<float>(k / kernel_total);
+
+  GraspEvaluation best;
+  std::vector<float>& row_blurred = row_blurred_;
+  for (int k = 0; k < config_.orientations; ++k) {
+    const double yaw = std::numbers::pi * k / config_.orientations;
+    const Vec2 ax(std::cos(yaw), std::sin(yaw));
+    const Vec2 ay(-ax.y(), ax.x());
+    rotated_.assign(static_cast<size_t>(n) * n, 0);
+    int i_lo = n, i_hi = -1, j_lo = n, j_hi = -1;  // cells of the object
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i < n; ++i) {
+        const Vec2 offset = cell_m * ((i - half_rotated) * ax + (j - half_rotated) * ay);
+        const int bi = half_base + static_cast<int>(std::lround(offset.x() / cell_m));
+        const int bj = half_base + static_cast<int>(std::lround(offset.y() / cell_m));
+        if (bi < 0 || bj < 0 || bi >= n_base || bj >= n_base) continue;
+        const uint8_t cell = base_[bj * n_base + bi];
+        rotated_[j * n + i] = cell;
+        if (cell & kCellObject) {
+          i_lo = std::min(i_lo, i);
+          i_hi = std::max(i_hi, i);
+          j_lo = std::min(j_lo, j);
+          j_hi = std::max(j_hi, j);
+        }
+      }
+    }
+    if (i_hi < 0) return best;  // no visible top at all
+    Integrate(rotated_, n, kCellObject, object_sum_);
+    Integrate(rotated_, n, kCellCollision, collision_sum_);
+
+    // The window of gripper centres: the object's cells and the blur around them.
+    const int wi0 = std::max(0, i_lo - blur_half), wi1 = std::min(n - 1, i_hi + blur_half);
+    const int wj0 = std::max(0, j_lo - blur_half), wj1 = std::min(n - 1, j_hi + blur_half);
+    const int ww = wi1 - wi0 + 1;
+    const int wh = wj1 - wj0 + 1;
+
+    for (double opening = config_.opening_step_m; opening <= g.max_opening_m + 1e-9;
+         opening += config_.opening_step_m) {
+      const double half_opening = 0.5 * opening;
+      const int contact_half = static_cast<int>(std::floor(half_opening / cell_m));
+      const int finger_in =
+          static_cast<int>(std::floor((half_opening - config_.finger_margin_m) / cell_m));
+      const int finger_out = static_cast<int>(std::ceil(
+          (half_opening + g.finger_thickness_m + config_.finger_margin_m) / cell_m));
+
+      graspable_.assign(static_cast<size_t>(ww) * wh, 0.0f);
+      bool any = false;
+      for (int j = wj0; j <= wj1; ++j) {
+        for (int i = wi0; i <= wi1; ++i) {
+          if (!(rotated_[j * n + i] & kCellObject)) continue;
+          const int contact =
+              BoxSum(object_sum_, n, i - contact_half, i + contact_half, j - pad_half, j + pad_half);
+          if (contact < min_contact_cells) continue;
+          const int left = BoxSum(collision_sum_, n, i - finger_out, i - finger_in,
+                                  j - finger_pad_half, j + finger_pad_half);
+          if (left > 0) continue;
+          const int right = BoxSum(collision_sum_, n, i + finger_in, i + finger_out,
+                                   j - finger_pad_half, j + finger_pad_half);
+          if (right > 0) continue;
+          graspable_[(j - wj0) * ww + (i - wi0)] = 1.0f;
+          any = true;
+        }
+      }
+      if (!any) continue;
+
+      // Separable Gaussian blur; positions outside the window are not graspable.
+      row_blurred.assign(graspable_.size(), 0.0f);
+      for (int j = 0; j < wh; ++j) {
+        for (int i = 0; i < ww; ++i) {
+          float acc = 0.0f;
+          for (int d = -blur_half; d <= blur_half; ++d) {
+            const int ii = i + d;
+            if (ii >= 0 && ii < ww) acc += kernel_[d + blur_half] * graspable_[j * ww + ii];
+          }
+          row_blurred[j * ww + i] = acc;
+        }
+      }
+      blurred_.assign(graspable_.size(), 0.0f);
+      for (int j = 0; j < wh; ++j) {
+        for (int i = 0; i < ww; ++i) {
+          float acc = 0.0f;
+          for (int d = -blur_half; d <= blur_half; ++d) {
+            const int jj = j + d;
+            if (jj >= 0 && jj < wh) acc += kernel_[d + blur_half] * row_blurred[jj * ww + i];
+          }
+          blurred_[j * ww + i] = acc;
+        }
+      }
+      for (int j = 0; j < wh; ++j) {
+        for (int i = 0; i < ww; ++i) {
+          const double score = std::min(1.0, static_cast<double>(blurred_[j * ww + i]));
+          // Strictly better only: ties keep the smaller opening and the earlier orientation.
+          if (score > best.score + 1e-9) {
+            best.score = score;
+            const Vec2 offset =
+                cell_m * ((i + wi0 - half_rotated) * ax + (j + wj0 - half_rotated) * ay);
+            best.pose = world::GraspPose{center + offset, yaw, opening};
+          }
+        }
+      }
+    }
+  }
+  return best;
+}
+
+GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state, int object) {
+  const core::ObjectState& box = state.objects[object];
+  if (!box.present) return {};
+  const core::OrientedRect footprint = box.Geometry().Footprint();
+  const double radius = footprint.half_extent.norm();
+  // Pads reach the insertion depth below the top, less for a thin box (as the world's gripper).
+  const double level =
+      box.Top() - std::min(config_.gripper.insertion_depth_m, 0.8 * box.size.z());
+  const double reach = radius + 0.5 * config_.gripper.max_opening_m +
+                       config_.gripper.finger_thickness_m + 0.05;
+
+  std::vector<NearbyBox>& nearby = nearby_;
+  nearby.clear();
+  for (int i = 0; i < state.size(); ++i) {
+    const core::ObjectState& other = state.objects[i];
+    if (!other.present) continue;
+    const core::OrientedRect rect = other.Geometry().Footprint();
+    if ((rect.center - footprint.center).norm() > reach + rect.half_extent.norm()) continue;
+    nearby.push_back({rect, other.Top(), i});
+  }
+  // One pointer of capture keeps std::function from allocating.
+  struct Context {
+    const std::vector<NearbyBox>* nearby;
+    int object;
+    double level;
+  } context{&nearby, object, level};
+  auto classify = [c = &context](const Vec2& xy) -> uint8_t {
+    double highest = -1.0;
+    int top_index = -1;
+    for (const NearbyBox& n : *c->nearby) {
+      if (n.top > highest && n.rect.Contains(xy)) {
+        highest = n.top;
+        top_index = n.index;
+      }
+    }
+    uint8_t bits = 0;
+    if (top_index == c->object) bits |= kCellObject;
+    if (highest > c->level) bits |= kCellCollision;
+    return bits;
+  };
+  GraspEvaluation result = Evaluate(classify, footprint.center, radius, config_.state_cell_m);
+  result.occlusion = core::OcclusionRatio(state, object);
+  result.graspable =
+      result.score > config_.threshold && result.occlusion < config_.max_occlusion;
+  return result;
+}
+
+}  // namespace clutterpick::perception

@@ -1,0 +1,101 @@
+#include "clutterpick/perception/perception_io.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+namespace clutterpick::perception {
+
+using nlohmann::json;
+
+namespace {
+
+// Rounded for files that diff well; 0.1 mm and 0.0001 rad are far below what perception resolves.
+double Round(double value, double quantum) { return std::round(value / quantum) * quantum; }
+
+json Color(const core::Rgb& c) { return json::array({c[0], c[1], c[2]}); }
+
+void Write(const cv::Mat& image, const std::filesystem::path& path) {
+  bool ok = false;
+  try {
+    ok = cv::imwrite(path.string(), image);
+  } catch (const cv::Exception&) {
+    ok = false;
+  }
+  if (!ok) throw std::runtime_error(fmt::format("{}: cannot write the image", path.string()));
+}
+
+}  // namespace
+
+json ObservationToJson(const core::Observation& observation) {
+  json boxes = json::array();
+  for (const core::ObservedBox& b : observation.boxes) {
+    boxes.push_back({{"center", {Round(b.center.x(), 1e-4), Round(b.center.y(), 1e-4)}},
+                     {"yaw", Round(b.yaw, 1e-4)},
+                     {"size", {Round(b.size.x(), 1e-4), Round(b.size.y(), 1e-4)}},
+                     {"top_z", Round(b.top_z, 1e-4)},
+                     {"grid", {b.grid[0], b.grid[1]}},
+                     {"yaw_bin", b.yaw_bin},
+                     {"visible_area", Round(b.visible_area_m2, 1e-7)},
+                     {"is_target", b.is_target},
+                     {"color", Color(b.color)}});
+  }
+  return {{"boxes", boxes},
+          {"target",
+           {{"occlusion", Round(observation.target_occlusion, 1e-4)},
+            {"graspability", Round(observation.target_graspability, 1e-4)}}}};
+}
+
+json BeliefToJson(const Belief& belief) {
+  json particles = json::array();
+  for (const Particle& p : belief.particles) {
+    json objects = json::array();
+    for (const core::ObjectState& o : p.state.objects) {
+      objects.push_back(
+          {{"pos", {Round(o.pos.x(), 1e-4), Round(o.pos.y(), 1e-4), Round(o.pos.z(), 1e-4)}},
+           {"yaw", Round(o.yaw, 1e-4)},
+           {"size", {Round(o.size.x(), 1e-4), Round(o.size.y(), 1e-4), Round(o.size.z(), 1e-4)}}});
+    }
+    particles.push_back({{"weight", p.weight}, {"objects", objects}});
+  }
+  json colors = json::array();
+  for (const core::Rgb& c : belief.colors) colors.push_back(Color(c));
+  json counts = json::array();
+  for (const auto& h : belief.hypotheses) counts.push_back(h.size());
+  return {{"particles", particles},
+          {"object_colors", colors},
+          {"hypotheses_per_object", counts},
+          {"combinations", belief.combinations}};
+}
+
+void WriteDepthPng(const world::RgbdImage& image, const std::filesystem::path& path) {
+  cv::Mat depth(image.height(), image.width(), CV_16UC1);
+  for (int v = 0; v < image.height(); ++v) {
+    for (int u = 0; u < image.width(); ++u) {
+      const double mm = std::round(1000.0 * image.Depth(u, v));
+      depth.at<uint16_t>(v, u) = static_cast<uint16_t>(std::clamp(mm, 0.0, 65535.0));
+    }
+  }
+  Write(depth, path);
+}
+
+void WriteSegmentsPng(const Segmentation& segmentation, int width, int height,
+                      const std::filesystem::path& path) {
+  cv::Mat picture(height, width, CV_8UC3, cv::Scalar(0, 0, 0));
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      const int label = segmentation.labels[static_cast<size_t>(v) * width + u];
+      core::Rgb c{0, 0, 0};
+      if (label == kLabelTable) c = {110, 110, 110};
+      if (label >= 0) c = segmentation.regions[label].color;
+      picture.at<cv::Vec3b>(v, u) = cv::Vec3b(c[2], c[1], c[0]);  // OpenCV stores BGR
+    }
+  }
+  Write(picture, path);
+}
+
+}  // namespace clutterpick::perception
