@@ -26,5 +26,5 @@ clutterpick_add_test(cli_test
   LIBS clutterpick::core)
 add_dependencies(cli_test clutterpick_cli)
 clutterpick_add_test(perception_test
-  SOURCES perception/perception_test.cc
+  SOURCES perception/perception_test.cc perception/graspability_test.cc
   LIBS clutterpick::perception clutterpick::eval)

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
 
 namespace clutterpick::perception {
 
@@ -12,7 +15,14 @@ DepthView::DepthView(const world::RgbdImage& image, double noise_sigma_at_1m_m,
     : image_(image),
       noise_sigma_at_1m_m_(noise_sigma_at_1m_m),
       surface_tolerance_m_(surface_tolerance_m),
-      points_(static_cast<size_t>(image.width()) * image.height(), Vec3::Zero()) {
+      points_(static_cast<size_t>(std::max(0, image.width())) * std::max(0, image.height()),
+              Vec3::Zero()) {
+  if (image.width() < 0 || image.height() < 0 || image.depth_m.size() != points_.size() ||
+      image.rgb.size() != 3 * points_.size()) {
+    throw std::invalid_argument(fmt::format(
+        "RGB-D frame of {} x {} pixels has {} depth and {} colour values", image.width(),
+        image.height(), image.depth_m.size(), image.rgb.size()));
+  }
   for (int v = 0; v < height(); ++v) {
     for (int u = 0; u < width(); ++u) {
       const int pixel = v * width() + u;

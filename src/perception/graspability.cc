@@ -12,6 +12,9 @@ GraspabilityEvaluator::GraspabilityEvaluator(const GraspabilityConfig& config) :
 
 namespace {
 
+// Scores closer than this are a tie.
+constexpr double kScoreTie = 0.02;
+
 // Sum of an integral image over the inclusive cell rectangle [i0, i1] x [j0, j1], clipped.
 int BoxSum(const std::vector<int>& sum, int n, int i0, int i1, int j0, int j1) {
   i0 = std::max(i0, 0);
@@ -78,6 +81,7 @@ GraspEvaluation GraspabilityEvaluator::Evaluate(
   }
   for (float& k : kernel_) k = static_cast<float>(k / kernel_total);
 
+  const double center_limit_sq = config_.max_center_offset_m * config_.max_center_offset_m;
   GraspEvaluation best;
   std::vector<float>& row_blurred = row_blurred_;
   for (int k = 0; k < config_.orientations; ++k) {
@@ -164,17 +168,40 @@ GraspEvaluation GraspabilityEvaluator::Evaluate(
           blurred_[j * ww + i] = acc;
         }
       }
-      for (int j = 0; j < wh; ++j) {
-        for (int i = 0; i < ww; ++i) {
-          const double score = std::min(1.0, static_cast<double>(blurred_[j * ww + i]));
-          // Strictly better only: ties keep the smaller opening and the earlier orientation.
-          if (score > best.score + 1e-9) {
-            best.score = score;
-            const Vec2 offset =
-                cell_m * ((i + wi0 - half_rotated) * ax + (j + wj0 - half_rotated) * ay);
-            best.pose = world::GraspPose{center + offset, yaw, opening};
-          }
+      // The best centre of this orientation and opening. Among nearly equal scores, the
+      // smaller opening wins (the gripper then closes across the box's narrower side and
+      // sweeps less of the clutter).
+      double top_score = 0.0;
+      double top_ranked = 1e-9;
+      int top_cell = -1;
+      for (int c = 0; c < ww * wh; ++c) {
+        // The jaw closes near the top's centre: a pinch at a corner scores on masks alone but
+        // twists the box out of the fingers.
+        const double du = (c % ww + wi0 - half_rotated) * cell_m;
+        const double dv = (c / ww + wj0 - half_rotated) * cell_m;
+        const double off_sq = du * du + dv * dv;
+        if (off_sq > center_limit_sq) continue;
+        // Equal scores: the centre nearest the top's centre.
+        const double ranked = blurred_[c] - 1e-3 * off_sq / center_limit_sq;
+        if (ranked > top_ranked) {
+          top_ranked = ranked;
+          top_score = blurred_[c];
+          top_cell = c;
         }
+      }
+      top_score = std::min(1.0, top_score);
+      bool better = top_score > best.score + kScoreTie;
+      if (!better && best.pose && top_score > best.score - kScoreTie) {
+        const double best_opening = best.pose->opening_m;
+        better = opening < best_opening - 1e-9 ||
+                 (opening < best_opening + 1e-9 && top_score > best.score + 1e-9);
+      }
+      if (top_cell >= 0 && better) {
+        best.score = top_score;
+        const int i = top_cell % ww;
+        const int j = top_cell / ww;
+        const Vec2 offset = cell_m * ((i + wi0 - half_rotated) * ax + (j + wj0 - half_rotated) * ay);
+        best.pose = world::GraspPose{center + offset, yaw, opening};
       }
     }
   }

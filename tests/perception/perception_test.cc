@@ -212,72 +212,114 @@ TEST(PerceptionTest, RandomPilesMatchTheTrueState) {
 
 }  // namespace
 }  // namespace clutterpick::perception
+
 namespace clutterpick::perception {
-TEST(PerceptionDebug, Pile) {
-  const int index = std::atoi(std::getenv("PILE") ? std::getenv("PILE") : "14");
-  core::Rng rng(1000 + index);
-  auto t0 = std::chrono::steady_clock::now();
-  const auto scene = eval::RandomPile(eval::PileConfig{}, rng, "debug");
-  auto t1 = std::chrono::steady_clock::now();
-  const auto pile = testing::ObservePile(scene, 100 + index);
-  auto t2 = std::chrono::steady_clock::now();
-  core::Rng brng(7);
-  const Belief belief = PriorBelief(pile.perception, brng);
-  auto t3 = std::chrono::steady_clock::now();
-  {
-    auto a = std::chrono::steady_clock::now();
-    const auto rep = eval::CheckStability(scene);
-    auto b = std::chrono::steady_clock::now();
-    world::World w(scene);
-    w.Settle();
-    auto c = std::chrono::steady_clock::now();
-    std::printf("check %.3f s stable %d; full settle %.3f s, %ld steps\n", std::chrono::duration<double>(b-a).count(), rep.stable, std::chrono::duration<double>(c-b).count(), w.steps());
-  }
-  std::printf("gen %.3f observe %.3f belief %.3f s\n", std::chrono::duration<double>(t1-t0).count(), std::chrono::duration<double>(t2-t1).count(), std::chrono::duration<double>(t3-t2).count());
-  std::printf("exact %.4f est %.4f poses %zu\n", core::OcclusionRatio(pile.truth), pile.perception.observation.target_occlusion, pile.perception.target_poses.size());
-  const auto pred = PredictObservation(pile.truth, pile.image.intrinsics);
-  int i = 0;
-  for (auto& o : pile.truth.objects) {
-    const auto c = world::ObjectColor(i);
-    std::printf("obj%d %.3f %.3f %.3f yaw %.3f size %.3f %.3f %.3f top %.3f | pred vis %d frac %.3f c %.4f %.4f size %.4f %.4f area %.5f\n", i, o.pos.x(), o.pos.y(), o.pos.z(), o.yaw, o.size.x(), o.size.y(), o.size.z(), o.Top(), pred[i].visible, pred[i].visible_fraction, pred[i].center.x(), pred[i].center.y(), pred[i].size.x(), pred[i].size.y(), pred[i].visible_area_m2);
-    std::printf("      tilt %.2f deg\n", pile.world->Report(i).tilt_deg);
-    if (auto* b = pile.perception.observation.FindColor(c)) std::printf("      seen %.4f %.4f yaw %.3f top %.4f size %.4f %.4f area %.5f\n", b->center.x(), b->center.y(), b->yaw, b->top_z, b->size.x(), b->size.y(), b->visible_area_m2);
-    ++i;
-  }
-  if (!pile.perception.target_poses.empty()) {
-    const auto& T = pile.perception.target_poses.front();
-    const auto& t = pile.truth.target();
-    std::printf("pose %.4f %.4f yaw %.4f vs true %.4f %.4f yaw %.4f\n", T.center.x(), T.center.y(), T.yaw, t.pos.x(), t.pos.y(), t.yaw);
-    // per-sample comparison on the TRUE footprint
-    const auto F = t.Geometry().Footprint();
-    int n = 0, truth_cov = 0, est_cov = 0, fn = 0, fp = 0;
-    const int tgt = pile.perception.observation.target; (void)tgt;
-    for (double u = -F.half_extent.x() + 0.0015; u < F.half_extent.x(); u += 0.003)
-      for (double v = -F.half_extent.y() + 0.0015; v < F.half_extent.y(); v += 0.003) {
-        const Vec2 xy = F.center + u * F.AxisX() + v * F.AxisY();
-        bool tc = false;
-        for (int j = 1; j < pile.truth.size(); ++j) if (pile.truth.objects[j].Top() > t.Top() + 1e-3 && pile.truth.objects[j].Geometry().Footprint().Contains(xy)) tc = true;
-        core::OrientedRect tiny; tiny.center = xy; tiny.yaw = 0; tiny.half_extent = Vec2(0.0015, 0.0015);
-        const double ec = OrthographicOcclusion(*pile.view, pile.perception, tiny, pile.perception.segmentation.regions[tgt].plane, HypothesisConfig{});
-        ++n; truth_cov += tc; est_cov += ec > 0.5;
-        if (tc && ec < 0.5) { ++fn; if (fn < 15) {
-          std::printf("  missed cover at %.4f %.4f by", xy.x(), xy.y());
-          for (int j = 1; j < pile.truth.size(); ++j) if (pile.truth.objects[j].Top() > t.Top() + 1e-3 && pile.truth.objects[j].Geometry().Footprint().Contains(xy)) std::printf(" obj%d", j);
-          for (auto& r : pile.perception.segmentation.regions) { const auto look = pile.view->LookAt(core::Vec3(xy.x(), xy.y(), r.HeightAt(xy))); std::printf(" [z %.3f seen %d]", r.top_z, (int)look.seen); }
-          std::printf("\n"); } }
-        if (!tc && ec > 0.5) ++fp;
-      }
-    std::printf("samples %d truth %d est %d missed %d extra %d\n", n, truth_cov, est_cov, fn, fp);
-    for (size_t b = 0; b < pile.perception.boxes.size(); ++b) { const auto& L = pile.perception.boxes[b].largest_extent; std::printf("box %zu top %.3f largest %.4f %.4f yaw %.3f size %.4f %.4f\n", b, pile.perception.observation.boxes[b].top_z, L.center.x(), L.center.y(), L.yaw, 2*L.half_extent.x(), 2*L.half_extent.y()); }
-  }
-  for (size_t b = 0; b < pile.perception.boxes.size(); ++b) {
-    const auto hyps = ExtentHypotheses(*pile.view, pile.perception, b, HypothesisConfig{});
-    double mx = 0, my = 0;
-    for (auto& h : hyps) { mx = std::max(mx, h.half_extent.x()); my = std::max(my, h.half_extent.y()); }
-    std::map<int, int> by_label;
-    for (int px = 0; px < pile.view->pixel_count(); ++px) if (pile.view->Valid(px) && pile.view->Color(px) == pile.perception.observation.boxes[b].color) by_label[pile.perception.segmentation.labels[px]]++;
-    for (auto [l, c] : by_label) std::printf("  colour pixels label %d: %d\n", l, c);
-    std::printf("box %zu: true edges %d outline %zu hyps %zu max size %.3f %.3f\n", b, pile.perception.boxes[b].true_edge_points, pile.perception.boxes[b].outline.size(), hyps.size(), 2*mx, 2*my);
-  }
+namespace {
+
+core::Box Box(const std::string& id, core::Vec3 size, core::Vec2 xy, double yaw = 0.0,
+              double z_bottom = 0.0) {
+  core::Box box;
+  box.id = id;
+  box.size = size;
+  box.pos = {xy.x(), xy.y(), z_bottom + 0.5 * size.z()};
+  box.yaw = yaw;
+  return box;
 }
+
+core::Scene Scene(std::vector<core::Box> boxes) {
+  core::Scene scene;
+  scene.name = "case";
+  scene.target = "t";
+  scene.objects = std::move(boxes);
+  return scene;
 }
+
+TEST(PerceptionTest, TwoTouchingBoxesOfEqualHeightAreSplit) {
+  // Side by side, touching, tops at the same height: depth alone would merge them.
+  const ObservedPile pile = ObservePile(Scene({Box("t", {0.10, 0.08, 0.04}, {-0.05, 0.0}),
+                                               Box("n", {0.10, 0.08, 0.04}, {0.05, 0.0})}),
+                                        11);
+  const core::Observation& o = pile.perception.observation;
+  ASSERT_EQ(o.boxes.size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    const core::ObservedBox* seen = o.FindColor(world::ObjectColor(i));
+    ASSERT_NE(seen, nullptr);
+    EXPECT_LT((seen->center - pile.truth.objects[i].pos.head<2>()).norm(), 0.005);
+    EXPECT_NEAR(std::max(seen->size.x(), seen->size.y()), 0.10, 0.005);
+  }
+  ASSERT_GE(o.target, 0);
+  EXPECT_TRUE(o.boxes[o.target].is_target);
+  EXPECT_LT(o.target_occlusion, 0.01);
+}
+
+TEST(PerceptionTest, ObservationIsQuantisedOnTheGridAndYawBins) {
+  const ObservedPile pile =
+      ObservePile(Scene({Box("t", {0.12, 0.08, 0.04}, {0.061, -0.039}, 0.3)}), 12);
+  const core::Observation& o = pile.perception.observation;
+  ASSERT_EQ(o.boxes.size(), 1u);
+  const core::ObservedBox& b = o.boxes[0];
+  EXPECT_EQ(b.grid[0], 3);   // 0.061 / 0.02 rounds to 3
+  EXPECT_EQ(b.grid[1], -2);  // -0.039 / 0.02 rounds to -2
+  EXPECT_EQ(b.yaw_bin, 7);   // 0.3 rad + pi/2 = 107.2 deg, in the 15-degree bin [105, 120)
+  EXPECT_NEAR(b.top_z, 0.04, 0.002);
+  EXPECT_NEAR(b.visible_area_m2, 0.12 * 0.08, 0.0003);
+}
+
+TEST(PerceptionTest, AHiddenTargetGivesAnObservationWithoutItAndABeliefAboutIt) {
+  // The target lies wholly under a wide lid.
+  const ObservedPile pile = ObservePile(Scene({Box("t", {0.08, 0.06, 0.03}, {0.01, 0.0}),
+                                               Box("lid", {0.18, 0.14, 0.02}, {0.0, 0.0}, 0.0,
+                                                   0.03),
+                                               Box("leg", {0.04, 0.14, 0.03}, {-0.07, 0.0})}),
+                                        13);
+  const core::Observation& o = pile.perception.observation;
+  EXPECT_EQ(o.target, -1);
+  EXPECT_EQ(o.target_occlusion, 1.0);
+  EXPECT_EQ(o.target_graspability, 0.0);
+  for (const core::ObservedBox& b : o.boxes) EXPECT_FALSE(b.is_target);
+  core::Rng rng(1);
+  const Belief belief = PriorBelief(pile.perception, rng);
+  ASSERT_FALSE(belief.particles.empty());
+  EXPECT_LE(belief.particles.size(), 256u);
+  const core::ObjectState& truth = pile.truth.target();
+  double nearest = 1e9;
+  for (const Particle& p : belief.particles) {
+    const core::ObjectState& t = p.state.target();
+    EXPECT_NEAR(t.size.z(), 0.03, 1e-9);  // the known size
+    if (core::YawDistance(t.yaw, truth.yaw) < 0.1) {
+      nearest = std::min(nearest, (t.pos.head<2>() - truth.pos.head<2>()).norm());
+    }
+    // Every hypothesis is hidden: under the lid, not beside it.
+    EXPECT_LT(std::abs(t.pos.x()), 0.09);
+  }
+  EXPECT_LT(nearest, 0.01);
+}
+
+TEST(PerceptionTest, AnEmptyImageOrACameraSeeingNothingGivesAnEmptyObservation) {
+  world::RgbdImage empty;
+  const DepthView empty_view(empty, 0.001);
+  const Perception nothing = Perceive(empty_view, {0.1, 0.1, 0.05});
+  EXPECT_TRUE(nothing.observation.boxes.empty());
+  EXPECT_EQ(nothing.observation.target, -1);
+  EXPECT_EQ(nothing.observation.target_occlusion, 1.0);
+
+  // A full frame in which no ray hit anything.
+  world::RgbdImage blank;
+  blank.intrinsics = world::CameraIntrinsics::FromConfig(world::CameraConfig{});
+  blank.depth_m.assign(640 * 480, 0.0f);
+  blank.rgb.assign(640 * 480 * 3, 0);
+  const DepthView blank_view(blank, 0.001);
+  const Perception none = Perceive(blank_view, {0.1, 0.1, 0.05});
+  EXPECT_TRUE(none.observation.boxes.empty());
+  core::Rng rng(2);
+  const Belief belief = PriorBelief(none, rng);
+  EXPECT_TRUE(belief.particles.empty());
+
+  // A frame whose buffers do not match its size is a programming error, reported as such.
+  world::RgbdImage broken = blank;
+  broken.depth_m.resize(10);
+  EXPECT_THROW(DepthView(broken, 0.001), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace clutterpick::perception

@@ -24,6 +24,7 @@ struct GraspabilityConfig {
   double finger_margin_m = 0.003;   // the finger footprints are grown by this much
   double min_contact_m = 0.01;      // the object fills the pads' width over at least this
   double blur_sigma_m = 0.004;      // Gaussian blur of the graspable map (position error)
+  double max_center_offset_m = 0.015;  // the jaw's centre from the centre of the object's top
   double threshold = 0.5;           // graspable when the score exceeds this ...
   double max_occlusion = 0.1;       // ... and the object's occlusion ratio is below this
   double image_cell_m = 0.002;      // map resolution on a camera image (about one pixel)
@@ -49,7 +50,8 @@ class GraspabilityEvaluator {
   explicit GraspabilityEvaluator(const GraspabilityConfig& config = {});
 
   // `classify(xy)` returns kCellObject and/or kCellCollision bits for a table-plane point.
-  // `center` and `radius_m` bound the object's top; `cell_m` is the map resolution.
+  // `center` is the centre of the object's top and `radius_m` bounds it; `cell_m` is the map
+  // resolution.
   GraspEvaluation Evaluate(const std::function<uint8_t(const core::Vec2&)>& classify,
                            const core::Vec2& center, double radius_m, double cell_m);
 
