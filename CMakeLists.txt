@@ -91,11 +91,12 @@ target_link_libraries(clutterpick_perception
 add_library(clutterpick_eval
   src/eval/scene_generator.cc
   src/eval/scripted_slide.cc
+  src/eval/top_down_picture.cc
 )
 add_library(clutterpick::eval ALIAS clutterpick_eval)
 target_link_libraries(clutterpick_eval
   PUBLIC clutterpick_world clutterpick_perception
-  PRIVATE clutterpick_warnings)
+  PRIVATE PkgConfig::CAIRO clutterpick_warnings)
 
 # One target for users of the whole library.
 add_library(clutterpick INTERFACE)

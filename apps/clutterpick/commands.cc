@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +19,10 @@
 #include "clutterpick/core/scene.h"
 #include "clutterpick/eval/scene_generator.h"
 #include "clutterpick/eval/scripted_slide.h"
+#include "clutterpick/eval/top_down_picture.h"
+#include "clutterpick/perception/belief.h"
+#include "clutterpick/perception/perception.h"
+#include "clutterpick/perception/perception_io.h"
 #include "clutterpick/world/world.h"
 
 namespace clutterpick::app {
@@ -97,6 +102,30 @@ std::vector<fs::path> SceneFiles(const fs::path& dir, const std::string& prefix)
   std::sort(files.begin(), files.end());
   return files;
 }
+
+// Writes text to `path` through a temporary file renamed into place.
+void WriteTextFile(const fs::path& path, const std::string& text) {
+  const fs::path temporary = path.string() + ".tmp";
+  {
+    std::ofstream out(temporary, std::ios::binary);
+    out << text;
+    if (!out) throw std::runtime_error(fmt::format("{}: cannot write", temporary.string()));
+  }
+  fs::rename(temporary, path);
+}
+
+class Stopwatch {
+ public:
+  double Lap() {
+    const auto now = std::chrono::steady_clock::now();
+    const double ms = std::chrono::duration<double, std::milli>(now - last_).count();
+    last_ = now;
+    return ms;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
 
 }  // namespace
 
@@ -245,6 +274,61 @@ int Demo(const DemoOptions& options) {
       << "# clutterpick demo: one scripted supported slide per pattern\n\n"
       << table;
   std::printf("\nWrote %s and %s\n", (out / "demo.json").c_str(), (out / "demo.md").c_str());
+  return 0;
+}
+
+}  // namespace clutterpick::app
+
+namespace clutterpick::app {
+
+int Observe(const ObserveOptions& options) {
+  const core::Scene scene = core::LoadScene(options.scene);  // bad input: nothing written
+  world::World world(scene);
+  const world::SettleReport settle = world.Settle();
+  WarnUnstable(options.scene, settle, world.ids());
+  if (settle.fault) throw std::runtime_error(DescribeInstability(settle, world.ids()));
+
+  Stopwatch clock;
+  const core::Rng rng(options.seed);
+  core::Rng camera_rng = rng.Fork(1);
+  const world::RgbdImage image = world.Render(camera_rng);
+  const double render_ms = clock.Lap();
+  const perception::DepthView view(image, world.config().camera.noise_sigma_at_1m_m);
+  // The robot knows the target's size, as it knows its printed colour: nothing else of the
+  // scene reaches perception.
+  const core::Vec3 target_size = world.TrueState().target().size;
+  const perception::Perception seen = perception::Perceive(view, target_size);
+  const double perceive_ms = clock.Lap();
+  core::Rng belief_rng = rng.Fork(2);
+  const perception::Belief belief = perception::PriorBelief(seen, belief_rng);
+  const double belief_ms = clock.Lap();
+
+  const fs::path out(options.out_dir);
+  fs::create_directories(out);
+  perception::WriteDepthPng(image, out / "depth.png");
+  perception::WriteSegmentsPng(seen.segmentation, image.width(), image.height(),
+                               out / "segments.png");
+  eval::TopDownPicture picture = eval::PictureOfState(world.TrueState(), world.ids(), scene.table);
+  for (const perception::RegionBox& box : seen.boxes) picture.outlines.push_back(box.rect);
+  const core::Observation& o = seen.observation;
+  picture.caption = fmt::format("{}: {} boxes seen (dashed), target occlusion {:.2f}, "
+                                "graspability {:.2f}",
+                                scene.name, o.boxes.size(), o.target_occlusion,
+                                o.target_graspability);
+  eval::WriteTopDownPng(picture, out / "scene.png");
+  WriteTextFile(out / "observation.json",
+                perception::ObservationToJson(o).dump(2) + "\n");
+  WriteTextFile(out / "belief.json", perception::BeliefToJson(belief).dump(1) + "\n");
+
+  std::cout << fmt::format(
+      "{}: {} boxes seen; target {}, occlusion {:.3f} (exact {:.3f}), graspability {:.2f}\n"
+      "belief: {} particles from {:.0f} combinations ({} target poses)\n"
+      "time: render {:.0f} ms, perception {:.0f} ms, belief {:.0f} ms\n"
+      "wrote {}\n",
+      scene.name, o.boxes.size(), o.target >= 0 ? "visible" : "not visible", o.target_occlusion,
+      core::OcclusionRatio(world.TrueState()), o.target_graspability, belief.particles.size(),
+      belief.combinations, seen.target_poses.size(), render_ms, perceive_ms, belief_ms,
+      out.string());
   return 0;
 }
 

@@ -34,6 +34,13 @@ struct GenerateOptions {
 };
 int Generate(const GenerateOptions& options);
 
+struct ObserveOptions {
+  std::string scene;
+  std::string out_dir;
+  unsigned long seed = 0;
+};
+int Observe(const ObserveOptions& options);
+
 struct DemoOptions {
   std::string out_dir = "demo-out";
   std::string scenes_dir;

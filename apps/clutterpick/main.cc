@@ -59,6 +59,17 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 90.0));
   generate_cmd->add_option("--seed", generate.seed, "Random seed")->default_val(0);
 
+  app::ObserveOptions observe;
+  CLI::App* observe_cmd = app.add_subcommand(
+      "observe", "Settle a scene, take a camera frame and write what perception makes of it");
+  observe_cmd->add_option("scene", observe.scene, "Scene file")->required();
+  observe_cmd->add_option("--out", observe.out_dir,
+                          "Output directory: depth.png, segments.png, scene.png, "
+                          "observation.json, belief.json")
+      ->required();
+  observe_cmd->add_option("--seed", observe.seed, "Random seed (camera noise, belief sampling)")
+      ->default_val(0);
+
   app::DemoOptions demo;
   CLI::App* demo_cmd = app.add_subcommand("demo", "The main job on the shipped scenes");
   demo_cmd->add_option("--out", demo.out_dir, "Output directory")->default_val("demo-out");
@@ -81,6 +92,7 @@ int main(int argc, char** argv) {
     if (*validate_cmd) return app::Validate(validate);
     if (*simulate_cmd) return app::Simulate(simulate);
     if (*generate_cmd) return app::Generate(generate);
+    if (*observe_cmd) return app::Observe(observe);
     if (*demo_cmd) return app::Demo(demo);
   } catch (const core::InputError& e) {
     std::fprintf(stderr, "clutterpick: %s\n", e.what());

@@ -1,6 +1,5 @@
 #include "clutterpick/core/observation.h"
 
-#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -12,10 +11,11 @@ std::array<int, 2> ObservationGrid::Cell(const Vec2& center) const {
 }
 
 int ObservationGrid::YawBin(double yaw) const {
-  // [-pi/2, pi/2) onto [0, pi), then equal bins.
-  const double turn = WrapHalfTurn(yaw) + 0.5 * std::numbers::pi;
-  const int bin = static_cast<int>(std::floor(turn / std::numbers::pi * yaw_bins));
-  return std::clamp(bin, 0, yaw_bins - 1);
+  // Bins centred on multiples of pi / yaw_bins, so that the common axis-aligned yaw sits in the
+  // middle of bin 0 instead of on a boundary where camera noise would flip it.
+  const double width = std::numbers::pi / yaw_bins;
+  const int bin = static_cast<int>(std::lround(WrapHalfTurn(yaw) / width));
+  return ((bin % yaw_bins) + yaw_bins) % yaw_bins;
 }
 
 const ObservedBox* Observation::FindColor(const Rgb& color) const {

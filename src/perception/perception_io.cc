@@ -10,12 +10,17 @@
 
 namespace clutterpick::perception {
 
-using nlohmann::json;
+using json = nlohmann::ordered_json;
 
 namespace {
 
-// Rounded for files that diff well; 0.1 mm and 0.0001 rad are far below what perception resolves.
-double Round(double value, double quantum) { return std::round(value / quantum) * quantum; }
+// Rounded for files that diff well (0.1 mm and 0.0001 rad are far below what perception
+// resolves): the nearest double to the decimal, and never -0.
+double Round(double value, double quantum) {
+  const double scale = std::round(1.0 / quantum);
+  const double rounded = std::round(value * scale) / scale;
+  return rounded == 0.0 ? 0.0 : rounded;
+}
 
 json Color(const core::Rgb& c) { return json::array({c[0], c[1], c[2]}); }
 
@@ -34,20 +39,23 @@ void Write(const cv::Mat& image, const std::filesystem::path& path) {
 json ObservationToJson(const core::Observation& observation) {
   json boxes = json::array();
   for (const core::ObservedBox& b : observation.boxes) {
-    boxes.push_back({{"center", {Round(b.center.x(), 1e-4), Round(b.center.y(), 1e-4)}},
-                     {"yaw", Round(b.yaw, 1e-4)},
-                     {"size", {Round(b.size.x(), 1e-4), Round(b.size.y(), 1e-4)}},
-                     {"top_z", Round(b.top_z, 1e-4)},
-                     {"grid", {b.grid[0], b.grid[1]}},
-                     {"yaw_bin", b.yaw_bin},
-                     {"visible_area", Round(b.visible_area_m2, 1e-7)},
-                     {"is_target", b.is_target},
-                     {"color", Color(b.color)}});
+    json box;
+    box["center"] = {Round(b.center.x(), 1e-4), Round(b.center.y(), 1e-4)};
+    box["yaw"] = Round(b.yaw, 1e-4);
+    box["size"] = {Round(b.size.x(), 1e-4), Round(b.size.y(), 1e-4)};
+    box["top_z"] = Round(b.top_z, 1e-4);
+    box["grid"] = {b.grid[0], b.grid[1]};
+    box["yaw_bin"] = b.yaw_bin;
+    box["visible_area"] = Round(b.visible_area_m2, 1e-7);
+    box["is_target"] = b.is_target;
+    box["color"] = Color(b.color);
+    boxes.push_back(box);
   }
-  return {{"boxes", boxes},
-          {"target",
-           {{"occlusion", Round(observation.target_occlusion, 1e-4)},
-            {"graspability", Round(observation.target_graspability, 1e-4)}}}};
+  json document;
+  document["boxes"] = boxes;
+  document["target"]["occlusion"] = Round(observation.target_occlusion, 1e-4);
+  document["target"]["graspability"] = Round(observation.target_graspability, 1e-4);
+  return document;
 }
 
 json BeliefToJson(const Belief& belief) {
@@ -55,21 +63,27 @@ json BeliefToJson(const Belief& belief) {
   for (const Particle& p : belief.particles) {
     json objects = json::array();
     for (const core::ObjectState& o : p.state.objects) {
-      objects.push_back(
-          {{"pos", {Round(o.pos.x(), 1e-4), Round(o.pos.y(), 1e-4), Round(o.pos.z(), 1e-4)}},
-           {"yaw", Round(o.yaw, 1e-4)},
-           {"size", {Round(o.size.x(), 1e-4), Round(o.size.y(), 1e-4), Round(o.size.z(), 1e-4)}}});
+      json object;
+      object["pos"] = {Round(o.pos.x(), 1e-4), Round(o.pos.y(), 1e-4), Round(o.pos.z(), 1e-4)};
+      object["yaw"] = Round(o.yaw, 1e-4);
+      object["size"] = {Round(o.size.x(), 1e-4), Round(o.size.y(), 1e-4), Round(o.size.z(), 1e-4)};
+      objects.push_back(object);
     }
-    particles.push_back({{"weight", p.weight}, {"objects", objects}});
+    json particle;
+    particle["weight"] = p.weight;
+    particle["objects"] = objects;
+    particles.push_back(particle);
   }
   json colors = json::array();
   for (const core::Rgb& c : belief.colors) colors.push_back(Color(c));
   json counts = json::array();
   for (const auto& h : belief.hypotheses) counts.push_back(h.size());
-  return {{"particles", particles},
-          {"object_colors", colors},
-          {"hypotheses_per_object", counts},
-          {"combinations", belief.combinations}};
+  json document;
+  document["particles"] = particles;
+  document["object_colors"] = colors;
+  document["hypotheses_per_object"] = counts;
+  document["combinations"] = belief.combinations;
+  return document;
 }
 
 void WriteDepthPng(const world::RgbdImage& image, const std::filesystem::path& path) {

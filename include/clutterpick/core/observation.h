@@ -12,7 +12,8 @@ namespace clutterpick::core {
 using Rgb = std::array<uint8_t, 3>;
 
 // The discretisation the planner branches on (DESIGN.md section 4.3): centres on a grid of
-// `grid_m` cells centred on the table origin, yaw modulo pi in `yaw_bins` equal bins.
+// `grid_m` cells centred on the table origin, yaw modulo pi in `yaw_bins` equal bins centred on
+// multiples of pi / yaw_bins (bin 0 holds yaws within 7.5 degrees of the x axis).
 struct ObservationGrid {
   double grid_m = 0.02;
   int yaw_bins = 12;

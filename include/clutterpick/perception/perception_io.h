@@ -14,8 +14,8 @@ namespace clutterpick::perception {
 // `observation.json` and `belief.json` of DESIGN.md section 5 (each box also carries its
 // colour, and the belief the colour of each of its objects, so that a reader can tell which box
 // is which from one frame to the next).
-nlohmann::json ObservationToJson(const core::Observation& observation);
-nlohmann::json BeliefToJson(const Belief& belief);
+nlohmann::ordered_json ObservationToJson(const core::Observation& observation);
+nlohmann::ordered_json BeliefToJson(const Belief& belief);
 
 // Depth as a 16-bit PNG in millimetres (0 where nothing was hit). Throws std::runtime_error
 // when the file cannot be written.

@@ -1,0 +1,49 @@
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/observation.h"
+#include "clutterpick/core/scene.h"
+#include "clutterpick/core/state.h"
+
+namespace clutterpick::eval {
+
+// A top-down picture of a pile in the style of the paper's figures: the target red, the other
+// boxes grey and darker the higher they are, a supported box blue, ids written on the boxes, a
+// slide drawn as an arrow, and (dashed) what perception made of the image.
+struct PictureBox {
+  core::OrientedRect footprint;
+  core::Vec2 label_at = core::Vec2::Zero();  // where the label goes (on the visible part)
+  double top_z = 0.0;
+  std::string label;
+  bool is_target = false;
+  bool supported = false;
+};
+
+struct PictureArrow {
+  core::Vec2 from = core::Vec2::Zero();
+  core::Vec2 to = core::Vec2::Zero();
+};
+
+struct TopDownPicture {
+  core::Vec2 table_size{0.60, 0.50};
+  std::vector<PictureBox> boxes;
+  std::vector<core::OrientedRect> outlines;  // perceived boxes, dashed
+  std::optional<PictureArrow> arrow;
+  std::string caption;
+};
+
+// The boxes of a state (present ones), labelled with the given ids (State order).
+TopDownPicture PictureOfState(const core::State& state, const std::vector<std::string>& ids,
+                              const core::Table& table);
+
+// Writes the picture as a PNG, `pixels_per_m` pixels to the metre. Throws std::runtime_error
+// when the file cannot be written.
+void WriteTopDownPng(const TopDownPicture& picture, const std::filesystem::path& path,
+                     double pixels_per_m = 1000.0);
+
+}  // namespace clutterpick::eval

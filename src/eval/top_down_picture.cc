@@ -1,0 +1,160 @@
+#include "clutterpick/eval/top_down_picture.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include <cairo.h>
+#include <fmt/format.h>
+
+#include "clutterpick/perception/observation_model.h"
+
+namespace clutterpick::eval {
+
+using core::Vec2;
+
+TopDownPicture PictureOfState(const core::State& state, const std::vector<std::string>& ids,
+                              const core::Table& table) {
+  TopDownPicture picture;
+  picture.table_size = table.size;
+  // Labels go on what can be seen from straight above: a camera far away is orthographic.
+  world::CameraIntrinsics far_camera;
+  far_camera.camera_height_m = 1e4;
+  const std::vector<perception::PredictedBox> seen =
+      perception::PredictObservation(state, far_camera, 1e-6);
+  for (int i = 0; i < state.size(); ++i) {
+    const core::ObjectState& o = state.objects[i];
+    if (!o.present) continue;
+    PictureBox box;
+    box.footprint = o.Geometry().Footprint();
+    box.label_at = seen[i].visible ? seen[i].center : box.footprint.center;
+    box.top_z = o.Top();
+    box.label = i < static_cast<int>(ids.size()) ? ids[i] : std::to_string(i);
+    box.is_target = i == 0;
+    picture.boxes.push_back(box);
+  }
+  return picture;
+}
+
+namespace {
+
+constexpr double kMarginM = 0.03;
+
+void Polygon(cairo_t* cr, const core::OrientedRect& rect) {
+  const auto corners = rect.Corners();
+  cairo_move_to(cr, corners[0].x(), corners[0].y());
+  for (int k = 1; k < 4; ++k) cairo_line_to(cr, corners[k].x(), corners[k].y());
+  cairo_close_path(cr);
+}
+
+}  // namespace
+
+void WriteTopDownPng(const TopDownPicture& picture, const std::filesystem::path& path,
+                     double pixels_per_m) {
+  const Vec2 extent = picture.table_size + Vec2::Constant(2.0 * kMarginM);
+  const int width = static_cast<int>(std::ceil(extent.x() * pixels_per_m));
+  const int caption_px = picture.caption.empty() ? 0 : 28;
+  const int height = static_cast<int>(std::ceil(extent.y() * pixels_per_m)) + caption_px;
+  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, width, height);
+  cairo_t* cr = cairo_create(surface);
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+
+  // Table frame: metres, x to the right, y up the picture, origin at the table's centre.
+  cairo_save(cr);
+  cairo_translate(cr, 0.5 * width, 0.5 * (height - caption_px));
+  cairo_scale(cr, pixels_per_m, -pixels_per_m);
+  const double px = 1.0 / pixels_per_m;  // one pixel, in metres
+  cairo_rectangle(cr, -0.5 * picture.table_size.x(), -0.5 * picture.table_size.y(),
+                  picture.table_size.x(), picture.table_size.y());
+  cairo_set_source_rgb(cr, 0.93, 0.91, 0.86);
+  cairo_fill(cr);
+
+  // Lowest first, so that what is on top is drawn on top.
+  std::vector<const PictureBox*> boxes;
+  double highest = 0.01;
+  for (const PictureBox& b : picture.boxes) {
+    boxes.push_back(&b);
+    highest = std::max(highest, b.top_z);
+  }
+  std::stable_sort(boxes.begin(), boxes.end(),
+                   [](const PictureBox* a, const PictureBox* b) { return a->top_z < b->top_z; });
+  for (const PictureBox* b : boxes) {
+    Polygon(cr, b->footprint);
+    if (b->is_target) {
+      cairo_set_source_rgb(cr, 0.86, 0.12, 0.12);
+    } else if (b->supported) {
+      cairo_set_source_rgb(cr, 0.20, 0.40, 0.85);
+    } else {
+      const double shade = 0.85 - 0.45 * std::clamp(b->top_z / highest, 0.0, 1.0);
+      cairo_set_source_rgb(cr, shade, shade, shade);
+    }
+    cairo_fill_preserve(cr);
+    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+    cairo_set_line_width(cr, 1.5 * px);
+    cairo_stroke(cr);
+  }
+
+  for (const core::OrientedRect& outline : picture.outlines) {
+    Polygon(cr, outline);
+    const double dash[] = {6 * px, 4 * px};
+    cairo_set_dash(cr, dash, 2, 0);
+    cairo_set_source_rgb(cr, 0.0, 0.65, 0.2);
+    cairo_set_line_width(cr, 2.0 * px);
+    cairo_stroke(cr);
+    cairo_set_dash(cr, nullptr, 0, 0);
+  }
+
+  if (picture.arrow) {
+    const Vec2 from = picture.arrow->from;
+    const Vec2 to = picture.arrow->to;
+    const Vec2 d = (to - from).normalized();
+    const Vec2 n(-d.y(), d.x());
+    const double head = 0.012;
+    cairo_set_source_rgb(cr, 0.95, 0.75, 0.05);
+    cairo_set_line_width(cr, 4 * px);
+    cairo_move_to(cr, from.x(), from.y());
+    cairo_line_to(cr, (to - head * d).x(), (to - head * d).y());
+    cairo_stroke(cr);
+    const Vec2 a = to - head * d + 0.5 * head * n;
+    const Vec2 b = to - head * d - 0.5 * head * n;
+    cairo_move_to(cr, to.x(), to.y());
+    cairo_line_to(cr, a.x(), a.y());
+    cairo_line_to(cr, b.x(), b.y());
+    cairo_close_path(cr);
+    cairo_fill(cr);
+  }
+  cairo_restore(cr);
+
+  // Labels in pixel coordinates, so that text is upright.
+  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+  cairo_set_font_size(cr, 13);
+  for (const PictureBox* b : boxes) {
+    const double x = 0.5 * width + b->label_at.x() * pixels_per_m;
+    const double y = 0.5 * (height - caption_px) - b->label_at.y() * pixels_per_m;
+    cairo_text_extents_t ext;
+    cairo_text_extents(cr, b->label.c_str(), &ext);
+    const bool dark = b->is_target || b->supported || b->top_z / highest > 0.5;
+    cairo_set_source_rgb(cr, dark ? 1 : 0, dark ? 1 : 0, dark ? 1 : 0);
+    cairo_move_to(cr, x - 0.5 * ext.width - ext.x_bearing, y - 0.5 * ext.height - ext.y_bearing);
+    cairo_show_text(cr, b->label.c_str());
+  }
+  if (!picture.caption.empty()) {
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_set_font_size(cr, 14);
+    cairo_move_to(cr, 8, height - 9);
+    cairo_show_text(cr, picture.caption.c_str());
+  }
+
+  cairo_destroy(cr);
+  const cairo_status_t status = cairo_surface_write_to_png(surface, path.string().c_str());
+  cairo_surface_destroy(surface);
+  if (status != CAIRO_STATUS_SUCCESS) {
+    throw std::runtime_error(
+        fmt::format("{}: cannot write the picture ({})", path.string(),
+                    cairo_status_to_string(status)));
+  }
+}
+
+}  // namespace clutterpick::eval
