@@ -4,3 +4,9 @@ add_executable(world_bench world_bench.cc)
 target_link_libraries(world_bench PRIVATE clutterpick::world clutterpick::eval benchmark::benchmark
   clutterpick_warnings)
 target_compile_definitions(world_bench PRIVATE CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(perception_bench perception_bench.cc)
+target_link_libraries(perception_bench PRIVATE clutterpick::perception clutterpick::eval
+  benchmark::benchmark clutterpick_warnings)
+target_compile_definitions(perception_bench PRIVATE
+  CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

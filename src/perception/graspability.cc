@@ -41,26 +41,46 @@ void Integrate(const std::vector<uint8_t>& map, int n, uint8_t bit, std::vector<
 
 }  // namespace
 
-GraspEvaluation GraspabilityEvaluator::Evaluate(
-    const std::function<uint8_t(const Vec2&)>& classify, const Vec2& center, double radius_m,
-    double cell_m) {
+GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& center,
+                                                                 double radius_m,
+                                                                 double cell_m) const {
   const world::GripperConfig& g = config_.gripper;
-  const double blur_radius_m = 3.0 * config_.blur_sigma_m;
   // The gripper's frame must reach the outer face of a fully open finger around every point of
   // the object; the axis-aligned base map must hold that frame at every orientation.
   const double reach_m = radius_m + 0.5 * g.max_opening_m + g.finger_thickness_m +
-                         config_.finger_margin_m + blur_radius_m;
-  const int half_rotated = static_cast<int>(std::ceil(reach_m / cell_m));
-  const int half_base = static_cast<int>(std::ceil(reach_m * std::numbers::sqrt2 / cell_m)) + 1;
-  const int n_base = 2 * half_base + 1;
-  const int n = 2 * half_rotated + 1;
+                         config_.finger_margin_m + 3.0 * config_.blur_sigma_m;
+  Layout layout;
+  layout.center = center;
+  layout.cell_m = cell_m;
+  layout.half_rotated = static_cast<int>(std::ceil(reach_m / cell_m));
+  layout.half_base = static_cast<int>(std::ceil(reach_m * std::numbers::sqrt2 / cell_m)) + 1;
+  return layout;
+}
 
+GraspEvaluation GraspabilityEvaluator::Evaluate(
+    const std::function<uint8_t(const Vec2&)>& classify, const Vec2& center, double radius_m,
+    double cell_m) {
+  const Layout layout = MakeLayout(center, radius_m, cell_m);
+  const int n_base = layout.n_base();
   base_.assign(static_cast<size_t>(n_base) * n_base, 0);
   for (int j = 0; j < n_base; ++j) {
     for (int i = 0; i < n_base; ++i) {
-      base_[j * n_base + i] = classify(center + cell_m * Vec2(i - half_base, j - half_base));
+      base_[j * n_base + i] =
+          classify(center + cell_m * Vec2(i - layout.half_base, j - layout.half_base));
     }
   }
+  return Search(layout, 2.0);
+}
+
+GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_above) {
+  const world::GripperConfig& g = config_.gripper;
+  const Vec2& center = layout.center;
+  const double cell_m = layout.cell_m;
+  const int half_base = layout.half_base;
+  const int n_base = layout.n_base();
+  const int half_rotated = layout.half_rotated;
+  const int n = layout.n();
+  const double blur_radius_m = 3.0 * config_.blur_sigma_m;
 
   // Mask extents in cells, measured from the gripper's centre along its closing axis (x') and
   // across it (y'). A cell belongs to a mask when its centre lies inside.
@@ -82,6 +102,9 @@ GraspEvaluation GraspabilityEvaluator::Evaluate(
   for (float& k : kernel_) k = static_cast<float>(k / kernel_total);
 
   const double center_limit_sq = config_.max_center_offset_m * config_.max_center_offset_m;
+  // Cells from the map's centre to the farthest gripper centre considered, plus the blur.
+  const int center_reach =
+      static_cast<int>(std::ceil(config_.max_center_offset_m / cell_m)) + blur_half;
   GraspEvaluation best;
   std::vector<float>& row_blurred = row_blurred_;
   for (int k = 0; k < config_.orientations; ++k) {
@@ -90,7 +113,10 @@ GraspEvaluation GraspabilityEvaluator::Evaluate(
     const Vec2 ay(-ax.y(), ax.x());
     rotated_.assign(static_cast<size_t>(n) * n, 0);
     int i_lo = n, i_hi = -1, j_lo = n, j_hi = -1;  // cells of the object
-    for (int j = 0; j < n; ++j) {
+    // Only the band of rows the masks can reach from the window of centres is needed.
+    const int row_lo = std::max(0, half_rotated - center_reach - finger_pad_half);
+    const int row_hi = std::min(n - 1, half_rotated + center_reach + finger_pad_half);
+    for (int j = row_lo; j <= row_hi; ++j) {
       for (int i = 0; i < n; ++i) {
         const Vec2 offset = cell_m * ((i - half_rotated) * ax + (j - half_rotated) * ay);
         const int bi = half_base + static_cast<int>(std::lround(offset.x() / cell_m));
@@ -110,9 +136,13 @@ GraspEvaluation GraspabilityEvaluator::Evaluate(
     Integrate(rotated_, n, kCellObject, object_sum_);
     Integrate(rotated_, n, kCellCollision, collision_sum_);
 
-    // The window of gripper centres: the object's cells and the blur around them.
-    const int wi0 = std::max(0, i_lo - blur_half), wi1 = std::min(n - 1, i_hi + blur_half);
-    const int wj0 = std::max(0, j_lo - blur_half), wj1 = std::min(n - 1, j_hi + blur_half);
+    // The window of gripper centres: the object's cells near the top's centre, and the blur
+    // around them.
+    const int wi0 = std::max({0, i_lo - blur_half, half_rotated - center_reach});
+    const int wi1 = std::min({n - 1, i_hi + blur_half, half_rotated + center_reach});
+    const int wj0 = std::max({0, j_lo - blur_half, half_rotated - center_reach});
+    const int wj1 = std::min({n - 1, j_hi + blur_half, half_rotated + center_reach});
+    if (wi0 > wi1 || wj0 > wj1) continue;
     const int ww = wi1 - wi0 + 1;
     const int wh = wj1 - wj0 + 1;
 
@@ -202,54 +232,77 @@ GraspEvaluation GraspabilityEvaluator::Evaluate(
         const int j = top_cell / ww;
         const Vec2 offset = cell_m * ((i + wi0 - half_rotated) * ax + (j + wj0 - half_rotated) * ay);
         best.pose = world::GraspPose{center + offset, yaw, opening};
+        if (best.score > stop_above) return best;
       }
     }
   }
   return best;
 }
 
-GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state, int object) {
+GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state, int object,
+                                                       bool decide_only) {
   const core::ObjectState& box = state.objects[object];
   if (!box.present) return {};
+  GraspEvaluation result;
+  result.occlusion = core::OcclusionRatio(state, object);
+  // The occlusion rule is cheap and decides most states of a pile alone.
+  if (decide_only && result.occlusion >= config_.max_occlusion) return result;
+
   const core::OrientedRect footprint = box.Geometry().Footprint();
-  const double radius = footprint.half_extent.norm();
+  const Layout layout =
+      MakeLayout(footprint.center, footprint.half_extent.norm(), config_.state_cell_m);
   // Pads reach the insertion depth below the top, less for a thin box (as the world's gripper).
   const double level =
       box.Top() - std::min(config_.gripper.insertion_depth_m, 0.8 * box.size.z());
-  const double reach = radius + 0.5 * config_.gripper.max_opening_m +
-                       config_.gripper.finger_thickness_m + 0.05;
 
-  std::vector<NearbyBox>& nearby = nearby_;
-  nearby.clear();
+  // A height map of the boxes around the object, painted lowest first, then binarised.
+  const int n_base = layout.n_base();
+  const double cell = layout.cell_m;
+  const Vec2 origin = footprint.center - cell * Vec2::Constant(layout.half_base);
+  height_.assign(static_cast<size_t>(n_base) * n_base, -1.0f);
+  top_box_.assign(static_cast<size_t>(n_base) * n_base, -1);
+  order_.clear();
   for (int i = 0; i < state.size(); ++i) {
-    const core::ObjectState& other = state.objects[i];
-    if (!other.present) continue;
-    const core::OrientedRect rect = other.Geometry().Footprint();
-    if ((rect.center - footprint.center).norm() > reach + rect.half_extent.norm()) continue;
-    nearby.push_back({rect, other.Top(), i});
+    if (state.objects[i].present) order_.push_back(i);
   }
-  // One pointer of capture keeps std::function from allocating.
-  struct Context {
-    const std::vector<NearbyBox>* nearby;
-    int object;
-    double level;
-  } context{&nearby, object, level};
-  auto classify = [c = &context](const Vec2& xy) -> uint8_t {
-    double highest = -1.0;
-    int top_index = -1;
-    for (const NearbyBox& n : *c->nearby) {
-      if (n.top > highest && n.rect.Contains(xy)) {
-        highest = n.top;
-        top_index = n.index;
+  std::sort(order_.begin(), order_.end(),
+            [&](int a, int b) { return state.objects[a].Top() < state.objects[b].Top(); });
+  for (int i : order_) {
+    const core::ObjectState& other = state.objects[i];
+    const core::OrientedRect rect = other.Geometry().Footprint();
+    double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
+    for (const Vec2& corner : rect.Corners()) {
+      for (int a = 0; a < 2; ++a) {
+        lo[a] = std::min(lo[a], corner[a]);
+        hi[a] = std::max(hi[a], corner[a]);
       }
     }
+    const int i0 = std::max(0, static_cast<int>(std::floor((lo[0] - origin.x()) / cell)));
+    const int i1 = std::min(n_base - 1, static_cast<int>(std::ceil((hi[0] - origin.x()) / cell)));
+    const int j0 = std::max(0, static_cast<int>(std::floor((lo[1] - origin.y()) / cell)));
+    const int j1 = std::min(n_base - 1, static_cast<int>(std::ceil((hi[1] - origin.y()) / cell)));
+    const float top = static_cast<float>(other.Top());
+    for (int j = j0; j <= j1; ++j) {
+      for (int k = i0; k <= i1; ++k) {
+        if (rect.Contains(origin + cell * Vec2(k, j))) {
+          height_[j * n_base + k] = top;
+          top_box_[j * n_base + k] = i;
+        }
+      }
+    }
+  }
+  base_.assign(static_cast<size_t>(n_base) * n_base, 0);
+  for (size_t c = 0; c < base_.size(); ++c) {
     uint8_t bits = 0;
-    if (top_index == c->object) bits |= kCellObject;
-    if (highest > c->level) bits |= kCellCollision;
-    return bits;
-  };
-  GraspEvaluation result = Evaluate(classify, footprint.center, radius, config_.state_cell_m);
-  result.occlusion = core::OcclusionRatio(state, object);
+    if (top_box_[c] == object) bits |= kCellObject;
+    if (height_[c] > level) bits |= kCellCollision;
+    base_[c] = bits;
+  }
+
+  const GraspEvaluation found =
+      Search(layout, decide_only ? config_.threshold + kScoreTie : 2.0);
+  result.score = found.score;
+  result.pose = found.pose;
   result.graspable =
       result.score > config_.threshold && result.occlusion < config_.max_occlusion;
   return result;

@@ -66,8 +66,11 @@ class BadSceneCliTest : public testing::TestWithParam<BadFile> {};
 TEST_P(BadSceneCliTest, ExitsTwoWithOneLineNamingFileAndPathAndPrintsNothing) {
   const BadFile& bad = GetParam();
   const fs::path file = WriteFile(bad.name + ".json", bad.text);
-  for (const std::string command : {"validate", "simulate"}) {
-    const Outcome outcome = RunCli(command + " " + file.string());
+  const fs::path out_dir = fs::path(testing::TempDir()) / ("observe_" + bad.name);
+  fs::remove_all(out_dir);
+  for (const std::string command : {"validate", "simulate", "observe"}) {
+    const std::string extra = command == "observe" ? " --out " + out_dir.string() : "";
+    const Outcome outcome = RunCli(command + " " + file.string() + extra);
     EXPECT_EQ(outcome.exit_code, 2) << command << ": " << outcome.err;
     EXPECT_TRUE(outcome.out.empty()) << outcome.out;
     ASSERT_FALSE(outcome.err.empty());
@@ -76,6 +79,7 @@ TEST_P(BadSceneCliTest, ExitsTwoWithOneLineNamingFileAndPathAndPrintsNothing) {
     EXPECT_NE(outcome.err.find(file.string()), std::string::npos) << outcome.err;
     EXPECT_NE(outcome.err.find(bad.path), std::string::npos) << outcome.err;
   }
+  EXPECT_FALSE(fs::exists(out_dir)) << "observe wrote output for a bad scene";
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -106,7 +110,8 @@ TEST(CliTest, MissingFileAndBadFlagsExitTwo) {
 }
 
 TEST(CliTest, EverySubcommandHasHelp) {
-  for (const std::string command : {"", "validate ", "simulate ", "generate ", "demo "}) {
+  for (const std::string command :
+       {"", "validate ", "simulate ", "generate ", "observe ", "demo "}) {
     const Outcome outcome = RunCli(command + "--help");
     EXPECT_EQ(outcome.exit_code, 0) << command;
     EXPECT_NE(outcome.out.find("Usage"), std::string::npos) << command << outcome.out;
@@ -163,3 +168,54 @@ TEST(CliTest, StrictValidationRejectsAnUnstableScene) {
 }
 
 }  // namespace
+
+TEST(CliTest, ObserveWritesTheFiveFilesOfTheDocumentedFormatsReproducibly) {
+  const fs::path scene = WriteFile("observe.json", kScene);
+  const fs::path first = fs::path(testing::TempDir()) / "observe_first";
+  const fs::path second = fs::path(testing::TempDir()) / "observe_second";
+  fs::remove_all(first);
+  fs::remove_all(second);
+  const Outcome a = RunCli("observe " + scene.string() + " --out " + first.string() + " --seed 4");
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  const Outcome b = RunCli("observe " + scene.string() + " --out " + second.string() + " --seed 4");
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  for (const std::string name :
+       {"depth.png", "segments.png", "scene.png", "observation.json", "belief.json"}) {
+    ASSERT_TRUE(fs::exists(first / name)) << name;
+    EXPECT_GT(fs::file_size(first / name), 100u) << name;
+    EXPECT_EQ(Slurp(first / name), Slurp(second / name)) << name << " differs between runs";
+  }
+  // A 16-bit PNG: the signature, then IHDR with bit depth 16 and colour type 0 (grey).
+  const std::string depth = Slurp(first / "depth.png");
+  ASSERT_GT(depth.size(), 26u);
+  EXPECT_EQ(depth.substr(1, 3), "PNG");
+  EXPECT_EQ(static_cast<int>(static_cast<unsigned char>(depth[24])), 16);
+  EXPECT_EQ(static_cast<int>(static_cast<unsigned char>(depth[25])), 0);
+
+  const auto observation = nlohmann::json::parse(Slurp(first / "observation.json"));
+  ASSERT_EQ(observation["boxes"].size(), 2u);  // the target and the small box on it
+  int targets = 0;
+  for (const auto& box : observation["boxes"]) {
+    for (const char* key : {"center", "yaw", "size", "top_z", "grid", "yaw_bin", "visible_area",
+                            "is_target"}) {
+      EXPECT_TRUE(box.contains(key)) << key;
+    }
+    targets += box["is_target"].get<bool>();
+  }
+  EXPECT_EQ(targets, 1);
+  // b1 (5 x 5 cm) on a 14 x 10 cm target: 25 / 140 of it hidden.
+  EXPECT_NEAR(observation["target"]["occlusion"].get<double>(), 25.0 / 140.0, 0.03);
+  EXPECT_TRUE(observation["target"].contains("graspability"));
+
+  const auto belief = nlohmann::json::parse(Slurp(first / "belief.json"));
+  ASSERT_FALSE(belief["particles"].empty());
+  EXPECT_LE(belief["particles"].size(), 256u);
+  double total_weight = 0.0;
+  for (const auto& particle : belief["particles"]) {
+    total_weight += particle["weight"].get<double>();
+    ASSERT_EQ(particle["objects"].size(), 2u);
+    // The target first, with its known size.
+    EXPECT_NEAR(particle["objects"][0]["size"][2].get<double>(), 0.03, 1e-9);
+  }
+  EXPECT_NEAR(total_weight, 1.0, 1e-9);
+}

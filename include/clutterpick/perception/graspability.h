@@ -57,19 +57,33 @@ class GraspabilityEvaluator {
 
   // The same test on a state (a predicted state inside the planner): a height map of the boxes
   // rasterised directly around `object`, never a rendered image. Includes the occlusion rule.
-  GraspEvaluation EvaluateOnState(const core::State& state, int object);
+  // With `decide_only` it answers just "graspable?" as fast as it can: the occlusion rule
+  // first, and the search stops at the first grasp above the threshold (score and pose are
+  // then that grasp's, not the best one's).
+  GraspEvaluation EvaluateOnState(const core::State& state, int object, bool decide_only = false);
 
   const GraspabilityConfig& config() const { return config_; }
 
  private:
-  struct NearbyBox {
-    core::OrientedRect rect;
-    double top;
-    int index;
+  // The maps' geometry: an axis-aligned base map of (2 half_base + 1)^2 cells around `center`,
+  // resampled per orientation into a rotated map of (2 half_rotated + 1)^2 cells.
+  struct Layout {
+    core::Vec2 center = core::Vec2::Zero();
+    double cell_m = 0.0;
+    int half_base = 0;
+    int half_rotated = 0;
+    int n_base() const { return 2 * half_base + 1; }
+    int n() const { return 2 * half_rotated + 1; }
   };
+  Layout MakeLayout(const core::Vec2& center, double radius_m, double cell_m) const;
+  // Slides the masks over base_ at every orientation and opening; returns as soon as a score
+  // exceeds `stop_above`.
+  GraspEvaluation Search(const Layout& layout, double stop_above);
 
   GraspabilityConfig config_;
-  std::vector<NearbyBox> nearby_;     // boxes of a state that reach the map
+  std::vector<float> height_;          // height map of a state's boxes
+  std::vector<int> top_box_;           // which box is highest in each cell
+  std::vector<int> order_;             // boxes, lowest first
   std::vector<uint8_t> base_;          // axis-aligned map around the object
   std::vector<uint8_t> rotated_;       // the same map in the gripper's frame
   std::vector<int> object_sum_;        // integral images of the rotated map
