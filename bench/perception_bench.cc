@@ -66,8 +66,7 @@ void BM_GraspabilityOnImage(benchmark::State& state) {
   perception::GraspabilityEvaluator evaluator;
   // The highest box: fully visible, the usual candidate for a remove.
   for (auto _ : state) {
-    benchmark::DoNotOptimize(
-        perception::EvaluateGraspabilityOnImage(evaluator, view, seen, 0));
+    benchmark::DoNotOptimize(perception::EvaluateGraspabilityOnImage(evaluator, view, seen, 0));
   }
 }
 BENCHMARK(BM_GraspabilityOnImage)->Unit(benchmark::kMillisecond);

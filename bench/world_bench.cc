@@ -1,12 +1,12 @@
 // Speed of the robot cell on a 10-box pile: raw MuJoCo steps, whole actions, camera frames.
 #include <benchmark/benchmark.h>
 
+#include "bench_piles.h"
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
 #include "clutterpick/eval/scene_generator.h"
 #include "clutterpick/eval/scripted_slide.h"
 #include "clutterpick/world/world.h"
-#include "bench_piles.h"
 
 namespace {
 

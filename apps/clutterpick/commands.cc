@@ -239,39 +239,78 @@ int Demo(const DemoOptions& options) {
 
   ordered_json episodes = ordered_json::array();
   std::string table =
-      "| scene | stable | action | target moved (mm) | moving amount (mm) | collapse |\n"
-      "|---|---|---|---:|---:|---|\n";
-  std::printf("Settling every pattern and running one scripted supported slide on each.\n\n");
-  std::printf("%-10s %-7s %-22s %12s %14s %s\n", "scene", "stable", "action", "target (mm)",
-              "others (mm)", "collapse");
-  for (const core::Scene& scene : scenes) {
+      "| scene | stable | boxes seen | target occlusion, image / exact | belief | action | "
+      "target moved (mm) | moving amount (mm) | collapse |\n"
+      "|---|---|---:|---|---:|---|---:|---:|---|\n";
+  std::printf(
+      "Settling every pattern, observing it through the camera, and running one scripted\n"
+      "supported slide on each.\n\n");
+  std::printf("%-10s %-6s %-5s %-13s %-9s %-20s %11s %11s %s\n", "scene", "stable", "seen",
+              "occlusion", "particles", "action", "target (mm)", "others (mm)", "collapse");
+  const fs::path out(options.out_dir);
+  fs::create_directories(out);
+  const core::Rng rng(options.seed);
+  for (size_t k = 0; k < scenes.size(); ++k) {
+    const core::Scene& scene = scenes[k];
     world::World world(scene);
     const world::SettleReport settle = world.Settle();
+
+    // What the camera shows before the action.
+    core::Rng camera_rng = rng.Fork(2 * k);
+    const world::RgbdImage image = world.Render(camera_rng);
+    const perception::DepthView view(image, world.config().camera.noise_sigma_at_1m_m);
+    const perception::Perception seen = perception::Perceive(view, world.TrueState().target().size);
+    core::Rng belief_rng = rng.Fork(2 * k + 1);
+    const perception::Belief belief = perception::PriorBelief(seen, belief_rng);
+    const double exact_occlusion = core::OcclusionRatio(world.TrueState());
+    eval::TopDownPicture picture =
+        eval::PictureOfState(world.TrueState(), world.ids(), scene.table);
+    for (const perception::RegionBox& box : seen.boxes) picture.outlines.push_back(box.rect);
+
     // The best-ranked slide that the world can carry out (a refused one leaves it untouched).
     world::ActionResult result;
     std::string action;
+    core::Slide done;
     for (const core::Slide& slide : eval::ScriptedSupportedSlides(world.TrueState())) {
       action = core::FormatAction(slide, world.ids());
       result = world.Slide(slide);
+      done = slide;
       if (result.ok || result.fault) break;
     }
-    std::printf("%-10s %-7s %-22s %12.1f %14.1f %s%s\n", scene.name.c_str(),
-                settle.stable ? "yes" : "NO", action.c_str(), result.translation_m[0] * 1e3,
-                result.moving_amount_m * 1e3, result.collapse ? "YES" : "no",
+    const core::Vec2 start = picture.boxes.front().footprint.center;
+    picture.arrow = eval::PictureArrow{
+        start, start + 2.0 * done.distance_m * core::SlideDirectionVector(done.direction)};
+    for (eval::PictureBox& box : picture.boxes) {
+      box.supported = done.support >= 0 && box.label == world.ids()[done.support];
+    }
+    picture.caption = fmt::format("{}: {} (target occlusion {:.2f} seen, {:.2f} exact)", scene.name,
+                                  action, seen.observation.target_occlusion, exact_occlusion);
+    eval::WriteTopDownPng(picture, out / (scene.name + ".png"));
+
+    const std::string occlusion =
+        fmt::format("{:.3f} / {:.3f}", seen.observation.target_occlusion, exact_occlusion);
+    std::printf("%-10s %-6s %2zu/%-2zu %-13s %9zu %-20s %11.1f %11.1f %s%s\n", scene.name.c_str(),
+                settle.stable ? "yes" : "NO", seen.observation.boxes.size(), world.ids().size(),
+                occlusion.c_str(), belief.particles.size(), action.c_str(),
+                result.translation_m[0] * 1e3, result.moving_amount_m * 1e3,
+                result.collapse ? "YES" : "no",
                 result.ok ? "" : ("  (" + result.reason + ")").c_str());
-    table += fmt::format("| {} | {} | `{}` | {:.1f} | {:.1f} | {} |\n", scene.name,
-                         settle.stable ? "yes" : "no", action, result.translation_m[0] * 1e3,
-                         result.moving_amount_m * 1e3, result.collapse ? "yes" : "no");
+    table +=
+        fmt::format("| {} | {} | {}/{} | {} | {} | `{}` | {:.1f} | {:.1f} | {} |\n", scene.name,
+                    settle.stable ? "yes" : "no", seen.observation.boxes.size(), world.ids().size(),
+                    occlusion, belief.particles.size(), action, result.translation_m[0] * 1e3,
+                    result.moving_amount_m * 1e3, result.collapse ? "yes" : "no");
     ordered_json episode = StepJson(action, result, world.ids());
     episode["scene"] = scene.name;
     episode["stable"] = settle.stable;
+    episode["observation"] = perception::ObservationToJson(seen.observation);
+    episode["exact_occlusion"] = Round(exact_occlusion, 4);
+    episode["belief_particles"] = belief.particles.size();
     episodes.push_back(episode);
   }
-  const fs::path out(options.out_dir);
-  fs::create_directories(out);
   std::ofstream(out / "demo.json") << ordered_json{{"episodes", episodes}}.dump(2) << "\n";
   std::ofstream(out / "demo.md")
-      << "# clutterpick demo: one scripted supported slide per pattern\n\n"
+      << "# clutterpick demo: perception and one scripted supported slide per pattern\n\n"
       << table;
   std::printf("\nWrote %s and %s\n", (out / "demo.json").c_str(), (out / "demo.md").c_str());
   return 0;
@@ -311,13 +350,12 @@ int Observe(const ObserveOptions& options) {
   eval::TopDownPicture picture = eval::PictureOfState(world.TrueState(), world.ids(), scene.table);
   for (const perception::RegionBox& box : seen.boxes) picture.outlines.push_back(box.rect);
   const core::Observation& o = seen.observation;
-  picture.caption = fmt::format("{}: {} boxes seen (dashed), target occlusion {:.2f}, "
-                                "graspability {:.2f}",
-                                scene.name, o.boxes.size(), o.target_occlusion,
-                                o.target_graspability);
+  picture.caption = fmt::format(
+      "{}: {} boxes seen (dashed), target occlusion {:.2f}, "
+      "graspability {:.2f}",
+      scene.name, o.boxes.size(), o.target_occlusion, o.target_graspability);
   eval::WriteTopDownPng(picture, out / "scene.png");
-  WriteTextFile(out / "observation.json",
-                perception::ObservationToJson(o).dump(2) + "\n");
+  WriteTextFile(out / "observation.json", perception::ObservationToJson(o).dump(2) + "\n");
   WriteTextFile(out / "belief.json", perception::BeliefToJson(belief).dump(1) + "\n");
 
   std::cout << fmt::format(

@@ -63,9 +63,10 @@ int main(int argc, char** argv) {
   CLI::App* observe_cmd = app.add_subcommand(
       "observe", "Settle a scene, take a camera frame and write what perception makes of it");
   observe_cmd->add_option("scene", observe.scene, "Scene file")->required();
-  observe_cmd->add_option("--out", observe.out_dir,
-                          "Output directory: depth.png, segments.png, scene.png, "
-                          "observation.json, belief.json")
+  observe_cmd
+      ->add_option("--out", observe.out_dir,
+                   "Output directory: depth.png, segments.png, scene.png, "
+                   "observation.json, belief.json")
       ->required();
   observe_cmd->add_option("--seed", observe.seed, "Random seed (camera noise, belief sampling)")
       ->default_val(0);

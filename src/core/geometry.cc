@@ -135,7 +135,8 @@ bool ConvexContains(const std::vector<Vec2>& polygon, const Vec2& point, double 
     const double length = edge.norm();
     if (length == 0.0) continue;
     // Signed distance to the inner (left) side of the edge.
-    const double inside = (edge.x() * (point.y() - a.y()) - edge.y() * (point.x() - a.x())) / length;
+    const double inside =
+        (edge.x() * (point.y() - a.y()) - edge.y() * (point.x() - a.x())) / length;
     if (inside < margin_m) return false;
   }
   return true;

@@ -93,8 +93,7 @@ bool TryAdd(core::Scene& scene, core::Box box) {
   std::vector<int> placed(next.objects.size() - 1);
   std::iota(placed.begin(), placed.end(), 0);
   core::Box& added = next.objects.back();
-  added.pos.z() =
-      SupportHeight(next, placed, added.Geometry().Footprint()) + 0.5 * added.size.z();
+  added.pos.z() = SupportHeight(next, placed, added.Geometry().Footprint()) + 0.5 * added.size.z();
   RoundForFile(next);
   // Boxes that go under a stacked target come before it: check them as a pile of their own.
   core::Scene check = next;

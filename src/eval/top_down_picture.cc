@@ -151,9 +151,8 @@ void WriteTopDownPng(const TopDownPicture& picture, const std::filesystem::path&
   const cairo_status_t status = cairo_surface_write_to_png(surface, path.string().c_str());
   cairo_surface_destroy(surface);
   if (status != CAIRO_STATUS_SUCCESS) {
-    throw std::runtime_error(
-        fmt::format("{}: cannot write the picture ({})", path.string(),
-                    cairo_status_to_string(status)));
+    throw std::runtime_error(fmt::format("{}: cannot write the picture ({})", path.string(),
+                                         cairo_status_to_string(status)));
   }
 }
 

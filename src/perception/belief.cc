@@ -11,8 +11,7 @@ using core::Vec2;
 using core::Vec3;
 
 bool BuildParticleState(const Belief& belief, const std::vector<int>& choice,
-                        const Vec3& target_size, const BeliefConfig& config,
-                        core::State* state) {
+                        const Vec3& target_size, const BeliefConfig& config, core::State* state) {
   const size_t n = belief.hypotheses.size();
   std::vector<OrientedRect> rects(n);
   for (size_t i = 0; i < n; ++i) rects[i] = belief.hypotheses[i][choice[i]];
@@ -65,8 +64,7 @@ bool BuildParticleState(const Belief& belief, const std::vector<int>& choice,
   return valid;
 }
 
-Belief PriorBelief(const Perception& perception, core::Rng& rng,
-                   const BeliefConfig& config) {
+Belief PriorBelief(const Perception& perception, core::Rng& rng, const BeliefConfig& config) {
   Belief belief;
   const core::Observation& observation = perception.observation;
   // The target first: known size, poses from the perception stage.
@@ -119,9 +117,8 @@ Belief PriorBelief(const Perception& perception, core::Rng& rng,
       for (size_t i = 0; i < n; ++i) {
         const auto& order = shuffled[i];
         // The first K draws walk the strata; later ones (after rejections) are random.
-        choice[i] = k < config.particles
-                        ? order[k % order.size()]
-                        : order[rng.UniformInt(static_cast<int>(order.size()))];
+        choice[i] = k < config.particles ? order[k % order.size()]
+                                         : order[rng.UniformInt(static_cast<int>(order.size()))];
       }
       if (BuildParticleState(belief, choice, perception.target_size, config, &state)) {
         states.push_back(state);

@@ -19,9 +19,9 @@ DepthView::DepthView(const world::RgbdImage& image, double noise_sigma_at_1m_m,
               Vec3::Zero()) {
   if (image.width() < 0 || image.height() < 0 || image.depth_m.size() != points_.size() ||
       image.rgb.size() != 3 * points_.size()) {
-    throw std::invalid_argument(fmt::format(
-        "RGB-D frame of {} x {} pixels has {} depth and {} colour values", image.width(),
-        image.height(), image.depth_m.size(), image.rgb.size()));
+    throw std::invalid_argument(
+        fmt::format("RGB-D frame of {} x {} pixels has {} depth and {} colour values",
+                    image.width(), image.height(), image.depth_m.size(), image.rgb.size()));
   }
   for (int v = 0; v < height(); ++v) {
     for (int u = 0; u < width(); ++u) {

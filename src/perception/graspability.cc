@@ -41,9 +41,8 @@ void Integrate(const std::vector<uint8_t>& map, int n, uint8_t bit, std::vector<
 
 }  // namespace
 
-GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& center,
-                                                                 double radius_m,
-                                                                 double cell_m) const {
+GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& center, double radius_m,
+                                                                double cell_m) const {
   const world::GripperConfig& g = config_.gripper;
   // The gripper's frame must reach the outer face of a fully open finger around every point of
   // the object; the axis-aligned base map must hold that frame at every orientation.
@@ -57,9 +56,9 @@ GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& cent
   return layout;
 }
 
-GraspEvaluation GraspabilityEvaluator::Evaluate(
-    const std::function<uint8_t(const Vec2&)>& classify, const Vec2& center, double radius_m,
-    double cell_m) {
+GraspEvaluation GraspabilityEvaluator::Evaluate(const std::function<uint8_t(const Vec2&)>& classify,
+                                                const Vec2& center, double radius_m,
+                                                double cell_m) {
   const Layout layout = MakeLayout(center, radius_m, cell_m);
   const int n_base = layout.n_base();
   base_.assign(static_cast<size_t>(n_base) * n_base, 0);
@@ -152,16 +151,16 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
       const int contact_half = static_cast<int>(std::floor(half_opening / cell_m));
       const int finger_in =
           static_cast<int>(std::floor((half_opening - config_.finger_margin_m) / cell_m));
-      const int finger_out = static_cast<int>(std::ceil(
-          (half_opening + g.finger_thickness_m + config_.finger_margin_m) / cell_m));
+      const int finger_out = static_cast<int>(
+          std::ceil((half_opening + g.finger_thickness_m + config_.finger_margin_m) / cell_m));
 
       graspable_.assign(static_cast<size_t>(ww) * wh, 0.0f);
       bool any = false;
       for (int j = wj0; j <= wj1; ++j) {
         for (int i = wi0; i <= wi1; ++i) {
           if (!(rotated_[j * n + i] & kCellObject)) continue;
-          const int contact =
-              BoxSum(object_sum_, n, i - contact_half, i + contact_half, j - pad_half, j + pad_half);
+          const int contact = BoxSum(object_sum_, n, i - contact_half, i + contact_half,
+                                     j - pad_half, j + pad_half);
           if (contact < min_contact_cells) continue;
           const int left = BoxSum(collision_sum_, n, i - finger_out, i - finger_in,
                                   j - finger_pad_half, j + finger_pad_half);
@@ -230,7 +229,8 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
         best.score = top_score;
         const int i = top_cell % ww;
         const int j = top_cell / ww;
-        const Vec2 offset = cell_m * ((i + wi0 - half_rotated) * ax + (j + wj0 - half_rotated) * ay);
+        const Vec2 offset =
+            cell_m * ((i + wi0 - half_rotated) * ax + (j + wj0 - half_rotated) * ay);
         best.pose = world::GraspPose{center + offset, yaw, opening};
         if (best.score > stop_above) return best;
       }
@@ -252,8 +252,7 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
   const Layout layout =
       MakeLayout(footprint.center, footprint.half_extent.norm(), config_.state_cell_m);
   // Pads reach the insertion depth below the top, less for a thin box (as the world's gripper).
-  const double level =
-      box.Top() - std::min(config_.gripper.insertion_depth_m, 0.8 * box.size.z());
+  const double level = box.Top() - std::min(config_.gripper.insertion_depth_m, 0.8 * box.size.z());
 
   // A height map of the boxes around the object, painted lowest first, then binarised.
   const int n_base = layout.n_base();
@@ -299,12 +298,10 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
     base_[c] = bits;
   }
 
-  const GraspEvaluation found =
-      Search(layout, decide_only ? config_.threshold + kScoreTie : 2.0);
+  const GraspEvaluation found = Search(layout, decide_only ? config_.threshold + kScoreTie : 2.0);
   result.score = found.score;
   result.pose = found.pose;
-  result.graspable =
-      result.score > config_.threshold && result.occlusion < config_.max_occlusion;
+  result.graspable = result.score > config_.threshold && result.occlusion < config_.max_occlusion;
   return result;
 }
 

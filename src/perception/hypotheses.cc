@@ -23,8 +23,8 @@ double PlaneHeight(const Vec3& plane, const Vec2& xy) {
 // Does the image contradict a top surface of region `own` (or of an unseen box, own < 0) at
 // this point of `plane`? It does when the camera sees through the point (kFree) or sees
 // another box's top there; a hidden point, or one of the region itself, is consistent.
-bool Contradicts(const DepthView& view, const Segmentation& segmentation, int own,
-                 const Vec2& xy, const Vec3& plane) {
+bool Contradicts(const DepthView& view, const Segmentation& segmentation, int own, const Vec2& xy,
+                 const Vec3& plane) {
   const Look look = view.LookAt(Vec3(xy.x(), xy.y(), PlaneHeight(plane, xy)));
   switch (look.seen) {
     case Seen::kFree:
@@ -78,7 +78,8 @@ template <typename T>
 std::vector<T> Thin(const std::vector<T>& items, int limit) {
   if (static_cast<int>(items.size()) <= limit) return items;
   std::vector<T> kept;
-  for (int i = 0; i < limit; ++i) kept.push_back(items[static_cast<size_t>(i) * items.size() / limit]);
+  for (int i = 0; i < limit; ++i)
+    kept.push_back(items[static_cast<size_t>(i) * items.size() / limit]);
   return kept;
 }
 
@@ -102,9 +103,8 @@ std::vector<OrientedRect> ExtentHypotheses(const DepthView& view, const Percepti
     const Vec2 along = axes[1 - k];
     const double half_along = visible.half_extent[1 - k];
     const Vec2 edge_center = visible.center + visible.half_extent[k] * normal;
-    const std::vector<double> ts =
-        Spaced(-half_along + config.inner_margin_m, half_along - config.inner_margin_m,
-               config.sample_m);
+    const std::vector<double> ts = Spaced(-half_along + config.inner_margin_m,
+                                          half_along - config.inner_margin_m, config.sample_m);
     const double limit = config.max_edge_m - 2.0 * visible.half_extent[k];
     double reach = 0.0;
     for (double d = 0.5 * config.sample_m; reach + config.sample_m <= limit + 1e-9;
@@ -150,8 +150,7 @@ std::vector<OrientedRect> ExtentHypotheses(const DepthView& view, const Percepti
   return Thin(hypotheses, config.max_per_object);
 }
 
-std::vector<OrientedRect> TargetPoseHypotheses(const DepthView& view,
-                                               const Perception& perception,
+std::vector<OrientedRect> TargetPoseHypotheses(const DepthView& view, const Perception& perception,
                                                const HypothesisConfig& config) {
   const Vec3& size = perception.target_size;
   const int target = perception.observation.target;
@@ -217,9 +216,8 @@ std::vector<OrientedRect> TargetPoseHypotheses(const DepthView& view,
           auto off = [](size_t index, size_t n) {
             return n <= 1 ? 0.0 : std::abs(2.0 * index / (n - 1.0) - 1.0);
           };
-          candidates.push_back(
-              {rect, contradiction,
-               std::max(off(i, centres[0].size()), off(j, centres[1].size()))});
+          candidates.push_back({rect, contradiction,
+                                std::max(off(i, centres[0].size()), off(j, centres[1].size()))});
         }
       }
     }
@@ -232,8 +230,7 @@ std::vector<OrientedRect> TargetPoseHypotheses(const DepthView& view,
       const OrientedRect& cover = perception.boxes[r].rect;
       const double reach = cover.half_extent.norm();
       for (double x : Spaced(cover.center.x() - reach, cover.center.x() + reach, config.step_m)) {
-        for (double y :
-             Spaced(cover.center.y() - reach, cover.center.y() + reach, config.step_m)) {
+        for (double y : Spaced(cover.center.y() - reach, cover.center.y() + reach, config.step_m)) {
           for (double deg = 0.0; deg < 180.0; deg += config.hidden_target_yaw_step_deg) {
             OrientedRect rect;
             rect.center = Vec2(x, y);
@@ -283,10 +280,10 @@ double OrthographicOcclusion(const DepthView& view, const Perception& perception
     return segmentation.regions[a].top_z < segmentation.regions[b].top_z;
   });
   // Cell centres of a grid over the footprint, each standing for an equal area.
-  const int nu = std::max(1, static_cast<int>(std::ceil(2.0 * footprint.half_extent.x() /
-                                                        config.sample_m)));
-  const int nv = std::max(1, static_cast<int>(std::ceil(2.0 * footprint.half_extent.y() /
-                                                        config.sample_m)));
+  const int nu =
+      std::max(1, static_cast<int>(std::ceil(2.0 * footprint.half_extent.x() / config.sample_m)));
+  const int nv =
+      std::max(1, static_cast<int>(std::ceil(2.0 * footprint.half_extent.y() / config.sample_m)));
   const Vec2 ax = footprint.AxisX();
   const Vec2 ay = footprint.AxisY();
   double covered = 0.0;

@@ -142,7 +142,8 @@ RegionBox FitRegionBox(const DepthView& view, const Segmentation& segmentation, 
       const int next = inside ? nv * width + nu : -1;
       if (inside && segmentation.labels[next] == index) continue;
       EdgePoint point;
-      point.xy = view.RayOnPlane(0.5 * (u + nu) + 0.5, 0.5 * (v + nv) + 0.5, region.plane).head<2>();
+      point.xy =
+          view.RayOnPlane(0.5 * (u + nu) + 0.5, 0.5 * (v + nv) + 0.5, region.plane).head<2>();
       if (!inside) {
         point.occluded = true;  // the image ends here: nothing is known beyond
       } else if (view.Valid(next)) {
@@ -269,9 +270,9 @@ Perception Perceive(const DepthView& view, const Vec3& target_size,
   return result;
 }
 
-GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator,
-                                            const DepthView& view, const Perception& perception,
-                                            int box, const PerceptionConfig& config) {
+GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, const DepthView& view,
+                                            const Perception& perception, int box,
+                                            const PerceptionConfig& config) {
   const Region& region = perception.segmentation.regions[box];
   const RegionBox& fitted = perception.boxes[box];
   const double top = region.top_z;
@@ -298,9 +299,9 @@ GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator,
     if (at_level.seen != Seen::kFree) bits |= kCellCollision;
     return bits;
   };
-  GraspEvaluation result = evaluator.Evaluate(classify, fitted.rect.center,
-                                              fitted.rect.half_extent.norm(),
-                                              evaluator.config().image_cell_m);
+  GraspEvaluation result =
+      evaluator.Evaluate(classify, fitted.rect.center, fitted.rect.half_extent.norm(),
+                         evaluator.config().image_cell_m);
   if (box == perception.observation.target) {
     result.occlusion = perception.observation.target_occlusion;
   } else {

@@ -95,9 +95,8 @@ Segmentation Segment(const DepthView& view, const SegmentationConfig& config) {
   std::vector<char> visited(view.pixel_count(), 0);
   std::vector<int> frontier;
   auto joins = [&](int a, int b) {
-    const double step =
-        std::max(config.depth_step_m,
-                 config.depth_step_sigmas * std::sqrt(2.0) * view.Sigma(view.Depth(a)));
+    const double step = std::max(
+        config.depth_step_m, config.depth_step_sigmas * std::sqrt(2.0) * view.Sigma(view.Depth(a)));
     return std::abs(view.Depth(a) - view.Depth(b)) < step &&
            ColorDistance(view.Color(a), view.Color(b)) <= config.color_tolerance;
   };

@@ -196,8 +196,8 @@ TEST(CliTest, ObserveWritesTheFiveFilesOfTheDocumentedFormatsReproducibly) {
   ASSERT_EQ(observation["boxes"].size(), 2u);  // the target and the small box on it
   int targets = 0;
   for (const auto& box : observation["boxes"]) {
-    for (const char* key : {"center", "yaw", "size", "top_z", "grid", "yaw_bin", "visible_area",
-                            "is_target"}) {
+    for (const char* key :
+         {"center", "yaw", "size", "top_z", "grid", "yaw_bin", "visible_area", "is_target"}) {
       EXPECT_TRUE(box.contains(key)) << key;
     }
     targets += box["is_target"].get<bool>();

@@ -47,10 +47,10 @@ Judged Judge(const ObservedPile& pile) {
 
 TEST(GraspabilityTest, AnIsolatedBoxIsGraspableAndTheImagesGraspLiftsIt) {
   for (double yaw : {0.0, 0.4, 1.2}) {
-    const ObservedPile pile = ObservePile(
-        MakeScene({MakeBox("t", {0.10, 0.06, 0.04}, {0.05, 0.02}, yaw),
-                   MakeBox("far", {0.06, 0.06, 0.05}, {-0.18, -0.12})}),
-        3);
+    const ObservedPile pile =
+        ObservePile(MakeScene({MakeBox("t", {0.10, 0.06, 0.04}, {0.05, 0.02}, yaw),
+                               MakeBox("far", {0.06, 0.06, 0.05}, {-0.18, -0.12})}),
+                    3);
     const Judged j = Judge(pile);
     SCOPED_TRACE(yaw);
     EXPECT_GT(j.on_image.score, 0.9);
@@ -73,8 +73,7 @@ TEST(GraspabilityTest, NeighboursCloserThanAFingerOnBothSidesMakeABoxUngraspable
   const double gap = 0.005;
   const core::Vec3 size{0.16, 0.05, 0.04};
   const ObservedPile pile = ObservePile(
-      MakeScene({MakeBox("t", size, {0.0, 0.0}),
-                 MakeBox("left", size, {0.0, 0.05 + gap}),
+      MakeScene({MakeBox("t", size, {0.0, 0.0}), MakeBox("left", size, {0.0, 0.05 + gap}),
                  MakeBox("right", size, {0.0, -0.05 - gap})}),
       4);
   const Judged j = Judge(pile);
@@ -83,10 +82,10 @@ TEST(GraspabilityTest, NeighboursCloserThanAFingerOnBothSidesMakeABoxUngraspable
   EXPECT_LT(j.on_state.score, 0.5);
   EXPECT_FALSE(j.on_state.graspable);
   // The same box with its neighbours 4 cm away is graspable across its width.
-  const ObservedPile open = ObservePile(
-      MakeScene({MakeBox("t", size, {0.0, 0.0}), MakeBox("left", size, {0.0, 0.09}),
-                 MakeBox("right", size, {0.0, -0.09})}),
-      4);
+  const ObservedPile open =
+      ObservePile(MakeScene({MakeBox("t", size, {0.0, 0.0}), MakeBox("left", size, {0.0, 0.09}),
+                             MakeBox("right", size, {0.0, -0.09})}),
+                  4);
   const Judged k = Judge(open);
   EXPECT_TRUE(k.on_image.graspable);
   EXPECT_TRUE(k.on_state.graspable);
@@ -98,10 +97,10 @@ TEST(GraspabilityTest, NeighboursCloserThanAFingerOnBothSidesMakeABoxUngraspable
 
 TEST(GraspabilityTest, AMostlyCoveredBoxIsNotGraspable) {
   // A lid over 75% of the target: its occlusion ratio is far above 0.1.
-  const ObservedPile pile = ObservePile(
-      MakeScene({MakeBox("t", {0.12, 0.08, 0.03}, {0.0, 0.0}),
-                 MakeBox("lid", {0.10, 0.10, 0.03}, {-0.015, 0.0}, 0.0, 0.03)}),
-      5);
+  const ObservedPile pile =
+      ObservePile(MakeScene({MakeBox("t", {0.12, 0.08, 0.03}, {0.0, 0.0}),
+                             MakeBox("lid", {0.10, 0.10, 0.03}, {-0.015, 0.0}, 0.0, 0.03)}),
+                  5);
   const Judged j = Judge(pile);
   EXPECT_NEAR(j.on_state.occlusion, 0.75, 0.05);
   EXPECT_GT(j.on_image.occlusion, 0.5);
@@ -110,10 +109,9 @@ TEST(GraspabilityTest, AMostlyCoveredBoxIsNotGraspable) {
 }
 
 TEST(GraspabilityTest, ScoresStayInTheUnitInterval) {
-  const ObservedPile pile = ObservePile(
-      MakeScene({MakeBox("t", {0.08, 0.08, 0.03}, {0.02, -0.01}),
-                 MakeBox("n", {0.06, 0.10, 0.05}, {0.095, 0.0})}),
-      6);
+  const ObservedPile pile = ObservePile(MakeScene({MakeBox("t", {0.08, 0.08, 0.03}, {0.02, -0.01}),
+                                                   MakeBox("n", {0.06, 0.10, 0.05}, {0.095, 0.0})}),
+                                        6);
   GraspabilityEvaluator evaluator;
   for (int i = 0; i < pile.truth.size(); ++i) {
     const GraspEvaluation e = evaluator.EvaluateOnState(pile.truth, i);

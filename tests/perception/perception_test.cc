@@ -1,8 +1,9 @@
 #include "clutterpick/perception/perception.h"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <chrono>
 #include <map>
 #include <numbers>
 
@@ -27,8 +28,8 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 std::vector<core::Scene> BenchmarkPatterns() {
   std::vector<core::Scene> scenes;
   for (int i = 1; i <= 10; ++i) {
-    scenes.push_back(core::LoadScene(
-        fmt::format("{}/scenes/pattern{:02d}.json", CLUTTERPICK_SOURCE_DIR, i)));
+    scenes.push_back(
+        core::LoadScene(fmt::format("{}/scenes/pattern{:02d}.json", CLUTTERPICK_SOURCE_DIR, i)));
   }
   return scenes;
 }
@@ -80,6 +81,7 @@ struct PileReport {
   bool target_visible = false;
   double occlusion_error = 0;
   bool belief_covers = true;
+  bool joint_cover = false;  // one particle within 1 cm of every hidden thing at once
   int partly_hidden = 0;
   double observation_error = 0;
   size_t particles = 0;
@@ -90,8 +92,7 @@ PileReport Evaluate(const ObservedPile& pile) {
   PileReport report;
   const core::State& truth = pile.truth;
   const core::Observation& observation = pile.perception.observation;
-  const std::vector<PredictedBox> predicted =
-      PredictObservation(truth, pile.image.intrinsics);
+  const std::vector<PredictedBox> predicted = PredictObservation(truth, pile.image.intrinsics);
   for (int i = 0; i < truth.size(); ++i) {
     const core::ObjectState& t = truth.objects[i];
     if (predicted[i].visible_fraction < 0.999) continue;
@@ -131,11 +132,13 @@ PileReport Evaluate(const ObservedPile& pile) {
     report.occlusion_error = std::abs(observation.target_occlusion - core::OcclusionRatio(truth));
   }
   report.observation_error = ObservationError(
-      predicted, [&] {
+      predicted,
+      [&] {
         std::vector<core::Rgb> colors;
         for (int i = 0; i < truth.size(); ++i) colors.push_back(world::ObjectColor(i));
         return colors;
-      }(), observation);
+      }(),
+      observation);
 
   // The belief: the hidden target's true pose and each partly hidden box's true extent lie
   // within 1 cm of some particle.
@@ -153,6 +156,15 @@ PileReport Evaluate(const ObservedPile& pile) {
     if (!covered) report.notes += " hidden target pose not in the belief;";
     report.belief_covers &= covered;
   }
+  // Also (reported, not required): one particle within 1 cm of everything at once.
+  std::vector<char> joint(belief.particles.size(), 1);
+  if (report.target_visible && predicted[0].visible_fraction < 0.999) {
+    for (size_t k = 0; k < belief.particles.size(); ++k) {
+      const core::ObjectState& o = belief.particles[k].state.target();
+      joint[k] &= (o.pos.head<2>() - true_target.center).norm() <= 0.01 &&
+                  core::YawDistance(o.yaw, true_target.yaw) <= 5 * kDeg;
+    }
+  }
   for (int i = 1; i < truth.size(); ++i) {
     if (predicted[i].visible_fraction >= 0.999) continue;
     int object = -1;
@@ -162,15 +174,19 @@ PileReport Evaluate(const ObservedPile& pile) {
     if (object < 0) continue;  // not seen at all: not in the belief
     ++report.partly_hidden;
     double best = 1e9;
-    for (const Particle& p : belief.particles) {
-      best = std::min(best, CornerDistance(p.state.objects[object].Geometry().Footprint(),
-                                           truth.objects[i].Geometry().Footprint()));
+    for (size_t k = 0; k < belief.particles.size(); ++k) {
+      const double d =
+          CornerDistance(belief.particles[k].state.objects[object].Geometry().Footprint(),
+                         truth.objects[i].Geometry().Footprint());
+      best = std::min(best, d);
+      joint[k] &= d <= 0.01;
     }
     if (best > 0.01) {
       report.notes += fmt::format(" object {} extent {:.1f} mm from the belief;", i, 1e3 * best);
       report.belief_covers = false;
     }
   }
+  report.joint_cover = std::find(joint.begin(), joint.end(), 1) != joint.end();
   return report;
 }
 
@@ -192,12 +208,13 @@ void ExpectPerceptionMatchesTruth(const std::vector<core::Scene>& scenes, double
     EXPECT_LE(r.particles, 256u);
     EXPECT_GT(r.particles, 0u);
     covered += r.belief_covers;
-    std::printf("%-10s visible %d/%d  centre %.1f mm  yaw %.2f deg  edge %.1f mm  occ.err %.3f  "
-                "obs.err %.1f mm  particles %zu  hidden %d %s%s\n",
-                pile.name.c_str(), r.found, r.fully_visible, 1e3 * r.worst_center_m,
-                r.worst_yaw_rad / kDeg, 1e3 * r.worst_edge_m, r.occlusion_error,
-                1e3 * r.observation_error, r.particles, r.partly_hidden,
-                r.belief_covers ? "covered" : "NOT covered", r.notes.c_str());
+    std::printf(
+        "%-10s visible %d/%d  centre %.1f mm  yaw %.2f deg  edge %.1f mm  occ.err %.3f  "
+        "obs.err %.1f mm  particles %zu  hidden %d %s%s%s\n",
+        pile.name.c_str(), r.found, r.fully_visible, 1e3 * r.worst_center_m, r.worst_yaw_rad / kDeg,
+        1e3 * r.worst_edge_m, r.occlusion_error, 1e3 * r.observation_error, r.particles,
+        r.partly_hidden, r.belief_covers ? "covered" : "NOT covered",
+        r.joint_cover ? " jointly" : "", r.notes.c_str());
   }
   EXPECT_GE(covered, min_coverage * scenes.size());
 }
@@ -269,11 +286,11 @@ TEST(PerceptionTest, ObservationIsQuantisedOnTheGridAndYawBins) {
 
 TEST(PerceptionTest, AHiddenTargetGivesAnObservationWithoutItAndABeliefAboutIt) {
   // The target lies wholly under a wide lid.
-  const ObservedPile pile = ObservePile(Scene({Box("t", {0.08, 0.06, 0.03}, {0.01, 0.0}),
-                                               Box("lid", {0.18, 0.14, 0.02}, {0.0, 0.0}, 0.0,
-                                                   0.03),
-                                               Box("leg", {0.04, 0.14, 0.03}, {-0.07, 0.0})}),
-                                        13);
+  const ObservedPile pile =
+      ObservePile(Scene({Box("t", {0.08, 0.06, 0.03}, {0.01, 0.0}),
+                         Box("lid", {0.18, 0.14, 0.02}, {0.0, 0.0}, 0.0, 0.03),
+                         Box("leg", {0.04, 0.14, 0.03}, {-0.07, 0.0})}),
+                  13);
   const core::Observation& o = pile.perception.observation;
   EXPECT_EQ(o.target, -1);
   EXPECT_EQ(o.target_occlusion, 1.0);

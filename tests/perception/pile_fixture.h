@@ -30,8 +30,8 @@ inline ObservedPile ObservePile(const core::Scene& scene, uint64_t seed,
   pile.truth = pile.world->TrueState();
   core::Rng rng(seed);
   pile.image = pile.world->Render(rng);
-  pile.view = std::make_unique<DepthView>(pile.image,
-                                          pile.world->config().camera.noise_sigma_at_1m_m);
+  pile.view =
+      std::make_unique<DepthView>(pile.image, pile.world->config().camera.noise_sigma_at_1m_m);
   pile.perception = Perceive(*pile.view, pile.truth.target().size, config);
   return pile;
 }

@@ -39,8 +39,8 @@ struct ObservedBox {
 // occlusion ratio and graspability.
 struct Observation {
   std::vector<ObservedBox> boxes;
-  int target = -1;                 // index into `boxes`; -1 when the target is not visible
-  double target_occlusion = 1.0;   // 1 - visible / known top area
+  int target = -1;                // index into `boxes`; -1 when the target is not visible
+  double target_occlusion = 1.0;  // 1 - visible / known top area
   double target_graspability = 0.0;
 
   const ObservedBox* FindColor(const Rgb& color) const;

@@ -25,12 +25,13 @@ struct PileConfig {
 };
 
 // Settles `scene` in a world and reports whether it is stable (DESIGN.md section 3: no box
-// moves more than 5 mm nor tilts more than 5 degrees).
+// moves more than 5 mm nor tilts more than 5 degrees). Stops early once it is not.
 world::SettleReport CheckStability(const core::Scene& scene, const world::WorldConfig& config = {});
 
 // A random stable pile of boxes: the target on the table (or, sometimes, on other boxes), the
-// rest placed around and on top of it. Rejects and redraws unstable piles. Throws
-// std::runtime_error when no stable pile is found within the attempts.
+// rest placed around and on top of it, one at a time, each redrawn until the pile stays stable
+// with it. Throws std::runtime_error when no pile of at least min_boxes is found within the
+// attempts.
 core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::string& name);
 
 // A stable random perturbation of `base`: every box shifted by up to `shift_m` and turned by up

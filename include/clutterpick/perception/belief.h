@@ -10,7 +10,7 @@
 namespace clutterpick::perception {
 
 struct BeliefConfig {
-  int particles = 256;                // K: the belief holds at most this many
+  int particles = 256;                 // K: the belief holds at most this many
   double support_overlap_m2 = 2.0e-4;  // a lower top overlapping this much supports a box
   double height_tolerance_m = 0.004;   // of tops that touch
   int attempts_per_particle = 8;       // draws of inconsistent combinations before giving up
@@ -24,23 +24,23 @@ struct Particle {
 // The prior belief (paper section III-B, DESIGN.md section 4.3): per-object hypotheses of
 // what the camera cannot see, combined and sampled down to K physically consistent particles.
 struct Belief {
-  std::vector<core::Rgb> colors;   // per state object: how the camera recognises it
-  std::vector<int> observed_box;   // per state object: index into the observation, or -1
-  std::vector<double> top_z;       // per state object: measured top height
+  std::vector<core::Rgb> colors;  // per state object: how the camera recognises it
+  std::vector<int> observed_box;  // per state object: index into the observation, or -1
+  std::vector<double> top_z;      // per state object: measured top height
   std::vector<std::vector<core::OrientedRect>> hypotheses;  // per state object
   double combinations = 0.0;  // the belief's size before sampling (product of the counts)
   std::vector<Particle> particles;
 };
 
-// Builds the prior from one frame (the hypotheses come from Perceive). The target is object 0; the other objects are the observed
-// boxes in observation order. Boxes nobody can see are not in the belief.
-Belief PriorBelief(const Perception& perception, core::Rng& rng,
-                   const BeliefConfig& config = {});
+// Builds the prior from one frame (the hypotheses come from Perceive). The target is object 0; the
+// other objects are the observed boxes in observation order. Boxes nobody can see are not in the
+// belief.
+Belief PriorBelief(const Perception& perception, core::Rng& rng, const BeliefConfig& config = {});
 
 // A state from one footprint per object: heights follow from each measured top minus the
 // highest lower top that supports it (or the table); false when the combination is physically
-// impossible (the state is filled in all the same; boxes interpenetrate, the target would sink into what is under it, a box would be
-// thinner than the smallest edge).
+// impossible (the state is filled in all the same; boxes interpenetrate, the target would sink into
+// what is under it, a box would be thinner than the smallest edge).
 bool BuildParticleState(const Belief& belief, const std::vector<int>& choice,
                         const core::Vec3& target_size, const BeliefConfig& config,
                         core::State* state);

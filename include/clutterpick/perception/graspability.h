@@ -19,20 +19,20 @@ namespace clutterpick::perception {
 // error) scores near 1 and an isolated lucky fit scores low.
 struct GraspabilityConfig {
   world::GripperConfig gripper;
-  int orientations = 12;            // closing directions over pi
-  double opening_step_m = 0.02;     // openings step, up to the gripper's maximum
-  double finger_margin_m = 0.003;   // the finger footprints are grown by this much
-  double min_contact_m = 0.01;      // the object fills the pads' width over at least this
-  double blur_sigma_m = 0.004;      // Gaussian blur of the graspable map (position error)
+  int orientations = 12;               // closing directions over pi
+  double opening_step_m = 0.02;        // openings step, up to the gripper's maximum
+  double finger_margin_m = 0.003;      // the finger footprints are grown by this much
+  double min_contact_m = 0.01;         // the object fills the pads' width over at least this
+  double blur_sigma_m = 0.004;         // Gaussian blur of the graspable map (position error)
   double max_center_offset_m = 0.015;  // the jaw's centre from the centre of the object's top
-  double threshold = 0.5;           // graspable when the score exceeds this ...
-  double max_occlusion = 0.1;       // ... and the object's occlusion ratio is below this
-  double image_cell_m = 0.002;      // map resolution on a camera image (about one pixel)
-  double state_cell_m = 0.004;      // on a predicted state (the planner's hot loop)
+  double threshold = 0.5;              // graspable when the score exceeds this ...
+  double max_occlusion = 0.1;          // ... and the object's occlusion ratio is below this
+  double image_cell_m = 0.002;         // map resolution on a camera image (about one pixel)
+  double state_cell_m = 0.004;         // on a predicted state (the planner's hot loop)
 };
 
 struct GraspEvaluation {
-  double score = 0.0;  // in [0, 1]
+  double score = 0.0;                    // in [0, 1]
   std::optional<world::GraspPose> pose;  // the best grasp, when the score is positive
   double occlusion = 0.0;
   bool graspable = false;  // score > threshold and occlusion < max_occlusion
@@ -81,14 +81,14 @@ class GraspabilityEvaluator {
   GraspEvaluation Search(const Layout& layout, double stop_above);
 
   GraspabilityConfig config_;
-  std::vector<float> height_;          // height map of a state's boxes
-  std::vector<int> top_box_;           // which box is highest in each cell
-  std::vector<int> order_;             // boxes, lowest first
-  std::vector<uint8_t> base_;          // axis-aligned map around the object
-  std::vector<uint8_t> rotated_;       // the same map in the gripper's frame
-  std::vector<int> object_sum_;        // integral images of the rotated map
+  std::vector<float> height_;     // height map of a state's boxes
+  std::vector<int> top_box_;      // which box is highest in each cell
+  std::vector<int> order_;        // boxes, lowest first
+  std::vector<uint8_t> base_;     // axis-aligned map around the object
+  std::vector<uint8_t> rotated_;  // the same map in the gripper's frame
+  std::vector<int> object_sum_;   // integral images of the rotated map
   std::vector<int> collision_sum_;
-  std::vector<float> graspable_;       // binary graspable map of one opening
+  std::vector<float> graspable_;  // binary graspable map of one opening
   std::vector<float> row_blurred_;
   std::vector<float> blurred_;
   std::vector<float> kernel_;

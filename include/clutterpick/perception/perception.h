@@ -14,9 +14,9 @@ namespace clutterpick::perception {
 
 // How the prior belief's hypotheses are searched (DESIGN.md section 4.3, paper section III-B).
 struct HypothesisConfig {
-  double step_m = 0.01;           // hidden extents grow in these steps
-  double sample_m = 0.003;        // spacing of the points tested against the image
-  double inner_margin_m = 0.003;  // edge points closer than this to a boundary are not tested
+  double step_m = 0.01;                // hidden extents grow in these steps
+  double sample_m = 0.003;             // spacing of the points tested against the image
+  double inner_margin_m = 0.003;       // edge points closer than this to a boundary are not tested
   double max_row_contradiction = 0.2;  // of one row of points along a growing edge
   double max_contradiction = 0.03;     // of the points of a whole target pose
   double max_edge_m = 0.40;            // no box is larger (the scene format's limit)
@@ -46,11 +46,11 @@ struct EdgePoint {
 // A visible top with its oriented bounding box.
 struct RegionBox {
   int region = -1;
-  core::OrientedRect rect;          // visible part, in the box's own orientation
-  std::vector<core::Vec2> points;   // every pixel's ray on the top plane
+  core::OrientedRect rect;         // visible part, in the box's own orientation
+  std::vector<core::Vec2> points;  // every pixel's ray on the top plane
   std::vector<EdgePoint> outline;
-  int true_edge_points = 0;         // outline points that are the box's own edge
-  double pixel_pitch_m = 0.0;       // size of a pixel on the top
+  int true_edge_points = 0;    // outline points that are the box's own edge
+  double pixel_pitch_m = 0.0;  // size of a pixel on the top
   // What the hidden part may be (ExtentHypotheses; for the target, its poses), and the largest
   // footprint the image allows, every side grown as far as it stays hidden.
   std::vector<core::OrientedRect> extents;
@@ -78,9 +78,9 @@ Perception Perceive(const DepthView& view, const core::Vec3& target_size,
 // Graspability of observed box `box` on the image itself (DESIGN.md section 4.3), with the
 // occlusion rule (for the target, its estimated occlusion; for others the hidden part of their
 // visible bounding box).
-GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator,
-                                            const DepthView& view, const Perception& perception,
-                                            int box, const PerceptionConfig& config = {});
+GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, const DepthView& view,
+                                            const Perception& perception, int box,
+                                            const PerceptionConfig& config = {});
 
 // --- Hypotheses (used by the prior belief; public for tests) ---------------------------------
 

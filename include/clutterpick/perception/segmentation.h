@@ -26,12 +26,12 @@ struct SegmentationConfig {
 // One box top as the image shows it.
 struct Region {
   core::Rgb color{0, 0, 0};
-  std::vector<int> pixels;          // row-major pixel indices
-  core::Vec3 plane = core::Vec3::Zero();  // the top as z = a x + b y + c, (a, b, c)
+  std::vector<int> pixels;                   // row-major pixel indices
+  core::Vec3 plane = core::Vec3::Zero();     // the top as z = a x + b y + c, (a, b, c)
   core::Vec2 centroid = core::Vec2::Zero();  // table plane (m)
-  double top_z = 0.0;     // the plane's height at the centroid (m)
-  double area_m2 = 0.0;   // visible area of the top
-  double tilt_deg = 0.0;  // of the plane from horizontal
+  double top_z = 0.0;                        // the plane's height at the centroid (m)
+  double area_m2 = 0.0;                      // visible area of the top
+  double tilt_deg = 0.0;                     // of the plane from horizontal
 
   double HeightAt(const core::Vec2& xy) const {
     return plane.x() * xy.x() + plane.y() * xy.y() + plane.z();
@@ -42,7 +42,7 @@ inline constexpr int kLabelNone = -1;   // nothing, a side face, or a dropped re
 inline constexpr int kLabelTable = -2;  // the table (or the floor beyond it)
 
 struct Segmentation {
-  std::vector<int> labels;  // per pixel: a region index, kLabelNone or kLabelTable
+  std::vector<int> labels;      // per pixel: a region index, kLabelNone or kLabelTable
   std::vector<Region> regions;  // highest top first
 };
 
