@@ -1,9 +1,17 @@
 #include "clutterpick/core/observation.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
 
 namespace clutterpick::core {
+
+int ColorDistance(const Rgb& a, const Rgb& b) {
+  int worst = 0;
+  for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(int{a[c]} - int{b[c]}));
+  return worst;
+}
 
 std::array<int, 2> ObservationGrid::Cell(const Vec2& center) const {
   return {static_cast<int>(std::lround(center.x() / grid_m)),

@@ -18,12 +18,6 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-int ColorDistance(const core::Rgb& a, const core::Rgb& b) {
-  int worst = 0;
-  for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(int{a[c]} - int{b[c]}));
-  return worst;
-}
-
 struct Extents {
   double lo[2] = {1e9, 1e9};
   double hi[2] = {-1e9, -1e9};
@@ -232,7 +226,7 @@ Perception Perceive(const DepthView& view, const Vec3& target_size,
   int target = -1;
   for (int r = 0; r < count; ++r) {
     const core::ObservedBox& b = result.observation.boxes[r];
-    if (ColorDistance(b.color, config.target_color) > config.target_color_tolerance) continue;
+    if (core::ColorDistance(b.color, config.target_color) > config.target_color_tolerance) continue;
     if (!FitsInside(b.size, target_size, config.target_size_tolerance_m)) continue;
     if (b.top_z < target_size.z() - config.target_size_tolerance_m) continue;
     if (target < 0 || b.visible_area_m2 > result.observation.boxes[target].visible_area_m2) {

@@ -14,12 +14,6 @@ using core::Vec3;
 
 namespace {
 
-int ColorDistance(const core::Rgb& a, const core::Rgb& b) {
-  int worst = 0;
-  for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(int{a[c]} - int{b[c]}));
-  return worst;
-}
-
 // Least-squares plane z = a x + b y + c through the points of `pixels`.
 Vec3 FitPlane(const DepthView& view, const std::vector<int>& pixels) {
   Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
@@ -98,7 +92,7 @@ Segmentation Segment(const DepthView& view, const SegmentationConfig& config) {
     const double step = std::max(
         config.depth_step_m, config.depth_step_sigmas * std::sqrt(2.0) * view.Sigma(view.Depth(a)));
     return std::abs(view.Depth(a) - view.Depth(b)) < step &&
-           ColorDistance(view.Color(a), view.Color(b)) <= config.color_tolerance;
+           core::ColorDistance(view.Color(a), view.Color(b)) <= config.color_tolerance;
   };
   for (int seed = 0; seed < view.pixel_count(); ++seed) {
     if (visited[seed] || !view.Valid(seed) || labels[seed] == kLabelTable) continue;
@@ -133,7 +127,7 @@ Segmentation Segment(const DepthView& view, const SegmentationConfig& config) {
     Region region = std::move(grown[i]);
     bool grew = false;
     for (size_t j = i + 1; j < grown.size(); ++j) {
-      if (merged[j] || ColorDistance(region.color, grown[j].color) > config.color_tolerance) {
+      if (merged[j] || core::ColorDistance(region.color, grown[j].color) > config.color_tolerance) {
         continue;
       }
       // Each plane judged where it was measured: a small region's fitted slope is noisy.

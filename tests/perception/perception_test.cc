@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <numbers>
@@ -224,7 +225,9 @@ TEST(PerceptionTest, BenchmarkPatternsMatchTheTrueState) {
 }
 
 TEST(PerceptionTest, RandomPilesMatchTheTrueState) {
-  ExpectPerceptionMatchesTruth(RandomPiles(50), 0.95);
+  // 50 piles; the sanitizer build (30 times slower here) checks fewer.
+  const char* count = std::getenv("CLUTTERPICK_RANDOM_PILES");
+  ExpectPerceptionMatchesTruth(RandomPiles(count ? std::atoi(count) : 50), 0.95);
 }
 
 }  // namespace

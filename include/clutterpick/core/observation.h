@@ -11,6 +11,9 @@ namespace clutterpick::core {
 // Flat colour of a printed box as the RGB camera sees it.
 using Rgb = std::array<uint8_t, 3>;
 
+// The largest difference of one channel between two colours, in [0, 255].
+int ColorDistance(const Rgb& a, const Rgb& b);
+
 // The discretisation the planner branches on (DESIGN.md section 4.3): centres on a grid of
 // `grid_m` cells centred on the table origin, yaw modulo pi in `yaw_bins` equal bins centred on
 // multiples of pi / yaw_bins (bin 0 holds yaws within 7.5 degrees of the x axis).
