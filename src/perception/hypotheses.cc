@@ -168,13 +168,13 @@ std::vector<OrientedRect> TargetPoseHypotheses(const DepthView& view, const Perc
     // edges fixed it (a sliver peeking out from under a box).
     // Measured orientation first, then alternately either side of it.
     std::vector<double> yaws;
-    const int spread_steps = fitted.true_edge_points < 150 ? 3 : 0;
+    const int spread_steps = fitted.true_edge_points < config.uncertain_yaw_true_edges ? 3 : 0;
     for (int step = 0; step <= 2 * spread_steps; ++step) {
       const double delta = (step % 2 ? 1.0 : -1.0) * ((step + 1) / 2) * 1.5 * kPi / 180.0;
       yaws.push_back(fitted.rect.yaw + delta);
       yaws.push_back(fitted.rect.yaw + delta + 0.5 * kPi);
     }
-    if (fitted.true_edge_points < 12) {
+    if (fitted.true_edge_points < config.unknown_yaw_true_edges) {
       // No edge of the target to go by: try every orientation.
       for (double deg = 0.0; deg < 180.0; deg += config.hidden_target_yaw_step_deg) {
         yaws.push_back(deg * kPi / 180.0);

@@ -27,7 +27,9 @@ struct Look {
 class DepthView {
  public:
   // `noise_sigma_at_1m_m` is the camera's depth noise; a point is on a surface when its depth
-  // is within max(`surface_tolerance_m`, 3 sigma) of the measured one.
+  // is within max(`surface_tolerance_m`, 3 sigma) of the measured one. The view keeps a
+  // reference to `image`, which must outlive it. Throws std::invalid_argument when the image's
+  // buffers do not match its size.
   DepthView(const world::RgbdImage& image, double noise_sigma_at_1m_m,
             double surface_tolerance_m = 0.003);
 

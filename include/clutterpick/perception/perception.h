@@ -22,6 +22,10 @@ struct HypothesisConfig {
   double max_edge_m = 0.40;            // no box is larger (the scene format's limit)
   int max_per_object = 256;
   double hidden_target_yaw_step_deg = 15.0;  // yaws tried for a target nobody can see
+  // A visible target with fewer true-edge points than this has its yaw searched around the
+  // measured one (+-4.5 degrees); with fewer than `unknown_yaw_true_edges`, over every yaw.
+  int uncertain_yaw_true_edges = 150;
+  int unknown_yaw_true_edges = 12;
 };
 
 struct PerceptionConfig {
