@@ -87,22 +87,37 @@ target_link_libraries(clutterpick_perception
   PUBLIC clutterpick_world
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs clutterpick_warnings)
 
+# --- model: transition models, datasets, training (LibTorch, HDF5) ---------------------------
+add_library(clutterpick_model
+  src/model/dataset.cc
+  src/model/mlp_model.cc
+  src/model/model_eval.cc
+  src/model/transition_model.cc
+)
+add_library(clutterpick::model ALIAS clutterpick_model)
+target_include_directories(clutterpick_model PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(clutterpick_model
+  PUBLIC clutterpick_perception
+  PRIVATE ${TORCH_LIBRARIES} ${HDF5_C_LIBRARIES} Threads::Threads clutterpick_warnings)
+
 # --- eval: scene generation and episodes -------------------------------------------------------
 add_library(clutterpick_eval
+  src/eval/data_generation.cc
+  src/eval/plots.cc
   src/eval/scene_generator.cc
   src/eval/scripted_slide.cc
   src/eval/top_down_picture.cc
 )
 add_library(clutterpick::eval ALIAS clutterpick_eval)
 target_link_libraries(clutterpick_eval
-  PUBLIC clutterpick_world clutterpick_perception
+  PUBLIC clutterpick_world clutterpick_perception clutterpick_model
   PRIVATE PkgConfig::CAIRO clutterpick_warnings)
 
 # One target for users of the whole library.
 add_library(clutterpick INTERFACE)
 add_library(clutterpick::clutterpick ALIAS clutterpick)
 target_link_libraries(clutterpick INTERFACE clutterpick_core clutterpick_world
-  clutterpick_perception clutterpick_eval)
+  clutterpick_perception clutterpick_model clutterpick_eval)
 
 # --- the command-line program ------------------------------------------------------------------
 add_executable(clutterpick_cli

@@ -14,7 +14,7 @@ DEB_PACKAGES := cmake g++ make pkg-config \
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: all deps configure build demo test test-asan bench format format-check clean
+.PHONY: all deps configure build demo test test-asan bench model format format-check clean
 
 all: build
 
@@ -54,6 +54,19 @@ test-asan: deps
 bench: build
 	$(BUILD_DIR)/bench/world_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 	$(BUILD_DIR)/bench/perception_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+
+# Rebuilds the shipped transition model from nothing (about 15 minutes on 2 cores): the two
+# training sets of DESIGN section 4.4, the 400-epoch training, and the evaluation on a test set
+# whose seed no training set uses. `dataset` resumes an interrupted file.
+model: build
+	mkdir -p data
+	$(BUILD_DIR)/clutterpick dataset --kind sim --samples 3000 --seed 1 --out data/sim_3000.h5
+	$(BUILD_DIR)/clutterpick dataset --kind real --samples 1000 --seed 2 --out data/real_1000.h5
+	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BUILD_DIR)/clutterpick train \
+	  --data data/sim_3000.h5 --data data/real_1000.h5 --epochs 400 --seed 3 --out models/default.pt
+	$(BUILD_DIR)/clutterpick dataset --kind sim --samples 300 --seed 99 --out data/test_sim_300.h5
+	$(BUILD_DIR)/clutterpick model-eval --model models/default.pt --data data/test_sim_300.h5 \
+	  --physics --json > models/default.eval.json
 
 format:
 	git ls-files '*.h' '*.cc' | xargs clang-format -i

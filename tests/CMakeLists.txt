@@ -28,3 +28,7 @@ add_dependencies(cli_test clutterpick_cli)
 clutterpick_add_test(perception_test
   SOURCES perception/perception_test.cc perception/graspability_test.cc
   LIBS clutterpick::perception clutterpick::eval)
+clutterpick_add_test(model_test
+  SOURCES model/model_test.cc
+  LIBS clutterpick::model clutterpick::eval ${TORCH_LIBRARIES} ${HDF5_C_LIBRARIES})
+target_include_directories(model_test PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -17,9 +17,14 @@
 #include "clutterpick/core/error.h"
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
+#include "clutterpick/eval/data_generation.h"
+#include "clutterpick/eval/plots.h"
 #include "clutterpick/eval/scene_generator.h"
 #include "clutterpick/eval/scripted_slide.h"
 #include "clutterpick/eval/top_down_picture.h"
+#include "clutterpick/model/dataset.h"
+#include "clutterpick/model/mlp_model.h"
+#include "clutterpick/model/model_eval.h"
 #include "clutterpick/perception/belief.h"
 #include "clutterpick/perception/perception.h"
 #include "clutterpick/perception/perception_io.h"
@@ -367,6 +372,112 @@ int Observe(const ObserveOptions& options) {
       core::OcclusionRatio(world.TrueState()), o.target_graspability, belief.particles.size(),
       belief.combinations, seen.target_poses.size(), render_ms, perceive_ms, belief_ms,
       out.string());
+  return 0;
+}
+
+}  // namespace clutterpick::app
+
+namespace clutterpick::app {
+
+int Dataset(const DatasetOptions& options) {
+  eval::GenerationConfig config;
+  config.kind = options.kind;
+  config.samples = options.samples;
+  config.seed = options.seed;
+  config.threads = options.threads;
+  Stopwatch clock;
+  eval::GenerateDataset(config, options.out, [&](long rows, long total) {
+    if (StderrIsTerminal())
+      std::fprintf(stderr, "\r%s: %ld/%ld samples", options.out.c_str(), rows, total);
+  });
+  if (StderrIsTerminal()) std::fprintf(stderr, "\n");
+  const double seconds = clock.Lap() / 1e3;
+  std::printf("%s: %ld %s samples (seed %lu) in %.1f s\n", options.out.c_str(), options.samples,
+              options.kind.c_str(), options.seed, seconds);
+  return 0;
+}
+
+int Train(const TrainOptions& options) {
+  std::vector<model::Sample> samples;
+  for (const std::string& file : options.data) {
+    model::Dataset data = model::LoadDataset(file);
+    samples.insert(samples.end(), data.samples.begin(), data.samples.end());
+  }
+  model::TrainConfig config;
+  config.epochs = options.epochs;
+  config.seed = options.seed;
+  std::vector<model::EpochLoss> history;
+  Stopwatch clock;
+  const model::MlpModel trained =
+      model::MlpModel::Train(samples, config, &history, [&](const model::EpochLoss& e) {
+        if (StderrIsTerminal()) {
+          std::fprintf(stderr, "\repoch %d/%d  train %.4f  validation %.4f", e.epoch, config.epochs,
+                       e.train, e.validation);
+        }
+      });
+  if (StderrIsTerminal()) std::fprintf(stderr, "\n");
+  const double seconds = clock.Lap() / 1e3;
+  const fs::path out(options.out);
+  if (out.has_parent_path()) fs::create_directories(out.parent_path());
+  trained.Save(out);
+  std::string csv = "epoch,train_loss,validation_loss\n";
+  std::vector<double> epochs, train_loss, validation_loss;
+  for (const model::EpochLoss& e : history) {
+    csv += fmt::format("{},{:.6g},{:.6g}\n", e.epoch, e.train, e.validation);
+    epochs.push_back(e.epoch);
+    train_loss.push_back(e.train);
+    validation_loss.push_back(e.validation);
+  }
+  WriteTextFile(out.string() + ".loss.csv", csv);
+  eval::WriteLinePlot(epochs, {{"train", train_loss}, {"validation", validation_loss}},
+                      fmt::format("MSE on normalised outputs, {} samples", samples.size()), "epoch",
+                      out.string() + ".loss.png");
+  std::printf(
+      "%s: %zu samples, %d epochs in %.1f s; final loss train %.4f, validation %.4f; "
+      "translation noise sigma %.2f mm (target), %.2f mm (others)\n",
+      out.c_str(), samples.size(), config.epochs, seconds,
+      history.empty() ? 0.0 : history.back().train,
+      history.empty() ? 0.0 : history.back().validation, 1e3 * trained.target_sigma_m(),
+      1e3 * trained.others_sigma_m());
+  return 0;
+}
+
+int ModelEval(const ModelEvalOptions& options) {
+  const model::MlpModel mlp = model::MlpModel::Load(options.model);
+  const model::Dataset data = model::LoadDataset(options.data);
+  auto errors_json = [](const model::ModelErrors& e) {
+    ordered_json j;
+    j["pos_mae_mm"] = Round(e.pos_mae_mm, 3);
+    j["others_pos_mae_mm"] = Round(e.others_pos_mae_mm, 3);
+    j["target_pos_mae_mm"] = Round(e.target_pos_mae_mm, 3);
+    j["yaw_mae_deg"] = Round(e.yaw_mae_deg, 3);
+    return j;
+  };
+  ordered_json document;
+  document["samples"] = data.samples.size();
+  document["mlp"] = errors_json(model::EvaluateModel(mlp, data.samples));
+  document["static"] = errors_json(model::EvaluateModel(model::StaticModel(), data.samples));
+  if (options.physics) {
+    const std::vector<model::Sample> subset(
+        data.samples.begin(),
+        data.samples.begin() +
+            std::min<long>(options.physics_samples, static_cast<long>(data.samples.size())));
+    const model::ModelErrors physics = model::EvaluateModel(model::PhysicsModel(), subset, 16);
+    document["physics"] = errors_json(physics);
+    document["physics"]["samples"] = subset.size();
+    // The learned model on the same subset, for a like-for-like comparison.
+    document["mlp_on_physics_samples"] = errors_json(model::EvaluateModel(mlp, subset));
+  }
+  if (options.json) {
+    std::cout << document.dump(2) << "\n";
+  } else {
+    for (const auto& [name, e] : document.items()) {
+      if (!e.is_object()) continue;
+      std::printf("%-24s pos %.2f mm, others %.2f mm, target %.2f mm, yaw %.2f deg\n", name.c_str(),
+                  e["pos_mae_mm"].get<double>(), e["others_pos_mae_mm"].get<double>(),
+                  e["target_pos_mae_mm"].get<double>(), e["yaw_mae_deg"].get<double>());
+    }
+  }
   return 0;
 }
 

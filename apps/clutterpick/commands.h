@@ -41,6 +41,32 @@ struct ObserveOptions {
 };
 int Observe(const ObserveOptions& options);
 
+struct DatasetOptions {
+  std::string kind;
+  long samples = 3000;
+  std::string out;
+  unsigned long seed = 0;
+  int threads = 2;
+};
+int Dataset(const DatasetOptions& options);
+
+struct TrainOptions {
+  std::vector<std::string> data;
+  std::string out;
+  int epochs = 400;
+  unsigned long seed = 0;
+};
+int Train(const TrainOptions& options);
+
+struct ModelEvalOptions {
+  std::string model;
+  std::string data;
+  bool json = false;
+  bool physics = false;
+  long physics_samples = 200;  // the oracle is slow: the first this many samples
+};
+int ModelEval(const ModelEvalOptions& options);
+
 struct DemoOptions {
   std::string out_dir = "demo-out";
   std::string scenes_dir;

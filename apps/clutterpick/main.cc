@@ -71,6 +71,46 @@ int main(int argc, char** argv) {
   observe_cmd->add_option("--seed", observe.seed, "Random seed (camera noise, belief sampling)")
       ->default_val(0);
 
+  app::DatasetOptions dataset;
+  CLI::App* dataset_cmd = app.add_subcommand(
+      "dataset", "Generate a transition dataset (HDF5); resumes an interrupted file");
+  dataset_cmd->add_option("--kind", dataset.kind, "sim | real")
+      ->required()
+      ->check(CLI::IsMember({"sim", "real"}));
+  dataset_cmd->add_option("--samples", dataset.samples, "Rows (real: after augmentation)")
+      ->default_val(3000)
+      ->check(CLI::Range(1L, 10000000L));
+  dataset_cmd->add_option("--out", dataset.out, "Output file (.h5)")->required();
+  dataset_cmd->add_option("--seed", dataset.seed, "Random seed")->default_val(0);
+  dataset_cmd->add_option("--threads", dataset.threads, "Worker threads")
+      ->default_val(2)
+      ->check(CLI::Range(1, 64));
+
+  app::TrainOptions train;
+  CLI::App* train_cmd = app.add_subcommand("train", "Train the transition network");
+  train_cmd->add_option("--data", train.data, "Dataset files (repeatable)")->required();
+  train_cmd
+      ->add_option("--out", train.out, "Model file to write (.pt); also OUT.loss.csv, OUT.loss.png")
+      ->required();
+  train_cmd->add_option("--epochs", train.epochs, "Epochs")
+      ->default_val(400)
+      ->check(CLI::Range(1, 100000));
+  train_cmd->add_option("--seed", train.seed, "Random seed")->default_val(0);
+
+  app::ModelEvalOptions model_eval;
+  CLI::App* model_eval_cmd = app.add_subcommand(
+      "model-eval", "Errors of the learned, static (and physics) models on a dataset");
+  model_eval_cmd->add_option("--model", model_eval.model, "Model file")->required();
+  model_eval_cmd->add_option("--data", model_eval.data, "Dataset file")->required();
+  model_eval_cmd->add_flag("--json", model_eval.json, "Print one JSON document");
+  model_eval_cmd->add_flag("--physics", model_eval.physics,
+                           "Also run the physics oracle (slow: the first --physics-samples)");
+  model_eval_cmd
+      ->add_option("--physics-samples", model_eval.physics_samples,
+                   "Samples for the physics oracle")
+      ->default_val(200)
+      ->check(CLI::Range(1L, 1000000L));
+
   app::DemoOptions demo;
   CLI::App* demo_cmd = app.add_subcommand("demo", "The main job on the shipped scenes");
   demo_cmd->add_option("--out", demo.out_dir, "Output directory")->default_val("demo-out");
@@ -94,6 +134,9 @@ int main(int argc, char** argv) {
     if (*simulate_cmd) return app::Simulate(simulate);
     if (*generate_cmd) return app::Generate(generate);
     if (*observe_cmd) return app::Observe(observe);
+    if (*dataset_cmd) return app::Dataset(dataset);
+    if (*train_cmd) return app::Train(train);
+    if (*model_eval_cmd) return app::ModelEval(model_eval);
     if (*demo_cmd) return app::Demo(demo);
   } catch (const core::InputError& e) {
     std::fprintf(stderr, "clutterpick: %s\n", e.what());

@@ -615,6 +615,13 @@ ActionResult World::Execute(const core::Action& action,
 }
 
 ActionResult World::Slide(const core::Slide& slide, int slid_object) {
+  const Vec2 d = core::SlideDirectionVector(slide.direction);
+  return SlideAlong(std::atan2(d.y(), d.x()), slide.distance_m, slide.support, slid_object);
+}
+
+ActionResult World::SlideAlong(double angle_rad, double distance_m, int support_object,
+                               int slid_object) {
+  const core::Slide slide{0, distance_m, support_object};
   Impl& w = *impl_;
   if (w.fault) return w.Rejected("the simulation has faulted");
   const int n = static_cast<int>(w.boxes.size());
@@ -626,7 +633,7 @@ ActionResult World::Slide(const core::Slide& slide, int slid_object) {
        w.removed[slide.support])) {
     return w.Rejected("the supported object is not another box in the workspace");
   }
-  const Vec2 direction = core::SlideDirectionVector(slide.direction);
+  const Vec2 direction(std::cos(angle_rad), std::sin(angle_rad));
   const double r = w.config.fingertip_radius_m;
 
   // Plan both contacts before anything moves.
@@ -644,8 +651,8 @@ ActionResult World::Slide(const core::Slide& slide, int slid_object) {
   if (!press) {
     return w.Rejected(
         fmt::format("no visible point on top of \"{}\" lets the pusher slide it {:g} m "
-                    "in direction {} without hitting another box",
-                    w.ids[slid_object], slide.distance_m, slide.direction));
+                    "towards {:.1f} deg without hitting another box",
+                    w.ids[slid_object], slide.distance_m, angle_rad * 180.0 / M_PI));
   }
 
   const core::State before = w.State();

@@ -110,6 +110,9 @@ class World {
                        const std::optional<GraspPose>& grasp_pose = std::nullopt);
   // Slides object `slid_object` (the target unless told otherwise) as `slide` commands.
   ActionResult Slide(const core::Slide& slide, int slid_object = 0);
+  // The same along any direction (rad from +x), e.g. the 12 directions of the datasets.
+  ActionResult SlideAlong(double angle_rad, double distance_m, int support_object,
+                          int slid_object = 0);
   ActionResult PickUp(int object, const std::optional<GraspPose>& grasp_pose, bool is_grasp);
 
   // Lets the world run with the hands parked; false on a simulation fault.

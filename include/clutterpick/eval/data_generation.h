@@ -1,0 +1,57 @@
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "clutterpick/eval/scene_generator.h"
+#include "clutterpick/model/dataset.h"
+
+namespace clutterpick::eval {
+
+using model::Sample;
+
+// How the two datasets of DESIGN.md section 4.4 are made.
+struct GenerationConfig {
+  std::string kind = "sim";  // sim | real
+  long samples = 3000;       // rows in the file (real: after augmentation)
+  unsigned long seed = 0;
+  int threads = 2;
+  double distance_m = 0.03;
+  double support_probability = 0.75;  // a box is held in this share of the samples
+  // real only: piles recorded before augmentation, and copies made of each
+  long real_piles = 100;
+  // the evaluation world's randomisation (real only): friction in [lo, hi], mass scale in [lo, hi]
+  double friction_lo = 0.35, friction_hi = 0.75;
+  double mass_scale_lo = 0.6, mass_scale_hi = 1.6;
+  PileConfig pile;
+
+  // The file attributes that identify a generation (a resumed file must match them).
+  std::map<std::string, std::string> Attributes() const;
+};
+
+// sim: a random pile, one box moved 3 cm in one of 12 directions while another is held (or
+// not), states read from the simulator. Deterministic in (seed, index).
+std::optional<Sample> SimSample(const GenerationConfig& config, long index);
+
+// real: a random pile in the evaluation world (randomised friction and mass), a slide of the
+// target in one of the planner's 16 directions with a visible box held (or not), both states
+// measured through the camera and perception, matched by colour. Deterministic in (seed, index).
+std::optional<Sample> RealSample(const GenerationConfig& config, long index);
+
+// A whole-scene rotation about the table centre and a translation (m), applied to a sample:
+// states, direction and held box. The outcome of physics turns with the scene (up to the
+// table's edges).
+Sample Transformed(const Sample& sample, double rotation_rad, const core::Vec2& translation);
+// Does every present box of both states lie within the table (margin 5 mm)?
+bool InsideTable(const Sample& sample, const core::Vec2& table_size);
+
+// Writes `config.samples` rows to `path`, `config.threads` at a time, resuming a file that an
+// earlier run with the same configuration left incomplete. `progress(rows, total)` after each
+// block.
+void GenerateDataset(const GenerationConfig& config, const std::filesystem::path& path,
+                     const std::function<void(long, long)>& progress = {});
+
+}  // namespace clutterpick::eval

@@ -1,0 +1,19 @@
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace clutterpick::eval {
+
+// A line plot of one or more series over the same x values (log scale on y when every value is
+// positive), written as a PNG. Throws std::runtime_error when the file cannot be written.
+struct Series {
+  std::string label;
+  std::vector<double> y;
+};
+void WriteLinePlot(const std::vector<double>& x, const std::vector<Series>& series,
+                   const std::string& title, const std::string& x_label,
+                   const std::filesystem::path& path);
+
+}  // namespace clutterpick::eval

@@ -1,0 +1,66 @@
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "clutterpick/model/dataset.h"
+#include "clutterpick/model/transition_model.h"
+
+namespace clutterpick::model {
+
+// Training parameters (paper section III-C, DESIGN.md section 4.4).
+struct TrainConfig {
+  std::vector<int> hidden = {512, 256, 256};
+  double learning_rate = 1e-4;
+  int batch_size = 512;
+  int epochs = 400;
+  double validation_fraction = 0.1;
+  unsigned long seed = 0;
+};
+
+struct EpochLoss {
+  int epoch = 0;
+  double train = 0.0;  // mean squared error on normalised outputs
+  double validation = 0.0;
+};
+
+// The learned model: a multilayer perceptron over the slot features, with the normalisation of
+// its inputs and outputs and the translation noise fitted on the validation residuals.
+class MlpModel final : public TransitionModel {
+ public:
+  ~MlpModel() override;
+  MlpModel(MlpModel&&) noexcept;
+  MlpModel& operator=(MlpModel&&) noexcept;
+
+  // Trains on `samples` (a held-out share is the validation split). `progress`, when set, is
+  // called after every epoch.
+  static MlpModel Train(const std::vector<Sample>& samples, const TrainConfig& config,
+                        std::vector<EpochLoss>* history,
+                        const std::function<void(const EpochLoss&)>& progress = {});
+  // Throws core::InputError naming the file and the problem (not a model file, truncated,
+  // built for another input or output size).
+  static MlpModel Load(const std::filesystem::path& path);
+  void Save(const std::filesystem::path& path) const;
+
+  std::string name() const override { return "mlp"; }
+  std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
+                                        const std::vector<SlideAction>& actions,
+                                        core::Rng* noise) const override;
+
+  // Standard deviation (m) of the translation noise added per axis: the target's and the
+  // others'.
+  double target_sigma_m() const;
+  double others_sigma_m() const;
+  const std::vector<int>& hidden() const;
+  // Floating-point operations of one forward pass (multiply-adds count two).
+  double FlopsPerSample() const;
+
+ private:
+  struct Impl;
+  explicit MlpModel(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace clutterpick::model

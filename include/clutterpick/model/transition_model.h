@@ -1,0 +1,84 @@
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "clutterpick/core/action.h"
+#include "clutterpick/core/rng.h"
+#include "clutterpick/core/state.h"
+#include "clutterpick/model/dataset.h"
+#include "clutterpick/world/world.h"
+
+namespace clutterpick::model {
+
+// --- Slots and features (DESIGN.md section 4.4) ------------------------------------------------
+
+// State indices in slot order for a slide of `moved` with `support` held (core::kNoSupport:
+// none): the moved box, the supported box, then the other present boxes by distance to the moved
+// one; at most kSlots of them.
+std::vector<int> SlotOrder(const core::State& state, int moved, int support);
+// The state rearranged into kSlots slots (absent padding after the objects).
+core::State ToSlots(const core::State& state, const std::vector<int>& order);
+
+// Per slot: x, y (slot 0 absolute, the others relative to slot 0), z, cos 2yaw, sin 2yaw, the
+// three edges and a presence flag; then the action: direction cos and sin, distance, and the
+// supported box's position relative to slot 0 (x, y) and its z, zeros when nothing is held.
+inline constexpr int kFeaturesPerSlot = 9;
+inline constexpr int kInputSize = kSlots * kFeaturesPerSlot + kActionColumns;
+// Per slot: the change of x, y, z and yaw (wrapped to [-pi/2, pi/2)).
+inline constexpr int kOutputsPerSlot = 4;
+inline constexpr int kOutputSize = kSlots * kOutputsPerSlot;
+
+void EncodeInput(const core::State& slots, const SlideAction& action, float* input);
+void EncodeOutput(const Sample& sample, float* output);
+// The slots after applying predicted changes (absent slots stay as they are).
+core::State ApplyOutput(const core::State& slots, const float* output);
+
+// --- Models ----------------------------------------------------------------------------------
+
+// The planner's model of how the pile moves when the target is slid (DESIGN.md section 4.4).
+class TransitionModel {
+ public:
+  virtual ~TransitionModel() = default;
+  virtual std::string name() const = 0;
+
+  // Required: predictions for states in slot order (the moved box in slot 0, the held one in
+  // slot 1 when `actions[i].supported`). With `noise`, draws the model's noise from it; with
+  // nullptr, the mean prediction.
+  virtual std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
+                                                const std::vector<SlideAction>& actions,
+                                                core::Rng* noise) const = 0;
+
+  // The state (State order, target first) after `slide` of the target.
+  core::State Predict(const core::State& state, const core::Slide& slide, core::Rng* noise) const;
+  // Many at once: one batched call of the network.
+  std::vector<core::State> PredictBatch(const std::vector<core::State>& states,
+                                        const std::vector<core::Slide>& slides,
+                                        core::Rng* noise) const;
+};
+
+// The naive baseline: only the target moves, by the commanded vector.
+class StaticModel final : public TransitionModel {
+ public:
+  std::string name() const override { return "static"; }
+  std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
+                                        const std::vector<SlideAction>& actions,
+                                        core::Rng* noise) const override;
+};
+
+// The oracle: the MuJoCo world built from the particle's state, settled, and the slide carried
+// out by the fingertips. Slow (about 0.1 s a prediction), exact up to the world's own physics.
+class PhysicsModel final : public TransitionModel {
+ public:
+  explicit PhysicsModel(const world::WorldConfig& config = {}) : config_(config) {}
+  std::string name() const override { return "physics"; }
+  std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
+                                        const std::vector<SlideAction>& actions,
+                                        core::Rng* noise) const override;
+
+ private:
+  world::WorldConfig config_;
+};
+
+}  // namespace clutterpick::model

@@ -1,0 +1,254 @@
+#include "clutterpick/eval/data_generation.h"
+
+#include <cmath>
+#include <mutex>
+#include <numbers>
+#include <thread>
+
+#include <fmt/format.h>
+#include <Eigen/Geometry>
+
+#include "clutterpick/core/error.h"
+#include "clutterpick/model/transition_model.h"
+#include "clutterpick/perception/belief.h"
+#include "clutterpick/perception/perception.h"
+#include "clutterpick/world/world.h"
+
+namespace clutterpick::eval {
+
+using core::Vec2;
+using core::Vec3;
+using model::DatasetWriter;
+using model::SlideAction;
+using model::SlotOrder;
+using model::ToSlots;
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr int kAttempts = 20;
+
+// What the camera and perception make of the world: the most likely particle of the prior
+// belief (State order: target first, then the observed boxes) and the boxes' colours.
+struct Measured {
+  core::State state;
+  std::vector<core::Rgb> colors;
+};
+
+std::optional<Measured> Measure(const world::World& world, core::Rng& rng,
+                                const Vec3& target_size) {
+  const world::RgbdImage image = world.Render(rng);
+  const perception::DepthView view(image, world.config().camera.noise_sigma_at_1m_m);
+  const perception::Perception seen = perception::Perceive(view, target_size);
+  if (seen.observation.target < 0) return std::nullopt;
+  core::Rng belief_rng = rng.Fork(77);
+  const perception::Belief belief = perception::PriorBelief(seen, belief_rng);
+  if (belief.particles.empty()) return std::nullopt;
+  return Measured{belief.particles.front().state, belief.colors};
+}
+
+}  // namespace
+
+std::map<std::string, std::string> GenerationConfig::Attributes() const {
+  std::map<std::string, std::string> a = {
+      {"format", "clutterpick.dataset/1"},
+      {"kind", kind},
+      {"samples", std::to_string(samples)},
+      {"seed", std::to_string(seed)},
+      {"distance_m", fmt::format("{}", distance_m)},
+      {"support_probability", fmt::format("{}", support_probability)},
+      {"pile_boxes", fmt::format("{}-{}", pile.min_boxes, pile.max_boxes)},
+      {"pile_edges_m", fmt::format("{}-{}", pile.min_edge_m, pile.max_edge_m)},
+      {"pile_heights_m", fmt::format("{}-{}", pile.min_height_m, pile.max_height_m)},
+      {"directions", kind == "sim" ? "12" : "16"},
+      {"generator", kind == "sim" ? "random pile; one box slid, another held; simulator state"
+                                  : "evaluation world; target slid; states measured by "
+                                    "perception; augmented by whole-scene rotation and "
+                                    "translation"}};
+  if (kind == "real") {
+    a["real_piles"] = std::to_string(real_piles);
+    a["friction"] = fmt::format("{}-{}", friction_lo, friction_hi);
+    a["mass_scale"] = fmt::format("{}-{}", mass_scale_lo, mass_scale_hi);
+  }
+  return a;
+}
+
+std::optional<Sample> SimSample(const GenerationConfig& config, long index) {
+  core::Rng rng = core::Rng(config.seed).Fork(static_cast<uint64_t>(index));
+  for (int attempt = 0; attempt < kAttempts; ++attempt) {
+    const core::Scene scene = RandomPile(config.pile, rng, "sample");
+    world::World world(scene);
+    if (world.Settle().fault) continue;
+    const core::State before = world.TrueState();
+    const int n = before.size();
+    const int moved = rng.UniformInt(n);
+    int support = core::kNoSupport;
+    if (n > 1 && rng.Bernoulli(config.support_probability)) {
+      support = rng.UniformInt(n - 1);
+      if (support >= moved) ++support;
+    }
+    const double angle = rng.UniformInt(12) * kPi / 6.0;
+    const world::ActionResult result = world.SlideAlong(angle, config.distance_m, support, moved);
+    if (!result.ok || result.fault) continue;  // no free press point, or a fault: draw again
+    const std::vector<int> order = SlotOrder(before, moved, support);
+    return Sample{ToSlots(before, order),
+                  ToSlots(world.TrueState(), order),
+                  {angle, config.distance_m, support != core::kNoSupport}};
+  }
+  return std::nullopt;
+}
+
+std::optional<Sample> RealSample(const GenerationConfig& config, long index) {
+  core::Rng rng = core::Rng(config.seed).Fork(static_cast<uint64_t>(index));
+  for (int attempt = 0; attempt < kAttempts; ++attempt) {
+    core::Scene scene = RandomPile(config.pile, rng, "real");
+    // The evaluation world's own materials.
+    for (core::Box& box : scene.objects) {
+      box.friction = rng.Uniform(config.friction_lo, config.friction_hi);
+      box.mass *= rng.Uniform(config.mass_scale_lo, config.mass_scale_hi);
+    }
+    world::World world(scene);
+    if (world.Settle().fault) continue;
+    const Vec3 target_size = world.TrueState().target().size;
+    std::optional<Measured> before = Measure(world, rng, target_size);
+    if (!before) continue;
+    // Hold a visible box or none, slide in one of the planner's 16 directions.
+    const int observed = before->state.size();
+    int held = core::kNoSupport;  // in the measured state
+    if (observed > 1 && rng.Bernoulli(config.support_probability)) {
+      held = 1 + rng.UniformInt(observed - 1);
+    }
+    int world_support = core::kNoSupport;
+    if (held != core::kNoSupport) {
+      for (int i = 1; i < world.TrueState().size(); ++i) {
+        if (world::ObjectColor(i) == before->colors[held]) world_support = i;
+      }
+      if (world_support == core::kNoSupport) continue;
+    }
+    const core::Slide slide{rng.UniformInt(16), config.distance_m, world_support};
+    const world::ActionResult result = world.Slide(slide);
+    if (!result.ok || result.fault) continue;
+    std::optional<Measured> after = Measure(world, rng, target_size);
+    if (!after) continue;
+    // The measured state after, object by object as before (matched by colour); a box no
+    // longer seen is taken to be where it was.
+    core::State after_state = before->state;
+    for (int i = 0; i < after_state.size(); ++i) {
+      for (int j = 0; j < after->state.size(); ++j) {
+        if (after->colors[j] == before->colors[i]) {
+          after_state.objects[i].pos = after->state.objects[j].pos;
+          after_state.objects[i].yaw = after->state.objects[j].yaw;
+        }
+      }
+    }
+    const Vec2 d = core::SlideDirectionVector(slide.direction);
+    const std::vector<int> order = SlotOrder(before->state, 0, held);
+    return Sample{ToSlots(before->state, order),
+                  ToSlots(after_state, order),
+                  {std::atan2(d.y(), d.x()), config.distance_m, held != core::kNoSupport}};
+  }
+  return std::nullopt;
+}
+
+Sample Transformed(const Sample& sample, double rotation_rad, const Vec2& translation) {
+  const Eigen::Rotation2Dd rotation(rotation_rad);
+  Sample out = sample;
+  for (core::State* state : {&out.before, &out.after}) {
+    for (core::ObjectState& o : state->objects) {
+      if (!o.present) continue;
+      const Vec2 xy = rotation * Vec2(o.pos.head<2>()) + translation;
+      o.pos.x() = xy.x();
+      o.pos.y() = xy.y();
+      o.yaw = core::WrapHalfTurn(o.yaw + rotation_rad);
+    }
+  }
+  out.action.angle_rad = std::remainder(sample.action.angle_rad + rotation_rad, 2.0 * kPi);
+  return out;
+}
+
+bool InsideTable(const Sample& sample, const Vec2& table_size) {
+  for (const core::State* state : {&sample.before, &sample.after}) {
+    for (const core::ObjectState& o : state->objects) {
+      if (!o.present) continue;
+      for (const Vec2& corner : o.Geometry().Footprint().Corners()) {
+        if (std::abs(corner.x()) > 0.5 * table_size.x() - 0.005 ||
+            std::abs(corner.y()) > 0.5 * table_size.y() - 0.005) {
+          return false;
+        }
+      }
+    }
+  }
+  return true;
+}
+
+void GenerateDataset(const GenerationConfig& config, const std::filesystem::path& path,
+                     const std::function<void(long, long)>& progress) {
+  if (config.kind != "sim" && config.kind != "real") {
+    throw core::InputError("--kind", "", fmt::format("\"{}\" is not sim or real", config.kind));
+  }
+  if (config.samples <= 0) throw core::InputError("--samples", "", "must be positive");
+  const bool real = config.kind == "real";
+  const long per_pile = real ? std::max(1L, config.samples / std::max(1L, config.real_piles)) : 1;
+  DatasetWriter writer(path, config.Attributes());
+  const int threads = std::max(1, config.threads);
+  const Vec2 table_size(0.60, 0.50);
+
+  // Rows are made in blocks of `threads` piles, each pile from its own seed, so the file is the
+  // same however the work is scheduled and wherever an earlier run stopped.
+  long row = writer.rows_complete() - writer.rows_complete() % per_pile;
+  while (row < config.samples) {
+    const long first_pile = row / per_pile;
+    std::vector<std::optional<Sample>> base(threads);
+    std::vector<std::thread> workers;
+    std::exception_ptr failure;
+    std::mutex failure_mutex;
+    for (int t = 0; t < threads; ++t) {
+      const long pile = first_pile + t;
+      if (pile * per_pile >= config.samples) break;
+      workers.emplace_back([&, t, pile] {
+        try {
+          base[t] = real ? RealSample(config, pile) : SimSample(config, pile);
+        } catch (...) {
+          const std::lock_guard<std::mutex> lock(failure_mutex);
+          failure = std::current_exception();
+        }
+      });
+    }
+    for (std::thread& w : workers) w.join();
+    if (failure) std::rethrow_exception(failure);
+    std::vector<Sample> block;
+    for (int t = 0; t < static_cast<int>(workers.size()); ++t) {
+      const long pile = first_pile + t;
+      if (!base[t]) {
+        throw std::runtime_error(
+            fmt::format("sample {} could not be made in {} attempts", pile, kAttempts));
+      }
+      block.push_back(*base[t]);
+      // Augmented copies: whole-scene turns and shifts that keep every box on the table.
+      core::Rng augment = core::Rng(config.seed ^ 0x5eedULL).Fork(static_cast<uint64_t>(pile));
+      for (long copy = 1; copy < per_pile; ++copy) {
+        Sample moved = *base[t];
+        for (int attempt = 0; attempt < 100; ++attempt) {
+          const Sample candidate =
+              Transformed(*base[t], augment.Uniform(-kPi, kPi),
+                          Vec2(augment.Uniform(-0.15, 0.15), augment.Uniform(-0.12, 0.12)));
+          if (InsideTable(candidate, table_size)) {
+            moved = candidate;
+            break;
+          }
+        }
+        block.push_back(moved);
+      }
+    }
+    const long keep = std::min<long>(static_cast<long>(block.size()), config.samples - row);
+    block.resize(keep);
+    // Resuming inside a pile's copies: skip the rows already in the file.
+    const long skip = writer.rows_complete() - row;
+    if (skip > 0) block.erase(block.begin(), block.begin() + std::min<long>(skip, keep));
+    writer.Append(block);
+    row = writer.rows_complete();
+    if (progress) progress(row, config.samples);
+  }
+}
+
+}  // namespace clutterpick::eval

@@ -1,0 +1,318 @@
+#include "clutterpick/model/mlp_model.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <fmt/format.h>
+
+#include "clutterpick/core/error.h"
+
+namespace clutterpick::model {
+
+namespace {
+
+constexpr int64_t kFormatVersion = 1;
+
+torch::nn::Sequential BuildNetwork(const std::vector<int>& hidden) {
+  torch::nn::Sequential net;
+  int64_t width = kInputSize;
+  for (int h : hidden) {
+    net->push_back(torch::nn::Linear(width, h));
+    net->push_back(torch::nn::ReLU());
+    width = h;
+  }
+  net->push_back(torch::nn::Linear(width, kOutputSize));
+  return net;
+}
+
+// Inputs, targets and the mask of present slots' outputs, one row per sample.
+struct Tensors {
+  torch::Tensor x, y, mask;
+};
+
+Tensors ToTensors(const std::vector<Sample>& samples) {
+  const int64_t n = static_cast<int64_t>(samples.size());
+  Tensors t{torch::zeros({n, kInputSize}), torch::zeros({n, kOutputSize}),
+            torch::zeros({n, kOutputSize})};
+  auto x = t.x.accessor<float, 2>();
+  auto y = t.y.accessor<float, 2>();
+  auto m = t.mask.accessor<float, 2>();
+  float input[kInputSize];
+  float output[kOutputSize];
+  for (int64_t i = 0; i < n; ++i) {
+    EncodeInput(samples[i].before, samples[i].action, input);
+    EncodeOutput(samples[i], output);
+    for (int j = 0; j < kInputSize; ++j) x[i][j] = input[j];
+    for (int j = 0; j < kOutputSize; ++j) {
+      y[i][j] = output[j];
+      m[i][j] = samples[i].before.objects[j / kOutputsPerSlot].present ? 1.0f : 0.0f;
+    }
+  }
+  return t;
+}
+
+// Column statistics; a constant column keeps scale 1 so that it maps to zero.
+std::pair<torch::Tensor, torch::Tensor> Statistics(const torch::Tensor& data) {
+  torch::Tensor mean = data.mean(0);
+  torch::Tensor std = data.std(0, /*unbiased=*/false);
+  std = torch::where(std < 1e-6, torch::ones_like(std), std);
+  return {mean, std};
+}
+
+torch::Tensor MaskedMse(const torch::Tensor& prediction, const torch::Tensor& target,
+                        const torch::Tensor& mask) {
+  return ((prediction - target).pow(2) * mask).sum() / mask.sum().clamp_min(1.0);
+}
+
+}  // namespace
+
+struct MlpModel::Impl {
+  std::vector<int> hidden;
+  mutable torch::nn::Sequential net{nullptr};  // forward() is not const in LibTorch
+  torch::Tensor in_mean, in_std, out_mean, out_std;
+  double sigma_target = 0.0;
+  double sigma_others = 0.0;
+
+  torch::Tensor Forward(const torch::Tensor& x) const {
+    torch::NoGradGuard no_grad;
+    return net->forward((x - in_mean) / in_std) * out_std + out_mean;
+  }
+};
+
+MlpModel::MlpModel(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+MlpModel::~MlpModel() = default;
+MlpModel::MlpModel(MlpModel&&) noexcept = default;
+MlpModel& MlpModel::operator=(MlpModel&&) noexcept = default;
+
+double MlpModel::target_sigma_m() const { return impl_->sigma_target; }
+double MlpModel::others_sigma_m() const { return impl_->sigma_others; }
+const std::vector<int>& MlpModel::hidden() const { return impl_->hidden; }
+
+double MlpModel::FlopsPerSample() const {
+  double flops = 0.0;
+  int width = kInputSize;
+  for (int h : impl_->hidden) {
+    flops += 2.0 * width * h;
+    width = h;
+  }
+  return flops + 2.0 * width * kOutputSize;
+}
+
+MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& config,
+                         std::vector<EpochLoss>* history,
+                         const std::function<void(const EpochLoss&)>& progress) {
+  if (samples.empty()) throw core::InputError("--data", "", "no samples to train on");
+  torch::manual_seed(config.seed);
+  core::Rng rng(config.seed);
+
+  // The validation split: a seeded shuffle, the first share held out.
+  std::vector<int64_t> order(samples.size());
+  std::iota(order.begin(), order.end(), 0);
+  for (size_t k = order.size(); k > 1; --k) {
+    std::swap(order[k - 1], order[rng.UniformInt(static_cast<int>(k))]);
+  }
+  const int64_t n = static_cast<int64_t>(samples.size());
+  const int64_t n_validation =
+      n >= 2 ? std::clamp<int64_t>(std::llround(config.validation_fraction * n), 1, n - 1) : 0;
+  std::vector<Sample> train_samples, validation_samples;
+  for (int64_t i = 0; i < n; ++i) {
+    (i < n_validation ? validation_samples : train_samples).push_back(samples[order[i]]);
+  }
+  const Tensors train = ToTensors(train_samples);
+  const Tensors validation = ToTensors(validation_samples);
+
+  auto impl = std::make_unique<Impl>();
+  impl->hidden = config.hidden;
+  impl->net = BuildNetwork(config.hidden);
+  std::tie(impl->in_mean, impl->in_std) = Statistics(train.x);
+  std::tie(impl->out_mean, impl->out_std) = Statistics(train.y);
+  const torch::Tensor x = (train.x - impl->in_mean) / impl->in_std;
+  const torch::Tensor y = (train.y - impl->out_mean) / impl->out_std;
+  const torch::Tensor vx = (validation.x - impl->in_mean) / impl->in_std;
+  const torch::Tensor vy = (validation.y - impl->out_mean) / impl->out_std;
+
+  torch::optim::Adam optimizer(impl->net->parameters(),
+                               torch::optim::AdamOptions(config.learning_rate));
+  const int64_t n_train = x.size(0);
+  std::vector<int64_t> batch_order(n_train);
+  std::iota(batch_order.begin(), batch_order.end(), 0);
+  for (int epoch = 1; epoch <= config.epochs; ++epoch) {
+    for (size_t k = batch_order.size(); k > 1; --k) {
+      std::swap(batch_order[k - 1], batch_order[rng.UniformInt(static_cast<int>(k))]);
+    }
+    const torch::Tensor permutation = torch::tensor(batch_order, torch::kLong);
+    double total = 0.0;
+    for (int64_t start = 0; start < n_train; start += config.batch_size) {
+      const int64_t end = std::min<int64_t>(start + config.batch_size, n_train);
+      const torch::Tensor index = permutation.slice(0, start, end);
+      optimizer.zero_grad();
+      const torch::Tensor loss =
+          MaskedMse(impl->net->forward(x.index_select(0, index)), y.index_select(0, index),
+                    train.mask.index_select(0, index));
+      loss.backward();
+      optimizer.step();
+      total += loss.item<double>() * static_cast<double>(end - start);
+    }
+    EpochLoss record{epoch, total / static_cast<double>(n_train), 0.0};
+    if (n_validation > 0) {
+      torch::NoGradGuard no_grad;
+      record.validation = MaskedMse(impl->net->forward(vx), vy, validation.mask).item<double>();
+    }
+    if (history) history->push_back(record);
+    if (progress) progress(record);
+  }
+
+  // The translation noise: the validation residuals' spread, per axis, target and others.
+  if (n_validation > 0) {
+    const torch::Tensor residual = impl->Forward(validation.x) - validation.y;
+    auto r = residual.accessor<float, 2>();
+    auto m = validation.mask.accessor<float, 2>();
+    double sum[2] = {0.0, 0.0};
+    double count[2] = {0.0, 0.0};
+    for (int64_t i = 0; i < residual.size(0); ++i) {
+      for (int k = 0; k < kSlots; ++k) {
+        if (m[i][k * kOutputsPerSlot] == 0.0f) continue;
+        const int group = k == 0 ? 0 : 1;
+        for (int axis = 0; axis < 2; ++axis) {
+          sum[group] += std::pow(r[i][k * kOutputsPerSlot + axis], 2.0);
+          count[group] += 1.0;
+        }
+      }
+    }
+    impl->sigma_target = count[0] > 0 ? std::sqrt(sum[0] / count[0]) : 0.0;
+    impl->sigma_others = count[1] > 0 ? std::sqrt(sum[1] / count[1]) : 0.0;
+  }
+  return MlpModel(std::move(impl));
+}
+
+std::vector<core::State> MlpModel::PredictSlots(const std::vector<core::State>& slots,
+                                                const std::vector<SlideAction>& actions,
+                                                core::Rng* noise) const {
+  const int64_t n = static_cast<int64_t>(slots.size());
+  std::vector<core::State> out;
+  if (n == 0) return out;
+  torch::Tensor x = torch::empty({n, kInputSize});
+  float* data = x.data_ptr<float>();
+  for (int64_t i = 0; i < n; ++i) EncodeInput(slots[i], actions[i], data + i * kInputSize);
+  const torch::Tensor y = impl_->Forward(x).contiguous();
+  std::vector<float> row(kOutputSize);
+  const float* predicted = y.data_ptr<float>();
+  out.reserve(slots.size());
+  for (int64_t i = 0; i < n; ++i) {
+    std::copy(predicted + i * kOutputSize, predicted + (i + 1) * kOutputSize, row.begin());
+    if (noise) {
+      for (int k = 0; k < kSlots; ++k) {
+        if (!slots[i].objects[k].present) continue;
+        const double sigma = k == 0 ? impl_->sigma_target : impl_->sigma_others;
+        row[k * kOutputsPerSlot] += static_cast<float>(noise->Normal(0.0, sigma));
+        row[k * kOutputsPerSlot + 1] += static_cast<float>(noise->Normal(0.0, sigma));
+      }
+    }
+    out.push_back(ApplyOutput(slots[i], row.data()));
+  }
+  return out;
+}
+
+void MlpModel::Save(const std::filesystem::path& path) const {
+  torch::serialize::OutputArchive archive;
+  archive.write("clutterpick_format", torch::tensor({kFormatVersion}));
+  archive.write("input_size", torch::tensor({static_cast<int64_t>(kInputSize)}));
+  archive.write("output_size", torch::tensor({static_cast<int64_t>(kOutputSize)}));
+  std::vector<int64_t> hidden(impl_->hidden.begin(), impl_->hidden.end());
+  archive.write("hidden", torch::tensor(hidden));
+  archive.write("in_mean", impl_->in_mean);
+  archive.write("in_std", impl_->in_std);
+  archive.write("out_mean", impl_->out_mean);
+  archive.write("out_std", impl_->out_std);
+  archive.write("sigma", torch::tensor({impl_->sigma_target, impl_->sigma_others}, torch::kDouble));
+  torch::serialize::OutputArchive weights;
+  impl_->net->save(weights);
+  archive.write("network", weights);
+  // Written whole to a temporary file and renamed, so that a reader never sees half a model.
+  const std::filesystem::path temporary = path.string() + ".tmp";
+  archive.save_to(temporary.string());
+  std::filesystem::rename(temporary, path);
+}
+
+MlpModel MlpModel::Load(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  if (!std::filesystem::exists(path)) throw core::InputError(name, "", "no such file");
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(name);
+  } catch (const c10::Error&) {
+    throw core::InputError(name, "",
+                           "not a clutterpick model file (unreadable: truncated or another "
+                           "format)");
+  }
+  auto read = [&](const std::string& key) {
+    torch::Tensor value;
+    if (!archive.try_read(key, value)) {
+      throw core::InputError(name, key, "missing: not a clutterpick model file");
+    }
+    return value;
+  };
+  if (read("clutterpick_format").item<int64_t>() != kFormatVersion) {
+    throw core::InputError(name, "clutterpick_format",
+                           fmt::format("version {} is not the supported {}",
+                                       read("clutterpick_format").item<int64_t>(), kFormatVersion));
+  }
+  const int64_t inputs = read("input_size").item<int64_t>();
+  if (inputs != kInputSize) {
+    throw core::InputError(
+        name, "input_size",
+        fmt::format("the model takes {} inputs; this program's features are "
+                    "{} ({} slots of {} and a {}-dimensional action)",
+                    inputs, kInputSize, kSlots, kFeaturesPerSlot, kActionColumns));
+  }
+  const int64_t outputs = read("output_size").item<int64_t>();
+  if (outputs != kOutputSize) {
+    throw core::InputError(
+        name, "output_size",
+        fmt::format("the model gives {} outputs, expected {}", outputs, kOutputSize));
+  }
+  auto impl = std::make_unique<Impl>();
+  const torch::Tensor hidden = read("hidden");
+  for (int64_t i = 0; i < hidden.numel(); ++i) {
+    const int64_t h = hidden[i].item<int64_t>();
+    if (h <= 0 || h > 1 << 16) {
+      throw core::InputError(name, "hidden", fmt::format("layer width {} is not sensible", h));
+    }
+    impl->hidden.push_back(static_cast<int>(h));
+  }
+  impl->net = BuildNetwork(impl->hidden);
+  impl->in_mean = read("in_mean");
+  impl->in_std = read("in_std");
+  impl->out_mean = read("out_mean");
+  impl->out_std = read("out_std");
+  for (const auto& [key, tensor, size] : {std::tuple{"in_mean", impl->in_mean, kInputSize},
+                                          std::tuple{"in_std", impl->in_std, kInputSize},
+                                          std::tuple{"out_mean", impl->out_mean, kOutputSize},
+                                          std::tuple{"out_std", impl->out_std, kOutputSize}}) {
+    if (tensor.numel() != size) {
+      throw core::InputError(name, key,
+                             fmt::format("has {} values, expected {}", tensor.numel(), size));
+    }
+  }
+  const torch::Tensor sigma = read("sigma");
+  if (sigma.numel() != 2) throw core::InputError(name, "sigma", "expected 2 values");
+  impl->sigma_target = sigma[0].item<double>();
+  impl->sigma_others = sigma[1].item<double>();
+  torch::serialize::InputArchive weights;
+  if (!archive.try_read("network", weights)) {
+    throw core::InputError(name, "network", "missing: not a clutterpick model file");
+  }
+  try {
+    impl->net->load(weights);
+  } catch (const c10::Error& e) {
+    throw core::InputError(name, "network",
+                           "weights do not fit the layers the file declares (a damaged file?)");
+  }
+  impl->net->eval();
+  return MlpModel(std::move(impl));
+}
+
+}  // namespace clutterpick::model

@@ -1,0 +1,49 @@
+#include "clutterpick/model/model_eval.h"
+
+#include <algorithm>
+#include <chrono>
+#include <numbers>
+
+namespace clutterpick::model {
+
+ModelErrors EvaluateModel(const TransitionModel& model, const std::vector<Sample>& samples,
+                          int batch_size) {
+  ModelErrors errors;
+  double pos_sum = 0.0, others_sum = 0.0, target_sum = 0.0, yaw_sum = 0.0;
+  long pos_count = 0, others_count = 0, target_count = 0;
+  const auto start = std::chrono::steady_clock::now();
+  for (size_t first = 0; first < samples.size(); first += batch_size) {
+    const size_t last = std::min(samples.size(), first + batch_size);
+    std::vector<core::State> before;
+    std::vector<SlideAction> actions;
+    for (size_t i = first; i < last; ++i) {
+      before.push_back(samples[i].before);
+      actions.push_back(samples[i].action);
+    }
+    const std::vector<core::State> predicted = model.PredictSlots(before, actions, nullptr);
+    for (size_t i = first; i < last; ++i) {
+      const core::State& truth = samples[i].after;
+      const core::State& guess = predicted[i - first];
+      for (int k = 0; k < kSlots; ++k) {
+        if (!samples[i].before.objects[k].present) continue;
+        const double error_mm = 1e3 * (guess.objects[k].pos - truth.objects[k].pos).norm();
+        pos_sum += error_mm;
+        ++pos_count;
+        (k == 0 ? target_sum : others_sum) += error_mm;
+        ++(k == 0 ? target_count : others_count);
+        yaw_sum += core::YawDistance(guess.objects[k].yaw, truth.objects[k].yaw) * 180.0 /
+                   std::numbers::pi;
+      }
+    }
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  errors.pos_mae_mm = pos_count ? pos_sum / pos_count : 0.0;
+  errors.others_pos_mae_mm = others_count ? others_sum / others_count : 0.0;
+  errors.target_pos_mae_mm = target_count ? target_sum / target_count : 0.0;
+  errors.yaw_mae_deg = pos_count ? yaw_sum / pos_count : 0.0;
+  errors.seconds_per_sample = samples.empty() ? 0.0 : seconds / samples.size();
+  return errors;
+}
+
+}  // namespace clutterpick::model
