@@ -54,6 +54,8 @@ test-asan: deps
 bench: build
 	$(BUILD_DIR)/bench/world_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 	$(BUILD_DIR)/bench/perception_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BUILD_DIR)/bench/model_bench \
+	  --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 
 # Rebuilds the shipped transition model from nothing (about 15 minutes on 2 cores): the two
 # training sets of DESIGN section 4.4, the 400-epoch training, and the evaluation on a test set

@@ -10,3 +10,7 @@ target_link_libraries(perception_bench PRIVATE clutterpick::perception clutterpi
   benchmark::benchmark clutterpick_warnings)
 target_compile_definitions(perception_bench PRIVATE
   CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(model_bench model_bench.cc)
+target_link_libraries(model_bench PRIVATE clutterpick::model benchmark::benchmark
+  clutterpick_warnings)

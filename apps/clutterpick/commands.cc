@@ -406,6 +406,7 @@ int Train(const TrainOptions& options) {
   model::TrainConfig config;
   config.epochs = options.epochs;
   config.seed = options.seed;
+  config.loss = options.loss;
   std::vector<model::EpochLoss> history;
   Stopwatch clock;
   const model::MlpModel trained =
@@ -429,9 +430,10 @@ int Train(const TrainOptions& options) {
     validation_loss.push_back(e.validation);
   }
   WriteTextFile(out.string() + ".loss.csv", csv);
-  eval::WriteLinePlot(epochs, {{"train", train_loss}, {"validation", validation_loss}},
-                      fmt::format("MSE on normalised outputs, {} samples", samples.size()), "epoch",
-                      out.string() + ".loss.png");
+  eval::WriteLinePlot(
+      epochs, {{"train", train_loss}, {"validation", validation_loss}},
+      fmt::format("{} loss on normalised outputs, {} samples", config.loss, samples.size()),
+      "epoch", out.string() + ".loss.png");
   std::printf(
       "%s: %zu samples, %d epochs in %.1f s; final loss train %.4f, validation %.4f; "
       "translation noise sigma %.2f mm (target), %.2f mm (others)\n",

@@ -54,6 +54,7 @@ struct TrainOptions {
   std::vector<std::string> data;
   std::string out;
   int epochs = 400;
+  std::string loss = "mse";
   unsigned long seed = 0;
 };
 int Train(const TrainOptions& options);

@@ -60,6 +60,8 @@ std::map<std::string, std::string> GenerationConfig::Attributes() const {
       {"pile_boxes", fmt::format("{}-{}", pile.min_boxes, pile.max_boxes)},
       {"pile_edges_m", fmt::format("{}-{}", pile.min_edge_m, pile.max_edge_m)},
       {"pile_heights_m", fmt::format("{}-{}", pile.min_height_m, pile.max_height_m)},
+      {"pile_stack_probability", fmt::format("{}", pile.stack_probability)},
+      {"pile_spread_m", fmt::format("{}", pile.spread_m)},
       {"directions", kind == "sim" ? "12" : "16"},
       {"generator", kind == "sim" ? "random pile; one box slid, another held; simulator state"
                                   : "evaluation world; target slid; states measured by "

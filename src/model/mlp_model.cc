@@ -33,7 +33,7 @@ struct Tensors {
   torch::Tensor x, y, mask;
 };
 
-Tensors ToTensors(const std::vector<Sample>& samples) {
+Tensors ToTensors(const std::vector<Sample>& samples, double max_translation_m) {
   const int64_t n = static_cast<int64_t>(samples.size());
   Tensors t{torch::zeros({n, kInputSize}), torch::zeros({n, kOutputSize}),
             torch::zeros({n, kOutputSize})};
@@ -44,7 +44,7 @@ Tensors ToTensors(const std::vector<Sample>& samples) {
   float output[kOutputSize];
   for (int64_t i = 0; i < n; ++i) {
     EncodeInput(samples[i].before, samples[i].action, input);
-    EncodeOutput(samples[i], output);
+    EncodeOutput(samples[i], output, max_translation_m);
     for (int j = 0; j < kInputSize; ++j) x[i][j] = input[j];
     for (int j = 0; j < kOutputSize; ++j) {
       y[i][j] = output[j];
@@ -65,6 +65,21 @@ std::pair<torch::Tensor, torch::Tensor> Statistics(const torch::Tensor& data) {
 torch::Tensor MaskedMse(const torch::Tensor& prediction, const torch::Tensor& target,
                         const torch::Tensor& mask) {
   return ((prediction - target).pow(2) * mask).sum() / mask.sum().clamp_min(1.0);
+}
+
+// Huber's loss (quadratic within one standard deviation, linear beyond): the mean squared
+// error for the common small motions, the absolute error for the rare large ones.
+torch::Tensor MaskedHuber(const torch::Tensor& prediction, const torch::Tensor& target,
+                          const torch::Tensor& mask) {
+  const torch::Tensor e = (prediction - target).abs();
+  const torch::Tensor loss = torch::where(e < 1.0, 0.5 * e.pow(2), e - 0.5);
+  return (loss * mask).sum() / mask.sum().clamp_min(1.0);
+}
+
+torch::Tensor Loss(const std::string& kind, const torch::Tensor& prediction,
+                   const torch::Tensor& target, const torch::Tensor& mask) {
+  return kind == "huber" ? MaskedHuber(prediction, target, mask)
+                         : MaskedMse(prediction, target, mask);
 }
 
 }  // namespace
@@ -105,6 +120,9 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
                          std::vector<EpochLoss>* history,
                          const std::function<void(const EpochLoss&)>& progress) {
   if (samples.empty()) throw core::InputError("--data", "", "no samples to train on");
+  if (config.loss != "mse" && config.loss != "huber") {
+    throw core::InputError("--loss", "", fmt::format("\"{}\" is not mse or huber", config.loss));
+  }
   torch::manual_seed(config.seed);
   core::Rng rng(config.seed);
 
@@ -121,8 +139,8 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
   for (int64_t i = 0; i < n; ++i) {
     (i < n_validation ? validation_samples : train_samples).push_back(samples[order[i]]);
   }
-  const Tensors train = ToTensors(train_samples);
-  const Tensors validation = ToTensors(validation_samples);
+  const Tensors train = ToTensors(train_samples, config.max_target_translation_m);
+  const Tensors validation = ToTensors(validation_samples, config.max_target_translation_m);
 
   auto impl = std::make_unique<Impl>();
   impl->hidden = config.hidden;
@@ -149,9 +167,8 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
       const int64_t end = std::min<int64_t>(start + config.batch_size, n_train);
       const torch::Tensor index = permutation.slice(0, start, end);
       optimizer.zero_grad();
-      const torch::Tensor loss =
-          MaskedMse(impl->net->forward(x.index_select(0, index)), y.index_select(0, index),
-                    train.mask.index_select(0, index));
+      const torch::Tensor loss = Loss(config.loss, impl->net->forward(x.index_select(0, index)),
+                                      y.index_select(0, index), train.mask.index_select(0, index));
       loss.backward();
       optimizer.step();
       total += loss.item<double>() * static_cast<double>(end - start);
@@ -159,7 +176,8 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
     EpochLoss record{epoch, total / static_cast<double>(n_train), 0.0};
     if (n_validation > 0) {
       torch::NoGradGuard no_grad;
-      record.validation = MaskedMse(impl->net->forward(vx), vy, validation.mask).item<double>();
+      record.validation =
+          Loss(config.loss, impl->net->forward(vx), vy, validation.mask).item<double>();
     }
     if (history) history->push_back(record);
     if (progress) progress(record);

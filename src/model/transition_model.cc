@@ -57,9 +57,20 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
       continue;
     }
     const Vec2 xy = k == 0 ? o.pos.head<2>() : Vec2(o.pos.head<2>() - origin.head<2>());
+    // Contact relations with the slid box (slot 0) and the held one (slot 1).
+    double relation[4] = {0.0, 0.0, 0.0, 0.0};
+    const core::OrientedRect footprint = o.Geometry().Footprint();
+    for (int r = 0; r < 2; ++r) {
+      const core::ObjectState& other = slots.objects[r];
+      if (r == k || !other.present || (r == 1 && !action.supported)) continue;
+      relation[2 * r] =
+          core::RectOverlapArea(footprint, other.Geometry().Footprint()) / footprint.Area();
+      relation[2 * r + 1] = std::clamp(o.Geometry().Bottom() - other.Geometry().Top(), -0.05, 0.05);
+    }
     const double values[kFeaturesPerSlot] = {
         xy.x(),     xy.y(),     o.pos.z(), std::cos(2 * o.yaw), std::sin(2 * o.yaw), o.size.x(),
-        o.size.y(), o.size.z(), 1.0};
+        o.size.y(), o.size.z(), 1.0,       relation[0],         relation[1],         relation[2],
+        relation[3]};
     for (int j = 0; j < kFeaturesPerSlot; ++j) f[j] = static_cast<float>(values[j]);
   }
   float* a = input + kSlots * kFeaturesPerSlot;
@@ -76,7 +87,7 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
   }
 }
 
-void EncodeOutput(const Sample& sample, float* output) {
+void EncodeOutput(const Sample& sample, float* output, double max_translation_m) {
   for (int k = 0; k < kSlots; ++k) {
     const core::ObjectState& b = sample.before.objects[k];
     const core::ObjectState& a = sample.after.objects[k];
@@ -85,7 +96,8 @@ void EncodeOutput(const Sample& sample, float* output) {
       std::fill(o, o + kOutputsPerSlot, 0.0f);
       continue;
     }
-    const Vec3 d = a.pos - b.pos;
+    Vec3 d = a.pos - b.pos;
+    if (d.norm() > max_translation_m) d *= max_translation_m / d.norm();
     o[0] = static_cast<float>(d.x());
     o[1] = static_cast<float>(d.y());
     o[2] = static_cast<float>(d.z());

@@ -538,6 +538,10 @@ World::World(const core::Scene& scene, const WorldConfig& config)
   std::memcpy(vfs->filedata[file], w.mjcf.data(), w.mjcf.size());
   char error[1000] = "";
   try {
+    // Worlds are built on several threads at once (dataset generation); MuJoCo 2.2 does not
+    // promise that its XML compiler is reentrant, so one compiles at a time.
+    static std::mutex compile_mutex;
+    const std::lock_guard<std::mutex> lock(compile_mutex);
     w.m = mj_loadXML(kFile, vfs.get(), error, sizeof(error));
   } catch (const std::runtime_error& e) {
     std::snprintf(error, sizeof(error), "%s", e.what());

@@ -1,6 +1,7 @@
 // The command line as a user meets it: exit codes, one-line errors, byte-identical output.
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -110,8 +111,8 @@ TEST(CliTest, MissingFileAndBadFlagsExitTwo) {
 }
 
 TEST(CliTest, EverySubcommandHasHelp) {
-  for (const std::string command :
-       {"", "validate ", "simulate ", "generate ", "observe ", "demo "}) {
+  for (const std::string command : {"", "validate ", "simulate ", "generate ", "observe ",
+                                    "dataset ", "train ", "model-eval ", "demo "}) {
     const Outcome outcome = RunCli(command + "--help");
     EXPECT_EQ(outcome.exit_code, 0) << command;
     EXPECT_NE(outcome.out.find("Usage"), std::string::npos) << command << outcome.out;
@@ -218,4 +219,42 @@ TEST(CliTest, ObserveWritesTheFiveFilesOfTheDocumentedFormatsReproducibly) {
     EXPECT_NEAR(particle["objects"][0]["size"][2].get<double>(), 0.03, 1e-9);
   }
   EXPECT_NEAR(total_weight, 1.0, 1e-9);
+}
+
+TEST(CliTest, DatasetTrainAndModelEvalRunEndToEndAndRejectBadFiles) {
+  const fs::path dir = fs::path(testing::TempDir()) / "model_cli";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string data = (dir / "tiny.h5").string();
+  const std::string model = (dir / "tiny.pt").string();
+  const Outcome made = RunCli("dataset --kind sim --samples 3 --seed 4 --out " + data);
+  ASSERT_EQ(made.exit_code, 0) << made.err;
+  const Outcome trained = RunCli("train --data " + data + " --epochs 3 --out " + model);
+  ASSERT_EQ(trained.exit_code, 0) << trained.err;
+  EXPECT_TRUE(fs::exists(model + ".loss.csv"));
+  EXPECT_TRUE(fs::exists(model + ".loss.png"));
+  const std::string csv = Slurp(model + ".loss.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4) << csv;  // a header and 3 epochs
+  const Outcome evaluated = RunCli("model-eval --model " + model + " --data " + data + " --json");
+  ASSERT_EQ(evaluated.exit_code, 0) << evaluated.err;
+  const auto report = nlohmann::json::parse(evaluated.out);
+  EXPECT_EQ(report["samples"].get<int>(), 3);
+  for (const char* name : {"mlp", "static"}) {
+    for (const char* key : {"pos_mae_mm", "others_pos_mae_mm", "yaw_mae_deg"}) {
+      EXPECT_TRUE(report[name].contains(key)) << name << " " << key;
+    }
+  }
+
+  // Bad files: one line, exit 2, naming the file.
+  const fs::path not_model = WriteFile("not_a_model.pt", "hello");
+  for (const std::string& args :
+       {"model-eval --model " + not_model.string() + " --data " + data,
+        "model-eval --model " + model + " --data " + not_model.string(),
+        "train --data " + not_model.string() + " --out " + (dir / "x.pt").string()}) {
+    const Outcome bad = RunCli(args);
+    EXPECT_EQ(bad.exit_code, 2) << args << ": " << bad.err;
+    EXPECT_EQ(bad.err.find('\n'), bad.err.size() - 1) << bad.err;
+    EXPECT_NE(bad.err.find(not_model.string()), std::string::npos) << bad.err;
+  }
+  EXPECT_EQ(RunCli("dataset --kind bogus --samples 3 --out " + data).exit_code, 2);
 }

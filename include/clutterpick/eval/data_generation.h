@@ -26,7 +26,15 @@ struct GenerationConfig {
   // the evaluation world's randomisation (real only): friction in [lo, hi], mass scale in [lo, hi]
   double friction_lo = 0.35, friction_hi = 0.75;
   double mass_scale_lo = 0.6, mass_scale_hi = 1.6;
-  PileConfig pile;
+  // Piles of 3-10 boxes like the benchmark's: most boxes beside the slid one, some on it. (The
+  // generator's default stacks half the boxes, which builds towers whose collapses drown the
+  // signal a 3 cm slide carries.)
+  PileConfig pile = [] {
+    PileConfig p;
+    p.stack_probability = 0.3;
+    p.spread_m = 0.11;
+    return p;
+  }();
 
   // The file attributes that identify a generation (a resumed file must match them).
   std::map<std::string, std::string> Attributes() const;

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -17,6 +18,11 @@ struct TrainConfig {
   int batch_size = 512;
   int epochs = 400;
   double validation_fraction = 0.1;
+  std::string loss = "mse";  // mse (the paper's) | huber
+  // Training targets: a box that moved farther than this fell (a collapse, whatever its exact
+  // landing place); it is learned as having moved this far in its direction, so that a few
+  // falls of 20 cm do not drown the centimetres a slide moves everything else.
+  double max_target_translation_m = 0.06;
   unsigned long seed = 0;
 };
 

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,16 +23,22 @@ std::vector<int> SlotOrder(const core::State& state, int moved, int support);
 core::State ToSlots(const core::State& state, const std::vector<int>& order);
 
 // Per slot: x, y (slot 0 absolute, the others relative to slot 0), z, cos 2yaw, sin 2yaw, the
-// three edges and a presence flag; then the action: direction cos and sin, distance, and the
-// supported box's position relative to slot 0 (x, y) and its z, zeros when nothing is held.
-inline constexpr int kFeaturesPerSlot = 9;
+// three edges and a presence flag, then the contact relations the paper's network had to learn
+// from raw poses: the share of the box's footprint over slot 0's and over slot 1's, and the
+// height of its bottom above each one's top (clamped to +-5 cm). Then the action: direction cos
+// and sin, distance, and the supported box's position relative to slot 0 (x, y) and its z,
+// zeros when nothing is held.
+inline constexpr int kFeaturesPerSlot = 13;
 inline constexpr int kInputSize = kSlots * kFeaturesPerSlot + kActionColumns;
 // Per slot: the change of x, y, z and yaw (wrapped to [-pi/2, pi/2)).
 inline constexpr int kOutputsPerSlot = 4;
 inline constexpr int kOutputSize = kSlots * kOutputsPerSlot;
 
 void EncodeInput(const core::State& slots, const SlideAction& action, float* input);
-void EncodeOutput(const Sample& sample, float* output);
+// The recorded changes; a translation longer than `max_translation_m` (a box that fell) is
+// shortened to it, keeping its direction.
+void EncodeOutput(const Sample& sample, float* output,
+                  double max_translation_m = std::numeric_limits<double>::infinity());
 // The slots after applying predicted changes (absent slots stay as they are).
 core::State ApplyOutput(const core::State& slots, const float* output);
 

@@ -1,0 +1,88 @@
+// Transition model speed: the MLP at batch 1 and 256 (with the floating-point rate it reaches),
+// the static baseline, and the physics oracle. Run with OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE
+// unset (see docs/benchmarks.md).
+#include <benchmark/benchmark.h>
+
+#include "clutterpick/core/rng.h"
+#include "clutterpick/model/mlp_model.h"
+#include "clutterpick/model/transition_model.h"
+
+namespace {
+
+using namespace clutterpick;
+
+// Slot states of a plausible shape: a target and up to nine boxes around it on the table.
+std::vector<core::State> RandomSlots(int count, core::Rng& rng) {
+  std::vector<core::State> states;
+  for (int i = 0; i < count; ++i) {
+    core::State s;
+    s.objects.resize(model::kSlots);
+    const int present = 3 + rng.UniformInt(model::kSlots - 2);
+    for (int k = 0; k < model::kSlots; ++k) {
+      core::ObjectState& o = s.objects[k];
+      o.present = k < present;
+      const double h = rng.Uniform(0.02, 0.06);
+      o.size = core::Vec3(rng.Uniform(0.04, 0.14), rng.Uniform(0.04, 0.14), h);
+      o.pos = core::Vec3(rng.Uniform(-0.1, 0.1), rng.Uniform(-0.1, 0.1), 0.5 * h);
+      o.yaw = rng.Uniform(-1.5, 1.5);
+    }
+    states.push_back(s);
+  }
+  return states;
+}
+
+const model::MlpModel& Network() {
+  static const model::MlpModel mlp = [] {
+    // Inference cost does not depend on the weights: one epoch on synthetic samples.
+    core::Rng rng(1);
+    std::vector<model::Sample> samples;
+    for (const core::State& s : RandomSlots(64, rng)) samples.push_back({s, s, {0.0, 0.03, true}});
+    model::TrainConfig config;
+    config.epochs = 1;
+    return model::MlpModel::Train(samples, config, nullptr);
+  }();
+  return mlp;
+}
+
+void RunBatch(benchmark::State& state, const model::TransitionModel& model, int batch) {
+  core::Rng rng(2);
+  const std::vector<core::State> slots = RandomSlots(batch, rng);
+  const std::vector<model::SlideAction> actions(batch, model::SlideAction{0.3, 0.03, true});
+  for (auto _ : state) benchmark::DoNotOptimize(model.PredictSlots(slots, actions, &rng));
+  state.SetItemsProcessed(state.iterations() * batch);
+}
+
+void BM_MlpBatch(benchmark::State& state) {
+  const model::MlpModel& mlp = Network();
+  RunBatch(state, mlp, static_cast<int>(state.range(0)));
+  state.counters["flops_per_sample"] = mlp.FlopsPerSample();
+  state.counters["gflops"] = benchmark::Counter(
+      mlp.FlopsPerSample() * static_cast<double>(state.iterations() * state.range(0)) * 1e-9,
+      benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_MlpBatch)->Arg(1)->Arg(256)->Unit(benchmark::kMicrosecond);
+
+void BM_StaticBatch(benchmark::State& state) {
+  RunBatch(state, model::StaticModel(), static_cast<int>(state.range(0)));
+}
+BENCHMARK(BM_StaticBatch)->Arg(256)->Unit(benchmark::kMicrosecond);
+
+void BM_Physics(benchmark::State& state) {
+  // A calm three-box pile: build the world, settle, slide with support.
+  core::State s;
+  s.objects.resize(model::kSlots);
+  for (auto& o : s.objects) o.present = false;
+  s.objects[0] = {core::Vec3(0.0, 0.0, 0.02), 0.0, core::Vec3(0.14, 0.09, 0.04), true};
+  s.objects[1] = {core::Vec3(0.04, 0.0, 0.065), 0.2, core::Vec3(0.06, 0.06, 0.05), true};
+  s.objects[2] = {core::Vec3(-0.15, 0.08, 0.025), 0.4, core::Vec3(0.08, 0.06, 0.05), true};
+  const model::PhysicsModel physics;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(physics.PredictSlots({s}, {{0.0, 0.03, true}}, nullptr));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Physics)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
