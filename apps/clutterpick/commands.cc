@@ -453,6 +453,8 @@ int ModelEval(const ModelEvalOptions& options) {
     j["others_pos_mae_mm"] = Round(e.others_pos_mae_mm, 3);
     j["target_pos_mae_mm"] = Round(e.target_pos_mae_mm, 3);
     j["yaw_mae_deg"] = Round(e.yaw_mae_deg, 3);
+    j["others_pos_median_mm"] = Round(e.others_pos_median_mm, 3);
+    j["others_far_share"] = Round(e.others_far_share, 4);
     return j;
   };
   ordered_json document;

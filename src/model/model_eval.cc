@@ -10,7 +10,8 @@ ModelErrors EvaluateModel(const TransitionModel& model, const std::vector<Sample
                           int batch_size) {
   ModelErrors errors;
   double pos_sum = 0.0, others_sum = 0.0, target_sum = 0.0, yaw_sum = 0.0;
-  long pos_count = 0, others_count = 0, target_count = 0;
+  long pos_count = 0, others_count = 0, target_count = 0, far = 0;
+  std::vector<double> others_errors;
   const auto start = std::chrono::steady_clock::now();
   for (size_t first = 0; first < samples.size(); first += batch_size) {
     const size_t last = std::min(samples.size(), first + batch_size);
@@ -30,6 +31,10 @@ ModelErrors EvaluateModel(const TransitionModel& model, const std::vector<Sample
         pos_sum += error_mm;
         ++pos_count;
         (k == 0 ? target_sum : others_sum) += error_mm;
+        if (k > 0) {
+          others_errors.push_back(error_mm);
+          far += (truth.objects[k].pos - samples[i].before.objects[k].pos).norm() > 0.06;
+        }
         ++(k == 0 ? target_count : others_count);
         yaw_sum += core::YawDistance(guess.objects[k].yaw, truth.objects[k].yaw) * 180.0 /
                    std::numbers::pi;
@@ -42,6 +47,12 @@ ModelErrors EvaluateModel(const TransitionModel& model, const std::vector<Sample
   errors.others_pos_mae_mm = others_count ? others_sum / others_count : 0.0;
   errors.target_pos_mae_mm = target_count ? target_sum / target_count : 0.0;
   errors.yaw_mae_deg = pos_count ? yaw_sum / pos_count : 0.0;
+  if (!others_errors.empty()) {
+    std::nth_element(others_errors.begin(), others_errors.begin() + others_errors.size() / 2,
+                     others_errors.end());
+    errors.others_pos_median_mm = others_errors[others_errors.size() / 2];
+    errors.others_far_share = static_cast<double>(far) / others_errors.size();
+  }
   errors.seconds_per_sample = samples.empty() ? 0.0 : seconds / samples.size();
   return errors;
 }
