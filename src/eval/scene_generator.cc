@@ -98,13 +98,9 @@ bool TryAdd(core::Scene& scene, core::Box box) {
   // Boxes that go under a stacked target come before it: check them as a pile of their own.
   core::Scene check = next;
   if (check.TargetIndex() < 0) check.target = check.objects.front().id;
-  // MuJoCo 2.2 zeroes solver memory that grows with the square of the row limit, and building
-  // the world costs more than settling it: size the limit to the pile being checked.
-  world::WorldConfig config;
-  config.max_constraint_rows =
-      std::min(config.max_constraint_rows, 300 + 100 * static_cast<int>(check.objects.size()));
-  config.max_contacts =
-      std::min(config.max_contacts, 100 + 40 * static_cast<int>(check.objects.size()));
+  // Building the world costs more than settling it: size the solver to the pile being checked.
+  const world::WorldConfig config =
+      world::SizedForSettling({}, static_cast<int>(check.objects.size()));
   if (!Valid(check) || !CheckStability(check, config).stable) return false;
   scene = std::move(next);
   return true;

@@ -164,9 +164,8 @@ std::vector<OrientedRect> TargetPoseHypotheses(const DepthView& view, const Perc
   if (target >= 0) {
     const RegionBox& fitted = perception.boxes[target];
     const Region& region = perception.segmentation.regions[target];
-    // The visible part's orientation, and a few degrees either side of it when few true
-    // edges fixed it (a sliver peeking out from under a box).
-    // Measured orientation first, then alternately either side of it.
+    // The visible part's orientation first, then alternately a few degrees either side of it
+    // when few true edges fixed it (a sliver peeking out from under a box).
     std::vector<double> yaws;
     const int spread_steps = fitted.true_edge_points < config.uncertain_yaw_true_edges ? 3 : 0;
     for (int step = 0; step <= 2 * spread_steps; ++step) {
@@ -174,7 +173,7 @@ std::vector<OrientedRect> TargetPoseHypotheses(const DepthView& view, const Perc
       yaws.push_back(fitted.rect.yaw + delta);
       yaws.push_back(fitted.rect.yaw + delta + 0.5 * kPi);
     }
-    if (fitted.true_edge_points < config.unknown_yaw_true_edges) {
+    if (!fitted.yaw_from_edges) {
       // No edge of the target to go by: try every orientation.
       for (double deg = 0.0; deg < 180.0; deg += config.hidden_target_yaw_step_deg) {
         yaws.push_back(deg * kPi / 180.0);
@@ -186,14 +185,9 @@ std::vector<OrientedRect> TargetPoseHypotheses(const DepthView& view, const Perc
       rect.half_extent = 0.5 * size.head<2>();
       const Vec2 ax = rect.AxisX();
       const Vec2 ay = rect.AxisY();
-      double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
-      for (const EdgePoint& p : fitted.outline) {
-        const double c[2] = {p.xy.dot(ax), p.xy.dot(ay)};
-        for (int k = 0; k < 2; ++k) {
-          lo[k] = std::min(lo[k], c[k]);
-          hi[k] = std::max(hi[k], c[k]);
-        }
-      }
+      const OutlineExtents extents = ExtentsAlong(fitted.outline, ax, ay);
+      const double* lo = extents.lo;
+      const double* hi = extents.hi;
       // Centres for which the known rectangle holds every visible point.
       std::vector<double> centres[2];
       bool fits = true;

@@ -14,17 +14,8 @@ using core::OrientedRect;
 using core::Vec2;
 using core::Vec3;
 
-namespace {
-
-constexpr double kPi = std::numbers::pi;
-
-struct Extents {
-  double lo[2] = {1e9, 1e9};
-  double hi[2] = {-1e9, -1e9};
-};
-
-Extents ExtentsIn(const std::vector<EdgePoint>& outline, const Vec2& ax, const Vec2& ay) {
-  Extents e;
+OutlineExtents ExtentsAlong(const std::vector<EdgePoint>& outline, const Vec2& ax, const Vec2& ay) {
+  OutlineExtents e;
   for (const EdgePoint& p : outline) {
     const double c[2] = {p.xy.dot(ax), p.xy.dot(ay)};
     for (int k = 0; k < 2; ++k) {
@@ -35,6 +26,10 @@ Extents ExtentsIn(const std::vector<EdgePoint>& outline, const Vec2& ax, const V
   return e;
 }
 
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
 // The box's orientation from the true edges of its outline: the angle at which most of them lie
 // on the four sides of the outline's bounding rectangle, refined by a least-squares fit of a
 // rectangle's two normals to the points on its sides.
@@ -44,7 +39,7 @@ double FitOrientation(const RegionBox& box, double band_m) {
   auto side_points = [&](double theta, std::vector<int>* side) {
     const Vec2 ax(std::cos(theta), std::sin(theta));
     const Vec2 ay(-ax.y(), ax.x());
-    const Extents e = ExtentsIn(box.outline, ax, ay);
+    const OutlineExtents e = ExtentsAlong(box.outline, ax, ay);
     const double sigma = band_m / 3.0;
     double score = 0.0;
     if (side) side->assign(box.outline.size(), -1);
@@ -150,7 +145,8 @@ RegionBox FitRegionBox(const DepthView& view, const Segmentation& segmentation, 
   }
 
   double theta;
-  if (box.true_edge_points >= config.min_true_edge_points) {
+  box.yaw_from_edges = box.true_edge_points >= config.min_true_edge_points;
+  if (box.yaw_from_edges) {
     theta = FitOrientation(box, 1.5 * box.pixel_pitch_m);
   } else {
     std::vector<cv::Point2f> cv_points;
@@ -161,7 +157,7 @@ RegionBox FitRegionBox(const DepthView& view, const Segmentation& segmentation, 
   }
   const Vec2 ax(std::cos(theta), std::sin(theta));
   const Vec2 ay(-ax.y(), ax.x());
-  Extents e = ExtentsIn(box.outline, ax, ay);
+  OutlineExtents e = ExtentsAlong(box.outline, ax, ay);
   // A side made of true edges is placed at the mean of its points: outline points straddle the
   // real edge, while the extreme one lies up to half a pixel beyond it.
   const double band = 1.5 * box.pixel_pitch_m;

@@ -883,6 +883,12 @@ std::optional<GraspPose> World::NominalGraspPose(int object) const {
   return std::nullopt;
 }
 
+WorldConfig SizedForSettling(WorldConfig config, int boxes) {
+  config.max_constraint_rows = std::min(config.max_constraint_rows, 300 + 100 * boxes);
+  config.max_contacts = std::min(config.max_contacts, 100 + 40 * boxes);
+  return config;
+}
+
 RgbdImage World::Render(core::Rng& rng) const {
   const Impl& w = *impl_;
   RgbdImage image;

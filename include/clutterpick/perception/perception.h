@@ -23,9 +23,8 @@ struct HypothesisConfig {
   int max_per_object = 256;
   double hidden_target_yaw_step_deg = 15.0;  // yaws tried for a target nobody can see
   // A visible target with fewer true-edge points than this has its yaw searched around the
-  // measured one (+-4.5 degrees); with fewer than `unknown_yaw_true_edges`, over every yaw.
+  // measured one (+-4.5 degrees); when no edge fixed its yaw at all, over every yaw.
   int uncertain_yaw_true_edges = 150;
-  int unknown_yaw_true_edges = 12;
 };
 
 struct PerceptionConfig {
@@ -47,14 +46,23 @@ struct EdgePoint {
   bool occluded = false;  // the neighbour is higher: this is where something hides the top
 };
 
+// Smallest and largest coordinate of outline points along two axes (unit vectors).
+struct OutlineExtents {
+  double lo[2] = {1e9, 1e9};
+  double hi[2] = {-1e9, -1e9};
+};
+OutlineExtents ExtentsAlong(const std::vector<EdgePoint>& outline, const core::Vec2& ax,
+                            const core::Vec2& ay);
+
 // A visible top with its oriented bounding box.
 struct RegionBox {
   int region = -1;
   core::OrientedRect rect;         // visible part, in the box's own orientation
   std::vector<core::Vec2> points;  // every pixel's ray on the top plane
   std::vector<EdgePoint> outline;
-  int true_edge_points = 0;    // outline points that are the box's own edge
-  double pixel_pitch_m = 0.0;  // size of a pixel on the top
+  int true_edge_points = 0;     // outline points that are the box's own edge
+  bool yaw_from_edges = false;  // enough true edges fixed the orientation
+  double pixel_pitch_m = 0.0;   // size of a pixel on the top
   // What the hidden part may be (ExtentHypotheses; for the target, its poses), and the largest
   // footprint the image allows, every side grown as far as it stays hidden.
   std::vector<core::OrientedRect> extents;

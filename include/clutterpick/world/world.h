@@ -49,6 +49,11 @@ struct WorldConfig {
   CameraConfig camera;
 };
 
+// `config` with MuJoCo's solver limits sized for `boxes` boxes settling with the hands parked.
+// MuJoCo 2.2 zeroes solver memory that grows with the square of the row limit, so a world
+// built only to check a small pile's stability is several times cheaper this way.
+WorldConfig SizedForSettling(WorldConfig config, int boxes);
+
 // Where and how the gripper closes on a box: jaw centre in the table plane, direction of the
 // closing axis (rad), and the opening between the finger pads before closing (m).
 struct GraspPose {
