@@ -65,10 +65,11 @@ model: build
 	$(BUILD_DIR)/clutterpick dataset --kind sim --samples 3000 --seed 1 --out data/sim_3000.h5
 	$(BUILD_DIR)/clutterpick dataset --kind real --samples 1000 --seed 2 --out data/real_1000.h5
 	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BUILD_DIR)/clutterpick train \
-	  --data data/sim_3000.h5 --data data/real_1000.h5 --epochs 400 --seed 3 --out models/default.pt
+	  --data data/sim_3000.h5 --data data/real_1000.h5 --epochs 400 --seed 3 --loss l1 \
+	  --out models/default.pt
 	$(BUILD_DIR)/clutterpick dataset --kind sim --samples 300 --seed 99 --out data/test_sim_300.h5
 	$(BUILD_DIR)/clutterpick model-eval --model models/default.pt --data data/test_sim_300.h5 \
-	  --physics --json > models/default.eval.json
+	  --physics --physics-samples 300 --json > models/default.eval.json
 
 format:
 	git ls-files '*.h' '*.cc' | xargs clang-format -i

@@ -430,17 +430,20 @@ int Train(const TrainOptions& options) {
     validation_loss.push_back(e.validation);
   }
   WriteTextFile(out.string() + ".loss.csv", csv);
+  // The epoch whose weights the model keeps: the lowest validation loss (the last without one).
+  model::EpochLoss kept = history.empty() ? model::EpochLoss{} : history.back();
+  for (const model::EpochLoss& e : history) {
+    if (e.validation < kept.validation) kept = e;
+  }
   eval::WriteLinePlot(
       epochs, {{"train", train_loss}, {"validation", validation_loss}},
       fmt::format("{} loss on normalised outputs, {} samples", config.loss, samples.size()),
       "epoch", out.string() + ".loss.png");
   std::printf(
-      "%s: %zu samples, %d epochs in %.1f s; final loss train %.4f, validation %.4f; "
+      "%s: %zu samples, %d epochs in %.1f s; kept epoch %d: loss train %.4f, validation %.4f; "
       "translation noise sigma %.2f mm (target), %.2f mm (others)\n",
-      out.c_str(), samples.size(), config.epochs, seconds,
-      history.empty() ? 0.0 : history.back().train,
-      history.empty() ? 0.0 : history.back().validation, 1e3 * trained.target_sigma_m(),
-      1e3 * trained.others_sigma_m());
+      out.c_str(), samples.size(), config.epochs, seconds, kept.epoch, kept.train, kept.validation,
+      1e3 * trained.target_sigma_m(), 1e3 * trained.others_sigma_m());
   return 0;
 }
 

@@ -96,9 +96,9 @@ int main(int argc, char** argv) {
       ->default_val(400)
       ->check(CLI::Range(1, 100000));
   train_cmd->add_option("--seed", train.seed, "Random seed")->default_val(0);
-  train_cmd->add_option("--loss", train.loss, "mse (the paper's) | huber")
+  train_cmd->add_option("--loss", train.loss, "Loss of the motion: mse (the paper's) | huber | l1")
       ->default_val("mse")
-      ->check(CLI::IsMember({"mse", "huber"}));
+      ->check(CLI::IsMember({"mse", "huber", "l1"}));
 
   app::ModelEvalOptions model_eval;
   CLI::App* model_eval_cmd = app.add_subcommand(

@@ -62,6 +62,7 @@ std::map<std::string, std::string> GenerationConfig::Attributes() const {
       {"pile_heights_m", fmt::format("{}-{}", pile.min_height_m, pile.max_height_m)},
       {"pile_stack_probability", fmt::format("{}", pile.stack_probability)},
       {"pile_spread_m", fmt::format("{}", pile.spread_m)},
+      {"pile_max_layers", std::to_string(pile.max_layers)},
       {"directions", kind == "sim" ? "12" : "16"},
       {"generator", kind == "sim" ? "random pile; one box slid, another held; simulator state"
                                   : "evaluation world; target slid; states measured by "

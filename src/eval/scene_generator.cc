@@ -83,9 +83,25 @@ void KeepOnTable(const core::Table& table, core::Box& box) {
   box.pos.y() = std::clamp(box.pos.y(), -limit.y(), limit.y());
 }
 
+// The layer of each box (1: on the table), boxes resting only on boxes listed before them.
+std::vector<int> Layers(const core::Scene& scene) {
+  std::vector<int> layer(scene.objects.size(), 1);
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const core::YawBox box = scene.objects[i].Geometry();
+    for (size_t j = 0; j < i; ++j) {
+      const core::YawBox below = scene.objects[j].Geometry();
+      if (below.Top() <= box.Bottom() + 1e-4 &&
+          core::RectOverlapArea(box.Footprint(), below.Footprint()) > 1e-6) {
+        layer[i] = std::max(layer[i], layer[j] + 1);
+      }
+    }
+  }
+  return layer;
+}
+
 // Adds `box` to the pile, dropped onto what is beneath it; false (and the scene unchanged)
-// when the pile would be invalid or unstable.
-bool TryAdd(core::Scene& scene, core::Box box) {
+// when the pile would be invalid, taller than `max_layers` or unstable.
+bool TryAdd(core::Scene& scene, core::Box box, int max_layers) {
   KeepOnTable(scene.table, box);
   core::Scene next = scene;
   next.objects.push_back(box);
@@ -95,6 +111,7 @@ bool TryAdd(core::Scene& scene, core::Box box) {
   core::Box& added = next.objects.back();
   added.pos.z() = SupportHeight(next, placed, added.Geometry().Footprint()) + 0.5 * added.size.z();
   RoundForFile(next);
+  if (max_layers > 0 && Layers(next).back() > max_layers) return false;
   // Boxes that go under a stacked target come before it: check them as a pile of their own.
   core::Scene check = next;
   if (check.TargetIndex() < 0) check.target = check.objects.front().id;
@@ -143,10 +160,10 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
         base.size.z() = std::min(base.size.z(), 0.04);
         base.pos.head<2>() =
             target.pos.head<2>() + core::Vec2(rng.Uniform(-0.04, 0.04), rng.Uniform(-0.04, 0.04));
-        ok = TryAdd(scene, base);
+        ok = TryAdd(scene, base, config.max_layers);
       }
     }
-    if (!ok || !TryAdd(scene, target)) continue;
+    if (!ok || !TryAdd(scene, target, config.max_layers)) continue;
 
     int failures = 0;
     while (static_cast<int>(scene.objects.size()) < count && failures < kTriesPerBox) {
@@ -157,7 +174,7 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
                                      : rng.Uniform(0.5 * config.spread_m, config.spread_m);
       box.pos.head<2>() =
           target.pos.head<2>() + distance * core::Vec2(std::cos(angle), std::sin(angle));
-      if (TryAdd(scene, box)) {
+      if (TryAdd(scene, box, config.max_layers)) {
         ++next_id;
         failures = 0;
       } else {

@@ -29,6 +29,22 @@ std::array<double, kActionColumns> ActionColumns(const Sample& sample) {
   return a;
 }
 
+Sample Mirrored(const Sample& sample) {
+  const core::Vec2 along(std::cos(sample.action.angle_rad), std::sin(sample.action.angle_rad));
+  const core::Vec2 centre = sample.before.objects[0].pos.head<2>();
+  const Eigen::Matrix2d reflection = 2.0 * along * along.transpose() - Eigen::Matrix2d::Identity();
+  Sample out = sample;
+  for (core::State* state : {&out.before, &out.after}) {
+    for (core::ObjectState& o : state->objects) {
+      if (!o.present) continue;
+      o.pos.head<2>() = centre + reflection * (o.pos.head<2>() - centre);
+      // A box's own x axis reflects with it, so its edges keep their meaning.
+      o.yaw = core::WrapHalfTurn(2.0 * sample.action.angle_rad - o.yaw);
+    }
+  }
+  return out;
+}
+
 namespace {
 
 constexpr const char* kRowsAttribute = "rows_complete";

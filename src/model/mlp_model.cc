@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <fmt/format.h>
@@ -14,7 +15,8 @@ namespace clutterpick::model {
 
 namespace {
 
-constexpr int64_t kFormatVersion = 1;
+// 2: slide-frame features, statistics pooled over slot groups, a moved flag per box.
+constexpr int64_t kFormatVersion = 2;
 
 torch::nn::Sequential BuildNetwork(const std::vector<int>& hidden) {
   torch::nn::Sequential net;
@@ -28,7 +30,7 @@ torch::nn::Sequential BuildNetwork(const std::vector<int>& hidden) {
   return net;
 }
 
-// Inputs, targets and the mask of present slots' outputs, one row per sample.
+// Inputs, targets and the mask of the outputs learned from each row.
 struct Tensors {
   torch::Tensor x, y, mask;
 };
@@ -46,40 +48,111 @@ Tensors ToTensors(const std::vector<Sample>& samples, double max_translation_m) 
     EncodeInput(samples[i].before, samples[i].action, input);
     EncodeOutput(samples[i], output, max_translation_m);
     for (int j = 0; j < kInputSize; ++j) x[i][j] = input[j];
+    // The moved flag is learned for every box there is, the motion for the boxes that moved.
     for (int j = 0; j < kOutputSize; ++j) {
+      const int slot = j / kOutputsPerSlot;
+      const bool learned = j % kOutputsPerSlot == kMovedOutput
+                               ? samples[i].before.objects[slot].present
+                               : output[slot * kOutputsPerSlot + kMovedOutput] > 0.5f;
       y[i][j] = output[j];
-      m[i][j] = samples[i].before.objects[j / kOutputsPerSlot].present ? 1.0f : 0.0f;
+      m[i][j] = learned ? 1.0f : 0.0f;
     }
   }
   return t;
 }
 
-// Column statistics; a constant column keeps scale 1 so that it maps to zero.
-std::pair<torch::Tensor, torch::Tensor> Statistics(const torch::Tensor& data) {
-  torch::Tensor mean = data.mean(0);
-  torch::Tensor std = data.std(0, /*unbiased=*/false);
-  std = torch::where(std < 1e-6, torch::ones_like(std), std);
-  return {mean, std};
+// The slots whose columns share normalisation statistics: the slid box, the held box, and the
+// others. Any other box can sit in any later slot, so one column's own statistics would come
+// from the few piles that fill it, and a common move there would look like a huge one.
+int SlotGroup(int slot) { return std::min(slot, 2); }
+
+// Mean and scale of each column: per-slot columns pooled over the present slots of their group,
+// the trailing (action) columns one by one; a constant column keeps scale 1. The presence flag
+// (`presence_feature`, when set) is left as it is: mean 0, scale 1.
+std::pair<torch::Tensor, torch::Tensor> PooledStatistics(const torch::Tensor& data,
+                                                         const torch::Tensor& present, int per_slot,
+                                                         int presence_feature) {
+  const int64_t n = data.size(0), columns = data.size(1);
+  auto d = data.accessor<float, 2>();
+  auto p = present.accessor<float, 2>();
+  constexpr int kGroups = 3;
+  const int64_t slot_columns = static_cast<int64_t>(kSlots) * per_slot;
+  std::vector<double> sum(kGroups * per_slot, 0.0), squares(kGroups * per_slot, 0.0),
+      count(kGroups * per_slot, 0.0);
+  std::vector<double> trailing_sum(columns - slot_columns, 0.0),
+      trailing_squares(columns - slot_columns, 0.0);
+  for (int64_t i = 0; i < n; ++i) {
+    for (int k = 0; k < kSlots; ++k) {
+      if (p[i][k] == 0.0f) continue;
+      for (int j = 0; j < per_slot; ++j) {
+        const double v = d[i][k * per_slot + j];
+        const int g = SlotGroup(k) * per_slot + j;
+        sum[g] += v;
+        squares[g] += v * v;
+        count[g] += 1.0;
+      }
+    }
+    for (int64_t c = slot_columns; c < columns; ++c) {
+      trailing_sum[c - slot_columns] += d[i][c];
+      trailing_squares[c - slot_columns] += static_cast<double>(d[i][c]) * d[i][c];
+    }
+  }
+  auto moments = [](double s, double q, double c) {
+    const double mean = c > 0 ? s / c : 0.0;
+    const double spread = c > 0 ? std::sqrt(std::max(0.0, q / c - mean * mean)) : 0.0;
+    return std::pair{mean, spread < 1e-6 ? 1.0 : spread};
+  };
+  torch::Tensor mean = torch::zeros({columns}), scale = torch::ones({columns});
+  for (int k = 0; k < kSlots; ++k) {
+    for (int j = 0; j < per_slot; ++j) {
+      if (j == presence_feature) continue;
+      const int g = SlotGroup(k) * per_slot + j;
+      const auto [m, sd] = moments(sum[g], squares[g], count[g]);
+      mean[k * per_slot + j] = m;
+      scale[k * per_slot + j] = sd;
+    }
+  }
+  for (int64_t c = slot_columns; c < columns; ++c) {
+    const auto [m, sd] = moments(trailing_sum[c - slot_columns], trailing_squares[c - slot_columns],
+                                 static_cast<double>(n));
+    mean[c] = m;
+    scale[c] = sd;
+  }
+  return {mean, scale};
 }
 
-torch::Tensor MaskedMse(const torch::Tensor& prediction, const torch::Tensor& target,
-                        const torch::Tensor& mask) {
-  return ((prediction - target).pow(2) * mask).sum() / mask.sum().clamp_min(1.0);
+// Which slots hold a box, one row per input row (from the presence flags).
+torch::Tensor Presence(const torch::Tensor& x) {
+  return x.slice(1, 0, kSlots * kFeaturesPerSlot)
+      .view({x.size(0), kSlots, kFeaturesPerSlot})
+      .select(2, kPresenceFeature);
 }
 
-// Huber's loss (quadratic within one standard deviation, linear beyond): the mean squared
-// error for the common small motions, the absolute error for the rare large ones.
-torch::Tensor MaskedHuber(const torch::Tensor& prediction, const torch::Tensor& target,
-                          const torch::Tensor& mask) {
-  const torch::Tensor e = (prediction - target).abs();
-  const torch::Tensor loss = torch::where(e < 1.0, 0.5 * e.pow(2), e - 0.5);
+// The per-slot motion columns and the moved-flag column of an output batch.
+torch::Tensor Motion(const torch::Tensor& y) {
+  return y.view({y.size(0), kSlots, kOutputsPerSlot}).slice(2, 0, kMovedOutput);
+}
+torch::Tensor MovedFlag(const torch::Tensor& y) {
+  return y.view({y.size(0), kSlots, kOutputsPerSlot}).select(2, kMovedOutput);
+}
+
+torch::Tensor MaskedMean(const torch::Tensor& loss, const torch::Tensor& mask) {
   return (loss * mask).sum() / mask.sum().clamp_min(1.0);
 }
 
+// The motion's loss (the paper's squared error, or Huber's: quadratic within one standard
+// deviation, linear beyond) on the boxes that moved, plus the moved flag's cross-entropy on
+// every box.
 torch::Tensor Loss(const std::string& kind, const torch::Tensor& prediction,
                    const torch::Tensor& target, const torch::Tensor& mask) {
-  return kind == "huber" ? MaskedHuber(prediction, target, mask)
-                         : MaskedMse(prediction, target, mask);
+  const torch::Tensor e = Motion(prediction) - Motion(target);
+  const torch::Tensor motion = kind == "huber"
+                                   ? torch::where(e.abs() < 1.0, 0.5 * e.pow(2), e.abs() - 0.5)
+                               : kind == "l1" ? e.abs()
+                                              : e.pow(2);
+  const torch::Tensor flag = torch::binary_cross_entropy_with_logits(
+      MovedFlag(prediction), MovedFlag(target), {}, {}, at::Reduction::None);
+  return MaskedMean(motion, Motion(mask)) + MaskedMean(flag, MovedFlag(mask));
 }
 
 }  // namespace
@@ -91,9 +164,19 @@ struct MlpModel::Impl {
   double sigma_target = 0.0;
   double sigma_others = 0.0;
 
+  // Normalised inputs; an absent slot's features are all zero, its presence flag included.
+  torch::Tensor Normalise(const torch::Tensor& x) const {
+    const torch::Tensor slot_mask = Presence(x).repeat_interleave(kFeaturesPerSlot, 1);
+    const torch::Tensor mask = torch::cat({slot_mask, torch::ones({x.size(0), kActionColumns})}, 1);
+    return (x - in_mean) / in_std * mask;
+  }
+
+  // Motion in metres and radians, the moved flag as a probability.
   torch::Tensor Forward(const torch::Tensor& x) const {
     torch::NoGradGuard no_grad;
-    return net->forward((x - in_mean) / in_std) * out_std + out_mean;
+    const torch::Tensor y = net->forward(Normalise(x)) * out_std + out_mean;
+    MovedFlag(y).sigmoid_();
+    return y;
   }
 };
 
@@ -120,7 +203,7 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
                          std::vector<EpochLoss>* history,
                          const std::function<void(const EpochLoss&)>& progress) {
   if (samples.empty()) throw core::InputError("--data", "", "no samples to train on");
-  if (config.loss != "mse" && config.loss != "huber") {
+  if (config.loss != "mse" && config.loss != "huber" && config.loss != "l1") {
     throw core::InputError("--loss", "", fmt::format("\"{}\" is not mse or huber", config.loss));
   }
   torch::manual_seed(config.seed);
@@ -139,17 +222,23 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
   for (int64_t i = 0; i < n; ++i) {
     (i < n_validation ? validation_samples : train_samples).push_back(samples[order[i]]);
   }
+  if (config.mirror) {
+    const size_t recorded = train_samples.size();
+    for (size_t i = 0; i < recorded; ++i) train_samples.push_back(Mirrored(train_samples[i]));
+  }
   const Tensors train = ToTensors(train_samples, config.max_target_translation_m);
   const Tensors validation = ToTensors(validation_samples, config.max_target_translation_m);
 
   auto impl = std::make_unique<Impl>();
   impl->hidden = config.hidden;
   impl->net = BuildNetwork(config.hidden);
-  std::tie(impl->in_mean, impl->in_std) = Statistics(train.x);
-  std::tie(impl->out_mean, impl->out_std) = Statistics(train.y);
-  const torch::Tensor x = (train.x - impl->in_mean) / impl->in_std;
+  std::tie(impl->in_mean, impl->in_std) =
+      PooledStatistics(train.x, Presence(train.x), kFeaturesPerSlot, kPresenceFeature);
+  std::tie(impl->out_mean, impl->out_std) = PooledStatistics(
+      train.y, MovedFlag(train.mask * train.y).contiguous(), kOutputsPerSlot, kMovedOutput);
+  const torch::Tensor x = impl->Normalise(train.x);
   const torch::Tensor y = (train.y - impl->out_mean) / impl->out_std;
-  const torch::Tensor vx = (validation.x - impl->in_mean) / impl->in_std;
+  const torch::Tensor vx = impl->Normalise(validation.x);
   const torch::Tensor vy = (validation.y - impl->out_mean) / impl->out_std;
 
   torch::optim::Adam optimizer(impl->net->parameters(),
@@ -157,6 +246,9 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
   const int64_t n_train = x.size(0);
   std::vector<int64_t> batch_order(n_train);
   std::iota(batch_order.begin(), batch_order.end(), 0);
+  // The weights of the epoch with the lowest validation loss (config.keep_best).
+  double best_validation = std::numeric_limits<double>::infinity();
+  std::vector<torch::Tensor> best_weights;
   for (int epoch = 1; epoch <= config.epochs; ++epoch) {
     for (size_t k = batch_order.size(); k > 1; --k) {
       std::swap(batch_order[k - 1], batch_order[rng.UniformInt(static_cast<int>(k))]);
@@ -181,9 +273,21 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
     }
     if (history) history->push_back(record);
     if (progress) progress(record);
+    if (config.keep_best && n_validation > 0 && record.validation < best_validation) {
+      best_validation = record.validation;
+      torch::NoGradGuard no_grad;
+      best_weights.clear();
+      for (const torch::Tensor& p : impl->net->parameters()) best_weights.push_back(p.clone());
+    }
+  }
+  if (!best_weights.empty()) {
+    torch::NoGradGuard no_grad;
+    const std::vector<torch::Tensor> parameters = impl->net->parameters();
+    for (size_t i = 0; i < parameters.size(); ++i) parameters[i].copy_(best_weights[i]);
   }
 
-  // The translation noise: the validation residuals' spread, per axis, target and others.
+  // The translation noise: the spread of the validation residuals of the boxes that moved, per
+  // axis, target and others.
   if (n_validation > 0) {
     const torch::Tensor residual = impl->Forward(validation.x) - validation.y;
     auto r = residual.accessor<float, 2>();
@@ -192,7 +296,7 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
     double count[2] = {0.0, 0.0};
     for (int64_t i = 0; i < residual.size(0); ++i) {
       for (int k = 0; k < kSlots; ++k) {
-        if (m[i][k * kOutputsPerSlot] == 0.0f) continue;
+        if (m[i][k * kOutputsPerSlot] == 0.0f) continue;  // absent or did not move
         const int group = k == 0 ? 0 : 1;
         for (int axis = 0; axis < 2; ++axis) {
           sum[group] += std::pow(r[i][k * kOutputsPerSlot + axis], 2.0);
@@ -222,14 +326,18 @@ std::vector<core::State> MlpModel::PredictSlots(const std::vector<core::State>& 
   for (int64_t i = 0; i < n; ++i) {
     std::copy(predicted + i * kOutputSize, predicted + (i + 1) * kOutputSize, row.begin());
     if (noise) {
+      // A sampled outcome: each box moves with its predicted probability, by the predicted
+      // motion plus the residual noise.
       for (int k = 0; k < kSlots; ++k) {
         if (!slots[i].objects[k].present) continue;
+        float* slot = row.data() + k * kOutputsPerSlot;
+        slot[kMovedOutput] = noise->Bernoulli(slot[kMovedOutput]) ? 1.0f : 0.0f;
         const double sigma = k == 0 ? impl_->sigma_target : impl_->sigma_others;
-        row[k * kOutputsPerSlot] += static_cast<float>(noise->Normal(0.0, sigma));
-        row[k * kOutputsPerSlot + 1] += static_cast<float>(noise->Normal(0.0, sigma));
+        slot[0] += static_cast<float>(noise->Normal(0.0, sigma));
+        slot[1] += static_cast<float>(noise->Normal(0.0, sigma));
       }
     }
-    out.push_back(ApplyOutput(slots[i], row.data()));
+    out.push_back(ApplyOutput(slots[i], actions[i], row.data()));
   }
   return out;
 }

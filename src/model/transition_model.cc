@@ -1,6 +1,7 @@
 #include "clutterpick/model/transition_model.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <numeric>
@@ -47,8 +48,72 @@ core::State ToSlots(const core::State& state, const std::vector<int>& order) {
   return slots;
 }
 
+namespace {
+
+// The slide's frame: x along the commanded direction, y to its left. Physics does not care
+// which way the table faces, so the network sees the pile as the pusher does and learns one
+// slide instead of twelve (the absolute pose of slot 0 stays, for the table's edges).
+struct SlideFrame {
+  Vec2 along, left;
+  explicit SlideFrame(double angle_rad)
+      : along(std::cos(angle_rad), std::sin(angle_rad)), left(-along.y(), along.x()) {}
+  Vec2 ToFrame(const Vec2& v) const { return {v.dot(along), v.dot(left)}; }
+  Vec2 ToTable(const Vec2& v) const { return v.x() * along + v.y() * left; }
+};
+
+// A box rests on another when its bottom is this close to the other's top (measured states
+// carry a few millimetres of error).
+constexpr double kRestingGapM = 0.006;
+
+// What the commanded slide does to the pile's geometry if slot 0 simply moves by it: each box's
+// overlap with slot 0's new footprint, and how much of it is still held up.
+struct SlideGeometry {
+  double over_moved = 0.0;       // share of the footprint over slot 0's moved footprint
+  double supported_after = 1.0;  // share of the footprint resting on something afterwards
+  bool centre_supported = true;  // its centre above what holds it up afterwards
+};
+
+std::array<SlideGeometry, kSlots> GeometryAfterSlide(const core::State& slots,
+                                                     const SlideAction& action) {
+  std::array<SlideGeometry, kSlots> out;
+  const Vec2 shift =
+      action.distance_m * Vec2(std::cos(action.angle_rad), std::sin(action.angle_rad));
+  std::array<core::OrientedRect, kSlots> now, after;
+  for (int k = 0; k < kSlots; ++k) {
+    if (!slots.objects[k].present) continue;
+    now[k] = after[k] = slots.objects[k].Geometry().Footprint();
+  }
+  after[0].center += shift;
+  for (int k = 0; k < kSlots; ++k) {
+    const core::ObjectState& o = slots.objects[k];
+    if (!o.present) continue;
+    const core::OrientedRect& footprint = after[k];
+    if (k != 0) out[k].over_moved = core::RectOverlapArea(footprint, after[0]) / footprint.Area();
+    if (o.Geometry().Bottom() < kRestingGapM) continue;  // on the table
+    std::vector<core::OrientedRect> supports;
+    for (int j = 0; j < kSlots; ++j) {
+      const core::ObjectState& other = slots.objects[j];
+      if (j == k || !other.present ||
+          std::abs(other.Top() - o.Geometry().Bottom()) > kRestingGapM ||
+          core::RectOverlapArea(now[k], now[j]) <= 0.0) {
+        continue;
+      }
+      supports.push_back(after[j]);
+    }
+    out[k].supported_after = core::CoveredArea(footprint, supports) / footprint.Area();
+    out[k].centre_supported =
+        std::any_of(supports.begin(), supports.end(),
+                    [&](const core::OrientedRect& r) { return r.Contains(footprint.center); });
+  }
+  return out;
+}
+
+}  // namespace
+
 void EncodeInput(const core::State& slots, const SlideAction& action, float* input) {
   const Vec3 origin = slots.objects[0].pos;
+  const SlideFrame frame(action.angle_rad);
+  const std::array<SlideGeometry, kSlots> after = GeometryAfterSlide(slots, action);
   for (int k = 0; k < kSlots; ++k) {
     const core::ObjectState& o = slots.objects[k];
     float* f = input + k * kFeaturesPerSlot;
@@ -56,7 +121,9 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
       std::fill(f, f + kFeaturesPerSlot, 0.0f);
       continue;
     }
-    const Vec2 xy = k == 0 ? o.pos.head<2>() : Vec2(o.pos.head<2>() - origin.head<2>());
+    const Vec2 xy =
+        k == 0 ? Vec2(o.pos.head<2>()) : frame.ToFrame(o.pos.head<2>() - origin.head<2>());
+    const double yaw = o.yaw - action.angle_rad;
     // Contact relations with the slid box (slot 0) and the held one (slot 1).
     double relation[4] = {0.0, 0.0, 0.0, 0.0};
     const core::OrientedRect footprint = o.Geometry().Footprint();
@@ -67,10 +134,22 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
           core::RectOverlapArea(footprint, other.Geometry().Footprint()) / footprint.Area();
       relation[2 * r + 1] = std::clamp(o.Geometry().Bottom() - other.Geometry().Top(), -0.05, 0.05);
     }
-    const double values[kFeaturesPerSlot] = {
-        xy.x(),     xy.y(),     o.pos.z(), std::cos(2 * o.yaw), std::sin(2 * o.yaw), o.size.x(),
-        o.size.y(), o.size.z(), 1.0,       relation[0],         relation[1],         relation[2],
-        relation[3]};
+    const double values[kFeaturesPerSlot] = {xy.x(),
+                                             xy.y(),
+                                             o.pos.z(),
+                                             std::cos(2 * yaw),
+                                             std::sin(2 * yaw),
+                                             o.size.x(),
+                                             o.size.y(),
+                                             o.size.z(),
+                                             1.0,
+                                             relation[0],
+                                             relation[1],
+                                             relation[2],
+                                             relation[3],
+                                             after[k].over_moved,
+                                             after[k].supported_after,
+                                             after[k].centre_supported ? 1.0 : 0.0};
     for (int j = 0; j < kFeaturesPerSlot; ++j) f[j] = static_cast<float>(values[j]);
   }
   float* a = input + kSlots * kFeaturesPerSlot;
@@ -79,8 +158,9 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
   a[2] = static_cast<float>(action.distance_m);
   if (action.supported) {
     const Vec3& p = slots.objects[1].pos;
-    a[3] = static_cast<float>(p.x() - origin.x());
-    a[4] = static_cast<float>(p.y() - origin.y());
+    const Vec2 relative = frame.ToFrame(p.head<2>() - origin.head<2>());
+    a[3] = static_cast<float>(relative.x());
+    a[4] = static_cast<float>(relative.y());
     a[5] = static_cast<float>(p.z());
   } else {
     a[3] = a[4] = a[5] = 0.0f;
@@ -88,6 +168,7 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
 }
 
 void EncodeOutput(const Sample& sample, float* output, double max_translation_m) {
+  const SlideFrame frame(sample.action.angle_rad);
   for (int k = 0; k < kSlots; ++k) {
     const core::ObjectState& b = sample.before.objects[k];
     const core::ObjectState& a = sample.after.objects[k];
@@ -98,20 +179,29 @@ void EncodeOutput(const Sample& sample, float* output, double max_translation_m)
     }
     Vec3 d = a.pos - b.pos;
     if (d.norm() > max_translation_m) d *= max_translation_m / d.norm();
-    o[0] = static_cast<float>(d.x());
-    o[1] = static_cast<float>(d.y());
+    const Vec2 planar = frame.ToFrame(d.head<2>());
+    o[0] = static_cast<float>(planar.x());
+    o[1] = static_cast<float>(planar.y());
     o[2] = static_cast<float>(d.z());
     o[3] = static_cast<float>(core::WrapHalfTurn(a.yaw - b.yaw));
+    o[kMovedOutput] = Moved(b, a) ? 1.0f : 0.0f;
   }
 }
 
-core::State ApplyOutput(const core::State& slots, const float* output) {
+bool Moved(const core::ObjectState& before, const core::ObjectState& after) {
+  return (after.pos - before.pos).norm() > kMovedTranslationM ||
+         core::YawDistance(after.yaw, before.yaw) > kMovedTurnRad;
+}
+
+core::State ApplyOutput(const core::State& slots, const SlideAction& action, const float* output) {
+  const SlideFrame frame(action.angle_rad);
   core::State after = slots;
   for (int k = 0; k < kSlots; ++k) {
     core::ObjectState& o = after.objects[k];
-    if (!o.present) continue;
     const float* d = output + k * kOutputsPerSlot;
-    o.pos += Vec3(d[0], d[1], d[2]);
+    if (!o.present || d[kMovedOutput] < 0.5f) continue;
+    const Vec2 planar = frame.ToTable(Vec2(d[0], d[1]));
+    o.pos += Vec3(planar.x(), planar.y(), d[2]);
     o.yaw = core::WrapHalfTurn(o.yaw + d[3]);
   }
   return after;

@@ -188,6 +188,67 @@ TEST(DatasetTest, ATransformedSampleObeysPhysicsInvariance) {
   EXPECT_LT((after.objects[1].pos - pile.objects[1].pos).norm(), 0.005);
 }
 
+// The network sees a slide in its own frame: turning the whole scene and its slide changes only
+// the columns that say where on the table it is (slot 0's x and y, the direction's cos and sin).
+TEST(TransitionModelTest, FeaturesAndTargetsDoNotChangeWhenTheSceneTurns) {
+  const Sample& s = SimSamples()[1];
+  const Sample turned = eval::Transformed(s, 1.1, Vec2(0.02, -0.01));
+  float a[kInputSize], b[kInputSize], out_a[kOutputSize], out_b[kOutputSize];
+  EncodeInput(s.before, s.action, a);
+  EncodeInput(turned.before, turned.action, b);
+  const int action = kSlots * kFeaturesPerSlot;
+  for (int j = 0; j < kInputSize; ++j) {
+    if (j == 0 || j == 1 || j == action || j == action + 1) continue;
+    EXPECT_NEAR(a[j], b[j], 1e-5) << "column " << j;
+  }
+  EncodeOutput(s, out_a);
+  EncodeOutput(turned, out_b);
+  for (int j = 0; j < kOutputSize; ++j) EXPECT_NEAR(out_a[j], out_b[j], 1e-5) << "output " << j;
+  // Decoding the recorded changes gives back the recorded outcome, for every box that moved;
+  // the others stay exactly where they were.
+  const core::State decoded = ApplyOutput(turned.before, turned.action, out_b);
+  for (int k = 0; k < kSlots; ++k) {
+    if (!turned.before.objects[k].present) continue;
+    const core::ObjectState& truth = Moved(turned.before.objects[k], turned.after.objects[k])
+                                         ? turned.after.objects[k]
+                                         : turned.before.objects[k];
+    EXPECT_LT((decoded.objects[k].pos - truth.pos).norm(), 1e-6) << k;
+  }
+}
+
+// A mirror image across the slide's line: the features across the line change sign, nothing else
+// changes, and mirroring twice gives the sample back.
+TEST(TransitionModelTest, AMirroredSampleIsTheSlideSeenInAMirror) {
+  const Sample& s = SimSamples()[2];
+  const Sample mirrored = Mirrored(s);
+  ExpectSameState(Mirrored(mirrored).before, s.before, 1e-12);
+  ExpectSameState(Mirrored(mirrored).after, s.after, 1e-12);
+  float a[kInputSize], b[kInputSize], out_a[kOutputSize], out_b[kOutputSize];
+  EncodeInput(s.before, s.action, a);
+  EncodeInput(mirrored.before, mirrored.action, b);
+  for (int k = 0; k < kSlots; ++k) {
+    for (int f = 0; f < kFeaturesPerSlot; ++f) {
+      const int j = k * kFeaturesPerSlot + f;
+      // Slot 0's x, y are on the table, where the mirror line passes through its centre.
+      const bool flips = (k > 0 && f == 1) || f == 4;  // y across the line, sin 2(yaw - dir)
+      EXPECT_NEAR(b[j], flips ? -a[j] : a[j], 1e-5) << "slot " << k << " feature " << f;
+    }
+  }
+  const int action = kSlots * kFeaturesPerSlot;
+  EXPECT_NEAR(b[action + 4], -a[action + 4], 1e-6);  // the held box's side of the line
+  EncodeOutput(s, out_a);
+  EncodeOutput(mirrored, out_b);
+  for (int k = 0; k < kSlots; ++k) {
+    const float* x = out_a + k * kOutputsPerSlot;
+    const float* y = out_b + k * kOutputsPerSlot;
+    EXPECT_NEAR(y[0], x[0], 1e-5);
+    EXPECT_NEAR(y[1], -x[1], 1e-5);
+    EXPECT_NEAR(y[2], x[2], 1e-5);
+    EXPECT_NEAR(std::remainder(y[3] + x[3], std::numbers::pi), 0.0, 1e-5);
+    EXPECT_EQ(y[kMovedOutput], x[kMovedOutput]);
+  }
+}
+
 TEST(TransitionModelTest, TheStaticModelMovesOnlyTheTargetByTheCommandedVector) {
   const StaticModel model;
   const core::State state = SimSamples().front().before;
@@ -265,9 +326,22 @@ TEST(TransitionModelTest, BadModelFilesAreOneClearError) {
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find(truncated.string()), std::string::npos);
   }
+  // A model of the first file format (raw-frame features, no moved flag).
+  {
+    torch::serialize::OutputArchive archive;
+    archive.write("clutterpick_format", torch::tensor({int64_t{1}}));
+    const fs::path old = TempFile("old_format.pt");
+    archive.save_to(old.string());
+    try {
+      MlpModel::Load(old);
+      FAIL() << "loaded a model of format 1";
+    } catch (const core::InputError& e) {
+      EXPECT_EQ(e.path(), "clutterpick_format");
+    }
+  }
   // A model built for another input size.
   torch::serialize::OutputArchive archive;
-  archive.write("clutterpick_format", torch::tensor({int64_t{1}}));
+  archive.write("clutterpick_format", torch::tensor({int64_t{2}}));
   archive.write("input_size", torch::tensor({int64_t{80}}));
   const fs::path wrong = TempFile("wrong_size.pt");
   archive.save_to(wrong.string());

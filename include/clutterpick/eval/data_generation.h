@@ -26,13 +26,15 @@ struct GenerationConfig {
   // the evaluation world's randomisation (real only): friction in [lo, hi], mass scale in [lo, hi]
   double friction_lo = 0.35, friction_hi = 0.75;
   double mass_scale_lo = 0.6, mass_scale_hi = 1.6;
-  // Piles of 3-10 boxes like the benchmark's: most boxes beside the slid one, some on it. (The
-  // generator's default stacks half the boxes, which builds towers whose collapses drown the
-  // signal a 3 cm slide carries.)
+  // Piles of 3-10 boxes like the benchmark's: most boxes beside the slid one, some on it, at
+  // most three layers. (Unlimited, the generator builds towers of five and six boxes that
+  // collapse at a touch: then even the physics oracle, replaying the slide, cannot tell where
+  // the boxes land, and the collapses drown what a 3 cm slide does.)
   PileConfig pile = [] {
     PileConfig p;
     p.stack_probability = 0.3;
     p.spread_m = 0.11;
+    p.max_layers = 3;
     return p;
   }();
 

@@ -21,6 +21,8 @@ struct PileConfig {
   double stack_probability = 0.5;   // chance that a box is put on top of others
   double target_stacked_probability = 0.25;
   double spread_m = 0.09;  // boxes land within this distance of the target
+  // At most this many boxes on top of each other, counting the bottom one (0: no limit).
+  int max_layers = 0;
   int max_attempts = 200;  // whole piles tried before giving up
 };
 

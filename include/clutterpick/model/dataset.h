@@ -33,6 +33,11 @@ struct Sample {
   SlideAction action;
 };
 
+// The sample reflected across the line of its slide through the slid box's centre, both states
+// alike. Physics has this symmetry (up to the table's edges and where the pusher presses), so
+// the mirrored outcome is as true as the recorded one: training uses it to double its data.
+Sample Mirrored(const Sample& sample);
+
 // The 6 action columns: direction cos and sin, distance, and the supported box's centre (zeros
 // when nothing is held).
 std::array<double, kActionColumns> ActionColumns(const Sample& sample);

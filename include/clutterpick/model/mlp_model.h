@@ -18,17 +18,25 @@ struct TrainConfig {
   int batch_size = 512;
   int epochs = 400;
   double validation_fraction = 0.1;
-  std::string loss = "mse";  // mse (the paper's) | huber
+  // The motion's loss: mse (the paper's) | huber | l1. The moved flag always takes the binary
+  // cross-entropy. l1 learns the median outcome, which is what a mean absolute error rewards
+  // (docs/decisions.md); the shipped model uses it.
+  std::string loss = "mse";
   // Training targets: a box that moved farther than this fell (a collapse, whatever its exact
   // landing place); it is learned as having moved this far in its direction, so that a few
   // falls of 20 cm do not drown the centimetres a slide moves everything else.
   double max_target_translation_m = 0.06;
+  // Train on every training sample and its mirror image (model::Mirrored) too.
+  bool mirror = true;
+  // After the last epoch, go back to the weights of the epoch with the lowest validation loss.
+  bool keep_best = true;
   unsigned long seed = 0;
 };
 
 struct EpochLoss {
+  // (With TrainConfig::keep_best the model keeps the epoch of the lowest validation loss.)
   int epoch = 0;
-  double train = 0.0;  // mean squared error on normalised outputs
+  double train = 0.0;  // the training loss (motion on normalised outputs plus moved flag)
   double validation = 0.0;
 };
 

@@ -22,25 +22,40 @@ std::vector<int> SlotOrder(const core::State& state, int moved, int support);
 // The state rearranged into kSlots slots (absent padding after the objects).
 core::State ToSlots(const core::State& state, const std::vector<int>& order);
 
-// Per slot: x, y (slot 0 absolute, the others relative to slot 0), z, cos 2yaw, sin 2yaw, the
-// three edges and a presence flag, then the contact relations the paper's network had to learn
-// from raw poses: the share of the box's footprint over slot 0's and over slot 1's, and the
-// height of its bottom above each one's top (clamped to +-5 cm). Then the action: direction cos
-// and sin, distance, and the supported box's position relative to slot 0 (x, y) and its z,
-// zeros when nothing is held.
-inline constexpr int kFeaturesPerSlot = 13;
+// Horizontal vectors are expressed in the slide's frame (x along the commanded direction, y to
+// its left), so that the same push in another direction looks the same to the network.
+// Per slot: x, y (slot 0's absolute, on the table; the others' relative to slot 0, in the
+// slide's frame), z, cos and sin of twice the yaw relative to the slide direction, the three
+// edges and a presence flag, then the contact relations the paper's network had to learn from
+// raw poses: the share of the box's footprint over slot 0's and over slot 1's, and the height of
+// its bottom above each one's top (clamped to +-5 cm); and what the commanded slide does to the
+// geometry if slot 0 simply moves by it: the share of the footprint over slot 0's new
+// footprint, the share still resting on something, and whether the centre still is (a box
+// resting on the table always is). Then the action: direction cos and sin
+// (on the table), distance, and the supported box's position relative to slot 0 (x, y, in the
+// slide's frame) and its z, zeros when nothing is held.
+inline constexpr int kFeaturesPerSlot = 16;
+inline constexpr int kPresenceFeature = 8;  // index of the presence flag within a slot
 inline constexpr int kInputSize = kSlots * kFeaturesPerSlot + kActionColumns;
-// Per slot: the change of x, y, z and yaw (wrapped to [-pi/2, pi/2)).
-inline constexpr int kOutputsPerSlot = 4;
+// Per slot: the change of x, y (in the slide's frame), z and yaw (wrapped to [-pi/2, pi/2)), and
+// whether the box moved at all (1 or 0): most boxes stay exactly where they are, and a model
+// that must say so separately need not blur a few centimetres of "sometimes" over all of them.
+inline constexpr int kOutputsPerSlot = 5;
+inline constexpr int kMovedOutput = 4;  // index of the moved flag within a slot
 inline constexpr int kOutputSize = kSlots * kOutputsPerSlot;
+// A box moved when it translated or turned more than the stability limits (DESIGN.md section 3).
+inline constexpr double kMovedTranslationM = 0.005;
+inline constexpr double kMovedTurnRad = 5.0 * 3.14159265358979323846 / 180.0;
+bool Moved(const core::ObjectState& before, const core::ObjectState& after);
 
 void EncodeInput(const core::State& slots, const SlideAction& action, float* input);
 // The recorded changes; a translation longer than `max_translation_m` (a box that fell) is
 // shortened to it, keeping its direction.
 void EncodeOutput(const Sample& sample, float* output,
                   double max_translation_m = std::numeric_limits<double>::infinity());
-// The slots after applying predicted changes (absent slots stay as they are).
-core::State ApplyOutput(const core::State& slots, const float* output);
+// The slots after applying predicted changes of a slide `action`: a slot whose moved flag is
+// below one half, and an absent slot, stay as they are.
+core::State ApplyOutput(const core::State& slots, const SlideAction& action, const float* output);
 
 // --- Models ----------------------------------------------------------------------------------
 
