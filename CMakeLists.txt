@@ -100,6 +100,16 @@ target_link_libraries(clutterpick_model
   PUBLIC clutterpick_perception
   PRIVATE ${TORCH_LIBRARIES} ${HDF5_C_LIBRARIES} Threads::Threads clutterpick_warnings)
 
+# --- pomdp: the generic POMCP engine (depends on core only) and its benchmark problems ---------
+add_library(clutterpick_pomdp
+  src/pomdp/rocksample.cc
+  src/pomdp/tiger.cc
+)
+add_library(clutterpick::pomdp ALIAS clutterpick_pomdp)
+target_link_libraries(clutterpick_pomdp
+  PUBLIC clutterpick_core Threads::Threads
+  PRIVATE clutterpick_warnings)
+
 # --- eval: scene generation and episodes -------------------------------------------------------
 add_library(clutterpick_eval
   src/eval/data_generation.cc
@@ -116,7 +126,7 @@ target_link_libraries(clutterpick_eval
 # One target for users of the whole library.
 add_library(clutterpick INTERFACE)
 add_library(clutterpick::clutterpick ALIAS clutterpick)
-target_link_libraries(clutterpick INTERFACE clutterpick_core clutterpick_world
+target_link_libraries(clutterpick INTERFACE clutterpick_core clutterpick_world clutterpick_pomdp
   clutterpick_perception clutterpick_model clutterpick_eval)
 
 # --- the command-line program ------------------------------------------------------------------

@@ -49,6 +49,7 @@ test-asan: deps
 	cmake --build $(ASAN_DIR) -j $(JOBS)
 	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tools/lsan.supp CLUTTERPICK_RANDOM_PILES=12 \
+	  CLUTTERPICK_POMDP_EPISODE_SCALE=0.04 \
 	  ctest --output-on-failure -j $(JOBS)
 
 bench: build
@@ -56,6 +57,7 @@ bench: build
 	$(BUILD_DIR)/bench/perception_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BUILD_DIR)/bench/model_bench \
 	  --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+	$(BUILD_DIR)/bench/pomdp_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 
 # Rebuilds the shipped transition model from nothing (about 15 minutes on 2 cores): the two
 # training sets of DESIGN section 4.4, the 400-epoch training, and the evaluation on a test set

@@ -14,3 +14,7 @@ target_compile_definitions(perception_bench PRIVATE
 add_executable(model_bench model_bench.cc)
 target_link_libraries(model_bench PRIVATE clutterpick::model benchmark::benchmark
   clutterpick_warnings)
+
+add_executable(pomdp_bench pomdp_bench.cc)
+target_link_libraries(pomdp_bench PRIVATE clutterpick::pomdp benchmark::benchmark
+  clutterpick_warnings)

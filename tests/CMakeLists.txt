@@ -32,3 +32,6 @@ clutterpick_add_test(model_test
   SOURCES model/model_test.cc
   LIBS clutterpick::model clutterpick::eval ${TORCH_LIBRARIES} ${HDF5_C_LIBRARIES})
 target_include_directories(model_test PRIVATE ${HDF5_INCLUDE_DIRS})
+clutterpick_add_test(pomdp_test
+  SOURCES pomdp/pomcp_test.cc
+  LIBS clutterpick::pomdp)

@@ -28,6 +28,9 @@
 #include "clutterpick/perception/belief.h"
 #include "clutterpick/perception/perception.h"
 #include "clutterpick/perception/perception_io.h"
+#include "clutterpick/pomdp/episode.h"
+#include "clutterpick/pomdp/rocksample.h"
+#include "clutterpick/pomdp/tiger.h"
 #include "clutterpick/world/world.h"
 
 namespace clutterpick::app {
@@ -445,6 +448,68 @@ int Train(const TrainOptions& options) {
       out.c_str(), samples.size(), config.epochs, seconds, kept.epoch, kept.train, kept.validation,
       1e3 * trained.target_sigma_m(), 1e3 * trained.others_sigma_m());
   return 0;
+}
+
+namespace {
+
+template <typename State>
+int RunPomdpBench(const pomdp::Problem<State>& problem, const std::string& name,
+                  const PomdpBenchOptions& options) {
+  pomdp::PomcpConfig config;
+  if (options.exploration >= 0.0) config.exploration = options.exploration;
+  const pomdp::Budget budget{options.simulations, options.seconds};
+  pomdp::ValidateBudget(budget);
+  std::vector<double> discounted, undiscounted;
+  long simulations = 0, moves = 0;
+  double seconds = 0.0;
+  for (int run = 0; run < options.runs; ++run) {
+    config.seed = options.seed + static_cast<uint64_t>(run);
+    const pomdp::EpisodeResult e =
+        pomdp::RunEpisode(problem, config, budget, options.threads,
+                          core::Rng(options.seed ^ 0x9e3779b97f4a7c15ULL).Fork(run).NextU64(), 100);
+    discounted.push_back(e.discounted_return);
+    undiscounted.push_back(e.undiscounted_return);
+    simulations += e.simulations;
+    seconds += e.search_seconds;
+    moves += e.steps;
+  }
+  const pomdp::Summary d = pomdp::Summarise(discounted);
+  const pomdp::Summary u = pomdp::Summarise(undiscounted);
+  ordered_json j;
+  j["problem"] = name;
+  j["runs"] = options.runs;
+  j["threads"] = options.threads;
+  j["exploration"] = config.exploration ? *config.exploration : problem.RewardRange();
+  j["mean_discounted_return"] = Round(d.mean, 3);
+  j["stderr"] = Round(d.standard_error, 3);
+  j["mean_undiscounted_return"] = Round(u.mean, 3);
+  j["sims_per_move"] = Round(static_cast<double>(simulations) / std::max(1L, moves), 1);
+  j["seconds_per_move"] = Round(seconds / std::max(1L, moves), 6);
+  j["sims_per_second"] = Round(simulations / std::max(seconds, 1e-9), 0);
+  if (options.json) {
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf(
+        "%s: %d runs, discounted return %.2f +- %.2f (undiscounted %.2f), %.0f "
+        "simulations per move, %.4f s per move, %.0f simulations/s on %d thread(s)\n",
+        name.c_str(), options.runs, d.mean, d.standard_error, u.mean,
+        j["sims_per_move"].get<double>(), j["seconds_per_move"].get<double>(),
+        j["sims_per_second"].get<double>(), options.threads);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int PomdpBench(const PomdpBenchOptions& options) {
+  if (options.simulations <= 0 && options.seconds <= 0.0) {
+    throw core::InputError("--sims/--seconds", "",
+                           "give a budget per move: --sims N or --seconds S");
+  }
+  if (options.problem == "tiger") return RunPomdpBench(pomdp::Tiger(), "tiger", options);
+  const pomdp::RockSample problem(options.size, options.rocks);
+  return RunPomdpBench(problem, fmt::format("rocksample({},{})", options.size, options.rocks),
+                       options);
 }
 
 int ModelEval(const ModelEvalOptions& options) {

@@ -68,6 +68,20 @@ struct ModelEvalOptions {
 };
 int ModelEval(const ModelEvalOptions& options);
 
+struct PomdpBenchOptions {
+  std::string problem;  // tiger | rocksample
+  int size = 7;
+  int rocks = 8;
+  long simulations = 0;  // per move; or
+  double seconds = 0.0;  // per move
+  int runs = 100;
+  int threads = 1;
+  double exploration = -1.0;  // negative: the problem's default
+  unsigned long seed = 0;
+  bool json = false;
+};
+int PomdpBench(const PomdpBenchOptions& options);
+
 struct DemoOptions {
   std::string out_dir = "demo-out";
   std::string scenes_dir;

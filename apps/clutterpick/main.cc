@@ -114,6 +114,39 @@ int main(int argc, char** argv) {
       ->default_val(200)
       ->check(CLI::Range(1L, 1000000L));
 
+  app::PomdpBenchOptions pomdp_bench;
+  CLI::App* pomdp_bench_cmd = app.add_subcommand(
+      "pomdp-bench", "POMCP on Tiger or RockSample(n, k): mean discounted return and speed");
+  pomdp_bench_cmd->add_option("problem", pomdp_bench.problem, "tiger | rocksample")
+      ->required()
+      ->check(CLI::IsMember({"tiger", "rocksample"}));
+  pomdp_bench_cmd->add_option("--size", pomdp_bench.size, "RockSample grid size n")
+      ->default_val(7)
+      ->check(CLI::Range(1, 64));
+  pomdp_bench_cmd->add_option("--rocks", pomdp_bench.rocks, "RockSample rocks k")
+      ->default_val(8)
+      ->check(CLI::Range(0, 24));
+  CLI::Option* sims =
+      pomdp_bench_cmd->add_option("--sims", pomdp_bench.simulations, "Simulations per move")
+          ->check(CLI::Range(1L, 1L << 30));
+  CLI::Option* seconds =
+      pomdp_bench_cmd
+          ->add_option("--seconds", pomdp_bench.seconds, "Wall time per move (s); not reproducible")
+          ->check(CLI::Range(1e-6, 3600.0));
+  sims->excludes(seconds);
+  pomdp_bench_cmd->add_option("--runs", pomdp_bench.runs, "Episodes")
+      ->default_val(100)
+      ->check(CLI::Range(1, 1000000));
+  pomdp_bench_cmd->add_option("--threads", pomdp_bench.threads, "Trees searched in parallel")
+      ->default_val(1)
+      ->check(CLI::Range(1, 64));
+  pomdp_bench_cmd
+      ->add_option("--exploration", pomdp_bench.exploration,
+                   "UCT constant c (default: the problem's, docs/pomdp.md)")
+      ->check(CLI::Range(0.0, 1e9));
+  pomdp_bench_cmd->add_option("--seed", pomdp_bench.seed, "Random seed")->default_val(0);
+  pomdp_bench_cmd->add_flag("--json", pomdp_bench.json, "Print one JSON document");
+
   app::DemoOptions demo;
   CLI::App* demo_cmd = app.add_subcommand("demo", "The main job on the shipped scenes");
   demo_cmd->add_option("--out", demo.out_dir, "Output directory")->default_val("demo-out");
@@ -140,6 +173,7 @@ int main(int argc, char** argv) {
     if (*dataset_cmd) return app::Dataset(dataset);
     if (*train_cmd) return app::Train(train);
     if (*model_eval_cmd) return app::ModelEval(model_eval);
+    if (*pomdp_bench_cmd) return app::PomdpBench(pomdp_bench);
     if (*demo_cmd) return app::Demo(demo);
   } catch (const core::InputError& e) {
     std::fprintf(stderr, "clutterpick: %s\n", e.what());

@@ -112,11 +112,40 @@ TEST(CliTest, MissingFileAndBadFlagsExitTwo) {
 
 TEST(CliTest, EverySubcommandHasHelp) {
   for (const std::string command : {"", "validate ", "simulate ", "generate ", "observe ",
-                                    "dataset ", "train ", "model-eval ", "demo "}) {
+                                    "dataset ", "train ", "model-eval ", "pomdp-bench ", "demo "}) {
     const Outcome outcome = RunCli(command + "--help");
     EXPECT_EQ(outcome.exit_code, 0) << command;
     EXPECT_NE(outcome.out.find("Usage"), std::string::npos) << command << outcome.out;
   }
+}
+
+TEST(CliTest, PomdpBenchPrintsTheDocumentedJsonReproduciblyAndRejectsBadParameters) {
+  const Outcome first =
+      RunCli("pomdp-bench rocksample --size 5 --rocks 3 --sims 256 --runs 4 --json");
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  const nlohmann::json j = nlohmann::json::parse(first.out);
+  for (const char* key :
+       {"problem", "runs", "mean_discounted_return", "stderr", "mean_undiscounted_return",
+        "sims_per_move", "seconds_per_move", "sims_per_second"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["problem"], "rocksample(5,3)");
+  EXPECT_EQ(j["sims_per_move"], 256.0);
+  const Outcome again =
+      RunCli("pomdp-bench rocksample --size 5 --rocks 3 --sims 256 --runs 4 --json");
+  EXPECT_EQ(nlohmann::json::parse(again.out)["mean_discounted_return"],
+            j["mean_discounted_return"]);
+  // Zero simulations, a negative c, an impossible grid, no budget: one line each, exit 2.
+  for (const std::string bad :
+       {"tiger --sims 0", "tiger --sims 10 --exploration -1",
+        "rocksample --size 3 --rocks 10 --sims 10", "rocksample", "tiger --sims 10 --seconds 1"}) {
+    const Outcome outcome = RunCli("pomdp-bench " + bad);
+    EXPECT_EQ(outcome.exit_code, 2) << bad;
+    EXPECT_TRUE(outcome.out.empty()) << bad;
+    EXPECT_EQ(std::count(outcome.err.begin(), outcome.err.end(), '\n'), 1) << bad << outcome.err;
+  }
+  EXPECT_NE(RunCli("pomdp-bench rocksample --size 3 --rocks 10 --sims 10").err.find("rocks"),
+            std::string::npos);
 }
 
 TEST(CliTest, SimulatePrintsTheDocumentedJsonByteForByteTheSameEachTime) {

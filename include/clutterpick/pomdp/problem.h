@@ -1,0 +1,81 @@
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "clutterpick/core/rng.h"
+
+namespace clutterpick::pomdp {
+
+// What one step of a problem's simulator gives (Silver & Veness 2010: the generative model G).
+struct StepResult {
+  uint64_t observation = 0;  // a key: equal keys branch to the same node of the search tree
+  double reward = 0.0;
+  bool terminal = false;
+};
+
+// One step of a history: the action taken and the observation that followed.
+struct HistoryEntry {
+  int action = 0;
+  uint64_t observation = 0;
+};
+using History = std::vector<HistoryEntry>;
+
+// A POMDP as the search sees it: a generative model, no probabilities. Actions are integers in
+// [0, NumActions()). `State` is a value type the engine copies (particles, the simulated state).
+// The required methods are pure; the optional ones have the defaults described.
+template <typename StateT>
+class Problem {
+ public:
+  using State = StateT;
+  virtual ~Problem() = default;
+
+  // --- Required -------------------------------------------------------------------------------
+  virtual int NumActions() const = 0;
+  virtual double Discount() const = 0;
+  // The largest minus the smallest reward of one step: the default exploration constant c.
+  virtual double RewardRange() const = 0;
+  // A state drawn from the initial belief.
+  virtual State SampleStartState(core::Rng& rng) const = 0;
+  // Advances `state` by `action`. Deterministic given the generator's state: every random choice
+  // comes from `rng`.
+  virtual StepResult Step(State& state, int action, core::Rng& rng) const = 0;
+
+  // --- Optional -------------------------------------------------------------------------------
+  // The actions allowed after `history` in `state` (appended to `actions`). Default: all.
+  virtual void LegalActions(const State& state, const History& history,
+                            std::vector<int>* actions) const {
+    (void)state;
+    (void)history;
+    for (int a = 0; a < NumActions(); ++a) actions->push_back(a);
+  }
+  // Domain knowledge: legal actions worth trying first (appended to `actions`). A new tree node
+  // starts them with the search's prior visits and value (POMCP's "smart" knowledge). Default:
+  // none.
+  virtual void PreferredActions(const State& state, const History& history,
+                                std::vector<int>* actions) const {
+    (void)state;
+    (void)history;
+    (void)actions;
+  }
+  // The rollout (default) policy. Default: a uniformly random legal action.
+  virtual int RolloutAction(const State& state, const History& history, core::Rng& rng) const {
+    thread_local std::vector<int> legal;  // reused: a rollout allocates nothing once warm
+    legal.clear();
+    LegalActions(state, history, &legal);
+    return legal[rng.UniformInt(static_cast<int>(legal.size()))];
+  }
+  // Particle reinvigoration (POMCP's local transformations). `state` is a particle of the last
+  // belief stepped with the real action, which gave `simulated_observation`; `history` ends with
+  // the real action and observation. Turn it into a state consistent with the history and
+  // return true, or return false to drop it. Default: keep it when the observations agree
+  // (rejection sampling).
+  virtual bool Reinvigorate(State* state, uint64_t simulated_observation, const History& history,
+                            core::Rng& rng) const {
+    (void)state;
+    (void)rng;
+    return simulated_observation == history.back().observation;
+  }
+};
+
+}  // namespace clutterpick::pomdp
