@@ -1,6 +1,8 @@
 #include "clutterpick/pomdp/pomcp.h"
 
+#include <atomic>
 #include <cstdlib>
+#include <new>
 #include <thread>
 #include <vector>
 
@@ -9,6 +11,18 @@
 #include "clutterpick/pomdp/episode.h"
 #include "clutterpick/pomdp/rocksample.h"
 #include "clutterpick/pomdp/tiger.h"
+
+// Counts every allocation of the program, so that a test can see the search loop make none.
+namespace {
+std::atomic<long> allocations{0};
+}  // namespace
+void* operator new(size_t size) {
+  allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, size_t) noexcept { std::free(p); }
 
 namespace clutterpick::pomdp {
 namespace {
@@ -162,6 +176,19 @@ TEST(PomcpTest, ASearchCanBeResumed) {
     EXPECT_EQ(a[i].visits, b[i].visits);
     EXPECT_DOUBLE_EQ(a[i].value, b[i].value);
   }
+}
+
+TEST(PomcpTest, ASearchAllocatesNothingPerSimulationOnceWarm) {
+  const RockSample problem(7, 8);
+  PomcpConfig config;
+  config.seed = 9;
+  Pomcp<RockSampleState> search(problem, config);
+  search.Search({.simulations = 2000});  // warms the scratch buffers
+  const long before = allocations.load();
+  search.Search({.simulations = 20000});
+  // Only the reservations at the start of the call: the node arrays, the particles, the history.
+  EXPECT_LE(allocations.load() - before, 8);
+  std::printf("allocations during 20000 simulations: %ld\n", allocations.load() - before);
 }
 
 TEST(PomcpTest, TheTreeBelowTheRealStepIsKeptAndItsBeliefIsConsistent) {
