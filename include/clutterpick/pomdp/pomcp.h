@@ -273,7 +273,8 @@ void Pomcp<State>::AddParticle(int node, const State& state) {
 
 template <typename State>
 double Pomcp<State>::Simulate(int node, State& state, int depth) {
-  if (depth >= max_depth_) return 0.0;
+  // A history with no legal action ends the simulation, as a terminal state would.
+  if (depth >= max_depth_ || observation_nodes_[node].num_actions == 0) return 0.0;
   const int chosen = SelectAction(node);
   const int action = action_nodes_[chosen].action;
   const StepResult step = problem_.Step(state, action, rng_);
@@ -307,6 +308,7 @@ double Pomcp<State>::Rollout(State& state, int depth) {
   double total = 0.0, weight = 1.0;
   for (; depth < max_depth_; ++depth) {
     const int action = problem_.RolloutAction(state, history_, rng_);
+    if (action < 0) break;
     const StepResult step = problem_.Step(state, action, rng_);
     total += weight * step.reward;
     if (step.terminal) break;

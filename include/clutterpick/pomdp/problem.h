@@ -42,7 +42,8 @@ class Problem {
   virtual StepResult Step(State& state, int action, core::Rng& rng) const = 0;
 
   // --- Optional -------------------------------------------------------------------------------
-  // The actions allowed after `history` in `state` (appended to `actions`). Default: all.
+  // The actions allowed after `history` in `state` (appended to `actions`); none ends a
+  // simulation there. Default: all.
   virtual void LegalActions(const State& state, const History& history,
                             std::vector<int>* actions) const {
     (void)state;
@@ -58,12 +59,13 @@ class Problem {
     (void)history;
     (void)actions;
   }
-  // The rollout (default) policy. Default: a uniformly random legal action.
+  // The rollout (default) policy; -1 where no action is legal ends the rollout. Default: a
+  // uniformly random legal action.
   virtual int RolloutAction(const State& state, const History& history, core::Rng& rng) const {
     thread_local std::vector<int> legal;  // reused: a rollout allocates nothing once warm
     legal.clear();
     LegalActions(state, history, &legal);
-    return legal[rng.UniformInt(static_cast<int>(legal.size()))];
+    return legal.empty() ? -1 : legal[rng.UniformInt(static_cast<int>(legal.size()))];
   }
   // Particle reinvigoration (POMCP's local transformations). `state` is a particle of the last
   // belief stepped with the real action, which gave `simulated_observation`; `history` ends with
