@@ -457,8 +457,7 @@ int RunPomdpBench(const pomdp::Problem<State>& problem, const std::string& name,
                   const PomdpBenchOptions& options) {
   pomdp::PomcpConfig config;
   if (options.exploration >= 0.0) config.exploration = options.exploration;
-  const pomdp::Budget budget{options.simulations, options.seconds};
-  pomdp::ValidateBudget(budget);
+  const pomdp::Budget budget{options.simulations, options.seconds};  // PomdpBench checked it
   std::vector<double> discounted, undiscounted;
   long simulations = 0, moves = 0;
   double seconds = 0.0;

@@ -26,6 +26,11 @@ Vec2 SlideDirectionVector(int direction) {
   return {std::cos(angle), std::sin(angle)};
 }
 
+double SlideDirectionAngle(int direction) {
+  const Vec2 d = SlideDirectionVector(direction);
+  return std::atan2(d.y(), d.x());
+}
+
 std::string FormatAction(const Action& action, const std::vector<std::string>& ids) {
   if (const auto* slide = std::get_if<Slide>(&action)) {
     std::string text = fmt::format("slide {} {:g}", slide->direction, slide->distance_m);

@@ -144,11 +144,11 @@ std::optional<Sample> RealSample(const GenerationConfig& config, long index) {
         }
       }
     }
-    const Vec2 d = core::SlideDirectionVector(slide.direction);
     const std::vector<int> order = SlotOrder(before->state, 0, held);
-    return Sample{ToSlots(before->state, order),
-                  ToSlots(after_state, order),
-                  {std::atan2(d.y(), d.x()), config.distance_m, held != core::kNoSupport}};
+    return Sample{
+        ToSlots(before->state, order),
+        ToSlots(after_state, order),
+        {core::SlideDirectionAngle(slide.direction), config.distance_m, held != core::kNoSupport}};
   }
   return std::nullopt;
 }

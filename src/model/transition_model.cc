@@ -73,29 +73,26 @@ struct SlideGeometry {
   bool centre_supported = true;  // its centre above what holds it up afterwards
 };
 
-std::array<SlideGeometry, kSlots> GeometryAfterSlide(const core::State& slots,
-                                                     const SlideAction& action) {
+// `footprints[k]`: slot k's footprint now (present slots only); `shift`: the commanded move.
+std::array<SlideGeometry, kSlots> GeometryAfterSlide(
+    const core::State& slots, const std::array<core::OrientedRect, kSlots>& footprints,
+    const Vec2& shift) {
   std::array<SlideGeometry, kSlots> out;
-  const Vec2 shift =
-      action.distance_m * Vec2(std::cos(action.angle_rad), std::sin(action.angle_rad));
-  std::array<core::OrientedRect, kSlots> now, after;
-  for (int k = 0; k < kSlots; ++k) {
-    if (!slots.objects[k].present) continue;
-    now[k] = after[k] = slots.objects[k].Geometry().Footprint();
-  }
+  std::array<core::OrientedRect, kSlots> after = footprints;
   after[0].center += shift;
+  std::vector<core::OrientedRect> supports;  // reused for every box
   for (int k = 0; k < kSlots; ++k) {
     const core::ObjectState& o = slots.objects[k];
     if (!o.present) continue;
     const core::OrientedRect& footprint = after[k];
     if (k != 0) out[k].over_moved = core::RectOverlapArea(footprint, after[0]) / footprint.Area();
     if (o.Geometry().Bottom() < kRestingGapM) continue;  // on the table
-    std::vector<core::OrientedRect> supports;
+    supports.clear();
     for (int j = 0; j < kSlots; ++j) {
       const core::ObjectState& other = slots.objects[j];
       if (j == k || !other.present ||
           std::abs(other.Top() - o.Geometry().Bottom()) > kRestingGapM ||
-          core::RectOverlapArea(now[k], now[j]) <= 0.0) {
+          core::RectOverlapArea(footprints[k], footprints[j]) <= 0.0) {
         continue;
       }
       supports.push_back(after[j]);
@@ -113,7 +110,13 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(const core::State& slots,
 void EncodeInput(const core::State& slots, const SlideAction& action, float* input) {
   const Vec3 origin = slots.objects[0].pos;
   const SlideFrame frame(action.angle_rad);
-  const std::array<SlideGeometry, kSlots> after = GeometryAfterSlide(slots, action);
+  // Each footprint once: the contact relations and the slide geometry all clip them.
+  std::array<core::OrientedRect, kSlots> footprints;
+  for (int k = 0; k < kSlots; ++k) {
+    if (slots.objects[k].present) footprints[k] = slots.objects[k].Geometry().Footprint();
+  }
+  const std::array<SlideGeometry, kSlots> after =
+      GeometryAfterSlide(slots, footprints, action.distance_m * frame.along);
   for (int k = 0; k < kSlots; ++k) {
     const core::ObjectState& o = slots.objects[k];
     float* f = input + k * kFeaturesPerSlot;
@@ -126,12 +129,11 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     const double yaw = o.yaw - action.angle_rad;
     // Contact relations with the slid box (slot 0) and the held one (slot 1).
     double relation[4] = {0.0, 0.0, 0.0, 0.0};
-    const core::OrientedRect footprint = o.Geometry().Footprint();
+    const core::OrientedRect& footprint = footprints[k];
     for (int r = 0; r < 2; ++r) {
       const core::ObjectState& other = slots.objects[r];
       if (r == k || !other.present || (r == 1 && !action.supported)) continue;
-      relation[2 * r] =
-          core::RectOverlapArea(footprint, other.Geometry().Footprint()) / footprint.Area();
+      relation[2 * r] = core::RectOverlapArea(footprint, footprints[r]) / footprint.Area();
       relation[2 * r + 1] = std::clamp(o.Geometry().Bottom() - other.Geometry().Top(), -0.05, 0.05);
     }
     const double values[kFeaturesPerSlot] = {xy.x(),
@@ -223,9 +225,8 @@ std::vector<core::State> TransitionModel::PredictBatch(const std::vector<core::S
     const core::Slide& slide = slides[i];
     orders.push_back(SlotOrder(states[i], 0, slide.support));
     slots.push_back(ToSlots(states[i], orders.back()));
-    const Vec2 d = core::SlideDirectionVector(slide.direction);
-    actions.push_back(
-        {std::atan2(d.y(), d.x()), slide.distance_m, slide.support != core::kNoSupport});
+    actions.push_back({core::SlideDirectionAngle(slide.direction), slide.distance_m,
+                       slide.support != core::kNoSupport});
   }
   const std::vector<core::State> predicted = PredictSlots(slots, actions, noise);
   std::vector<core::State> out = states;

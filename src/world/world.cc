@@ -619,8 +619,8 @@ ActionResult World::Execute(const core::Action& action,
 }
 
 ActionResult World::Slide(const core::Slide& slide, int slid_object) {
-  const Vec2 d = core::SlideDirectionVector(slide.direction);
-  return SlideAlong(std::atan2(d.y(), d.x()), slide.distance_m, slide.support, slid_object);
+  return SlideAlong(core::SlideDirectionAngle(slide.direction), slide.distance_m, slide.support,
+                    slid_object);
 }
 
 ActionResult World::SlideAlong(double angle_rad, double distance_m, int support_object,

@@ -36,6 +36,8 @@ using Action = std::variant<Slide, Remove, Grasp>;
 
 // Unit vector of slide direction k in the table plane.
 Vec2 SlideDirectionVector(int direction);
+// Its angle from +x in (-pi, pi] (the angle of that vector, so the two always agree).
+double SlideDirectionAngle(int direction);
 
 // Text form used by the command line and reports: "slide 3 0.03 b1", "slide 3 0.03",
 // "remove b2", "grasp". `ids` are object ids in State order (target first).

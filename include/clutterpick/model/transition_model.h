@@ -2,6 +2,7 @@
 
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -45,7 +46,7 @@ inline constexpr int kMovedOutput = 4;  // index of the moved flag within a slot
 inline constexpr int kOutputSize = kSlots * kOutputsPerSlot;
 // A box moved when it translated or turned more than the stability limits (DESIGN.md section 3).
 inline constexpr double kMovedTranslationM = 0.005;
-inline constexpr double kMovedTurnRad = 5.0 * 3.14159265358979323846 / 180.0;
+inline constexpr double kMovedTurnRad = 5.0 * std::numbers::pi / 180.0;
 bool Moved(const core::ObjectState& before, const core::ObjectState& after);
 
 void EncodeInput(const core::State& slots, const SlideAction& action, float* input);

@@ -127,6 +127,7 @@ class Pomcp {
 
   const Problem<State>& problem_;
   PomcpConfig config_;
+  double discount_;  // the problem's, asked once: it is used at every simulated step
   double exploration_;
   double prior_value_;
   int max_depth_;
@@ -180,7 +181,7 @@ Pomcp<State>::Pomcp(const Problem<State>& problem, const PomcpConfig& config)
     throw core::InputError("pomcp", "start_particles", "must be at least 1");
   }
   if (problem.NumActions() < 1) throw core::InputError("pomcp", "problem", "has no actions");
-  const double discount = problem.Discount();
+  const double discount = discount_ = problem.Discount();
   if (!(discount > 0.0 && discount <= 1.0)) {
     throw core::InputError("pomcp", "discount",
                            "must be in (0, 1], got " + std::to_string(discount));
@@ -290,8 +291,7 @@ double Pomcp<State>::Simulate(int node, State& state, int depth) {
     }
     // The root's grandchildren keep the states that reach them: the next root's belief.
     if (depth == 0) AddParticle(child, state);
-    total += problem_.Discount() *
-             (expanded ? Rollout(state, depth + 1) : Simulate(child, state, depth + 1));
+    total += discount_ * (expanded ? Rollout(state, depth + 1) : Simulate(child, state, depth + 1));
   }
   history_.pop_back();
   ObservationNode& v = observation_nodes_[node];
@@ -313,7 +313,7 @@ double Pomcp<State>::Rollout(State& state, int depth) {
     total += weight * step.reward;
     if (step.terminal) break;
     history_.push_back({action, step.observation});
-    weight *= problem_.Discount();
+    weight *= discount_;
   }
   history_.resize(mark);
   return total;
