@@ -110,9 +110,21 @@ target_link_libraries(clutterpick_pomdp
   PUBLIC clutterpick_core Threads::Threads
   PRIVATE clutterpick_warnings)
 
+# --- planner: the clutter POMDP on the engine, and the baselines ------------------------------
+add_library(clutterpick_planner
+  src/planner/clutter_problem.cc
+  src/planner/planner.cc
+)
+add_library(clutterpick::planner ALIAS clutterpick_planner)
+target_link_libraries(clutterpick_planner
+  PUBLIC clutterpick_model clutterpick_pomdp clutterpick_perception
+  PRIVATE clutterpick_warnings)
+
 # --- eval: scene generation and episodes -------------------------------------------------------
 add_library(clutterpick_eval
   src/eval/data_generation.cc
+  src/eval/episode.cc
+  src/eval/report.cc
   src/eval/plots.cc
   src/eval/scene_generator.cc
   src/eval/scripted_slide.cc
@@ -120,14 +132,14 @@ add_library(clutterpick_eval
 )
 add_library(clutterpick::eval ALIAS clutterpick_eval)
 target_link_libraries(clutterpick_eval
-  PUBLIC clutterpick_world clutterpick_perception clutterpick_model
+  PUBLIC clutterpick_world clutterpick_perception clutterpick_model clutterpick_planner
   PRIVATE PkgConfig::CAIRO clutterpick_warnings)
 
 # One target for users of the whole library.
 add_library(clutterpick INTERFACE)
 add_library(clutterpick::clutterpick ALIAS clutterpick)
 target_link_libraries(clutterpick INTERFACE clutterpick_core clutterpick_world clutterpick_pomdp
-  clutterpick_perception clutterpick_model clutterpick_eval)
+  clutterpick_perception clutterpick_model clutterpick_planner clutterpick_eval)
 
 # --- the command-line program ------------------------------------------------------------------
 add_executable(clutterpick_cli

@@ -3,12 +3,16 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
+#include <mutex>
+#include <thread>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -18,9 +22,10 @@
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
 #include "clutterpick/eval/data_generation.h"
+#include "clutterpick/eval/episode.h"
 #include "clutterpick/eval/plots.h"
+#include "clutterpick/eval/report.h"
 #include "clutterpick/eval/scene_generator.h"
-#include "clutterpick/eval/scripted_slide.h"
 #include "clutterpick/eval/top_down_picture.h"
 #include "clutterpick/model/dataset.h"
 #include "clutterpick/model/mlp_model.h"
@@ -232,95 +237,6 @@ int Generate(const GenerateOptions& options) {
     core::SaveScene(scene, file);
     std::printf("%s\n", file.c_str());
   }
-  return 0;
-}
-
-int Demo(const DemoOptions& options) {
-  const fs::path scenes_dir = options.scenes_dir.empty()
-                                  ? fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes"
-                                  : fs::path(options.scenes_dir);
-  const std::vector<fs::path> files = SceneFiles(scenes_dir, "pattern");
-  if (files.empty())
-    throw core::InputError(scenes_dir.string(), "", "no pattern*.json scenes found");
-  std::vector<core::Scene> scenes;
-  for (const fs::path& file : files) scenes.push_back(core::LoadScene(file));
-
-  ordered_json episodes = ordered_json::array();
-  std::string table =
-      "| scene | stable | boxes seen | target occlusion, image / exact | belief | action | "
-      "target moved (mm) | moving amount (mm) | collapse |\n"
-      "|---|---|---:|---|---:|---|---:|---:|---|\n";
-  std::printf(
-      "Settling every pattern, observing it through the camera, and running one scripted\n"
-      "supported slide on each.\n\n");
-  std::printf("%-10s %-6s %-5s %-13s %-9s %-20s %11s %11s %s\n", "scene", "stable", "seen",
-              "occlusion", "particles", "action", "target (mm)", "others (mm)", "collapse");
-  const fs::path out(options.out_dir);
-  fs::create_directories(out);
-  const core::Rng rng(options.seed);
-  for (size_t k = 0; k < scenes.size(); ++k) {
-    const core::Scene& scene = scenes[k];
-    world::World world(scene);
-    const world::SettleReport settle = world.Settle();
-
-    // What the camera shows before the action.
-    core::Rng camera_rng = rng.Fork(2 * k);
-    const world::RgbdImage image = world.Render(camera_rng);
-    const perception::DepthView view(image, world.config().camera.noise_sigma_at_1m_m);
-    const perception::Perception seen = perception::Perceive(view, world.TrueState().target().size);
-    core::Rng belief_rng = rng.Fork(2 * k + 1);
-    const perception::Belief belief = perception::PriorBelief(seen, belief_rng);
-    const double exact_occlusion = core::OcclusionRatio(world.TrueState());
-    eval::TopDownPicture picture =
-        eval::PictureOfState(world.TrueState(), world.ids(), scene.table);
-    for (const perception::RegionBox& box : seen.boxes) picture.outlines.push_back(box.rect);
-
-    // The best-ranked slide that the world can carry out (a refused one leaves it untouched).
-    world::ActionResult result;
-    std::string action;
-    core::Slide done;
-    for (const core::Slide& slide : eval::ScriptedSupportedSlides(world.TrueState())) {
-      action = core::FormatAction(slide, world.ids());
-      result = world.Slide(slide);
-      done = slide;
-      if (result.ok || result.fault) break;
-    }
-    const core::Vec2 start = picture.boxes.front().footprint.center;
-    picture.arrow = eval::PictureArrow{
-        start, start + 2.0 * done.distance_m * core::SlideDirectionVector(done.direction)};
-    for (eval::PictureBox& box : picture.boxes) {
-      box.supported = done.support >= 0 && box.label == world.ids()[done.support];
-    }
-    picture.caption = fmt::format("{}: {} (target occlusion {:.2f} seen, {:.2f} exact)", scene.name,
-                                  action, seen.observation.target_occlusion, exact_occlusion);
-    eval::WriteTopDownPng(picture, out / (scene.name + ".png"));
-
-    const std::string occlusion =
-        fmt::format("{:.3f} / {:.3f}", seen.observation.target_occlusion, exact_occlusion);
-    std::printf("%-10s %-6s %2zu/%-2zu %-13s %9zu %-20s %11.1f %11.1f %s%s\n", scene.name.c_str(),
-                settle.stable ? "yes" : "NO", seen.observation.boxes.size(), world.ids().size(),
-                occlusion.c_str(), belief.particles.size(), action.c_str(),
-                result.translation_m[0] * 1e3, result.moving_amount_m * 1e3,
-                result.collapse ? "YES" : "no",
-                result.ok ? "" : ("  (" + result.reason + ")").c_str());
-    table +=
-        fmt::format("| {} | {} | {}/{} | {} | {} | `{}` | {:.1f} | {:.1f} | {} |\n", scene.name,
-                    settle.stable ? "yes" : "no", seen.observation.boxes.size(), world.ids().size(),
-                    occlusion, belief.particles.size(), action, result.translation_m[0] * 1e3,
-                    result.moving_amount_m * 1e3, result.collapse ? "yes" : "no");
-    ordered_json episode = StepJson(action, result, world.ids());
-    episode["scene"] = scene.name;
-    episode["stable"] = settle.stable;
-    episode["observation"] = perception::ObservationToJson(seen.observation);
-    episode["exact_occlusion"] = Round(exact_occlusion, 4);
-    episode["belief_particles"] = belief.particles.size();
-    episodes.push_back(episode);
-  }
-  std::ofstream(out / "demo.json") << ordered_json{{"episodes", episodes}}.dump(2) << "\n";
-  std::ofstream(out / "demo.md")
-      << "# clutterpick demo: perception and one scripted supported slide per pattern\n\n"
-      << table;
-  std::printf("\nWrote %s and %s\n", (out / "demo.json").c_str(), (out / "demo.md").c_str());
   return 0;
 }
 
@@ -549,6 +465,274 @@ int ModelEval(const ModelEvalOptions& options) {
                   e["target_pos_mae_mm"].get<double>(), e["yaw_mae_deg"].get<double>());
     }
   }
+  return 0;
+}
+
+}  // namespace clutterpick::app
+
+namespace clutterpick::app {
+
+namespace {
+
+// The planner's transition model: a model file, or the static baseline, or the physics oracle.
+std::unique_ptr<model::TransitionModel> LoadPlannerModel(const std::string& spec) {
+  if (spec == "static") return std::make_unique<model::StaticModel>();
+  if (spec == "physics") return std::make_unique<model::PhysicsModel>();
+  const fs::path path =
+      spec.empty() ? fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt" : fs::path(spec);
+  return std::make_unique<model::MlpModel>(model::MlpModel::Load(path));
+}
+
+eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOptions& options,
+                                     const std::string& source) {
+  eval::EpisodeConfig config;
+  config.method = planner::ParseMethod(method, source);
+  config.planner.simulations = options.simulations;
+  config.planner.clutter.collapse_penalty = options.collapse_penalty;
+  config.seed = options.seed;
+  return config;
+}
+
+// Scene files: each directory's *.json (sorted), each file as given.
+std::vector<fs::path> CollectScenes(const std::vector<std::string>& inputs) {
+  std::vector<fs::path> files;
+  for (const std::string& input : inputs) {
+    if (fs::is_directory(input)) {
+      const std::vector<fs::path> found = SceneFiles(input, "");
+      if (found.empty()) throw core::InputError(input, "", "no *.json scenes in this directory");
+      files.insert(files.end(), found.begin(), found.end());
+    } else if (fs::exists(input)) {
+      files.emplace_back(input);
+    } else {
+      throw core::InputError(input, "", "no such scene file or directory");
+    }
+  }
+  return files;
+}
+
+std::vector<std::string> SplitMethods(const std::string& text) {
+  std::vector<std::string> methods;
+  size_t start = 0;
+  while (start <= text.size()) {
+    const size_t comma = std::min(text.find(',', start), text.size());
+    const std::string name = text.substr(start, comma - start);
+    planner::ParseMethod(name, "--methods");  // throws on a bad name
+    methods.push_back(name);
+    start = comma + 1;
+  }
+  return methods;
+}
+
+double Percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const double position = q * static_cast<double>(values.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(position));
+  const size_t hi = std::min(values.size() - 1, lo + 1);
+  return values[lo] + (position - static_cast<double>(lo)) * (values[hi] - values[lo]);
+}
+
+// Every episode of scenes x methods x repeats on `threads` workers; the same seed gives the same
+// episodes in the same order however they are scheduled (each has its own seed).
+std::vector<eval::EpisodeResult> RunEpisodes(const std::vector<core::Scene>& scenes,
+                                             const std::vector<std::string>& methods, int repeats,
+                                             const PlanningOptions& planning,
+                                             const model::TransitionModel& model, int threads,
+                                             const std::string& pictures) {
+  struct Job {
+    const core::Scene* scene;
+    std::string method;
+    uint64_t seed;
+  };
+  std::vector<Job> jobs;
+  const core::Rng root(planning.seed);
+  for (size_t s = 0; s < scenes.size(); ++s) {
+    for (int r = 0; r < repeats; ++r) {
+      // The methods of one scene and repeat share a seed: the same camera noise where their
+      // histories agree (common random numbers make the comparison sharper).
+      const uint64_t seed = root.Fork(s * 1000003ull + static_cast<uint64_t>(r)).NextU64();
+      for (const std::string& method : methods) jobs.push_back({&scenes[s], method, seed});
+    }
+  }
+  std::vector<eval::EpisodeResult> results(jobs.size());
+  std::atomic<size_t> next{0}, done{0};
+  std::mutex error_mutex;
+  std::exception_ptr error;
+  if (threads > 1) model::SetInferenceThreads(1);
+  auto work = [&] {
+    for (size_t i = next++; i < jobs.size(); i = next++) {
+      try {
+        eval::EpisodeConfig config = EpisodeConfigFor(jobs[i].method, planning, "--methods");
+        config.seed = jobs[i].seed;
+        config.keep_images =
+            pictures == "all" ||
+            (pictures == "auto" && eval::SuiteOf(jobs[i].scene->name) != "random piles");
+        results[i] = eval::RunEpisode(*jobs[i].scene, model, config);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+      }
+      const size_t finished = ++done;
+      if (StderrIsTerminal()) {
+        std::fprintf(stderr, "\repisode %zu/%zu", finished, jobs.size());
+      }
+    }
+  };
+  std::vector<std::thread> workers;
+  for (int t = 1; t < threads; ++t) workers.emplace_back(work);
+  work();
+  for (std::thread& t : workers) t.join();
+  if (StderrIsTerminal()) std::fprintf(stderr, "\n");
+  if (error) std::rethrow_exception(error);
+  return results;
+}
+
+// results.json (no wall-clock fields: the same seed gives the same file), timing.json,
+// table.md, table.csv, report.html; returns the summary.
+std::vector<eval::MethodSummary> WriteResults(const std::vector<eval::EpisodeResult>& episodes,
+                                              const fs::path& out, const std::string& title,
+                                              const std::string& model_name) {
+  fs::create_directories(out);
+  ordered_json list = ordered_json::array();
+  ordered_json timing = ordered_json::array();
+  std::vector<double> plan_ms, model_calls;
+  for (const eval::EpisodeResult& e : episodes) {
+    list.push_back(eval::EpisodeJson(e, false));
+    ordered_json steps = ordered_json::array();
+    for (const eval::EpisodeStep& s : e.steps) {
+      steps.push_back(Round(s.plan_ms, 1));
+      if (e.method != "simple") {
+        plan_ms.push_back(s.plan_ms);
+        model_calls.push_back(static_cast<double>(s.model_calls));
+      }
+    }
+    timing.push_back({{"scene", e.scene}, {"method", e.method}, {"plan_ms", steps}});
+  }
+  const std::vector<eval::MethodSummary> summary = eval::Summarise(episodes);
+  WriteTextFile(out / "results.json",
+                ordered_json{{"model", model_name}, {"episodes", list}}.dump(1) + "\n");
+  WriteTextFile(out / "timing.json",
+                ordered_json{{"decisions", plan_ms.size()},
+                             {"plan_ms_median", Round(Percentile(plan_ms, 0.5), 1)},
+                             {"plan_ms_p90", Round(Percentile(plan_ms, 0.9), 1)},
+                             {"model_calls_median", Round(Percentile(model_calls, 0.5), 1)},
+                             {"episodes", timing}}
+                        .dump(1) +
+                    "\n");
+  WriteTextFile(out / "table.md", eval::TablesMarkdown(summary));
+  WriteTextFile(out / "table.csv", eval::TablesCsv(summary));
+  WriteTextFile(out / "report.html", eval::ReportHtml(episodes, summary, title));
+  return summary;
+}
+
+}  // namespace
+
+int Plan(const PlanOptions& options) {
+  const core::Scene scene = core::LoadScene(options.scene);
+  const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
+  eval::EpisodeConfig config = EpisodeConfigFor(options.method, options.planning, "--method");
+  config.max_actions = 1;
+  // One decision is the first step of an episode; the world then carries it out, which plan
+  // reports but does not need.
+  const eval::EpisodeResult episode = eval::RunEpisode(scene, *model, config);
+  ordered_json out;
+  out["scene"] = scene.name;
+  out["method"] = planner::MethodName(config.method);
+  out["model"] = model->name();
+  if (episode.steps.empty()) {
+    out["action"] = nullptr;
+  } else {
+    const eval::EpisodeStep& step = episode.steps.front();
+    out["action"] = step.action;
+    out["value"] = Round(step.value, 3);
+    out["simulations"] = step.simulations;
+    out["model_calls"] = step.model_calls;
+    out["plan_ms"] = Round(step.plan_ms, 1);
+    out["belief_particles"] = step.belief_particles;
+    out["occlusion"] = Round(step.occlusion, 3);
+    out["graspability"] = Round(step.graspability, 3);
+    ordered_json root = ordered_json::array();
+    for (const planner::RootAction& a : step.root) {
+      root.push_back({{"action", core::FormatAction(a.action, episode.ids)},
+                      {"visits", a.visits},
+                      {"value", Round(a.value, 3)}});
+    }
+    out["root"] = root;
+  }
+  if (options.json) {
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::cout << fmt::format("{}: {} (value {})\n", scene.name, out["action"].dump(),
+                             out.value("value", 0.0));
+  }
+  return 0;
+}
+
+int Run(const RunOptions& options) {
+  const core::Scene scene = core::LoadScene(options.scene);
+  const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
+  eval::EpisodeConfig config = EpisodeConfigFor(options.method, options.planning, "--method");
+  config.keep_images = !options.report_dir.empty();
+  const eval::EpisodeResult episode = eval::RunEpisode(scene, *model, config);
+  if (!options.report_dir.empty()) {
+    WriteResults({episode}, options.report_dir, "clutterpick run: " + scene.name, model->name());
+  }
+  const ordered_json out = eval::EpisodeJson(episode, true);
+  if (options.json) {
+    std::cout << out.dump(2) << "\n";
+  } else {
+    for (const eval::EpisodeStep& s : episode.steps) {
+      std::cout << fmt::format("{:<22} moved {:6.1f} mm  plan {:7.1f} ms{}\n", s.action,
+                               s.moving_amount_mm, s.plan_ms, s.ok ? "" : "  (" + s.reason + ")");
+    }
+    std::cout << fmt::format("{} {}: {} in {} actions, moving amount {:.1f} mm\n", scene.name,
+                             episode.method, episode.success ? "success" : episode.failure,
+                             episode.action_steps, episode.moving_amount_mm);
+  }
+  return 0;
+}
+
+int Evaluate(const EvaluateOptions& options) {
+  const std::vector<std::string> methods = SplitMethods(options.methods);
+  std::vector<core::Scene> scenes;
+  for (const fs::path& file : CollectScenes(options.scenes))
+    scenes.push_back(core::LoadScene(file));
+  const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
+  const std::vector<eval::EpisodeResult> episodes =
+      RunEpisodes(scenes, methods, options.repeats, options.planning, *model, options.threads,
+                  options.pictures);
+  WriteResults(episodes, options.out_dir, "clutterpick evaluation", model->name());
+  std::cout << eval::TablesMarkdown(eval::Summarise(episodes));
+  std::cout << fmt::format("\nwrote {}\n", (fs::path(options.out_dir) / "report.html").string());
+  return 0;
+}
+
+int Demo(const DemoOptions& options) {
+  const fs::path scenes_dir = options.scenes_dir.empty()
+                                  ? fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes"
+                                  : fs::path(options.scenes_dir);
+  std::vector<core::Scene> scenes;
+  for (const std::string prefix : {"pattern", "sceneA", "sceneB"}) {
+    for (const fs::path& file : SceneFiles(scenes_dir, prefix))
+      scenes.push_back(core::LoadScene(file));
+  }
+  if (scenes.empty()) {
+    throw core::InputError(scenes_dir.string(), "", "no pattern*, sceneA* or sceneB* scenes found");
+  }
+  const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
+  std::printf(
+      "The proposed planner and both baselines on the ten patterns and Scenes A and B\n"
+      "(%zu scenes, model %s, %ld simulations per decision, %d threads).\n",
+      scenes.size(), model->name().c_str(), options.planning.simulations, options.threads);
+  Stopwatch clock;
+  const std::vector<eval::EpisodeResult> episodes =
+      RunEpisodes(scenes, {"proposed", "single-arm", "simple"}, 1, options.planning, *model,
+                  options.threads, "auto");
+  const std::vector<eval::MethodSummary> summary =
+      WriteResults(episodes, options.out_dir, "clutterpick demo", model->name());
+  std::cout << eval::TablesMarkdown(summary);
+  std::printf("\n%zu episodes in %.0f s; wrote %s\n", episodes.size(), clock.Lap() / 1e3,
+              (fs::path(options.out_dir) / "report.html").c_str());
   return 0;
 }
 

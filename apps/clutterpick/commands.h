@@ -82,10 +82,50 @@ struct PomdpBenchOptions {
 };
 int PomdpBench(const PomdpBenchOptions& options);
 
+// The planner's options shared by plan, run, evaluate and demo.
+struct PlanningOptions {
+  // A model file, or "static" / "physics" for the baseline and the oracle (the ablation);
+  // empty: the shipped models/default.pt.
+  std::string model;
+  long simulations = 1000;
+  double collapse_penalty = 10.0;
+  unsigned long seed = 0;
+};
+
+struct PlanOptions {
+  std::string scene;
+  std::string method = "proposed";
+  PlanningOptions planning;
+  bool json = false;
+};
+int Plan(const PlanOptions& options);
+
+struct RunOptions {
+  std::string scene;
+  std::string method = "proposed";
+  PlanningOptions planning;
+  std::string report_dir;  // writes report.html there when set
+  bool json = false;
+};
+int Run(const RunOptions& options);
+
+struct EvaluateOptions {
+  std::vector<std::string> scenes;  // directories (every *.json) or files
+  std::string methods = "proposed,single-arm,simple";
+  int repeats = 1;
+  std::string out_dir;
+  PlanningOptions planning;
+  int threads = 2;
+  // Pictures in report.html: "auto" (every scene that is not a random pile), "all", "none".
+  std::string pictures = "auto";
+};
+int Evaluate(const EvaluateOptions& options);
+
 struct DemoOptions {
   std::string out_dir = "demo-out";
   std::string scenes_dir;
-  unsigned long seed = 0;
+  PlanningOptions planning;
+  int threads = 2;
 };
 int Demo(const DemoOptions& options);
 

@@ -147,12 +147,71 @@ int main(int argc, char** argv) {
   pomdp_bench_cmd->add_option("--seed", pomdp_bench.seed, "Random seed")->default_val(0);
   pomdp_bench_cmd->add_flag("--json", pomdp_bench.json, "Print one JSON document");
 
+  // The planner's flags, shared by plan, run, evaluate and demo.
+  auto add_planning = [](CLI::App* cmd, app::PlanningOptions& planning) {
+    cmd->add_option("--model", planning.model,
+                    "Transition model: a model file, \"static\" or \"physics\" (default: the "
+                    "shipped models/default.pt)");
+    cmd->add_option("--sims", planning.simulations, "POMCP simulations per decision")
+        ->default_val(1000)
+        ->check(CLI::Range(1L, 100000000L));
+    cmd->add_option("--collapse-penalty", planning.collapse_penalty,
+                    "Penalty of a predicted collapse (0: the paper's rewards)")
+        ->default_val(10.0)
+        ->check(CLI::Range(0.0, 1000.0));
+    cmd->add_option("--seed", planning.seed, "Random seed")->default_val(0);
+  };
+  const auto methods = CLI::IsMember({"proposed", "single-arm", "simple"});
+
+  app::PlanOptions plan;
+  CLI::App* plan_cmd = app.add_subcommand(
+      "plan", "Observe a scene and choose one action: the root's action values and visits");
+  plan_cmd->add_option("scene", plan.scene, "Scene file")->required();
+  plan_cmd->add_option("--method", plan.method, "proposed | single-arm | simple")
+      ->default_val("proposed")
+      ->check(methods);
+  add_planning(plan_cmd, plan.planning);
+  plan_cmd->add_flag("--json", plan.json, "Print one JSON document");
+
+  app::RunOptions run;
+  CLI::App* run_cmd = app.add_subcommand(
+      "run", "One closed-loop episode: observe, update the belief, plan, act, until done");
+  run_cmd->add_option("scene", run.scene, "Scene file")->required();
+  run_cmd->add_option("--method", run.method, "proposed | single-arm | simple")
+      ->default_val("proposed")
+      ->check(methods);
+  add_planning(run_cmd, run.planning);
+  run_cmd->add_option("--report", run.report_dir, "Write report.html (and the tables) here");
+  run_cmd->add_flag("--json", run.json, "Print one JSON document");
+
+  app::EvaluateOptions evaluate;
+  CLI::App* evaluate_cmd = app.add_subcommand(
+      "evaluate", "Many scenes x methods x repeats on both cores: results, tables, report");
+  evaluate_cmd->add_option("--scenes", evaluate.scenes, "Scene directories or files")->required();
+  evaluate_cmd->add_option("--methods", evaluate.methods, "Comma-separated methods")
+      ->default_val("proposed,single-arm,simple");
+  evaluate_cmd->add_option("--repeats", evaluate.repeats, "Episodes per scene and method")
+      ->default_val(1)
+      ->check(CLI::Range(1, 10000));
+  evaluate_cmd->add_option("--out", evaluate.out_dir, "Output directory")->required();
+  evaluate_cmd->add_option("--threads", evaluate.threads, "Episodes run side by side")
+      ->default_val(2)
+      ->check(CLI::Range(1, 64));
+  evaluate_cmd->add_option("--pictures", evaluate.pictures, "auto | all | none")
+      ->default_val("auto")
+      ->check(CLI::IsMember({"auto", "all", "none"}));
+  add_planning(evaluate_cmd, evaluate.planning);
+
   app::DemoOptions demo;
-  CLI::App* demo_cmd = app.add_subcommand("demo", "The main job on the shipped scenes");
+  CLI::App* demo_cmd = app.add_subcommand(
+      "demo", "The main job: all three methods on the shipped patterns and Scenes A and B");
   demo_cmd->add_option("--out", demo.out_dir, "Output directory")->default_val("demo-out");
   demo_cmd->add_option("--scenes", demo.scenes_dir,
                        "Scene directory (default: the shipped scenes/)");
-  demo_cmd->add_option("--seed", demo.seed, "Random seed")->default_val(0);
+  demo_cmd->add_option("--threads", demo.threads, "Episodes run side by side")
+      ->default_val(2)
+      ->check(CLI::Range(1, 64));
+  add_planning(demo_cmd, demo.planning);
 
   try {
     app.parse(argc, argv);
@@ -174,6 +233,9 @@ int main(int argc, char** argv) {
     if (*train_cmd) return app::Train(train);
     if (*model_eval_cmd) return app::ModelEval(model_eval);
     if (*pomdp_bench_cmd) return app::PomdpBench(pomdp_bench);
+    if (*plan_cmd) return app::Plan(plan);
+    if (*run_cmd) return app::Run(run);
+    if (*evaluate_cmd) return app::Evaluate(evaluate);
     if (*demo_cmd) return app::Demo(demo);
   } catch (const core::InputError& e) {
     std::fprintf(stderr, "clutterpick: %s\n", e.what());

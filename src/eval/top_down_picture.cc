@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <numbers>
 #include <stdexcept>
 
@@ -50,8 +51,64 @@ void Polygon(cairo_t* cr, const core::OrientedRect& rect) {
 
 }  // namespace
 
+namespace {
+
+cairo_status_t AppendToString(void* closure, const unsigned char* data, unsigned int length) {
+  static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
+  return CAIRO_STATUS_SUCCESS;
+}
+
+// The surface as PNG bytes; destroys it.
+std::string EncodePng(cairo_surface_t* surface) {
+  std::string bytes;
+  const cairo_status_t status = cairo_surface_write_to_png_stream(surface, AppendToString, &bytes);
+  cairo_surface_destroy(surface);
+  if (status != CAIRO_STATUS_SUCCESS) {
+    throw std::runtime_error(
+        fmt::format("cannot encode a picture ({})", cairo_status_to_string(status)));
+  }
+  return bytes;
+}
+
+}  // namespace
+
 void WriteTopDownPng(const TopDownPicture& picture, const std::filesystem::path& path,
                      double pixels_per_m) {
+  const std::string bytes = TopDownPngBytes(picture, pixels_per_m);
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (!out) throw std::runtime_error(fmt::format("{}: cannot write the picture", path.string()));
+}
+
+std::string DepthPreviewPngBytes(const world::RgbdImage& image, int every) {
+  every = std::max(1, every);
+  const int width = image.width() / every, height = image.height() / every;
+  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, width, height);
+  cairo_surface_flush(surface);
+  unsigned char* data = cairo_image_surface_get_data(surface);
+  const int stride = cairo_image_surface_get_stride(surface);
+  // Near is bright: the range of the valid depths is stretched over the grey levels.
+  float nearest = 1e9f, farthest = 0.0f;
+  for (float d : image.depth_m) {
+    if (d <= 0.0f) continue;
+    nearest = std::min(nearest, d);
+    farthest = std::max(farthest, d);
+  }
+  const float span = std::max(1e-3f, farthest - nearest);
+  for (int v = 0; v < height; ++v) {
+    auto* row = reinterpret_cast<uint32_t*>(data + static_cast<size_t>(v) * stride);
+    for (int u = 0; u < width; ++u) {
+      const float d = image.Depth(u * every, v * every);
+      const uint32_t grey =
+          d <= 0.0f ? 0u : static_cast<uint32_t>(40 + 215 * (farthest - d) / span);
+      row[u] = d <= 0.0f ? 0x00600000u : (grey << 16) | (grey << 8) | grey;
+    }
+  }
+  cairo_surface_mark_dirty(surface);
+  return EncodePng(surface);
+}
+
+std::string TopDownPngBytes(const TopDownPicture& picture, double pixels_per_m) {
   const Vec2 extent = picture.table_size + Vec2::Constant(2.0 * kMarginM);
   const int width = static_cast<int>(std::ceil(extent.x() * pixels_per_m));
   const int caption_px = picture.caption.empty() ? 0 : 28;
@@ -148,12 +205,7 @@ void WriteTopDownPng(const TopDownPicture& picture, const std::filesystem::path&
   }
 
   cairo_destroy(cr);
-  const cairo_status_t status = cairo_surface_write_to_png(surface, path.string().c_str());
-  cairo_surface_destroy(surface);
-  if (status != CAIRO_STATUS_SUCCESS) {
-    throw std::runtime_error(fmt::format("{}: cannot write the picture ({})", path.string(),
-                                         cairo_status_to_string(status)));
-  }
+  return EncodePng(surface);
 }
 
 }  // namespace clutterpick::eval

@@ -441,4 +441,6 @@ MlpModel MlpModel::Load(const std::filesystem::path& path) {
   return MlpModel(std::move(impl));
 }
 
+void SetInferenceThreads(int threads) { torch::set_num_threads(std::max(1, threads)); }
+
 }  // namespace clutterpick::model

@@ -61,6 +61,109 @@ struct GripperJoints {
 
 }  // namespace
 
+// Where the supporter rests: against the side face of box k whose outward normal is closest to
+// the slide direction, clear of every other box (and of the column above it). Returns the
+// fingertip centre and the face's outward normal.
+std::optional<std::pair<Vec3, Vec2>> SupportContact(const core::State& state, int k,
+                                                    const Vec2& direction,
+                                                    const WorldConfig& config) {
+  const core::YawBox box = state.objects[k].Geometry();
+  const core::OrientedRect rect = box.Footprint();
+  const Vec2 normals[4] = {rect.AxisX(), rect.AxisY(), -rect.AxisX(), -rect.AxisY()};
+  const double depth[4] = {rect.half_extent.x(), rect.half_extent.y(), rect.half_extent.x(),
+                           rect.half_extent.y()};
+  int face = 0;
+  for (int f = 1; f < 4; ++f) {
+    if (normals[f].dot(direction) > normals[face].dot(direction) + 1e-9) face = f;
+  }
+  const Vec2 n = normals[face];
+  const Vec2 tangent(-n.y(), n.x());
+  const double half_length = depth[(face + 1) % 4];
+  const double r = config.fingertip_radius_m;
+  const double height = std::max(box.center.z(), box.Bottom() + r + 0.002);
+  const double reach = std::max(0.0, half_length - r);
+  // Best is where the drag's line of action (through the box's centre along the slide) meets
+  // the face: there the contact force has no moment about the box, which would otherwise pivot
+  // around the fingertip and slip off it.
+  const double aligned = std::clamp(
+      depth[face] * direction.dot(tangent) / std::max(direction.dot(n), 1e-6), -reach, reach);
+  for (double shift : {0.0, 0.01, -0.01, 0.02, -0.02, 0.04, -0.04}) {
+    const double offset = aligned + shift;
+    if (std::abs(offset) > reach + 1e-9) continue;
+    const Vec2 xy = rect.center + n * (depth[face] + r + 0.002) + tangent * offset;
+    const Vec3 point(xy.x(), xy.y(), height);
+    bool clear = true;
+    for (int j = 0; j < state.size() && clear; ++j) {
+      if (j == k || !state.objects[j].present) continue;
+      const core::YawBox other = state.objects[j].Geometry();
+      if (core::PointBoxDistance(point, other) <= r + 0.001) clear = false;
+      // The column the fingertip comes down through.
+      if (other.Top() > height - r && other.Footprint().Contains(xy, r + 0.001)) clear = false;
+    }
+    if (clear) return std::pair{point, n};
+  }
+  return std::nullopt;
+}
+
+// Where the pusher presses: a point of box s's top face that no higher box covers, from which
+// the fingertip can sweep `distance` along `direction` without running into another box or the
+// supporter. Of those, the one whose push line passes closest to the face's centre.
+std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& direction,
+                                 double distance, const std::optional<Vec3>& supporter,
+                                 const WorldConfig& config) {
+  const core::YawBox box = state.objects[s].Geometry();
+  const core::OrientedRect rect = box.Footprint();
+  const double r = config.fingertip_radius_m;
+  const double top = box.Top();
+  constexpr double kStep = 0.005;
+  constexpr double kMargin = 0.003;
+  std::optional<Vec3> best;
+  double best_score = 1e9;
+  const double ax = std::max(0.0, rect.half_extent.x() - r);
+  const double ay = std::max(0.0, rect.half_extent.y() - r);
+  // A grid of at most kStep spacing, edges and centre lines included (an even count of steps;
+  // the tolerance keeps 0.14 / 0.005 from rounding up to 29).
+  const int nx = 2 * static_cast<int>(std::ceil(ax / kStep - 1e-9));
+  const int ny = 2 * static_cast<int>(std::ceil(ay / kStep - 1e-9));
+  for (int ix = 0; ix <= nx; ++ix) {
+    const double a = nx > 0 ? -ax + 2.0 * ax * ix / nx : 0.0;
+    for (int iy = 0; iy <= ny; ++iy) {
+      const double b = ny > 0 ? -ay + 2.0 * ay * iy / ny : 0.0;
+      const Vec2 p = rect.center + a * rect.AxisX() + b * rect.AxisY();
+      const Vec2 end = p + distance * direction;
+      // The push's moment arm about the centre turns the box; distance along the push matters
+      // less. So rank by the perpendicular offset first.
+      const Vec2 offset = p - rect.center;
+      const double score = std::abs(offset.x() * direction.y() - offset.y() * direction.x()) +
+                           0.25 * std::abs(offset.dot(direction));
+      if (score >= best_score) continue;
+      bool clear = true;
+      for (int j = 0; j < state.size() && clear; ++j) {
+        if (j == s || !state.objects[j].present) continue;
+        const core::YawBox other = state.objects[j].Geometry();
+        if (other.Top() <= top + core::kAboveToleranceM) continue;
+        const core::OrientedRect footprint = other.Footprint();
+        // Covered from above, so the fingertip cannot come down here.
+        if (footprint.Contains(p, r + kMargin)) clear = false;
+        // In the way of the sweep at the fingertip's height.
+        if (other.Bottom() < top + 2 * r + kMargin &&
+            core::SegmentIntersectsRect(p, end, footprint, r + kMargin)) {
+          clear = false;
+        }
+      }
+      if (clear && supporter && std::abs(supporter->z() - (top + r)) < 2 * r + kMargin &&
+          core::PointSegmentDistance(supporter->head<2>(), p, end) < 2 * r + kMargin) {
+        clear = false;
+      }
+      if (clear) {
+        best = Vec3(p.x(), p.y(), top);
+        best_score = score;
+      }
+    }
+  }
+  return best;
+}
+
 struct World::Impl {
   WorldConfig config;
   core::Table table;
@@ -358,106 +461,12 @@ struct World::Impl {
 
   // --- planning the hands' contact points --------------------------------------------------------
 
-  // Where the supporter rests: against the side face of box k whose outward normal is closest to
-  // the slide direction, clear of every other box (and of the column above it). Returns the
-  // fingertip centre and the face's outward normal.
   std::optional<std::pair<Vec3, Vec2>> SupportPoint(int k, const Vec2& direction) const {
-    const core::State state = State();
-    const core::YawBox box = state.objects[k].Geometry();
-    const core::OrientedRect rect = box.Footprint();
-    const Vec2 normals[4] = {rect.AxisX(), rect.AxisY(), -rect.AxisX(), -rect.AxisY()};
-    const double depth[4] = {rect.half_extent.x(), rect.half_extent.y(), rect.half_extent.x(),
-                             rect.half_extent.y()};
-    int face = 0;
-    for (int f = 1; f < 4; ++f) {
-      if (normals[f].dot(direction) > normals[face].dot(direction) + 1e-9) face = f;
-    }
-    const Vec2 n = normals[face];
-    const Vec2 tangent(-n.y(), n.x());
-    const double half_length = depth[(face + 1) % 4];
-    const double r = config.fingertip_radius_m;
-    const double height = std::max(box.center.z(), box.Bottom() + r + 0.002);
-    const double reach = std::max(0.0, half_length - r);
-    // Best is where the drag's line of action (through the box's centre along the slide) meets
-    // the face: there the contact force has no moment about the box, which would otherwise pivot
-    // around the fingertip and slip off it.
-    const double aligned = std::clamp(
-        depth[face] * direction.dot(tangent) / std::max(direction.dot(n), 1e-6), -reach, reach);
-    for (double shift : {0.0, 0.01, -0.01, 0.02, -0.02, 0.04, -0.04}) {
-      const double offset = aligned + shift;
-      if (std::abs(offset) > reach + 1e-9) continue;
-      const Vec2 xy = rect.center + n * (depth[face] + r + 0.002) + tangent * offset;
-      const Vec3 point(xy.x(), xy.y(), height);
-      bool clear = true;
-      for (int j = 0; j < state.size() && clear; ++j) {
-        if (j == k || !state.objects[j].present) continue;
-        const core::YawBox other = state.objects[j].Geometry();
-        if (core::PointBoxDistance(point, other) <= r + 0.001) clear = false;
-        // The column the fingertip comes down through.
-        if (other.Top() > height - r && other.Footprint().Contains(xy, r + 0.001)) clear = false;
-      }
-      if (clear) return std::pair{point, n};
-    }
-    return std::nullopt;
+    return SupportContact(State(), k, direction, config);
   }
-
-  // Where the pusher presses: a point of box s's top face that no higher box covers, from which
-  // the fingertip can sweep `distance` along `direction` without running into another box or the
-  // supporter. Of those, the one whose push line passes closest to the face's centre.
   std::optional<Vec3> PressPoint(int s, const Vec2& direction, double distance,
                                  const std::optional<Vec3>& supporter) const {
-    const core::State state = State();
-    const core::YawBox box = state.objects[s].Geometry();
-    const core::OrientedRect rect = box.Footprint();
-    const double r = config.fingertip_radius_m;
-    const double top = box.Top();
-    constexpr double kStep = 0.005;
-    constexpr double kMargin = 0.003;
-    std::optional<Vec3> best;
-    double best_score = 1e9;
-    const double ax = std::max(0.0, rect.half_extent.x() - r);
-    const double ay = std::max(0.0, rect.half_extent.y() - r);
-    // A grid of at most kStep spacing, edges and centre lines included (an even count of steps;
-    // the tolerance keeps 0.14 / 0.005 from rounding up to 29).
-    const int nx = 2 * static_cast<int>(std::ceil(ax / kStep - 1e-9));
-    const int ny = 2 * static_cast<int>(std::ceil(ay / kStep - 1e-9));
-    for (int ix = 0; ix <= nx; ++ix) {
-      const double a = nx > 0 ? -ax + 2.0 * ax * ix / nx : 0.0;
-      for (int iy = 0; iy <= ny; ++iy) {
-        const double b = ny > 0 ? -ay + 2.0 * ay * iy / ny : 0.0;
-        const Vec2 p = rect.center + a * rect.AxisX() + b * rect.AxisY();
-        const Vec2 end = p + distance * direction;
-        // The push's moment arm about the centre turns the box; distance along the push matters
-        // less. So rank by the perpendicular offset first.
-        const Vec2 offset = p - rect.center;
-        const double score = std::abs(offset.x() * direction.y() - offset.y() * direction.x()) +
-                             0.25 * std::abs(offset.dot(direction));
-        if (score >= best_score) continue;
-        bool clear = true;
-        for (int j = 0; j < state.size() && clear; ++j) {
-          if (j == s || !state.objects[j].present) continue;
-          const core::YawBox other = state.objects[j].Geometry();
-          if (other.Top() <= top + core::kAboveToleranceM) continue;
-          const core::OrientedRect footprint = other.Footprint();
-          // Covered from above, so the fingertip cannot come down here.
-          if (footprint.Contains(p, r + kMargin)) clear = false;
-          // In the way of the sweep at the fingertip's height.
-          if (other.Bottom() < top + 2 * r + kMargin &&
-              core::SegmentIntersectsRect(p, end, footprint, r + kMargin)) {
-            clear = false;
-          }
-        }
-        if (clear && supporter && std::abs(supporter->z() - (top + r)) < 2 * r + kMargin &&
-            core::PointSegmentDistance(supporter->head<2>(), p, end) < 2 * r + kMargin) {
-          clear = false;
-        }
-        if (clear) {
-          best = Vec3(p.x(), p.y(), top);
-          best_score = score;
-        }
-      }
-    }
-    return best;
+    return PressContact(State(), s, direction, distance, supporter, config);
   }
 
   // --- the outcome of an action ---------------------------------------------------------------
@@ -496,6 +505,7 @@ struct World::Impl {
   ActionResult Rejected(const std::string& reason) const {
     ActionResult result = Outcome(State());
     result.ok = false;
+    result.rejected = true;
     result.reason = reason;
     return result;
   }

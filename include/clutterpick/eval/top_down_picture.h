@@ -9,6 +9,7 @@
 #include "clutterpick/core/observation.h"
 #include "clutterpick/core/scene.h"
 #include "clutterpick/core/state.h"
+#include "clutterpick/world/camera.h"
 
 namespace clutterpick::eval {
 
@@ -45,5 +46,10 @@ TopDownPicture PictureOfState(const core::State& state, const std::vector<std::s
 // when the file cannot be written.
 void WriteTopDownPng(const TopDownPicture& picture, const std::filesystem::path& path,
                      double pixels_per_m = 1000.0);
+// The same picture as PNG bytes (for a self-contained HTML report).
+std::string TopDownPngBytes(const TopDownPicture& picture, double pixels_per_m = 1000.0);
+// A small greyscale PNG of a depth frame (every `every`-th pixel; near is bright, no return
+// dark red), for reports.
+std::string DepthPreviewPngBytes(const world::RgbdImage& image, int every = 2);
 
 }  // namespace clutterpick::eval

@@ -77,4 +77,8 @@ class MlpModel final : public TransitionModel {
   std::unique_ptr<Impl> impl_;
 };
 
+// LibTorch's threads per network call. Episodes run side by side take one each, so that they
+// do not compete for the cores (and a call's arithmetic does not depend on scheduling).
+void SetInferenceThreads(int threads);
+
 }  // namespace clutterpick::model

@@ -3,6 +3,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "clutterpick/core/action.h"
@@ -72,6 +73,7 @@ struct ObjectReport {
 
 struct ActionResult {
   bool ok = false;                   // the action was carried out as commanded
+  bool rejected = false;             // refused before anything moved (no way to do it)
   std::string reason;                // why not, when !ok
   std::optional<std::string> fault;  // the simulation became invalid (the World is then unusable)
   bool collapse = false;             // a non-target box, not lifted, fell, tipped or left the table
@@ -144,6 +146,22 @@ class World {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// How the hands would meet the pile for a slide, planned on a state (the world plans on its true
+// state; the planner checks its own estimate with the same rules, so that it does not send a
+// slide the world would refuse).
+// The supporting fingertip's centre against the side face of box `k` whose outward normal is
+// closest to `direction`, clear of every other box, and that face's normal; none when no such
+// place is free.
+std::optional<std::pair<core::Vec3, core::Vec2>> SupportContact(const core::State& state, int k,
+                                                                const core::Vec2& direction,
+                                                                const WorldConfig& config);
+// The pusher's press point on box `s`'s uncovered top from which the fingertip can sweep
+// `distance` along `direction` without running into a higher box or the supporter; none when
+// there is none.
+std::optional<core::Vec3> PressContact(const core::State& state, int s, const core::Vec2& direction,
+                                       double distance, const std::optional<core::Vec3>& supporter,
+                                       const WorldConfig& config);
 
 // The MJCF document for boxes given in State order (target first).
 std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& table,

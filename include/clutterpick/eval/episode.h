@@ -1,0 +1,71 @@
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "clutterpick/core/action.h"
+#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/scene.h"
+#include "clutterpick/core/state.h"
+#include "clutterpick/model/transition_model.h"
+#include "clutterpick/planner/planner.h"
+#include "clutterpick/world/camera.h"
+
+namespace clutterpick::eval {
+
+// One closed-loop episode (DESIGN.md section 4.7): settle, then observe, update the belief,
+// plan and act until a grasp, a collapse, a simulation fault or the action limit.
+struct EpisodeConfig {
+  planner::Method method = planner::Method::kProposed;
+  planner::PlannerConfig planner;
+  int max_actions = 10;
+  // A step whose action the world refuses before anything moves (its estimate of the pile was
+  // off) is planned again without that action, at most this many times.
+  int max_refusals = 3;
+  uint64_t seed = 0;
+  bool keep_images = false;  // keep a preview of each step's depth frame (for reports)
+};
+
+struct EpisodeStep {
+  std::string action;  // text form with the scene's ids ("slide 3 0.03 b1")
+  core::Action world_action;
+  bool ok = false;                // the world carried it out as commanded
+  std::string reason;             // why not
+  double moving_amount_mm = 0.0;  // slides only: the other boxes' summed translation
+  bool collapse = false;
+  double plan_ms = 0.0;
+  long model_calls = 0;
+  long simulations = 0;
+  double value = 0.0;      // the chosen action's value at the root
+  double occlusion = 0.0;  // perception's, on the image before the action
+  double graspability = 0.0;
+  int belief_particles = 0;
+  bool belief_rebuilt = false;            // the prior was rebuilt from this image
+  int refused = 0;                        // actions the world refused at this step before this one
+  std::vector<planner::RootAction> root;  // the search's root (planning methods)
+  core::State true_before;                // for pictures and checks, never for the planner
+  std::vector<core::OrientedRect> perceived;  // what perception fitted
+  std::string depth_png;  // with keep_images: a small preview of the camera's depth frame
+};
+
+struct EpisodeResult {
+  std::string scene;
+  std::string method;
+  bool stable = true;  // the scene settled without moving
+  bool success = false;
+  // collapse | grasp_failed | step_limit | sim_fault; empty on success.
+  std::string failure;
+  std::vector<EpisodeStep> steps;
+  int action_steps = 0;
+  double moving_amount_mm = 0.0;
+  std::vector<std::string> ids;  // State order
+  core::Table table;
+  core::State final_state;
+};
+
+EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel& model,
+                         const EpisodeConfig& config);
+
+}  // namespace clutterpick::eval

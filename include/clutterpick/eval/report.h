@@ -1,0 +1,43 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "clutterpick/eval/episode.h"
+
+namespace clutterpick::eval {
+
+// One episode as `run --json` prints it (DESIGN.md section 5). `with_timing` adds the
+// wall-clock field plan_ms per step; without it the document depends only on the seed.
+nlohmann::ordered_json EpisodeJson(const EpisodeResult& episode, bool with_timing);
+
+// Which table a scene belongs to, by its name: "patterns" (pattern01-10: the paper's Table I),
+// "Scene A", "Scene B" (Table II), otherwise "random piles" (the large study).
+std::string SuiteOf(const std::string& scene_name);
+
+// Per suite and method: episodes, successes with a 95% Wilson interval, mean action steps of
+// the successful episodes and mean moving amount with 95% normal intervals, failure causes.
+struct MethodSummary {
+  std::string suite;
+  std::string method;
+  int episodes = 0;
+  int successes = 0;
+  double success_low = 0.0, success_high = 0.0;     // 95% interval of the success rate
+  double steps_mean = 0.0, steps_ci = 0.0;          // of successful episodes
+  double moving_mean_mm = 0.0, moving_ci_mm = 0.0;  // of successful episodes
+  int collapse = 0, grasp_failed = 0, step_limit = 0, sim_fault = 0;
+};
+std::vector<MethodSummary> Summarise(const std::vector<EpisodeResult>& episodes);
+
+std::string TablesMarkdown(const std::vector<MethodSummary>& summary);
+std::string TablesCsv(const std::vector<MethodSummary>& summary);
+
+// A self-contained HTML page (pictures embedded as data URIs): the tables, a success chart,
+// and per episode with kept images every step's top-down picture (target red, held box blue,
+// slide arrow, removed boxes listed), depth frame and the planner's choice with its value.
+std::string ReportHtml(const std::vector<EpisodeResult>& episodes,
+                       const std::vector<MethodSummary>& summary, const std::string& title);
+
+}  // namespace clutterpick::eval

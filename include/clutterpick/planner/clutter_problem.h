@@ -1,0 +1,124 @@
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "clutterpick/core/action.h"
+#include "clutterpick/core/observation.h"
+#include "clutterpick/core/state.h"
+#include "clutterpick/model/transition_model.h"
+#include "clutterpick/perception/graspability.h"
+#include "clutterpick/pomdp/problem.h"
+#include "clutterpick/world/camera.h"
+#include "clutterpick/world/world.h"
+
+namespace clutterpick::planner {
+
+// The slide-support POMDP (paper section III, DESIGN.md section 4.6) and its parameters.
+struct ClutterConfig {
+  double discount = 0.95;
+  int max_depth = 6;
+  double slide_distance_m = core::kDefaultSlideDistanceM;
+  // R_t = -min(1, summed translation of the other boxes / this).
+  double moving_scale_m = 0.05;
+  double grasp_reward = 10.0;
+  double failure_penalty = 10.0;  // a remove or grasp that fails
+  // A slide after which the model predicts a collapse (another box drops more than
+  // collapse_drop_m) ends the simulation with this penalty. The paper has no such term (0 gives
+  // its rewards): there a slide that topples a box costs at most R_t = -1, so a search happily
+  // trades a collapse for an earlier grasp, and an episode with a collapse is a failure.
+  double collapse_penalty = 10.0;
+  double collapse_drop_m = 0.01;
+  bool allow_support = true;  // single-arm: false
+  bool allow_remove = true;   // single-arm: false
+  // A box may be removed when no more than this share of its top is covered.
+  double removable_max_occlusion = 0.1;
+  world::WorldConfig world;  // the hands' geometry, for the feasibility of slides
+  world::CameraIntrinsics camera = world::CameraIntrinsics::FromConfig(world::CameraConfig{});
+  core::ObservationGrid grid;
+  perception::GraspabilityConfig graspability;
+};
+
+// Action indices for a state of `objects` objects (target 0): slides first, index
+// direction + 16 * block, block 0 for no support and block k for holding object k (the target
+// is never held, so its block is free for "none"); then one remove per object (object 0's
+// never legal); then grasp.
+class ActionSpace {
+ public:
+  explicit ActionSpace(int objects, double slide_distance_m = core::kDefaultSlideDistanceM);
+  int size() const { return 17 * objects_ + 1; }
+  int objects() const { return objects_; }
+  int Encode(const core::Action& action) const;
+  core::Action Decode(int index) const;
+  bool IsSlide(int index) const { return index < 16 * objects_; }
+  bool IsRemove(int index) const { return index >= 16 * objects_ && index < 17 * objects_; }
+  bool IsGrasp(int index) const { return index == 17 * objects_; }
+
+ private:
+  int objects_;
+  double slide_distance_m_;
+};
+
+// Counts the calls to a transition model (the planner's cost, reported per decision).
+class CountingModel final : public model::TransitionModel {
+ public:
+  explicit CountingModel(const model::TransitionModel& inner) : inner_(inner) {}
+  std::string name() const override { return inner_.name(); }
+  std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
+                                        const std::vector<model::SlideAction>& actions,
+                                        core::Rng* noise) const override;
+  long calls() const { return calls_; }
+
+ private:
+  const model::TransitionModel& inner_;
+  mutable long calls_ = 0;
+};
+
+// The clutter POMDP on the generic engine. States are particle states of the belief (target
+// first, then the boxes perception saw). Not thread-safe: one search at a time (it owns
+// graspability buffers and counts model calls).
+class ClutterProblem final : public pomdp::Problem<core::State> {
+ public:
+  // `particles` are the root belief; `model` predicts slides.
+  ClutterProblem(std::vector<core::State> particles, const model::TransitionModel& model,
+                 const ClutterConfig& config);
+
+  int NumActions() const override { return actions_.size(); }
+  double Discount() const override { return config_.discount; }
+  double RewardRange() const override;
+  core::State SampleStartState(core::Rng& rng) const override;
+  pomdp::StepResult Step(core::State& state, int action, core::Rng& rng) const override;
+  // At the root (empty history) a slide must be one the hands can carry out on the state: a
+  // free press point and, when held, a free side face (world::PressContact, SupportContact).
+  // Deeper, only the cheap conditions: the target's top is partly visible, the supported box
+  // is there.
+  void LegalActions(const core::State& state, const pomdp::History& history,
+                    std::vector<int>* actions) const override;
+  void PreferredActions(const core::State& state, const pomdp::History& history,
+                        std::vector<int>* actions) const override;
+  // The paper's rollout rules (section III-D): grasp as soon as the target is graspable; after a
+  // remove, only removes (of boxes above the target) or grasp; otherwise a slide in a direction
+  // that lowers the target's occlusion.
+  int RolloutAction(const core::State& state, const pomdp::History& history,
+                    core::Rng& rng) const override;
+
+  const ActionSpace& actions() const { return actions_; }
+  const std::vector<core::State>& particles() const { return particles_; }
+  long model_calls() const { return model_.calls(); }
+
+  // The discrete observation of a state (DESIGN.md sections 4.3, 4.6): per object whether its
+  // top is seen and, if so, the grid cell of its visible centre and its yaw bin.
+  uint64_t ObservationKey(const core::State& state) const;
+  bool Graspable(const core::State& state, int object) const;
+  // Whether the hands can carry out `slide` on `state` (world::PressContact, SupportContact).
+  bool SlideFeasible(const core::State& state, const core::Slide& slide) const;
+
+ private:
+  std::vector<core::State> particles_;
+  CountingModel model_;
+  ClutterConfig config_;
+  ActionSpace actions_;
+  mutable perception::GraspabilityEvaluator grasp_;
+};
+
+}  // namespace clutterpick::planner

@@ -1,0 +1,175 @@
+#include "clutterpick/eval/episode.h"
+
+#include <algorithm>
+
+#include "clutterpick/eval/top_down_picture.h"
+#include "clutterpick/perception/belief.h"
+#include "clutterpick/perception/depth_view.h"
+#include "clutterpick/perception/perception.h"
+#include "clutterpick/world/world.h"
+
+namespace clutterpick::eval {
+
+namespace {
+
+// The planner's object indices (belief order) to the world's (State order), by colour.
+std::vector<int> WorldIndices(const std::vector<core::Rgb>& colors, int world_objects) {
+  std::vector<int> map(colors.size(), -1);
+  for (size_t i = 0; i < colors.size(); ++i) {
+    for (int j = 0; j < world_objects; ++j) {
+      if (world::ObjectColor(j) == colors[i]) map[i] = j;
+    }
+  }
+  return map;
+}
+
+core::Action ToWorld(const core::Action& action, const std::vector<int>& map) {
+  if (const auto* slide = std::get_if<core::Slide>(&action)) {
+    core::Slide s = *slide;
+    if (s.support != core::kNoSupport) s.support = map[s.support];
+    return s;
+  }
+  if (const auto* remove = std::get_if<core::Remove>(&action))
+    return core::Remove{map[remove->object]};
+  return action;
+}
+
+}  // namespace
+
+EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel& model,
+                         const EpisodeConfig& config) {
+  EpisodeResult episode;
+  episode.scene = scene.name;
+  episode.method = planner::MethodName(config.method);
+  episode.table = scene.table;
+  world::World world(scene);
+  episode.ids = world.ids();
+  const world::SettleReport settle = world.Settle();
+  episode.stable = settle.stable;
+  if (settle.fault) {
+    episode.failure = "sim_fault";
+    episode.final_state = world.TrueState();
+    return episode;
+  }
+  const core::Rng rng(config.seed);
+  const core::Vec3 target_size = world.TrueState().target().size;  // a known product
+  const planner::ClutterConfig clutter = planner::ConfigFor(config.method, config.planner.clutter);
+  perception::GraspabilityEvaluator image_grasp(perception::PerceptionConfig{}.graspability);
+
+  std::vector<core::State> particles;
+  std::vector<core::Rgb> colors;
+  core::Action last_effect = core::Grasp{};  // what the last action did to the pile
+  bool have_last = false;
+  for (int step = 0; step < config.max_actions; ++step) {
+    core::Rng camera_rng = rng.Fork(4 * static_cast<uint64_t>(step));
+    const world::RgbdImage image = world.Render(camera_rng);
+    const perception::DepthView view(image, world.config().camera.noise_sigma_at_1m_m);
+    const perception::Perception seen = perception::Perceive(view, target_size);
+
+    EpisodeStep record;
+    record.true_before = world.TrueState();
+    for (const perception::RegionBox& box : seen.boxes) record.perceived.push_back(box.rect);
+    record.occlusion = seen.observation.target_occlusion;
+    record.graspability = seen.observation.target_graspability;
+    if (config.keep_images) record.depth_png = DepthPreviewPngBytes(image, 2);
+
+    core::Rng belief_rng = rng.Fork(4 * static_cast<uint64_t>(step) + 1);
+    if (have_last && !particles.empty()) {
+      particles = planner::UpdateBelief(particles, last_effect, model, seen.observation, colors,
+                                        image.intrinsics, config.planner.belief_tolerance_m,
+                                        config.planner.belief_particles, belief_rng);
+    }
+    std::vector<int> observed_box;  // per belief object: its box in this frame's observation
+    if (particles.empty()) {
+      perception::BeliefConfig belief_config;
+      belief_config.particles = config.planner.belief_particles;
+      const perception::Belief prior = perception::PriorBelief(seen, belief_rng, belief_config);
+      particles.clear();
+      for (const perception::Particle& p : prior.particles) particles.push_back(p.state);
+      colors = prior.colors;
+      record.belief_rebuilt = true;
+    }
+    record.belief_particles = static_cast<int>(particles.size());
+    const std::vector<int> to_world = WorldIndices(colors, static_cast<int>(episode.ids.size()));
+
+    // Plan; a refused action is planned again without it.
+    std::vector<core::Action> excluded;
+    world::ActionResult result;
+    planner::Decision decision;
+    const bool target_graspable =
+        seen.observation.target >= 0 &&
+        seen.observation.target_graspability > image_grasp.config().threshold &&
+        seen.observation.target_occlusion < image_grasp.config().max_occlusion;
+    for (int attempt = 0; attempt <= config.max_refusals; ++attempt) {
+      if (particles.empty()) {
+        decision = planner::Decision{};  // nothing to plan on: the target cannot be placed
+      } else if (config.method == planner::Method::kSimple) {
+        decision = planner::PlanSimple(particles.front(), target_graspable, excluded);
+      } else {
+        decision = planner::PlanWithPomcp(particles, model, clutter, config.planner.simulations,
+                                          rng.Fork(4 * static_cast<uint64_t>(step) + 2).NextU64(),
+                                          excluded);
+      }
+      const core::Action action = ToWorld(decision.action, to_world);
+      std::optional<world::GraspPose> pose;
+      if (std::holds_alternative<core::Grasp>(action)) {
+        pose = seen.target_grasp;
+      } else if (const auto* remove = std::get_if<core::Remove>(&action)) {
+        const int box = remove->object;
+        for (size_t b = 0; b < seen.observation.boxes.size(); ++b) {
+          if (seen.observation.boxes[b].color == world::ObjectColor(box)) {
+            pose = perception::EvaluateGraspabilityOnImage(image_grasp, view, seen,
+                                                           static_cast<int>(b))
+                       .pose;
+          }
+        }
+      }
+      record.action = core::FormatAction(action, episode.ids);
+      record.world_action = action;
+      result = world.Execute(action, pose);
+      if (!result.rejected) break;
+      ++record.refused;
+      excluded.push_back(decision.action);
+    }
+    record.ok = result.ok;
+    record.reason = result.reason;
+    record.collapse = result.collapse;
+    record.plan_ms = decision.plan_ms;
+    record.model_calls = decision.model_calls;
+    record.simulations = decision.simulations;
+    record.value = decision.value;
+    record.root = decision.root;
+    for (planner::RootAction& a : record.root) a.action = ToWorld(a.action, to_world);
+    const bool is_slide = std::holds_alternative<core::Slide>(record.world_action);
+    const bool is_grasp = std::holds_alternative<core::Grasp>(record.world_action);
+    if (is_slide) record.moving_amount_mm = result.moving_amount_m * 1e3;
+    episode.moving_amount_mm += record.moving_amount_mm;
+    episode.steps.push_back(std::move(record));
+    ++episode.action_steps;
+
+    if (result.fault) {
+      episode.failure = "sim_fault";
+      break;
+    }
+    if (is_grasp) {
+      episode.success = result.ok && result.lifted_object == 0;
+      if (!episode.success) episode.failure = "grasp_failed";
+      break;
+    }
+    if (result.collapse) {
+      episode.failure = "collapse";
+      break;
+    }
+    // What the belief update replays: a slide as commanded; a remove only if the box went.
+    last_effect = decision.action;
+    if (std::holds_alternative<core::Remove>(decision.action) && !result.ok) {
+      last_effect = core::Grasp{};  // nothing was lifted
+    }
+    have_last = true;
+  }
+  if (!episode.success && episode.failure.empty()) episode.failure = "step_limit";
+  episode.final_state = world.TrueState();
+  return episode;
+}
+
+}  // namespace clutterpick::eval

@@ -1,0 +1,300 @@
+#include "clutterpick/eval/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "clutterpick/eval/top_down_picture.h"
+
+namespace clutterpick::eval {
+
+namespace {
+
+using nlohmann::ordered_json;
+
+double Round(double x, int decimals) {
+  const double scale = std::pow(10.0, decimals);
+  const double rounded = std::round(x * scale) / scale;
+  return rounded == 0.0 ? 0.0 : rounded;
+}
+
+// Wilson's score interval at 95%.
+std::pair<double, double> WilsonInterval(int successes, int n) {
+  if (n == 0) return {0.0, 0.0};
+  constexpr double z = 1.959964;
+  const double p = static_cast<double>(successes) / n;
+  const double denominator = 1.0 + z * z / n;
+  const double centre = (p + z * z / (2.0 * n)) / denominator;
+  const double half = z * std::sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / denominator;
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+// Mean and the half-width of its 95% normal interval (0 with fewer than two values).
+std::pair<double, double> MeanInterval(const std::vector<double>& values) {
+  if (values.empty()) return {0.0, 0.0};
+  double sum = 0.0;
+  for (double v : values) sum += v;
+  const double mean = sum / values.size();
+  if (values.size() < 2) return {mean, 0.0};
+  double squares = 0.0;
+  for (double v : values) squares += (v - mean) * (v - mean);
+  const double sd = std::sqrt(squares / (values.size() - 1));
+  return {mean, 1.959964 * sd / std::sqrt(static_cast<double>(values.size()))};
+}
+
+std::string Base64(const std::string& bytes) {
+  static const char* kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const uint32_t b0 = static_cast<unsigned char>(bytes[i]);
+    const uint32_t b1 = i + 1 < bytes.size() ? static_cast<unsigned char>(bytes[i + 1]) : 0;
+    const uint32_t b2 = i + 2 < bytes.size() ? static_cast<unsigned char>(bytes[i + 2]) : 0;
+    const uint32_t word = (b0 << 16) | (b1 << 8) | b2;
+    out += kAlphabet[(word >> 18) & 63];
+    out += kAlphabet[(word >> 12) & 63];
+    out += i + 1 < bytes.size() ? kAlphabet[(word >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? kAlphabet[word & 63] : '=';
+  }
+  return out;
+}
+
+std::string Escape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string ImageTag(const std::string& png, const std::string& alt) {
+  return fmt::format("<img alt=\"{}\" src=\"data:image/png;base64,{}\">", Escape(alt), Base64(png));
+}
+
+const std::vector<std::string> kSuiteOrder = {"patterns", "Scene A", "Scene B", "random piles"};
+const std::vector<std::string> kMethodOrder = {"proposed", "single-arm", "simple"};
+
+int OrderOf(const std::vector<std::string>& order, const std::string& name) {
+  const auto it = std::find(order.begin(), order.end(), name);
+  return it == order.end() ? static_cast<int>(order.size()) : static_cast<int>(it - order.begin());
+}
+
+}  // namespace
+
+ordered_json EpisodeJson(const EpisodeResult& episode, bool with_timing) {
+  ordered_json steps = ordered_json::array();
+  for (const EpisodeStep& s : episode.steps) {
+    ordered_json step;
+    step["action"] = s.action;
+    step["ok"] = s.ok;
+    step["moving_amount_mm"] = Round(s.moving_amount_mm, 1);
+    if (with_timing) step["plan_ms"] = Round(s.plan_ms, 1);
+    step["model_calls"] = s.model_calls;
+    step["simulations"] = s.simulations;
+    step["value"] = Round(s.value, 3);
+    step["occlusion"] = Round(s.occlusion, 3);
+    step["graspability"] = Round(s.graspability, 3);
+    step["belief_particles"] = s.belief_particles;
+    step["belief_rebuilt"] = s.belief_rebuilt;
+    step["refused"] = s.refused;
+    step["collapse"] = s.collapse;
+    steps.push_back(step);
+  }
+  ordered_json out;
+  out["scene"] = episode.scene;
+  out["method"] = episode.method;
+  out["success"] = episode.success;
+  out["failure"] = episode.failure.empty() ? ordered_json(nullptr) : ordered_json(episode.failure);
+  out["steps"] = steps;
+  out["action_steps"] = episode.action_steps;
+  out["moving_amount_mm"] = Round(episode.moving_amount_mm, 1);
+  return out;
+}
+
+std::string SuiteOf(const std::string& scene_name) {
+  if (scene_name.rfind("pattern", 0) == 0) return "patterns";
+  if (scene_name.rfind("sceneA", 0) == 0) return "Scene A";
+  if (scene_name.rfind("sceneB", 0) == 0) return "Scene B";
+  return "random piles";
+}
+
+std::vector<MethodSummary> Summarise(const std::vector<EpisodeResult>& episodes) {
+  std::map<std::pair<std::string, std::string>, std::vector<const EpisodeResult*>> groups;
+  for (const EpisodeResult& e : episodes) groups[{SuiteOf(e.scene), e.method}].push_back(&e);
+  std::vector<MethodSummary> out;
+  for (const auto& [key, members] : groups) {
+    MethodSummary s;
+    s.suite = key.first;
+    s.method = key.second;
+    std::vector<double> steps, moving;
+    for (const EpisodeResult* e : members) {
+      ++s.episodes;
+      if (e->success) {
+        ++s.successes;
+        steps.push_back(e->action_steps);
+        moving.push_back(e->moving_amount_mm);
+      }
+      s.collapse += e->failure == "collapse";
+      s.grasp_failed += e->failure == "grasp_failed";
+      s.step_limit += e->failure == "step_limit";
+      s.sim_fault += e->failure == "sim_fault";
+    }
+    std::tie(s.success_low, s.success_high) = WilsonInterval(s.successes, s.episodes);
+    std::tie(s.steps_mean, s.steps_ci) = MeanInterval(steps);
+    std::tie(s.moving_mean_mm, s.moving_ci_mm) = MeanInterval(moving);
+    out.push_back(s);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const MethodSummary& a, const MethodSummary& b) {
+    const int sa = OrderOf(kSuiteOrder, a.suite), sb = OrderOf(kSuiteOrder, b.suite);
+    if (sa != sb) return sa < sb;
+    return OrderOf(kMethodOrder, a.method) < OrderOf(kMethodOrder, b.method);
+  });
+  return out;
+}
+
+std::string TablesMarkdown(const std::vector<MethodSummary>& summary) {
+  std::string out;
+  std::string suite;
+  for (const MethodSummary& s : summary) {
+    if (s.suite != suite) {
+      suite = s.suite;
+      const std::string title = suite == "patterns" ? "Table I: the ten patterns"
+                                : suite == "Scene A" || suite == "Scene B"
+                                    ? "Table II: " + suite
+                                    : "Large study: " + suite;
+      out += fmt::format(
+          "\n## {}\n\n| method | success | 95% interval | action steps | moving amount (mm) | "
+          "collapse | grasp failed | step limit | fault |\n|---|---:|---|---:|---:|---:|---:|---:|"
+          "---:|\n",
+          title);
+    }
+    out += fmt::format(
+        "| {} | {}/{} | {:.0f}–{:.0f}% | {:.2f} ± {:.2f} | {:.1f} ± {:.1f} | {} | {} "
+        "| {} | {} |\n",
+        s.method, s.successes, s.episodes, 100 * s.success_low, 100 * s.success_high, s.steps_mean,
+        s.steps_ci, s.moving_mean_mm, s.moving_ci_mm, s.collapse, s.grasp_failed, s.step_limit,
+        s.sim_fault);
+  }
+  return "# clutterpick results\n\nAction steps and moving amount are means over the successful "
+         "episodes, ± the half-width of their 95% interval; the success interval is "
+         "Wilson's.\n" +
+         out;
+}
+
+std::string TablesCsv(const std::vector<MethodSummary>& summary) {
+  std::string out =
+      "suite,method,episodes,successes,success_low,success_high,steps_mean,steps_ci95,"
+      "moving_mean_mm,moving_ci95_mm,collapse,grasp_failed,step_limit,sim_fault\n";
+  for (const MethodSummary& s : summary) {
+    out += fmt::format("{},{},{},{},{:.4f},{:.4f},{:.3f},{:.3f},{:.2f},{:.2f},{},{},{},{}\n",
+                       s.suite, s.method, s.episodes, s.successes, s.success_low, s.success_high,
+                       s.steps_mean, s.steps_ci, s.moving_mean_mm, s.moving_ci_mm, s.collapse,
+                       s.grasp_failed, s.step_limit, s.sim_fault);
+  }
+  return out;
+}
+
+std::string ReportHtml(const std::vector<EpisodeResult>& episodes,
+                       const std::vector<MethodSummary>& summary, const std::string& title) {
+  std::string html = fmt::format(
+      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{0}</title>\n"
+      "<style>body{{font-family:sans-serif;margin:2em;max-width:1400px}}"
+      "table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #bbb;padding:3px "
+      "8px;text-align:right}}th{{background:#eee}}td:first-child{{text-align:left}}"
+      ".steps{{display:flex;flex-wrap:wrap;gap:10px}}.step{{border:1px solid #ccc;padding:4px;"
+      "font-size:12px;max-width:340px}}.step img{{display:block;width:330px}}"
+      ".ok{{color:#070}}.bad{{color:#b00}}.bar{{background:#4a7;height:14px}}</style></head>"
+      "<body>\n<h1>{0}</h1>\n",
+      Escape(title));
+
+  // Tables and a success chart per suite.
+  std::string suite;
+  for (const MethodSummary& s : summary) {
+    if (s.suite != suite) {
+      if (!suite.empty()) html += "</table>\n";
+      suite = s.suite;
+      html += fmt::format(
+          "<h2>{}</h2>\n<table><tr><th>method</th><th>success</th><th>95% interval</th>"
+          "<th>chart</th><th>action steps</th><th>moving amount (mm)</th><th>collapse</th>"
+          "<th>grasp failed</th><th>step limit</th><th>fault</th></tr>\n",
+          Escape(suite));
+    }
+    const double rate = s.episodes ? static_cast<double>(s.successes) / s.episodes : 0.0;
+    html += fmt::format(
+        "<tr><td>{}</td><td>{}/{}</td><td>{:.0f}–{:.0f}%</td><td style=\"width:160px\"><div "
+        "class=\"bar\" style=\"width:{:.0f}%\"></div></td><td>{:.2f} ± {:.2f}</td><td>{:.1f} ± "
+        "{:.1f}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+        Escape(s.method), s.successes, s.episodes, 100 * s.success_low, 100 * s.success_high,
+        100 * rate, s.steps_mean, s.steps_ci, s.moving_mean_mm, s.moving_ci_mm, s.collapse,
+        s.grasp_failed, s.step_limit, s.sim_fault);
+  }
+  if (!suite.empty()) html += "</table>\n";
+
+  // Episodes.
+  html +=
+      "<h2>Episodes</h2>\n<table><tr><th>scene</th><th>method</th><th>result</th>"
+      "<th>action steps</th><th>moving amount (mm)</th></tr>\n";
+  for (const EpisodeResult& e : episodes) {
+    html += fmt::format(
+        "<tr><td>{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td><td>{:.1f}</td></tr>\n",
+        Escape(e.scene), Escape(e.method), e.success ? "ok" : "bad",
+        e.success ? "success" : Escape(e.failure), e.action_steps, e.moving_amount_mm);
+  }
+  html += "</table>\n";
+  for (const EpisodeResult& e : episodes) {
+    if (e.steps.empty() || e.steps.front().depth_png.empty()) continue;
+    html += fmt::format("<h3>{} — {}: <span class=\"{}\">{}</span></h3>\n<div class=\"steps\">\n",
+                        Escape(e.scene), Escape(e.method), e.success ? "ok" : "bad",
+                        e.success ? "success" : Escape(e.failure));
+    for (size_t k = 0; k < e.steps.size(); ++k) {
+      const EpisodeStep& s = e.steps[k];
+      TopDownPicture picture = PictureOfState(s.true_before, e.ids, e.table);
+      picture.outlines = s.perceived;
+      std::string removed;
+      for (int i = 1; i < s.true_before.size(); ++i) {
+        if (!s.true_before.objects[i].present) removed += (removed.empty() ? "" : ", ") + e.ids[i];
+      }
+      if (const auto* slide = std::get_if<core::Slide>(&s.world_action)) {
+        const core::Vec2 from = s.true_before.objects[0].pos.head<2>();
+        picture.arrow = PictureArrow{
+            from, from + 2.0 * slide->distance_m * core::SlideDirectionVector(slide->direction)};
+        for (PictureBox& box : picture.boxes) {
+          box.supported = slide->support >= 0 && box.label == e.ids[slide->support];
+        }
+      }
+      html += "<div class=\"step\">";
+      html += ImageTag(TopDownPngBytes(picture, 550.0), "step " + std::to_string(k + 1));
+      html += ImageTag(s.depth_png, "depth " + std::to_string(k + 1));
+      html += fmt::format(
+          "<b>{}. {}</b> {}<br>value {:.2f} · {} simulations · {} model calls · {:.0f} ms<br>"
+          "occlusion {:.2f} · graspability {:.2f} · {} particles{} · moved {:.1f} mm{}{}</div>\n",
+          k + 1, Escape(s.action), s.ok ? "" : "(" + Escape(s.reason) + ")", s.value, s.simulations,
+          s.model_calls, s.plan_ms, s.occlusion, s.graspability, s.belief_particles,
+          s.belief_rebuilt ? " (prior rebuilt)" : "", s.moving_amount_mm,
+          removed.empty() ? "" : "<br>removed before: " + Escape(removed),
+          s.collapse ? " · <span class=\"bad\">collapse</span>" : "");
+    }
+    html += "</div>\n";
+  }
+  html += "</body></html>\n";
+  return html;
+}
+
+}  // namespace clutterpick::eval

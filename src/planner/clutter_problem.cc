@@ -1,0 +1,254 @@
+#include "clutterpick/planner/clutter_problem.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "clutterpick/core/error.h"
+#include "clutterpick/perception/observation_model.h"
+
+namespace clutterpick::planner {
+
+namespace {
+
+constexpr int kDirections = core::kSlideDirections;
+
+// FNV-1a over 32-bit words: the observation keys the search branches on.
+uint64_t Mix(uint64_t hash, int64_t word) {
+  for (int byte = 0; byte < 8; ++byte) {
+    hash ^= static_cast<uint64_t>(word >> (8 * byte)) & 0xffu;
+    hash *= 1099511628211ull;
+  }
+  return hash;
+}
+
+// Boxes lying above the target: present, higher, and over part of its footprint.
+bool LiesAboveTarget(const core::State& state, int k) {
+  const core::ObjectState& target = state.objects[0];
+  const core::ObjectState& o = state.objects[k];
+  return o.present && o.Top() > target.Top() + core::kAboveToleranceM &&
+         core::RectOverlapArea(o.Geometry().Footprint(), target.Geometry().Footprint()) > 0.0;
+}
+
+}  // namespace
+
+ActionSpace::ActionSpace(int objects, double slide_distance_m)
+    : objects_(objects), slide_distance_m_(slide_distance_m) {
+  if (objects < 1) throw core::InputError("planner", "objects", "a state has at least the target");
+}
+
+int ActionSpace::Encode(const core::Action& action) const {
+  if (const auto* slide = std::get_if<core::Slide>(&action)) {
+    return slide->direction +
+           kDirections * (slide->support == core::kNoSupport ? 0 : slide->support);
+  }
+  if (const auto* remove = std::get_if<core::Remove>(&action)) {
+    return kDirections * objects_ + remove->object;
+  }
+  return 17 * objects_;
+}
+
+core::Action ActionSpace::Decode(int index) const {
+  if (IsSlide(index)) {
+    const int block = index / kDirections;
+    return core::Slide{index % kDirections, slide_distance_m_,
+                       block == 0 ? core::kNoSupport : block};
+  }
+  if (IsRemove(index)) return core::Remove{index - kDirections * objects_};
+  return core::Grasp{};
+}
+
+std::vector<core::State> CountingModel::PredictSlots(const std::vector<core::State>& slots,
+                                                     const std::vector<model::SlideAction>& actions,
+                                                     core::Rng* noise) const {
+  calls_ += static_cast<long>(slots.size());
+  return inner_.PredictSlots(slots, actions, noise);
+}
+
+ClutterProblem::ClutterProblem(std::vector<core::State> particles,
+                               const model::TransitionModel& model, const ClutterConfig& config)
+    : particles_(std::move(particles)),
+      model_(model),
+      config_(config),
+      actions_(particles_.empty() ? 1 : particles_.front().size(), config.slide_distance_m),
+      grasp_(config.graspability) {
+  if (particles_.empty()) throw core::InputError("planner", "belief", "has no particles");
+  for (const core::State& p : particles_) {
+    if (p.size() != actions_.objects()) {
+      throw core::InputError("planner", "belief", "particles differ in their number of objects");
+    }
+  }
+}
+
+double ClutterProblem::RewardRange() const {
+  // Best: a successful grasp. Worst: a slide scoring -2 that also collapses, or a failure.
+  const double worst = std::max(2.0 + config_.collapse_penalty, config_.failure_penalty);
+  return config_.grasp_reward + worst;
+}
+
+core::State ClutterProblem::SampleStartState(core::Rng& rng) const {
+  return particles_[rng.UniformInt(static_cast<int>(particles_.size()))];
+}
+
+bool ClutterProblem::Graspable(const core::State& state, int object) const {
+  return state.objects[object].present &&
+         grasp_.EvaluateOnState(state, object, /*decide_only=*/true).graspable;
+}
+
+bool ClutterProblem::SlideFeasible(const core::State& state, const core::Slide& slide) const {
+  const core::Vec2 direction = core::SlideDirectionVector(slide.direction);
+  std::optional<core::Vec3> supporter;
+  if (slide.support != core::kNoSupport) {
+    const auto contact = world::SupportContact(state, slide.support, direction, config_.world);
+    if (!contact) return false;
+    supporter = contact->first;
+  }
+  return world::PressContact(state, 0, direction, slide.distance_m, supporter, config_.world)
+      .has_value();
+}
+
+uint64_t ClutterProblem::ObservationKey(const core::State& state) const {
+  const std::vector<perception::PredictedBox> seen =
+      perception::PredictObservation(state, config_.camera);
+  uint64_t hash = 1469598103934665603ull;
+  for (size_t i = 0; i < seen.size(); ++i) {
+    if (!seen[i].visible) {
+      hash = Mix(hash, -1);
+      continue;
+    }
+    const std::array<int, 2> cell = config_.grid.Cell(seen[i].center);
+    hash = Mix(hash, (static_cast<int64_t>(cell[0]) << 40) ^ (static_cast<int64_t>(cell[1]) << 16) ^
+                         config_.grid.YawBin(seen[i].yaw));
+  }
+  return hash;
+}
+
+pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng& rng) const {
+  pomdp::StepResult result;
+  if (actions_.IsGrasp(action)) {
+    const bool success = Graspable(state, 0);
+    result.reward = success ? config_.grasp_reward : -config_.failure_penalty;
+    result.terminal = true;
+    return result;
+  }
+  if (actions_.IsRemove(action)) {
+    const int object = action - kDirections * actions_.objects();
+    if (Graspable(state, object)) {
+      state.objects[object].present = false;
+    } else {
+      result.reward = -config_.failure_penalty;
+    }
+    result.observation = ObservationKey(state);
+    return result;
+  }
+  const core::Slide slide = std::get<core::Slide>(actions_.Decode(action));
+  const double occlusion_before = core::OcclusionRatio(state);
+  core::State next = model_.Predict(state, slide, &rng);
+  double moved = 0.0;
+  bool collapse = false;
+  for (int k = 1; k < state.size(); ++k) {
+    if (!state.objects[k].present) continue;
+    const core::Vec3 shift = next.objects[k].pos - state.objects[k].pos;
+    moved += shift.norm();
+    if (-shift.z() > config_.collapse_drop_m) collapse = true;
+  }
+  const double occlusion_after = core::OcclusionRatio(next);
+  const double occlusion_reward = std::clamp(
+      (occlusion_before - occlusion_after) / std::max(occlusion_before, 0.01) - 1.0, -1.0, 0.0);
+  const double moving_reward = -std::min(1.0, moved / config_.moving_scale_m);
+  result.reward = occlusion_reward + moving_reward;
+  if (collapse && config_.collapse_penalty > 0.0) {
+    result.reward -= config_.collapse_penalty;
+    result.terminal = true;
+  }
+  state = std::move(next);
+  if (!result.terminal) result.observation = ObservationKey(state);
+  return result;
+}
+
+void ClutterProblem::LegalActions(const core::State& state, const pomdp::History& history,
+                                  std::vector<int>* actions) const {
+  const int n = state.size();
+  if (!state.objects[0].present) return;
+  const bool at_root = history.empty();
+  // The pusher presses on the target's visible top.
+  if (core::OcclusionRatio(state) < 0.999) {
+    for (int support = -1; support < n; ++support) {
+      if (support == 0) continue;
+      if (support > 0 && (!config_.allow_support || !state.objects[support].present)) continue;
+      for (int direction = 0; direction < kDirections; ++direction) {
+        const core::Slide slide{direction, config_.slide_distance_m, support};
+        if (at_root && !SlideFeasible(state, slide)) continue;
+        actions->push_back(actions_.Encode(slide));
+      }
+    }
+  }
+  if (config_.allow_remove) {
+    for (int k = 1; k < n; ++k) {
+      if (state.objects[k].present &&
+          core::OcclusionRatio(state, k) <= config_.removable_max_occlusion) {
+        actions->push_back(actions_.Encode(core::Remove{k}));
+      }
+    }
+  }
+  actions->push_back(actions_.Encode(core::Grasp{}));
+}
+
+void ClutterProblem::PreferredActions(const core::State& state, const pomdp::History& history,
+                                      std::vector<int>* actions) const {
+  (void)history;
+  if (Graspable(state, 0)) actions->push_back(actions_.Encode(core::Grasp{}));
+}
+
+int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History& history,
+                                  core::Rng& rng) const {
+  if (!state.objects[0].present) return -1;
+  const int grasp = actions_.Encode(core::Grasp{});
+  if (Graspable(state, 0)) return grasp;
+  const int n = state.size();
+  const bool removed_before = std::any_of(history.begin(), history.end(), [&](const auto& entry) {
+    return actions_.IsRemove(entry.action);
+  });
+  if (removed_before) {
+    // Only removes of boxes above the target, or the grasp.
+    int chosen = -1, candidates = 0;
+    for (int k = 1; k < n; ++k) {
+      if (!LiesAboveTarget(state, k) ||
+          core::OcclusionRatio(state, k) > config_.removable_max_occlusion) {
+        continue;
+      }
+      if (rng.UniformInt(++candidates) == 0) chosen = k;  // uniform among them, one pass
+    }
+    return chosen > 0 ? actions_.Encode(core::Remove{chosen}) : grasp;
+  }
+  const double occlusion = core::OcclusionRatio(state);
+  if (occlusion >= 0.999) return grasp;
+  // Directions whose commanded move, the others staying put, uncovers some of the target.
+  core::State moved = state;
+  int direction = -1, candidates = 0;
+  for (int d = 0; d < kDirections; ++d) {
+    moved.objects[0].pos.head<2>() =
+        state.objects[0].pos.head<2>() + config_.slide_distance_m * core::SlideDirectionVector(d);
+    if (core::OcclusionRatio(moved) < occlusion - 1e-6 && rng.UniformInt(++candidates) == 0) {
+      direction = d;
+    }
+  }
+  if (direction < 0) direction = rng.UniformInt(kDirections);
+  // Hold, half of the time, the box above the target that covers most of it (the one a slide
+  // would drag along).
+  int support = core::kNoSupport;
+  if (config_.allow_support && rng.Bernoulli(0.5)) {
+    double best = 0.0;
+    const core::OrientedRect target = state.objects[0].Geometry().Footprint();
+    for (int k = 1; k < n; ++k) {
+      if (!LiesAboveTarget(state, k)) continue;
+      const double overlap = core::RectOverlapArea(state.objects[k].Geometry().Footprint(), target);
+      if (overlap > best) {
+        best = overlap;
+        support = k;
+      }
+    }
+  }
+  return actions_.Encode(core::Slide{direction, config_.slide_distance_m, support});
+}
+
+}  // namespace clutterpick::planner

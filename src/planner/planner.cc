@@ -1,0 +1,149 @@
+#include "clutterpick/planner/planner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "clutterpick/core/error.h"
+#include "clutterpick/perception/observation_model.h"
+#include "clutterpick/pomdp/pomcp.h"
+
+namespace clutterpick::planner {
+
+std::string MethodName(Method method) {
+  switch (method) {
+    case Method::kProposed:
+      return "proposed";
+    case Method::kSingleArm:
+      return "single-arm";
+    case Method::kSimple:
+      return "simple";
+  }
+  return "?";
+}
+
+Method ParseMethod(const std::string& text, const std::string& source) {
+  if (text == "proposed") return Method::kProposed;
+  if (text == "single-arm") return Method::kSingleArm;
+  if (text == "simple") return Method::kSimple;
+  throw core::InputError(source, text, "is not a method: proposed, single-arm or simple");
+}
+
+ClutterConfig ConfigFor(Method method, const ClutterConfig& base) {
+  ClutterConfig config = base;
+  if (method == Method::kSingleArm) {
+    config.allow_support = false;
+    config.allow_remove = false;
+  }
+  return config;
+}
+
+namespace {
+
+bool Contains(const std::vector<core::Action>& actions, const core::Action& action) {
+  return std::find(actions.begin(), actions.end(), action) != actions.end();
+}
+
+}  // namespace
+
+Decision PlanWithPomcp(const std::vector<core::State>& particles,
+                       const model::TransitionModel& model, const ClutterConfig& config,
+                       long simulations, uint64_t seed, const std::vector<core::Action>& excluded) {
+  const auto start = std::chrono::steady_clock::now();
+  ClutterProblem problem(particles, model, config);
+  pomdp::PomcpConfig search;
+  search.max_depth = config.max_depth;
+  search.start_particles = 1;  // replaced by the belief below
+  search.seed = seed;
+  pomdp::Pomcp<core::State> pomcp(problem, search);
+  pomcp.SetRootParticles(particles);
+  const pomdp::SearchReport report = pomcp.Search({simulations, 0.0});
+
+  Decision decision;
+  decision.simulations = report.simulations;
+  std::vector<pomdp::ActionStats> stats = pomcp.RootStats();
+  decision.legal_actions = static_cast<int>(stats.size());
+  std::stable_sort(stats.begin(), stats.end(),
+                   [](const auto& a, const auto& b) { return a.visits > b.visits; });
+  long most = 0;
+  for (const auto& s : stats) {
+    if (!Contains(excluded, problem.actions().Decode(s.action))) most = std::max(most, s.visits);
+  }
+  double best = -std::numeric_limits<double>::infinity();
+  bool chosen = false;
+  for (const auto& s : stats) {
+    const core::Action action = problem.actions().Decode(s.action);
+    decision.root.push_back({action, s.visits, s.value});
+    if (Contains(excluded, action) || s.visits == 0 || 10 * s.visits < most) continue;
+    if (s.value > best) {
+      best = s.value;
+      decision.action = action;
+      decision.value = s.value;
+      chosen = true;
+    }
+  }
+  if (!chosen) decision.action = core::Grasp{};  // nothing else is left to try
+  decision.model_calls = problem.model_calls();
+  decision.plan_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return decision;
+}
+
+Decision PlanSimple(const core::State& estimate, bool target_graspable,
+                    const std::vector<core::Action>& excluded) {
+  const auto start = std::chrono::steady_clock::now();
+  Decision decision;
+  decision.action = core::Grasp{};
+  if (!target_graspable) {
+    const core::ObjectState& target = estimate.objects[0];
+    const core::OrientedRect footprint = target.Geometry().Footprint();
+    double highest = -1.0;
+    for (int k = 1; k < estimate.size(); ++k) {
+      const core::ObjectState& o = estimate.objects[k];
+      if (!o.present || o.Top() <= target.Top() + core::kAboveToleranceM ||
+          core::RectOverlapArea(o.Geometry().Footprint(), footprint) <= 0.0 ||
+          Contains(excluded, core::Action{core::Remove{k}})) {
+        continue;
+      }
+      if (o.Top() > highest) {
+        highest = o.Top();
+        decision.action = core::Remove{k};
+      }
+    }
+  }
+  decision.plan_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return decision;
+}
+
+std::vector<core::State> UpdateBelief(const std::vector<core::State>& particles,
+                                      const core::Action& action,
+                                      const model::TransitionModel& model,
+                                      const core::Observation& observation,
+                                      const std::vector<core::Rgb>& colors,
+                                      const world::CameraIntrinsics& camera, double tolerance_m,
+                                      int particles_wanted, core::Rng& rng) {
+  std::vector<core::State> moved = particles;
+  if (const auto* slide = std::get_if<core::Slide>(&action)) {
+    const std::vector<core::Slide> slides(particles.size(), *slide);
+    moved = model.PredictBatch(particles, slides, &rng);
+  } else if (const auto* remove = std::get_if<core::Remove>(&action)) {
+    for (core::State& state : moved) state.objects[remove->object].present = false;
+  }
+  std::vector<core::State> survivors;
+  for (core::State& state : moved) {
+    const double error = perception::ObservationError(perception::PredictObservation(state, camera),
+                                                      colors, observation);
+    if (error <= tolerance_m) survivors.push_back(std::move(state));
+  }
+  if (survivors.empty()) return survivors;
+  const size_t kept = survivors.size();
+  while (static_cast<int>(survivors.size()) < particles_wanted) {
+    survivors.push_back(survivors[rng.UniformInt(static_cast<int>(kept))]);
+  }
+  return survivors;
+}
+
+}  // namespace clutterpick::planner
