@@ -10,7 +10,10 @@ DEMO_OUT  ?= demo-out
 DEB_PACKAGES := cmake g++ make pkg-config \
   libmujoco-dev libqhull-dev libtorch-dev libopenblas0-pthread libopencv-dev \
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev libspdlog-dev libhdf5-dev \
-  libcairo2-dev googletest libgtest-dev libbenchmark-dev
+  libcairo2-dev googletest libgtest-dev libbenchmark-dev \
+  chromium
+# (chromium: headless, it checks that the HTML report loads with every picture;
+# scripts/check_report.sh.)
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 

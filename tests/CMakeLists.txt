@@ -35,3 +35,6 @@ target_include_directories(model_test PRIVATE ${HDF5_INCLUDE_DIRS})
 clutterpick_add_test(pomdp_test
   SOURCES pomdp/pomcp_test.cc
   LIBS clutterpick::pomdp)
+clutterpick_add_test(planner_test
+  SOURCES planner/planner_test.cc
+  LIBS clutterpick::planner clutterpick::eval)

@@ -489,6 +489,7 @@ eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOp
   config.method = planner::ParseMethod(method, source);
   config.planner.simulations = options.simulations;
   config.planner.clutter.collapse_penalty = options.collapse_penalty;
+  if (options.exploration >= 0.0) config.planner.clutter.exploration = options.exploration;
   config.seed = options.seed;
   return config;
 }

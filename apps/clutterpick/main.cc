@@ -159,6 +159,9 @@ int main(int argc, char** argv) {
                     "Penalty of a predicted collapse (0: the paper's rewards)")
         ->default_val(10.0)
         ->check(CLI::Range(0.0, 1000.0));
+    cmd->add_option("--exploration", planning.exploration,
+                    "UCT's exploration constant c (default: the reward range)")
+        ->check(CLI::Range(0.0, 1000.0));
     cmd->add_option("--seed", planning.seed, "Random seed")->default_val(0);
   };
   const auto methods = CLI::IsMember({"proposed", "single-arm", "simple"});

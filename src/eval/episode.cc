@@ -95,14 +95,23 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
     // Plan; a refused action is planned again without it.
     std::vector<core::Action> excluded;
     world::ActionResult result;
+    // The image decides whether grasping now can work: where perception finds no grasp on the
+    // target, the world's gripper has no pose to use, whatever the particles say.
     planner::Decision decision;
     const bool target_graspable =
         seen.observation.target >= 0 &&
         seen.observation.target_graspability > image_grasp.config().threshold &&
         seen.observation.target_occlusion < image_grasp.config().max_occlusion;
+    if (!target_graspable && config.method != planner::Method::kSimple) {
+      excluded.push_back(core::Grasp{});
+    }
     for (int attempt = 0; attempt <= config.max_refusals; ++attempt) {
       if (particles.empty()) {
         decision = planner::Decision{};  // nothing to plan on: the target cannot be placed
+      } else if (target_graspable && attempt == 0) {
+        // The paper's rule (section III-D), taken in the real loop too: grasp as soon as the
+        // target is graspable. Nothing else can earn more than the discounted grasp.
+        decision = planner::Decision{};
       } else if (config.method == planner::Method::kSimple) {
         decision = planner::PlanSimple(particles.front(), target_graspable, excluded);
       } else {
@@ -129,6 +138,7 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
       result = world.Execute(action, pose);
       if (!result.rejected) break;
       ++record.refused;
+      record.refusals.push_back(record.action + ": " + result.reason);
       excluded.push_back(decision.action);
     }
     record.ok = result.ok;

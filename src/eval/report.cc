@@ -114,6 +114,7 @@ ordered_json EpisodeJson(const EpisodeResult& episode, bool with_timing) {
     step["belief_particles"] = s.belief_particles;
     step["belief_rebuilt"] = s.belief_rebuilt;
     step["refused"] = s.refused;
+    step["refusals"] = s.refusals;
     step["collapse"] = s.collapse;
     steps.push_back(step);
   }
@@ -293,6 +294,13 @@ std::string ReportHtml(const std::vector<EpisodeResult>& episodes,
     }
     html += "</div>\n";
   }
+  // The page checks its own pictures once loaded (scripts/check_report.sh reads the verdict
+  // from a headless browser's DOM).
+  html +=
+      "<script>window.addEventListener('load', () => { const images = [...document.images]; "
+      "const missing = images.filter(i => !(i.complete && i.naturalWidth > 0)).length; "
+      "document.body.setAttribute('data-images', images.length + ' loaded, ' + missing + "
+      "' missing'); });</script>\n";
   html += "</body></html>\n";
   return html;
 }

@@ -106,6 +106,17 @@ bool ClutterProblem::SlideFeasible(const core::State& state, const core::Slide& 
       .has_value();
 }
 
+bool ClutterProblem::FeasibleOnBelief(const core::Slide& slide) const {
+  // Particles spread over the belief: the world refuses a slide its true pile does not allow,
+  // and the hidden extents are what the particles disagree on.
+  const size_t count = particles_.size();
+  const size_t checked = std::min<size_t>(count, config_.feasibility_particles);
+  for (size_t i = 0; i < checked; ++i) {
+    if (!SlideFeasible(particles_[i * count / checked], slide)) return false;
+  }
+  return true;
+}
+
 uint64_t ClutterProblem::ObservationKey(const core::State& state) const {
   const std::vector<perception::PredictedBox> seen =
       perception::PredictObservation(state, config_.camera);
@@ -170,21 +181,47 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
   const int n = state.size();
   if (!state.objects[0].present) return;
   const bool at_root = history.empty();
+  // Below the root only the actions that can matter (a search of 1000 simulations tries every
+  // action of a node once before it repeats any, so 17 n + 1 of them would leave the tree one
+  // level deep): slides that uncover the target, holding nothing or a box lying on it, and
+  // removes of boxes on or beside it.
+  const core::OrientedRect target = state.objects[0].Geometry().Footprint();
+  core::OrientedRect around = target;
+  around.half_extent += core::Vec2::Constant(config_.nearby_m);
+  auto relevant_support = [&](int k) { return at_root || LiesAboveTarget(state, k); };
+  auto relevant_remove = [&](int k) {
+    return at_root || core::RectOverlapArea(state.objects[k].Geometry().Footprint(), around) > 0.0;
+  };
   // The pusher presses on the target's visible top.
-  if (core::OcclusionRatio(state) < 0.999) {
+  const double occlusion = core::OcclusionRatio(state);
+  if (occlusion < 0.999) {
+    bool uncovering[kDirections];
+    int uncovering_count = 0;
+    core::State moved = state;
+    for (int d = 0; d < kDirections; ++d) {
+      moved.objects[0].pos.head<2>() =
+          state.objects[0].pos.head<2>() + config_.slide_distance_m * core::SlideDirectionVector(d);
+      uncovering[d] = at_root || core::OcclusionRatio(moved) < occlusion - 1e-6;
+      uncovering_count += uncovering[d];
+    }
     for (int support = -1; support < n; ++support) {
       if (support == 0) continue;
-      if (support > 0 && (!config_.allow_support || !state.objects[support].present)) continue;
+      if (support > 0 && (!config_.allow_support || !state.objects[support].present ||
+                          !relevant_support(support))) {
+        continue;
+      }
       for (int direction = 0; direction < kDirections; ++direction) {
+        // Nothing covers the target: any direction may free it from its neighbours.
+        if (uncovering_count > 0 && !uncovering[direction]) continue;
         const core::Slide slide{direction, config_.slide_distance_m, support};
-        if (at_root && !SlideFeasible(state, slide)) continue;
+        if (at_root && !FeasibleOnBelief(slide)) continue;
         actions->push_back(actions_.Encode(slide));
       }
     }
   }
   if (config_.allow_remove) {
     for (int k = 1; k < n; ++k) {
-      if (state.objects[k].present &&
+      if (state.objects[k].present && relevant_remove(k) &&
           core::OcclusionRatio(state, k) <= config_.removable_max_occlusion) {
         actions->push_back(actions_.Encode(core::Remove{k}));
       }

@@ -55,6 +55,7 @@ Decision PlanWithPomcp(const std::vector<core::State>& particles,
   ClutterProblem problem(particles, model, config);
   pomdp::PomcpConfig search;
   search.max_depth = config.max_depth;
+  search.exploration = config.exploration;
   search.start_particles = 1;  // replaced by the belief below
   search.seed = seed;
   pomdp::Pomcp<core::State> pomcp(problem, search);

@@ -63,7 +63,10 @@ struct GripperJoints {
 
 // Where the supporter rests: against the side face of box k whose outward normal is closest to
 // the slide direction, clear of every other box (and of the column above it). Returns the
-// fingertip centre and the face's outward normal.
+// fingertip centre and the face's outward normal. When two faces are about equally aligned (a
+// slide along the box's diagonal) either holds the box as well, so the second is tried when
+// the first is not free: otherwise a yaw differing by a hundredth of a degree would decide
+// between a free face and a blocked one.
 std::optional<std::pair<Vec3, Vec2>> SupportContact(const core::State& state, int k,
                                                     const Vec2& direction,
                                                     const WorldConfig& config) {
@@ -72,35 +75,43 @@ std::optional<std::pair<Vec3, Vec2>> SupportContact(const core::State& state, in
   const Vec2 normals[4] = {rect.AxisX(), rect.AxisY(), -rect.AxisX(), -rect.AxisY()};
   const double depth[4] = {rect.half_extent.x(), rect.half_extent.y(), rect.half_extent.x(),
                            rect.half_extent.y()};
-  int face = 0;
-  for (int f = 1; f < 4; ++f) {
-    if (normals[f].dot(direction) > normals[face].dot(direction) + 1e-9) face = f;
-  }
-  const Vec2 n = normals[face];
-  const Vec2 tangent(-n.y(), n.x());
-  const double half_length = depth[(face + 1) % 4];
+  int order[4] = {0, 1, 2, 3};
+  std::stable_sort(order, order + 4, [&](int a, int b) {
+    return normals[a].dot(direction) > normals[b].dot(direction) + 1e-9;
+  });
+  constexpr double kEquallyAligned = 0.05;  // cosines: faces within about 4 degrees of a tie
   const double r = config.fingertip_radius_m;
   const double height = std::max(box.center.z(), box.Bottom() + r + 0.002);
-  const double reach = std::max(0.0, half_length - r);
-  // Best is where the drag's line of action (through the box's centre along the slide) meets
-  // the face: there the contact force has no moment about the box, which would otherwise pivot
-  // around the fingertip and slip off it.
-  const double aligned = std::clamp(
-      depth[face] * direction.dot(tangent) / std::max(direction.dot(n), 1e-6), -reach, reach);
-  for (double shift : {0.0, 0.01, -0.01, 0.02, -0.02, 0.04, -0.04}) {
-    const double offset = aligned + shift;
-    if (std::abs(offset) > reach + 1e-9) continue;
-    const Vec2 xy = rect.center + n * (depth[face] + r + 0.002) + tangent * offset;
-    const Vec3 point(xy.x(), xy.y(), height);
-    bool clear = true;
-    for (int j = 0; j < state.size() && clear; ++j) {
-      if (j == k || !state.objects[j].present) continue;
-      const core::YawBox other = state.objects[j].Geometry();
-      if (core::PointBoxDistance(point, other) <= r + 0.001) clear = false;
-      // The column the fingertip comes down through.
-      if (other.Top() > height - r && other.Footprint().Contains(xy, r + 0.001)) clear = false;
+  for (int rank = 0; rank < 2; ++rank) {
+    const int face = order[rank];
+    if (rank > 0 &&
+        normals[face].dot(direction) < normals[order[0]].dot(direction) - kEquallyAligned) {
+      break;
     }
-    if (clear) return std::pair{point, n};
+    const Vec2 n = normals[face];
+    const Vec2 tangent(-n.y(), n.x());
+    const double half_length = depth[(face + 1) % 4];
+    const double reach = std::max(0.0, half_length - r);
+    // Best is where the drag's line of action (through the box's centre along the slide) meets
+    // the face: there the contact force has no moment about the box, which would otherwise
+    // pivot around the fingertip and slip off it.
+    const double aligned = std::clamp(
+        depth[face] * direction.dot(tangent) / std::max(direction.dot(n), 1e-6), -reach, reach);
+    for (double shift : {0.0, 0.01, -0.01, 0.02, -0.02, 0.04, -0.04}) {
+      const double offset = aligned + shift;
+      if (std::abs(offset) > reach + 1e-9) continue;
+      const Vec2 xy = rect.center + n * (depth[face] + r + 0.002) + tangent * offset;
+      const Vec3 point(xy.x(), xy.y(), height);
+      bool clear = true;
+      for (int j = 0; j < state.size() && clear; ++j) {
+        if (j == k || !state.objects[j].present) continue;
+        const core::YawBox other = state.objects[j].Geometry();
+        if (core::PointBoxDistance(point, other) <= r + 0.001) clear = false;
+        // The column the fingertip comes down through.
+        if (other.Top() > height - r && other.Footprint().Contains(xy, r + 0.001)) clear = false;
+      }
+      if (clear) return std::pair{point, n};
+    }
   }
   return std::nullopt;
 }

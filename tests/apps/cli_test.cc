@@ -111,8 +111,9 @@ TEST(CliTest, MissingFileAndBadFlagsExitTwo) {
 }
 
 TEST(CliTest, EverySubcommandHasHelp) {
-  for (const std::string command : {"", "validate ", "simulate ", "generate ", "observe ",
-                                    "dataset ", "train ", "model-eval ", "pomdp-bench ", "demo "}) {
+  for (const std::string command :
+       {"", "validate ", "simulate ", "generate ", "observe ", "dataset ", "train ", "model-eval ",
+        "pomdp-bench ", "plan ", "run ", "evaluate ", "demo "}) {
     const Outcome outcome = RunCli(command + "--help");
     EXPECT_EQ(outcome.exit_code, 0) << command;
     EXPECT_NE(outcome.out.find("Usage"), std::string::npos) << command << outcome.out;
@@ -286,4 +287,53 @@ TEST(CliTest, DatasetTrainAndModelEvalRunEndToEndAndRejectBadFiles) {
     EXPECT_NE(bad.err.find(not_model.string()), std::string::npos) << bad.err;
   }
   EXPECT_EQ(RunCli("dataset --kind bogus --samples 3 --out " + data).exit_code, 2);
+}
+
+TEST(CliTest, EvaluateWritesTheSameResultsForTheSameSeedAndRunPrintsTheDocumentedJson) {
+  const fs::path scene = fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / "pattern04.json";
+  const fs::path a = fs::path(testing::TempDir()) / "evaluate_a";
+  const fs::path b = fs::path(testing::TempDir()) / "evaluate_b";
+  for (const fs::path& out : {a, b}) {
+    const Outcome outcome =
+        RunCli("evaluate --scenes " + scene.string() +
+               " --methods proposed,simple --sims 100 --seed 4 --out " + out.string());
+    ASSERT_EQ(outcome.exit_code, 0) << outcome.err;
+    for (const std::string file :
+         {"results.json", "timing.json", "table.md", "table.csv", "report.html"}) {
+      EXPECT_TRUE(fs::exists(out / file)) << file;
+    }
+  }
+  // The report loads in a browser with every picture (where Debian's chromium is installed).
+  if (std::system("command -v chromium > /dev/null 2>&1") == 0) {
+    const std::string check = std::string(CLUTTERPICK_SOURCE_DIR) + "/scripts/check_report.sh " +
+                              (a / "report.html").string() + " > /dev/null";
+    EXPECT_EQ(std::system(check.c_str()), 0);
+  }
+  const std::string results = Slurp(a / "results.json");
+  EXPECT_EQ(results, Slurp(b / "results.json"));
+  const nlohmann::json doc = nlohmann::json::parse(results);
+  ASSERT_EQ(doc["episodes"].size(), 2u);
+  for (const auto& episode : doc["episodes"]) {
+    for (const std::string key :
+         {"scene", "method", "success", "failure", "steps", "action_steps", "moving_amount_mm"}) {
+      EXPECT_TRUE(episode.contains(key)) << key;
+    }
+  }
+
+  const Outcome run = RunCli("run " + scene.string() + " --method simple --json");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json episode = nlohmann::json::parse(run.out);
+  ASSERT_FALSE(episode["steps"].empty());
+  for (const std::string key :
+       {"action", "moving_amount_mm", "plan_ms", "model_calls", "occlusion", "graspability"}) {
+    EXPECT_TRUE(episode["steps"][0].contains(key)) << key;
+  }
+
+  EXPECT_EQ(RunCli("run " + scene.string() + " --method telekinesis").exit_code, 2);
+  EXPECT_EQ(RunCli("evaluate --scenes " + scene.string() + " --methods proposed,magic --out " +
+                   (fs::path(testing::TempDir()) / "never").string())
+                .exit_code,
+            2);
+  EXPECT_FALSE(fs::exists(fs::path(testing::TempDir()) / "never"));
+  EXPECT_EQ(RunCli("plan " + scene.string() + " --model /nonexistent.pt").exit_code, 2);
 }

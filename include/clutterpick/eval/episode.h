@@ -44,6 +44,7 @@ struct EpisodeStep {
   int belief_particles = 0;
   bool belief_rebuilt = false;            // the prior was rebuilt from this image
   int refused = 0;                        // actions the world refused at this step before this one
+  std::vector<std::string> refusals;      // each as "action: the world's reason"
   std::vector<planner::RootAction> root;  // the search's root (planning methods)
   core::State true_before;                // for pictures and checks, never for the planner
   std::vector<core::OrientedRect> perceived;  // what perception fitted

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "clutterpick/core/action.h"
@@ -18,6 +19,11 @@ namespace clutterpick::planner {
 struct ClutterConfig {
   double discount = 0.95;
   int max_depth = 6;
+  // UCT's exploration constant; unset: the reward range (POMCP's and DESIGN.md's choice). The
+  // default is lower (docs/decisions.md): with c = 22 over 1000 simulations and about 60 root
+  // actions, exploration kept every remove's value near the same 6, and which box went first
+  // was noise; with 5 the search settles on the remove that makes the target graspable.
+  std::optional<double> exploration = 5.0;
   double slide_distance_m = core::kDefaultSlideDistanceM;
   // R_t = -min(1, summed translation of the other boxes / this).
   double moving_scale_m = 0.05;
@@ -33,10 +39,25 @@ struct ClutterConfig {
   bool allow_remove = true;   // single-arm: false
   // A box may be removed when no more than this share of its top is covered.
   double removable_max_occlusion = 0.1;
+  // Below the root, removes are offered only for boxes within this of the target's footprint
+  // (those over it or where the gripper's fingers go).
+  double nearby_m = 0.03;
   world::WorldConfig world;  // the hands' geometry, for the feasibility of slides
+  // A slide is offered at the root only if the hands can carry it out on this many particles
+  // spread over the belief (all of them when there are fewer).
+  int feasibility_particles = 16;
   world::CameraIntrinsics camera = world::CameraIntrinsics::FromConfig(world::CameraConfig{});
   core::ObservationGrid grid;
-  perception::GraspabilityConfig graspability;
+  // Graspability on predicted states. Perception grows the finger footprints by 3 mm against
+  // the image's pixel error; a particle's boxes are exact rectangles (their uncertainty is the
+  // spread of the particles), and with the margin a target whose neighbour stands within 3 mm
+  // of where an open finger goes, which the world's gripper grasps all the same, was never
+  // graspable (pattern 2: the planner removed the neighbour first, one action too many).
+  perception::GraspabilityConfig graspability = [] {
+    perception::GraspabilityConfig config;
+    config.finger_margin_m = 0.0;
+    return config;
+  }();
 };
 
 // Action indices for a state of `objects` objects (target 0): slides first, index
@@ -88,10 +109,11 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   double RewardRange() const override;
   core::State SampleStartState(core::Rng& rng) const override;
   pomdp::StepResult Step(core::State& state, int action, core::Rng& rng) const override;
-  // At the root (empty history) a slide must be one the hands can carry out on the state: a
+  // At the root (empty history) a slide must be one the hands can carry out on the belief: a
   // free press point and, when held, a free side face (world::PressContact, SupportContact).
-  // Deeper, only the cheap conditions: the target's top is partly visible, the supported box
-  // is there.
+  // Deeper, only the actions that can matter: slides that uncover the target (any direction
+  // when nothing covers it), holding nothing or a box lying on it; removes of boxes within
+  // nearby_m of it; grasp.
   void LegalActions(const core::State& state, const pomdp::History& history,
                     std::vector<int>* actions) const override;
   void PreferredActions(const core::State& state, const pomdp::History& history,
@@ -112,6 +134,8 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   bool Graspable(const core::State& state, int object) const;
   // Whether the hands can carry out `slide` on `state` (world::PressContact, SupportContact).
   bool SlideFeasible(const core::State& state, const core::Slide& slide) const;
+  // The same on particles spread over the root belief (ClutterConfig::feasibility_particles).
+  bool FeasibleOnBelief(const core::Slide& slide) const;
 
  private:
   std::vector<core::State> particles_;

@@ -1,0 +1,187 @@
+// The clutter POMDP and its planners, against decisions whose right answer is known by
+// construction, and the closed loop against the world.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "clutterpick/core/scene.h"
+#include "clutterpick/eval/episode.h"
+#include "clutterpick/model/mlp_model.h"
+#include "clutterpick/planner/clutter_problem.h"
+#include "clutterpick/planner/planner.h"
+
+namespace clutterpick::planner {
+namespace {
+
+namespace fs = std::filesystem;
+
+core::ObjectState Box(double x, double y, double z, double sx, double sy, double sz) {
+  core::ObjectState o;
+  o.pos = core::Vec3(x, y, z);
+  o.size = core::Vec3(sx, sy, sz);
+  return o;
+}
+
+// A model whose outcome is known: the target moves by the commanded vector; when nothing is
+// held, every other box drops 5 cm (a collapse), when a box is held nothing else moves.
+class CollapseUnlessHeld final : public model::TransitionModel {
+ public:
+  std::string name() const override { return "collapse-unless-held"; }
+  std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
+                                        const std::vector<model::SlideAction>& actions,
+                                        core::Rng* noise) const override {
+    (void)noise;
+    std::vector<core::State> out = slots;
+    for (size_t i = 0; i < slots.size(); ++i) {
+      core::State& s = out[i];
+      s.objects[0].pos.x() += actions[i].distance_m * std::cos(actions[i].angle_rad);
+      s.objects[0].pos.y() += actions[i].distance_m * std::sin(actions[i].angle_rad);
+      if (actions[i].supported) continue;
+      for (size_t k = 1; k < s.objects.size(); ++k) {
+        if (s.objects[k].present) s.objects[k].pos.z() -= 0.05;
+      }
+    }
+    return out;
+  }
+};
+
+TEST(ActionSpaceTest, EveryIndexDecodesAndEncodesBackInItsOwnBlock) {
+  const ActionSpace space(4);
+  EXPECT_EQ(space.size(), 17 * 4 + 1);
+  for (int a = 0; a < space.size(); ++a) {
+    const core::Action action = space.Decode(a);
+    EXPECT_EQ(space.Encode(action), a) << a;
+    if (a < 64) {
+      const auto& slide = std::get<core::Slide>(action);
+      EXPECT_EQ(slide.direction, a % 16);
+      EXPECT_EQ(slide.support, a < 16 ? core::kNoSupport : a / 16);
+    } else if (a < 68) {
+      EXPECT_EQ(std::get<core::Remove>(action).object, a - 64);
+    } else {
+      EXPECT_TRUE(std::holds_alternative<core::Grasp>(action));
+    }
+  }
+}
+
+TEST(PlannerTest, ATargetGraspableAtOnceIsGraspedAtOnce) {
+  // A lone box of 12 x 8 cm: the gripper closes across it, nothing in the way.
+  const core::State alone{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04)}};
+  const model::StaticModel model;
+  const Decision decision = PlanWithPomcp({alone}, model, ClutterConfig{}, 300, 1);
+  EXPECT_TRUE(std::holds_alternative<core::Grasp>(decision.action));
+  EXPECT_GT(decision.value, 9.0);  // +10, nothing before it
+}
+
+TEST(PlannerTest, WhereOnlyASupportedSlideAvoidsCollapseThePlannerHoldsTheBox) {
+  // A board too wide for the gripper either way (20 x 20 cm) lies over half of the target: it
+  // cannot be removed, the target cannot be grasped under it, and (by the model) sliding the
+  // target without holding the board topples it.
+  const core::State pile{
+      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.0, 0.10, 0.055, 0.20, 0.20, 0.03)}};
+  ASSERT_NEAR(core::OcclusionRatio(pile), 0.5, 1e-6);
+  const CollapseUnlessHeld model;
+  for (uint64_t seed : {1u, 2u, 3u}) {
+    const Decision decision = PlanWithPomcp({pile}, model, ClutterConfig{}, 1000, seed);
+    const auto* slide = std::get_if<core::Slide>(&decision.action);
+    ASSERT_NE(slide, nullptr) << "seed " << seed;
+    EXPECT_EQ(slide->support, 1) << "seed " << seed;
+  }
+  // The same pile for the single-arm planner, which may not hold anything: it does not slide.
+  const Decision single = PlanWithPomcp({pile}, model, ConfigFor(Method::kSingleArm, {}), 1000, 1);
+  EXPECT_FALSE(std::holds_alternative<core::Slide>(single.action));
+}
+
+TEST(PlannerTest, SimpleRemovesTheHighestBoxOverTheTargetThenGrasps) {
+  const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
+                          Box(0.03, 0.0, 0.06, 0.05, 0.05, 0.04),
+                          Box(0.03, 0.0, 0.10, 0.05, 0.05, 0.04),
+                          Box(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};  // tall, but not over it
+  EXPECT_EQ(PlanSimple(pile, false).action, core::Action(core::Remove{2}));
+  EXPECT_EQ(PlanSimple(pile, false, {core::Remove{2}}).action, core::Action(core::Remove{1}));
+  EXPECT_EQ(PlanSimple(pile, true).action, core::Action(core::Grasp{}));
+}
+
+TEST(BeliefUpdateTest, KeepsTheParticlesThatPredictTheObservationAndDropsTheOthers) {
+  // Two hypotheses of a half-hidden box's extent; the observation after a slide tells them
+  // apart only through where the target went: both survive a matching observation, none a
+  // far one.
+  const core::State a{
+      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
+  const model::StaticModel model;
+  const world::CameraIntrinsics camera = world::CameraIntrinsics::FromConfig({});
+  const std::vector<core::Rgb> colors = {world::kTargetColor, world::ObjectColor(1)};
+  core::Observation seen;
+  core::ObservedBox target;
+  target.center = core::Vec2(0.03, 0.0);
+  target.size = core::Vec2(0.12, 0.08);
+  target.color = colors[0];
+  target.is_target = true;
+  core::ObservedBox other;
+  other.center = core::Vec2(0.15, 0.0);
+  other.size = core::Vec2(0.06, 0.06);
+  other.color = colors[1];
+  seen.boxes = {target, other};
+  seen.target = 0;
+  core::Rng rng(5);
+  const core::Slide east{0, 0.03, core::kNoSupport};
+  const std::vector<core::State> kept =
+      UpdateBelief({a}, east, model, seen, colors, camera, 0.02, 8, rng);
+  ASSERT_EQ(kept.size(), 8u);  // resampled up to the belief's size
+  EXPECT_NEAR(kept.front().objects[0].pos.x(), 0.03, 1e-9);
+  const core::Slide north{4, 0.03, core::kNoSupport};  // 3 cm off the observed place
+  EXPECT_TRUE(UpdateBelief({a}, north, model, seen, colors, camera, 0.02, 8, rng).empty());
+}
+
+// The closed loop against the world, with the shipped model.
+class EpisodeTest : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    model_ = new model::MlpModel(
+        model::MlpModel::Load(fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt"));
+  }
+  static void TearDownTestSuite() { delete model_; }
+  static model::MlpModel* model_;
+};
+model::MlpModel* EpisodeTest::model_ = nullptr;
+
+TEST_F(EpisodeTest, ALoneTargetIsLiftedInOneAction) {
+  core::Scene scene;
+  scene.name = "alone";
+  scene.target = "t";
+  core::Box box;
+  box.id = "t";
+  box.size = core::Vec3(0.12, 0.08, 0.04);
+  box.pos = core::Vec3(0.0, 0.0, 0.02);
+  scene.objects = {box};
+  for (Method method : {Method::kProposed, Method::kSimple}) {
+    eval::EpisodeConfig config;
+    config.method = method;
+    config.planner.simulations = 200;
+    const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
+    EXPECT_TRUE(episode.success) << MethodName(method) << " " << episode.failure;
+    EXPECT_EQ(episode.action_steps, 1);
+  }
+}
+
+TEST_F(EpisodeTest, TheWorldRefusesNoActionThePlannerSends) {
+  // Patterns whose good plans hold a box and slide (5, 8) or remove several (9).
+  for (const std::string name : {"pattern05", "pattern08", "pattern09"}) {
+    const core::Scene scene =
+        core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / (name + ".json"));
+    eval::EpisodeConfig config;
+    config.planner.simulations = 300;
+    config.seed = 3;
+    const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
+    ASSERT_FALSE(episode.steps.empty()) << name;
+    for (const eval::EpisodeStep& step : episode.steps) {
+      EXPECT_EQ(step.refused, 0) << name << ": " << step.action << " after "
+                                 << (step.refusals.empty() ? "" : step.refusals.front());
+      EXPECT_TRUE(step.ok || std::holds_alternative<core::Grasp>(step.world_action) ||
+                  std::holds_alternative<core::Remove>(step.world_action))
+          << name << ": " << step.action << ": " << step.reason;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace clutterpick::planner
