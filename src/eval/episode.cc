@@ -95,14 +95,15 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
     // Plan; a refused action is planned again without it.
     std::vector<core::Action> excluded;
     world::ActionResult result;
-    // The image decides whether grasping now can work: where perception finds no grasp on the
-    // target, the world's gripper has no pose to use, whatever the particles say.
+    // The image decides whether grasping now can work at all: where perception finds no grasp
+    // on the target (not even one below the graspability threshold), the world's gripper has
+    // no pose to use, whatever the particles say.
     planner::Decision decision;
     const bool target_graspable =
         seen.observation.target >= 0 &&
         seen.observation.target_graspability > image_grasp.config().threshold &&
         seen.observation.target_occlusion < image_grasp.config().max_occlusion;
-    if (!target_graspable && config.method != planner::Method::kSimple) {
+    if (!seen.target_grasp && config.method != planner::Method::kSimple) {
       excluded.push_back(core::Grasp{});
     }
     for (int attempt = 0; attempt <= config.max_refusals; ++attempt) {
@@ -121,9 +122,12 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
       }
       const core::Action action = ToWorld(decision.action, to_world);
       std::optional<world::GraspPose> pose;
+      int gripped = -1;  // the belief's object the gripper goes for
       if (std::holds_alternative<core::Grasp>(action)) {
         pose = seen.target_grasp;
+        gripped = 0;
       } else if (const auto* remove = std::get_if<core::Remove>(&action)) {
+        gripped = std::get<core::Remove>(decision.action).object;
         const int box = remove->object;
         for (size_t b = 0; b < seen.observation.boxes.size(); ++b) {
           if (seen.observation.boxes[b].color == world::ObjectColor(box)) {
@@ -131,6 +135,16 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
                                                            static_cast<int>(b))
                        .pose;
           }
+        }
+      }
+      if (gripped >= 0 && !pose && !particles.empty()) {
+        // Perception found no grasp: the robot closes across the box as it believes it to be
+        // (never the simulator's own idea of the box), fully open if nothing narrower fits.
+        const core::ObjectState& estimate = particles.front().objects[gripped];
+        pose = world::NominalGraspPoseOf(estimate, world.config().gripper);
+        if (!pose) {
+          pose = world::GraspPose{estimate.pos.head<2>(), estimate.yaw,
+                                  world.config().gripper.max_opening_m};
         }
       }
       record.action = core::FormatAction(action, episode.ids);

@@ -87,21 +87,27 @@ std::string DepthPreviewPngBytes(const world::RgbdImage& image, int every) {
   cairo_surface_flush(surface);
   unsigned char* data = cairo_image_surface_get_data(surface);
   const int stride = cairo_image_surface_get_stride(surface);
-  // Near is bright: the range of the valid depths is stretched over the grey levels.
-  float nearest = 1e9f, farthest = 0.0f;
+  // Near is bright, stretched from the table (optical depth: the camera's height, the table
+  // being parallel to the image plane) to the nearest top, so that a box's height shows;
+  // beyond the table (the floor) is dark, no return dark red.
+  const float table = static_cast<float>(image.intrinsics.camera_height_m);
+  float nearest = table;
   for (float d : image.depth_m) {
-    if (d <= 0.0f) continue;
-    nearest = std::min(nearest, d);
-    farthest = std::max(farthest, d);
+    if (d > 0.0f) nearest = std::min(nearest, d);
   }
-  const float span = std::max(1e-3f, farthest - nearest);
+  const float span = std::max(0.01f, table - nearest);
   for (int v = 0; v < height; ++v) {
     auto* row = reinterpret_cast<uint32_t*>(data + static_cast<size_t>(v) * stride);
     for (int u = 0; u < width; ++u) {
       const float d = image.Depth(u * every, v * every);
+      if (d <= 0.0f) {
+        row[u] = 0x00600000u;
+        continue;
+      }
+      const float height_share = std::clamp((table - d) / span, 0.0f, 1.0f);
       const uint32_t grey =
-          d <= 0.0f ? 0u : static_cast<uint32_t>(40 + 215 * (farthest - d) / span);
-      row[u] = d <= 0.0f ? 0x00600000u : (grey << 16) | (grey << 8) | grey;
+          d > table + 0.005f ? 25u : static_cast<uint32_t>(70 + 185 * height_share);
+      row[u] = (grey << 16) | (grey << 8) | grey;
     }
   }
   cairo_surface_mark_dirty(surface);

@@ -888,9 +888,10 @@ core::State World::TrueState() const { return impl_->State(); }
 ObjectReport World::Report(int object) const { return impl_->Report(object); }
 
 std::optional<GraspPose> World::NominalGraspPose(int object) const {
-  const Impl& w = *impl_;
-  const core::ObjectState box = w.State().objects.at(object);
-  const GripperConfig& g = w.config.gripper;
+  return NominalGraspPoseOf(impl_->State().objects.at(object), impl_->config.gripper);
+}
+
+std::optional<GraspPose> NominalGraspPoseOf(const core::ObjectState& box, const GripperConfig& g) {
   // Close across the narrower side when it fits, else across the wider one.
   const bool x_narrower = box.size.x() <= box.size.y();
   for (const bool across_x : {x_narrower, !x_narrower}) {

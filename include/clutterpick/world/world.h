@@ -163,6 +163,11 @@ std::optional<core::Vec3> PressContact(const core::State& state, int s, const co
                                        double distance, const std::optional<core::Vec3>& supporter,
                                        const WorldConfig& config);
 
+// A jaw pose across the narrower side of `box` (else the wider) that fits the gripper: centred,
+// opening the width plus the clearance on each side. None when neither side fits.
+std::optional<GraspPose> NominalGraspPoseOf(const core::ObjectState& box,
+                                            const GripperConfig& gripper);
+
 // The MJCF document for boxes given in State order (target first).
 std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& table,
                       const WorldConfig& config);
