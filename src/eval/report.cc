@@ -96,6 +96,12 @@ int OrderOf(const std::vector<std::string>& order, const std::string& name) {
   return it == order.end() ? static_cast<int>(order.size()) : static_cast<int>(it - order.begin());
 }
 
+// "mean ± half-width", or a dash when no episode succeeded (there is nothing to average).
+std::string MeanText(const MethodSummary& s, double mean, double ci, int decimals) {
+  if (s.successes == 0) return "–";
+  return fmt::format("{:.{}f} ± {:.{}f}", mean, decimals, ci, decimals);
+}
+
 }  // namespace
 
 ordered_json EpisodeJson(const EpisodeResult& episode, bool with_timing) {
@@ -186,12 +192,11 @@ std::string TablesMarkdown(const std::vector<MethodSummary>& summary) {
           "---:|\n",
           title);
     }
-    out += fmt::format(
-        "| {} | {}/{} | {:.0f}–{:.0f}% | {:.2f} ± {:.2f} | {:.1f} ± {:.1f} | {} | {} "
-        "| {} | {} |\n",
-        s.method, s.successes, s.episodes, 100 * s.success_low, 100 * s.success_high, s.steps_mean,
-        s.steps_ci, s.moving_mean_mm, s.moving_ci_mm, s.collapse, s.grasp_failed, s.step_limit,
-        s.sim_fault);
+    out += fmt::format("| {} | {}/{} | {:.0f}–{:.0f}% | {} | {} | {} | {} | {} | {} |\n", s.method,
+                       s.successes, s.episodes, 100 * s.success_low, 100 * s.success_high,
+                       MeanText(s, s.steps_mean, s.steps_ci, 2),
+                       MeanText(s, s.moving_mean_mm, s.moving_ci_mm, 1), s.collapse, s.grasp_failed,
+                       s.step_limit, s.sim_fault);
   }
   return "# clutterpick results\n\nAction steps and moving amount are means over the successful "
          "episodes, ± the half-width of their 95% interval; the success interval is "
@@ -240,11 +245,12 @@ std::string ReportHtml(const std::vector<EpisodeResult>& episodes,
     const double rate = s.episodes ? static_cast<double>(s.successes) / s.episodes : 0.0;
     html += fmt::format(
         "<tr><td>{}</td><td>{}/{}</td><td>{:.0f}–{:.0f}%</td><td style=\"width:160px\"><div "
-        "class=\"bar\" style=\"width:{:.0f}%\"></div></td><td>{:.2f} ± {:.2f}</td><td>{:.1f} ± "
-        "{:.1f}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+        "class=\"bar\" style=\"width:{:.0f}%\"></div></td><td>{}</td><td>{}</td><td>{}</td><td>{}"
+        "</td><td>{}</td><td>{}</td></tr>\n",
         Escape(s.method), s.successes, s.episodes, 100 * s.success_low, 100 * s.success_high,
-        100 * rate, s.steps_mean, s.steps_ci, s.moving_mean_mm, s.moving_ci_mm, s.collapse,
-        s.grasp_failed, s.step_limit, s.sim_fault);
+        100 * rate, MeanText(s, s.steps_mean, s.steps_ci, 2),
+        MeanText(s, s.moving_mean_mm, s.moving_ci_mm, 1), s.collapse, s.grasp_failed, s.step_limit,
+        s.sim_fault);
   }
   if (!suite.empty()) html += "</table>\n";
 
