@@ -46,12 +46,7 @@ using nlohmann::ordered_json;
 
 bool StderrIsTerminal() { return isatty(fileno(stderr)) != 0; }
 
-// Fixed decimals so that reports are stable and readable; -0 printed as 0.
-double Round(double x, int decimals) {
-  const double scale = std::pow(10.0, decimals);
-  const double rounded = std::round(x * scale) / scale;
-  return rounded == 0.0 ? 0.0 : rounded;
-}
+double Round(double x, int decimals) { return eval::RoundDecimals(x, decimals); }
 
 ordered_json Position(const core::Vec3& p) {
   return ordered_json::array({Round(p.x(), 4), Round(p.y(), 4), Round(p.z(), 4)});

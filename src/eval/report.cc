@@ -14,11 +14,7 @@ namespace {
 
 using nlohmann::ordered_json;
 
-double Round(double x, int decimals) {
-  const double scale = std::pow(10.0, decimals);
-  const double rounded = std::round(x * scale) / scale;
-  return rounded == 0.0 ? 0.0 : rounded;
-}
+double Round(double x, int decimals) { return RoundDecimals(x, decimals); }
 
 // Wilson's score interval at 95%.
 std::pair<double, double> WilsonInterval(int successes, int n) {
@@ -103,6 +99,12 @@ std::string MeanText(const MethodSummary& s, double mean, double ci, int decimal
 }
 
 }  // namespace
+
+double RoundDecimals(double x, int decimals) {
+  const double scale = std::pow(10.0, decimals);
+  const double rounded = std::round(x * scale) / scale;
+  return rounded == 0.0 ? 0.0 : rounded;
+}
 
 ordered_json EpisodeJson(const EpisodeResult& episode, bool with_timing) {
   ordered_json steps = ordered_json::array();
