@@ -21,15 +21,29 @@ uint64_t Mix(uint64_t hash, int64_t word) {
   return hash;
 }
 
-// Boxes lying above the target: present, higher, and over part of its footprint.
+// Which directions' commanded move, the other boxes staying put, uncovers some of the target
+// (occlusion below `occlusion`, the target's now); returns how many do.
+int UncoveringDirections(const core::State& state, double occlusion, double distance_m,
+                         bool uncovering[kDirections]) {
+  core::State moved = state;
+  int count = 0;
+  for (int d = 0; d < kDirections; ++d) {
+    moved.objects[0].pos.head<2>() =
+        state.objects[0].pos.head<2>() + distance_m * core::SlideDirectionVector(d);
+    uncovering[d] = core::OcclusionRatio(moved) < occlusion - 1e-6;
+    count += uncovering[d];
+  }
+  return count;
+}
+
+}  // namespace
+
 bool LiesAboveTarget(const core::State& state, int k) {
   const core::ObjectState& target = state.objects[0];
   const core::ObjectState& o = state.objects[k];
   return o.present && o.Top() > target.Top() + core::kAboveToleranceM &&
          core::RectOverlapArea(o.Geometry().Footprint(), target.Geometry().Footprint()) > 0.0;
 }
-
-}  // namespace
 
 ActionSpace::ActionSpace(int objects, double slide_distance_m)
     : objects_(objects), slide_distance_m_(slide_distance_m) {
@@ -195,15 +209,11 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
   // The pusher presses on the target's visible top.
   const double occlusion = core::OcclusionRatio(state);
   if (occlusion < 0.999) {
+    // The root offers every direction; below it, only those that uncover the target (all of
+    // them when none does).
     bool uncovering[kDirections];
-    int uncovering_count = 0;
-    core::State moved = state;
-    for (int d = 0; d < kDirections; ++d) {
-      moved.objects[0].pos.head<2>() =
-          state.objects[0].pos.head<2>() + config_.slide_distance_m * core::SlideDirectionVector(d);
-      uncovering[d] = at_root || core::OcclusionRatio(moved) < occlusion - 1e-6;
-      uncovering_count += uncovering[d];
-    }
+    const int uncovering_count =
+        at_root ? 0 : UncoveringDirections(state, occlusion, config_.slide_distance_m, uncovering);
     for (int support = -1; support < n; ++support) {
       if (support == 0) continue;
       if (support > 0 && (!config_.allow_support || !state.objects[support].present ||
@@ -259,15 +269,12 @@ int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History
   }
   const double occlusion = core::OcclusionRatio(state);
   if (occlusion >= 0.999) return grasp;
-  // Directions whose commanded move, the others staying put, uncovers some of the target.
-  core::State moved = state;
+  // A direction that uncovers some of the target, uniformly among them.
+  bool uncovering[kDirections];
+  UncoveringDirections(state, occlusion, config_.slide_distance_m, uncovering);
   int direction = -1, candidates = 0;
   for (int d = 0; d < kDirections; ++d) {
-    moved.objects[0].pos.head<2>() =
-        state.objects[0].pos.head<2>() + config_.slide_distance_m * core::SlideDirectionVector(d);
-    if (core::OcclusionRatio(moved) < occlusion - 1e-6 && rng.UniformInt(++candidates) == 0) {
-      direction = d;
-    }
+    if (uncovering[d] && rng.UniformInt(++candidates) == 0) direction = d;
   }
   if (direction < 0) direction = rng.UniformInt(kDirections);
   // Hold, half of the time, the box above the target that covers most of it (the one a slide

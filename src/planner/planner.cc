@@ -98,18 +98,14 @@ Decision PlanSimple(const core::State& estimate, bool target_graspable,
   Decision decision;
   decision.action = core::Grasp{};
   if (!target_graspable) {
-    const core::ObjectState& target = estimate.objects[0];
-    const core::OrientedRect footprint = target.Geometry().Footprint();
     double highest = -1.0;
     for (int k = 1; k < estimate.size(); ++k) {
-      const core::ObjectState& o = estimate.objects[k];
-      if (!o.present || o.Top() <= target.Top() + core::kAboveToleranceM ||
-          core::RectOverlapArea(o.Geometry().Footprint(), footprint) <= 0.0 ||
-          Contains(excluded, core::Action{core::Remove{k}})) {
+      if (!LiesAboveTarget(estimate, k) || Contains(excluded, core::Action{core::Remove{k}})) {
         continue;
       }
-      if (o.Top() > highest) {
-        highest = o.Top();
+      const double top = estimate.objects[k].Top();
+      if (top > highest) {
+        highest = top;
         decision.action = core::Remove{k};
       }
     }

@@ -60,6 +60,10 @@ struct ClutterConfig {
   }();
 };
 
+// Whether object k lies above the target: present, its top higher, and over part of the
+// target's footprint.
+bool LiesAboveTarget(const core::State& state, int k);
+
 // Action indices for a state of `objects` objects (target 0): slides first, index
 // direction + 16 * block, block 0 for no support and block k for holding object k (the target
 // is never held, so its block is free for "none"); then one remove per object (object 0's
