@@ -628,6 +628,7 @@ int Plan(const PlanOptions& options) {
   const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
   eval::EpisodeConfig config = EpisodeConfigFor(options.method, options.planning, "--method");
   config.max_actions = 1;
+  config.grasp_on_last_action = false;
   // One decision is the first step of an episode; the world then carries it out, which plan
   // reports but does not need.
   const eval::EpisodeResult episode = eval::RunEpisode(scene, *model, config);

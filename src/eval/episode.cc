@@ -60,6 +60,10 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
   std::vector<core::Rgb> colors;
   core::Action last_effect = core::Grasp{};  // what the last action did to the pile
   bool have_last = false;
+  // Boxes (by colour: a rebuilt belief renumbers them) the world's gripper failed to remove
+  // since the pile last changed: the same pose on the same pile fails the same way (pile 93 of
+  // the study tried one box ten times).
+  std::vector<core::Rgb> failed_removes;
   for (int step = 0; step < config.max_actions; ++step) {
     core::Rng camera_rng = rng.Fork(4 * static_cast<uint64_t>(step));
     const world::RgbdImage image = world.Render(camera_rng);
@@ -106,10 +110,19 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
     if (!seen.target_grasp && config.method != planner::Method::kSimple) {
       excluded.push_back(core::Grasp{});
     }
+    for (size_t i = 0; i < colors.size(); ++i) {
+      if (std::find(failed_removes.begin(), failed_removes.end(), colors[i]) !=
+          failed_removes.end()) {
+        excluded.push_back(core::Remove{static_cast<int>(i)});
+      }
+    }
+    // On the last action allowed, anything but a grasp ends the episode at the step limit: a
+    // grasp (with the estimate's pose when the image has none) is the only chance left.
+    const bool last_chance = config.grasp_on_last_action && step + 1 == config.max_actions;
     for (int attempt = 0; attempt <= config.max_refusals; ++attempt) {
       if (particles.empty()) {
         decision = planner::Decision{};  // nothing to plan on: the target cannot be placed
-      } else if (target_graspable && attempt == 0) {
+      } else if ((target_graspable || last_chance) && attempt == 0) {
         // The paper's rule (section III-D), taken in the real loop too: grasp as soon as the
         // target is graspable. Nothing else can earn more than the discounted grasp.
         decision = planner::Decision{};
@@ -188,6 +201,9 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
     last_effect = decision.action;
     if (std::holds_alternative<core::Remove>(decision.action) && !result.ok) {
       last_effect = core::Grasp{};  // nothing was lifted
+      failed_removes.push_back(colors[std::get<core::Remove>(decision.action).object]);
+    } else if (result.ok) {
+      failed_removes.clear();  // the pile changed: a remove that failed may work now
     }
     have_last = true;
   }

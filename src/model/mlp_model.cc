@@ -204,7 +204,8 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
                          const std::function<void(const EpochLoss&)>& progress) {
   if (samples.empty()) throw core::InputError("--data", "", "no samples to train on");
   if (config.loss != "mse" && config.loss != "huber" && config.loss != "l1") {
-    throw core::InputError("--loss", "", fmt::format("\"{}\" is not mse or huber", config.loss));
+    throw core::InputError("--loss", "",
+                           fmt::format("\"{}\" is not mse, huber or l1", config.loss));
   }
   torch::manual_seed(config.seed);
   core::Rng rng(config.seed);

@@ -14,6 +14,8 @@ namespace {
 
 // Scores closer than this are a tie.
 constexpr double kScoreTie = 0.02;
+// What the largest slant from square costs a grasp's rank (not its score).
+constexpr double kSlantCost = 0.1;
 
 // Sum of an integral image over the inclusive cell rectangle [i0, i1] x [j0, j1], clipped.
 int BoxSum(const std::vector<int>& sum, int n, int i0, int i1, int j0, int j1) {
@@ -57,8 +59,8 @@ GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& cent
 }
 
 GraspEvaluation GraspabilityEvaluator::Evaluate(const std::function<uint8_t(const Vec2&)>& classify,
-                                                const Vec2& center, double radius_m,
-                                                double cell_m) {
+                                                const Vec2& center, double radius_m, double cell_m,
+                                                std::optional<double> object_yaw) {
   const Layout layout = MakeLayout(center, radius_m, cell_m);
   const int n_base = layout.n_base();
   base_.assign(static_cast<size_t>(n_base) * n_base, 0);
@@ -68,10 +70,11 @@ GraspEvaluation GraspabilityEvaluator::Evaluate(const std::function<uint8_t(cons
           classify(center + cell_m * Vec2(i - layout.half_base, j - layout.half_base));
     }
   }
-  return Search(layout, 2.0);
+  return Search(layout, 2.0, object_yaw);
 }
 
-GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_above) {
+GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_above,
+                                              std::optional<double> object_yaw) {
   const world::GripperConfig& g = config_.gripper;
   const Vec2& center = layout.center;
   const double cell_m = layout.cell_m;
@@ -104,10 +107,40 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
   // Cells from the map's centre to the farthest gripper centre considered, plus the blur.
   const int center_reach =
       static_cast<int>(std::ceil(config_.max_center_offset_m / cell_m)) + blur_half;
+  // Closing directions over [0, pi): across the object's own sides and slightly slanted from
+  // them, square first (a decision can stop there); without an orientation, the fixed fan.
+  yaws_.clear();
+  slants_.clear();
+  if (object_yaw) {
+    const double step = config_.slant_step_deg * std::numbers::pi / 180.0;
+    const int slants =
+        step > 0.0 ? static_cast<int>(config_.max_slant_deg / config_.slant_step_deg + 1e-9) : 0;
+    for (int k = 0; k <= slants; ++k) {
+      for (const double sign : {1.0, -1.0}) {
+        if (k == 0 && sign < 0.0) continue;
+        for (const double side : {0.0, 0.5 * std::numbers::pi}) {
+          double yaw = std::fmod(*object_yaw + side + sign * k * step, std::numbers::pi);
+          if (yaw < 0.0) yaw += std::numbers::pi;
+          yaws_.push_back(yaw);
+          slants_.push_back(config_.max_slant_deg > 0.0
+                                ? k * config_.slant_step_deg / config_.max_slant_deg
+                                : 0.0);
+        }
+      }
+    }
+  } else {
+    for (int k = 0; k < config_.orientations; ++k) {
+      yaws_.push_back(std::numbers::pi * k / config_.orientations);
+      slants_.push_back(0.0);
+    }
+  }
+
   GraspEvaluation best;
+  double best_rank = -1.0;
   std::vector<float>& row_blurred = row_blurred_;
-  for (int k = 0; k < config_.orientations; ++k) {
-    const double yaw = std::numbers::pi * k / config_.orientations;
+  for (size_t d = 0; d < yaws_.size(); ++d) {
+    const double yaw = yaws_[d];
+    const double slant = slants_[d];
     const Vec2 ax(std::cos(yaw), std::sin(yaw));
     const Vec2 ay(-ax.y(), ax.x());
     rotated_.assign(static_cast<size_t>(n) * n, 0);
@@ -219,14 +252,18 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
         }
       }
       top_score = std::min(1.0, top_score);
-      bool better = top_score > best.score + kScoreTie;
-      if (!better && best.pose && top_score > best.score - kScoreTie) {
+      // Grasps are ranked by score less a cost of slant: a slanted grasp wins only where the
+      // square one is blocked or far less robust.
+      const double rank = top_score - kSlantCost * slant;
+      bool better = rank > best_rank + kScoreTie;
+      if (!better && best.pose && rank > best_rank - kScoreTie) {
         const double best_opening = best.pose->opening_m;
         better = opening < best_opening - 1e-9 ||
-                 (opening < best_opening + 1e-9 && top_score > best.score + 1e-9);
+                 (opening < best_opening + 1e-9 && rank > best_rank + 1e-9);
       }
       if (top_cell >= 0 && better) {
         best.score = top_score;
+        best_rank = rank;
         const int i = top_cell % ww;
         const int j = top_cell / ww;
         const Vec2 offset =
@@ -298,7 +335,8 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
     base_[c] = bits;
   }
 
-  const GraspEvaluation found = Search(layout, decide_only ? config_.threshold + kScoreTie : 2.0);
+  const GraspEvaluation found =
+      Search(layout, decide_only ? config_.threshold + kScoreTie : 2.0, box.yaw);
   result.score = found.score;
   result.pose = found.pose;
   result.graspable = result.score > config_.threshold && result.occlusion < config_.max_occlusion;

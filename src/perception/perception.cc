@@ -28,6 +28,10 @@ OutlineExtents ExtentsAlong(const std::vector<EdgePoint>& outline, const Vec2& a
 
 namespace {
 
+// Above the table's noise band: the level of the image's free test for the thinnest boxes
+// (EvaluateGraspabilityOnImage).
+constexpr double kTableClearanceMarginM = 0.001;
+
 constexpr double kPi = std::numbers::pi;
 
 // The box's orientation from the true edges of its outline: the angle at which most of them lie
@@ -267,8 +271,17 @@ GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, co
   const RegionBox& fitted = perception.boxes[box];
   const double top = region.top_z;
   // The object's thickness is unknown; its top height above the table bounds it.
-  const double level =
+  const double pad_level =
       top - std::min(evaluator.config().gripper.insertion_depth_m, 0.8 * std::max(0.0, top));
+  // Freedom is asked no lower than where the table itself reads as free beyond its noise: a
+  // point counts as free only when the measured surface lies a tolerance below it, so a level
+  // a few millimetres above the table (a thin box's pads) would see the table's noise as
+  // scattered obstacles under every finger. Nothing is missed by asking higher: a box top below
+  // the raised level but above the pads' would be under 1 + 3 sigma mm high, and no box is.
+  const double table_depth = view.intrinsics().camera_height_m;
+  const double table_clear =
+      view.Tolerance(table_depth) + 3.0 * view.Sigma(table_depth) + kTableClearanceMarginM;
+  const double level = std::max(pad_level, table_clear);
   struct Context {
     const DepthView* view;
     const Perception* perception;
@@ -289,9 +302,9 @@ GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, co
     if (at_level.seen != Seen::kFree) bits |= kCellCollision;
     return bits;
   };
-  GraspEvaluation result =
-      evaluator.Evaluate(classify, fitted.rect.center, fitted.rect.half_extent.norm(),
-                         evaluator.config().image_cell_m);
+  GraspEvaluation result = evaluator.Evaluate(
+      classify, fitted.rect.center, fitted.rect.half_extent.norm(), evaluator.config().image_cell_m,
+      fitted.yaw_from_edges ? std::optional<double>(fitted.rect.yaw) : std::nullopt);
   if (box == perception.observation.target) {
     result.occlusion = perception.observation.target_occlusion;
   } else {

@@ -11,6 +11,11 @@ namespace clutterpick::planner {
 namespace {
 
 constexpr int kDirections = core::kSlideDirections;
+// A box rests on another when its bottom is within this of the other's top (settled piles sit
+// within a millimetre or two; a tilted box's centre-line bottom lies lower) ...
+constexpr double kRestingGapM = 0.01;
+// ... over more than this much of its footprint (boxes that merely touch at an edge do not).
+constexpr double kRestingAreaM2 = 1e-4;
 
 // FNV-1a over 32-bit words: the observation keys the search branches on.
 uint64_t Mix(uint64_t hash, int64_t word) {
@@ -43,6 +48,15 @@ bool LiesAboveTarget(const core::State& state, int k) {
   const core::ObjectState& o = state.objects[k];
   return o.present && o.Top() > target.Top() + core::kAboveToleranceM &&
          core::RectOverlapArea(o.Geometry().Footprint(), target.Geometry().Footprint()) > 0.0;
+}
+
+bool RestsOn(const core::State& state, int upper, int lower) {
+  const core::ObjectState& u = state.objects[upper];
+  const core::ObjectState& l = state.objects[lower];
+  if (!u.present || !l.present || upper == lower) return false;
+  const double bottom = u.pos.z() - 0.5 * u.size.z();
+  return std::abs(bottom - l.Top()) < kRestingGapM &&
+         core::RectOverlapArea(u.Geometry().Footprint(), l.Geometry().Footprint()) > kRestingAreaM2;
 }
 
 ActionSpace::ActionSpace(int objects, double slide_distance_m)
@@ -108,6 +122,14 @@ bool ClutterProblem::Graspable(const core::State& state, int object) const {
          grasp_.EvaluateOnState(state, object, /*decide_only=*/true).graspable;
 }
 
+double ClutterProblem::GraspSuccess(const core::State& state) const {
+  if (!state.objects[0].present) return 0.0;
+  const perception::GraspEvaluation grasp = grasp_.EvaluateOnState(state, 0, /*decide_only=*/true);
+  if (grasp.graspable) return 1.0;
+  if (!config_.graded_grasp || grasp.occlusion >= config_.graspability.max_occlusion) return 0.0;
+  return std::clamp(grasp.score / config_.graspability.threshold, 0.0, 1.0);
+}
+
 bool ClutterProblem::SlideFeasible(const core::State& state, const core::Slide& slide) const {
   const core::Vec2 direction = core::SlideDirectionVector(slide.direction);
   std::optional<core::Vec3> supporter;
@@ -150,15 +172,24 @@ uint64_t ClutterProblem::ObservationKey(const core::State& state) const {
 pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng& rng) const {
   pomdp::StepResult result;
   if (actions_.IsGrasp(action)) {
-    const bool success = Graspable(state, 0);
-    result.reward = success ? config_.grasp_reward : -config_.failure_penalty;
+    // The expected reward (exact, so no sampling noise enters the search).
+    const double success = GraspSuccess(state);
+    result.reward = success * config_.grasp_reward - (1.0 - success) * config_.failure_penalty;
     result.terminal = true;
     return result;
   }
   if (actions_.IsRemove(action)) {
     const int object = action - kDirections * actions_.objects();
     if (Graspable(state, object)) {
+      // A box resting on the one lifted away drops with it: the remove topples the pile.
+      bool drops = false;
+      for (int k = 0; k < state.size(); ++k) drops |= RestsOn(state, k, object);
       state.objects[object].present = false;
+      if (drops && config_.collapse_penalty > 0.0) {
+        result.reward = -config_.collapse_penalty;
+        result.terminal = true;
+        return result;
+      }
     } else {
       result.reward = -config_.failure_penalty;
     }
@@ -250,7 +281,9 @@ int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History
                                   core::Rng& rng) const {
   if (!state.objects[0].present) return -1;
   const int grasp = actions_.Encode(core::Grasp{});
-  if (Graspable(state, 0)) return grasp;
+  // Graspable, or (graded) uncovered with some grasp that fits: nothing a rollout's random
+  // slide does is worth more than trying.
+  if (GraspSuccess(state) > 0.0) return grasp;
   const int n = state.size();
   const bool removed_before = std::any_of(history.begin(), history.end(), [&](const auto& entry) {
     return actions_.IsRemove(entry.action);

@@ -122,6 +122,12 @@ std::vector<core::State> UpdateBelief(const std::vector<core::State>& particles,
                                       const std::vector<core::Rgb>& colors,
                                       const world::CameraIntrinsics& camera, double tolerance_m,
                                       int particles_wanted, core::Rng& rng) {
+  // A box the belief does not hold has come into view (it lay hidden under one that moved or
+  // went): no particle can explain it, and a belief without it would plan as if the target
+  // were free of it.
+  for (const core::ObservedBox& box : observation.boxes) {
+    if (std::find(colors.begin(), colors.end(), box.color) == colors.end()) return {};
+  }
   std::vector<core::State> moved = particles;
   if (const auto* slide = std::get_if<core::Slide>(&action)) {
     const std::vector<core::Slide> slides(particles.size(), *slide);

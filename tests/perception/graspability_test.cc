@@ -1,13 +1,22 @@
 #include "clutterpick/perception/graspability.h"
 
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <numbers>
+
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
+#include "clutterpick/eval/scene_generator.h"
 #include "clutterpick/perception/perception.h"
 #include "pile_fixture.h"
 
 namespace clutterpick::perception {
 namespace {
 
+using core::Vec2;
 using testing::ObservedPile;
 using testing::ObservePile;
 
@@ -61,10 +70,128 @@ TEST(GraspabilityTest, AnIsolatedBoxIsGraspableAndTheImagesGraspLiftsIt) {
     // The pose found on the image, carried out in the simulator, lifts the box.
     ASSERT_TRUE(j.on_image.pose.has_value());
     EXPECT_LE(j.on_image.pose->opening_m, 0.14);
+    // The jaw closes across one of the box's sides, at most 10 degrees off square to it.
+    const double off = std::remainder(j.on_image.pose->closing_yaw - yaw, 0.5 * std::numbers::pi);
+    EXPECT_LE(std::abs(off), 10.0 * std::numbers::pi / 180.0 + 0.02);
     const world::ActionResult result = pile.world->Execute(core::Grasp{}, j.on_image.pose);
     EXPECT_TRUE(result.ok) << result.reason;
     EXPECT_EQ(result.lifted_object, 0);
   }
+}
+
+TEST(GraspabilityTest, AThinBoxOnTheTableIsGraspableOnTheImage) {
+  // 2.2 cm tall: the pads go 1.76 cm down (0.8 of the height), 4.4 mm above the table, which is
+  // within the table's depth noise band; the image must not read that noise as obstacles.
+  for (double height : {0.015, 0.022}) {
+    const ObservedPile pile =
+        ObservePile(MakeScene({MakeBox("t", {0.10, 0.08, height}, {0.02, 0.0}, 0.3)}), 7);
+    const Judged j = Judge(pile);
+    SCOPED_TRACE(height);
+    EXPECT_GT(j.on_image.score, 0.9);
+    EXPECT_TRUE(j.on_image.graspable);
+    ASSERT_TRUE(j.on_image.pose.has_value());
+    const world::ActionResult result = pile.world->Execute(core::Grasp{}, j.on_image.pose);
+    EXPECT_TRUE(result.ok) << result.reason;
+    EXPECT_EQ(result.lifted_object, 0);
+  }
+}
+
+TEST(GraspabilityTest, ABoxThatOnlyJustFitsTheGripperIsGraspedAcrossItsOwnSide) {
+  // 12.4 x 13.0 cm, turned 7 degrees: across its 12.4 cm side it leaves 8 mm a side in the
+  // 14 cm opening. At the nearest fixed closing directions (0 and 15 degrees from the x axis),
+  // the box is 12.4 cos 7 + 13.0 sin 7 = 13.9 cm and 12.4 cos 8 + 13.0 sin 8 = 14.1 cm wide:
+  // no room for the fingers. Only the box's own axes fit it.
+  const double yaw = 7.0 * std::numbers::pi / 180.0;
+  const ObservedPile pile =
+      ObservePile(MakeScene({MakeBox("t", {0.124, 0.130, 0.04}, {0.0, 0.0}, yaw)}), 8);
+  const Judged j = Judge(pile);
+  ASSERT_TRUE(j.on_image.pose.has_value());
+  ASSERT_TRUE(j.on_state.pose.has_value());
+  EXPECT_GT(j.on_image.score, 0.0);
+  EXPECT_GT(j.on_state.score, 0.0);
+  // The jaw closes across the 12.4 cm side (the box's x axis, modulo pi), fully open.
+  for (const world::GraspPose& pose : {*j.on_image.pose, *j.on_state.pose}) {
+    const double apart = std::remainder(pose.closing_yaw - yaw, std::numbers::pi);
+    EXPECT_LT(std::abs(apart), 0.03);
+    EXPECT_NEAR(pose.opening_m, 0.14, 1e-9);
+  }
+  const world::ActionResult result = pile.world->Execute(core::Grasp{}, j.on_image.pose);
+  EXPECT_TRUE(result.ok) << result.reason;
+  EXPECT_EQ(result.lifted_object, 0);
+}
+
+// The scene without every box that lies over the target, or over a box taken away.
+core::Scene WithoutWhatCoversTheTarget(core::Scene scene) {
+  std::vector<core::Box> taken{scene.objects[scene.TargetIndex()]};
+  std::vector<core::Box> kept;
+  bool changed = true;
+  while (changed) {
+    changed = false;
+    kept.clear();
+    for (const core::Box& box : scene.objects) {
+      bool over = false;
+      for (const core::Box& below : taken) {
+        over |=
+            box.id != below.id && box.pos.z() > below.pos.z() &&
+            core::RectOverlapArea(box.Geometry().Footprint(), below.Geometry().Footprint()) > 0.0;
+      }
+      if (over && box.id != scene.target) {
+        taken.push_back(box);
+        changed = true;
+      } else {
+        kept.push_back(box);
+      }
+    }
+    scene.objects = kept;
+  }
+  return scene;
+}
+
+TEST(GraspabilityTest, UncoveredTargetsOfRandomPilesGetAGraspThatLiftsThem) {
+  // Random piles with everything over the target taken away: the image's grasp, carried out by
+  // the simulator's gripper, is the truth. The sanitizer build checks fewer piles.
+  const char* count_env = std::getenv("CLUTTERPICK_RANDOM_PILES");
+  const int count = count_env ? std::atoi(count_env) : 40;
+  int uncovered = 0, posed = 0, lifted = 0;
+  for (int i = 0; i < count; ++i) {
+    core::Rng rng(2000 + i);
+    const core::Scene scene = WithoutWhatCoversTheTarget(
+        eval::RandomPile(eval::PileConfig{}, rng, fmt::format("pile{:02d}", i)));
+    const ObservedPile pile = ObservePile(scene, 9);
+    if (core::OcclusionRatio(pile.truth, 0) >= 0.1) continue;  // a box slid onto it
+    ++uncovered;
+    const Judged j = Judge(pile);
+    // A box whose narrower side leaves the open fingers 1 cm a side, resting on the table with
+    // nothing within 3 cm of it, is graspable outright.
+    const core::ObjectState& target = pile.truth.target();
+    const bool roomy =
+        std::min(target.size.x(), target.size.y()) <= 0.12 &&
+        target.pos.z() - 0.5 * target.size.z() < 0.002 && [&] {
+          core::OrientedRect around = target.Geometry().Footprint();
+          around.half_extent += Vec2::Constant(0.03);
+          for (int k = 1; k < pile.truth.size(); ++k) {
+            if (core::RectOverlapArea(pile.truth.objects[k].Geometry().Footprint(), around) > 0.0) {
+              return false;
+            }
+          }
+          return true;
+        }();
+    if (roomy) {
+      EXPECT_TRUE(j.on_image.graspable) << pile.name << " score " << j.on_image.score;
+    }
+    if (!j.on_image.pose) {
+      std::printf("no pose %s\n", pile.name.c_str());
+      continue;
+    }
+    ++posed;
+    const world::ActionResult result = pile.world->Execute(core::Grasp{}, j.on_image.pose);
+    if (result.ok && result.lifted_object == 0) ++lifted;
+  }
+  std::printf("%d piles: %d uncovered targets, %d with a grasp on the image, %d lifted\n", count,
+              uncovered, posed, lifted);
+  ASSERT_GT(uncovered, count / 2);
+  EXPECT_GE(posed, 0.9 * uncovered) << posed << " of " << uncovered << " uncovered targets";
+  EXPECT_GE(lifted, 0.95 * posed) << lifted << " of " << posed << " grasps";
 }
 
 TEST(GraspabilityTest, NeighboursCloserThanAFingerOnBothSidesMakeABoxUngraspable) {

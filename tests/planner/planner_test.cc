@@ -72,6 +72,31 @@ TEST(PlannerTest, ATargetGraspableAtOnceIsGraspedAtOnce) {
   EXPECT_GT(decision.value, 9.0);  // +10, nothing before it
 }
 
+TEST(PlannerTest, AnUncoveredTargetThatOnlyJustFitsTheGripperIsGraspedNotSlidAround) {
+  // A lone 13 x 13.5 cm box: across its narrower side the open fingers have 5 mm a side, so its
+  // graspability stays below the 0.5 threshold (few jaw positions fit), yet a grasp is the only
+  // action that can ever succeed. Graded, its success is score / threshold; under the paper's
+  // hard rule the grasp is a sure failure and the search slides instead.
+  const core::State alone{{Box(0.0, 0.0, 0.02, 0.13, 0.135, 0.04)}};
+  const model::StaticModel model;
+  const ClutterConfig graded;
+  const ClutterProblem problem({alone}, model, graded);
+  const double success = problem.GraspSuccess(alone);
+  EXPECT_GT(success, 0.0);
+  EXPECT_LT(success, 1.0);
+  EXPECT_FALSE(problem.Graspable(alone, 0));
+  const Decision decision = PlanWithPomcp({alone}, model, graded, 300, 1);
+  EXPECT_TRUE(std::holds_alternative<core::Grasp>(decision.action));
+  // The expected reward, 10 p - 10 (1 - p), nothing before it.
+  EXPECT_NEAR(decision.value, 20.0 * success - 10.0, 1e-6);
+
+  ClutterConfig hard;
+  hard.graded_grasp = false;
+  EXPECT_EQ(ClutterProblem({alone}, model, hard).GraspSuccess(alone), 0.0);
+  const Decision paper = PlanWithPomcp({alone}, model, hard, 300, 1);
+  EXPECT_FALSE(std::holds_alternative<core::Grasp>(paper.action));
+}
+
 TEST(PlannerTest, WhereOnlyASupportedSlideAvoidsCollapseThePlannerHoldsTheBox) {
   // A board too wide for the gripper either way (20 x 20 cm) lies over half of the target: it
   // cannot be removed, the target cannot be grasped under it, and (by the model) sliding the
@@ -89,6 +114,33 @@ TEST(PlannerTest, WhereOnlyASupportedSlideAvoidsCollapseThePlannerHoldsTheBox) {
   // The same pile for the single-arm planner, which may not hold anything: it does not slide.
   const Decision single = PlanWithPomcp({pile}, model, ConfigFor(Method::kSingleArm, {}), 1000, 1);
   EXPECT_FALSE(std::holds_alternative<core::Slide>(single.action));
+}
+
+TEST(PlannerTest, RemovingABoxAnotherRestsOnIsACollapse) {
+  // Box 1 lies on the table beside the target; box 2 rests on its far end (5% of box 1's top,
+  // so box 1 passes the remove rule's occlusion test). Lifting box 1 away drops box 2.
+  const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
+                          Box(0.15, 0.0, 0.02, 0.10, 0.06, 0.04),
+                          Box(0.225, 0.0, 0.06, 0.06, 0.06, 0.04)}};
+  EXPECT_TRUE(RestsOn(pile, 2, 1));
+  EXPECT_FALSE(RestsOn(pile, 1, 2));
+  EXPECT_FALSE(RestsOn(pile, 0, 1));  // side by side on the table
+  const model::StaticModel model;
+  const ClutterProblem problem({pile}, model, ClutterConfig{});
+  ASSERT_TRUE(problem.Graspable(pile, 1));
+  core::Rng rng(1);
+  core::State state = pile;
+  const pomdp::StepResult topple =
+      problem.Step(state, problem.actions().Encode(core::Remove{1}), rng);
+  EXPECT_TRUE(topple.terminal);
+  EXPECT_EQ(topple.reward, -ClutterConfig{}.collapse_penalty);
+  // Box 2 first, then box 1: nothing rests on either when it goes.
+  state = pile;
+  EXPECT_EQ(problem.Step(state, problem.actions().Encode(core::Remove{2}), rng).reward, 0.0);
+  const pomdp::StepResult clean =
+      problem.Step(state, problem.actions().Encode(core::Remove{1}), rng);
+  EXPECT_FALSE(clean.terminal);
+  EXPECT_EQ(clean.reward, 0.0);
 }
 
 TEST(PlannerTest, SimpleRemovesTheHighestBoxOverTheTargetThenGrasps) {
@@ -130,6 +182,13 @@ TEST(BeliefUpdateTest, KeepsTheParticlesThatPredictTheObservationAndDropsTheOthe
   EXPECT_NEAR(kept.front().objects[0].pos.x(), 0.03, 1e-9);
   const core::Slide north{4, 0.03, core::kNoSupport};  // 3 cm off the observed place
   EXPECT_TRUE(UpdateBelief({a}, north, model, seen, colors, camera, 0.02, 8, rng).empty());
+  // A third box comes into view (it lay under one that went): the belief, which never held it,
+  // is dropped for a fresh prior, however well its particles match the other boxes.
+  core::ObservedBox newcomer = other;
+  newcomer.center = core::Vec2(-0.15, 0.0);
+  newcomer.color = world::ObjectColor(2);
+  seen.boxes.push_back(newcomer);
+  EXPECT_TRUE(UpdateBelief({a}, east, model, seen, colors, camera, 0.02, 8, rng).empty());
 }
 
 // The closed loop against the world, with the shipped model.
@@ -161,6 +220,53 @@ TEST_F(EpisodeTest, ALoneTargetIsLiftedInOneAction) {
     EXPECT_TRUE(episode.success) << MethodName(method) << " " << episode.failure;
     EXPECT_EQ(episode.action_steps, 1);
   }
+}
+
+TEST_F(EpisodeTest, ABoxThatComesIntoViewIsAddedToTheBelief) {
+  // A small block on the target lies wholly under a lid: the first image (and so the first
+  // belief) has the target and the lid only. Once the lid is gone the block shows; the belief
+  // that never held it is replaced by a prior from that image, and the block goes before the
+  // grasp.
+  auto make = [](const std::string& id, core::Vec3 size, core::Vec3 pos) {
+    core::Box box;
+    box.id = id;
+    box.size = size;
+    box.pos = pos;
+    return box;
+  };
+  core::Scene scene;
+  scene.name = "lid";
+  scene.target = "t";
+  scene.objects = {make("t", {0.12, 0.08, 0.03}, {0.0, 0.0, 0.015}),
+                   make("block", {0.04, 0.04, 0.02}, {0.0, 0.0, 0.04}),
+                   make("lid", {0.10, 0.10, 0.02}, {0.0, 0.0, 0.06})};
+  eval::EpisodeConfig config;
+  config.planner.simulations = 300;
+  const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
+  ASSERT_GE(episode.steps.size(), 3u);
+  EXPECT_EQ(episode.steps[0].action, "remove lid");
+  EXPECT_TRUE(episode.steps[1].belief_rebuilt);
+  EXPECT_EQ(episode.steps[1].action, "remove block");
+  EXPECT_TRUE(episode.success) << episode.failure;
+}
+
+TEST_F(EpisodeTest, TheLastActionAllowedIsAGrasp) {
+  // Pattern 1 needs a remove before its grasp. With one action allowed, that remove would end
+  // the episode at the step limit whatever it did; the grasp is the only chance left (and fails
+  // under the box). `plan` shows the planner's own choice instead.
+  const core::Scene scene =
+      core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / "pattern01.json");
+  eval::EpisodeConfig config;
+  config.planner.simulations = 200;
+  config.max_actions = 1;
+  const eval::EpisodeResult last = eval::RunEpisode(scene, *model_, config);
+  ASSERT_EQ(last.steps.size(), 1u);
+  EXPECT_TRUE(std::holds_alternative<core::Grasp>(last.steps.front().world_action));
+  config.grasp_on_last_action = false;
+  const eval::EpisodeResult planned = eval::RunEpisode(scene, *model_, config);
+  ASSERT_EQ(planned.steps.size(), 1u);
+  EXPECT_TRUE(std::holds_alternative<core::Remove>(planned.steps.front().world_action));
+  EXPECT_EQ(planned.failure, "step_limit");
 }
 
 TEST_F(EpisodeTest, TheWorldRefusesNoActionThePlannerSends) {

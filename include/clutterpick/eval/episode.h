@@ -24,6 +24,9 @@ struct EpisodeConfig {
   // A step whose action the world refuses before anything moves (its estimate of the pile was
   // off) is planned again without that action, at most this many times.
   int max_refusals = 3;
+  // On the last action allowed, grasp whatever the planner would do: anything else ends the
+  // episode at the step limit. `plan` (one decision, shown as the planner makes it) turns it off.
+  bool grasp_on_last_action = true;
   uint64_t seed = 0;
   bool keep_images = false;  // keep a preview of each step's depth frame (for reports)
 };

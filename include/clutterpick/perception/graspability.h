@@ -19,7 +19,7 @@ namespace clutterpick::perception {
 // error) scores near 1 and an isolated lucky fit scores low.
 struct GraspabilityConfig {
   world::GripperConfig gripper;
-  int orientations = 12;               // closing directions over pi
+  int orientations = 12;               // closing directions over pi (orientation unknown)
   double opening_step_m = 0.02;        // openings step, up to the gripper's maximum
   double finger_margin_m = 0.003;      // the finger footprints are grown by this much
   double min_contact_m = 0.01;         // the object fills the pads' width over at least this
@@ -27,8 +27,16 @@ struct GraspabilityConfig {
   double max_center_offset_m = 0.015;  // the jaw's centre from the centre of the object's top
   double threshold = 0.5;              // graspable when the score exceeds this ...
   double max_occlusion = 0.1;          // ... and the object's occlusion ratio is below this
-  double image_cell_m = 0.002;         // map resolution on a camera image (about one pixel)
-  double state_cell_m = 0.004;         // on a predicted state (the planner's hot loop)
+  // When the object's orientation is known, the jaw closes across its own sides, turned by at
+  // most max_slant_deg (in slant_step_deg steps), in place of the fixed fan: a jaw at a steeper
+  // slant meets a box at two corners and turns it as it closes (pile 90 of the study: a grasp
+  // 17 degrees off a long box's side swept its neighbour off the pile); a slight one can pass a
+  // neighbour that blocks the square grasp by millimetres, and wins over the square one only
+  // where that is blocked or far less robust.
+  double max_slant_deg = 10.0;
+  double slant_step_deg = 5.0;
+  double image_cell_m = 0.002;  // map resolution on a camera image (about one pixel)
+  double state_cell_m = 0.004;  // on a predicted state (the planner's hot loop)
 };
 
 struct GraspEvaluation {
@@ -51,9 +59,12 @@ class GraspabilityEvaluator {
 
   // `classify(xy)` returns kCellObject and/or kCellCollision bits for a table-plane point.
   // `center` is the centre of the object's top and `radius_m` bounds it; `cell_m` is the map
-  // resolution.
+  // resolution. `object_yaw`, when known, gives the jaw orientations across the object's own
+  // sides (and slightly slanted from them) in place of the fixed fan: a box that only just fits
+  // the open gripper fits it only there.
   GraspEvaluation Evaluate(const std::function<uint8_t(const core::Vec2&)>& classify,
-                           const core::Vec2& center, double radius_m, double cell_m);
+                           const core::Vec2& center, double radius_m, double cell_m,
+                           std::optional<double> object_yaw = std::nullopt);
 
   // The same test on a state (a predicted state inside the planner): a height map of the boxes
   // rasterised directly around `object`, never a rendered image. Includes the occlusion rule.
@@ -76,14 +87,16 @@ class GraspabilityEvaluator {
     int n() const { return 2 * half_rotated + 1; }
   };
   Layout MakeLayout(const core::Vec2& center, double radius_m, double cell_m) const;
-  // Slides the masks over base_ at every orientation and opening; returns as soon as a score
-  // exceeds `stop_above`.
-  GraspEvaluation Search(const Layout& layout, double stop_above);
+  // Slides the masks over base_ at every orientation (around the object's own axes when given,
+  // else the fixed fan) and opening; returns as soon as a score exceeds `stop_above`.
+  GraspEvaluation Search(const Layout& layout, double stop_above, std::optional<double> object_yaw);
 
   GraspabilityConfig config_;
   std::vector<float> height_;     // height map of a state's boxes
   std::vector<int> top_box_;      // which box is highest in each cell
   std::vector<int> order_;        // boxes, lowest first
+  std::vector<double> yaws_;      // the closing directions searched
+  std::vector<double> slants_;    // each one's slant from square, over max_slant_deg
   std::vector<uint8_t> base_;     // axis-aligned map around the object
   std::vector<uint8_t> rotated_;  // the same map in the gripper's frame
   std::vector<int> object_sum_;   // integral images of the rotated map

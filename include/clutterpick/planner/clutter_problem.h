@@ -29,10 +29,18 @@ struct ClutterConfig {
   double moving_scale_m = 0.05;
   double grasp_reward = 10.0;
   double failure_penalty = 10.0;  // a remove or grasp that fails
+  // The paper's grasp succeeds exactly when the target's graspability exceeds the threshold.
+  // Graded (docs/decisions.md), a grasp on an uncovered target below the threshold succeeds
+  // with probability score / threshold, and its reward is the expected one: a box that only
+  // just fits the open gripper scores about 0.4 at best (its fingers have millimetres to
+  // spare), and under the hard rule the planner never grasps it and slides until the step
+  // limit.
+  bool graded_grasp = true;
   // A slide after which the model predicts a collapse (another box drops more than
   // collapse_drop_m) ends the simulation with this penalty. The paper has no such term (0 gives
   // its rewards): there a slide that topples a box costs at most R_t = -1, so a search happily
-  // trades a collapse for an earlier grasp, and an episode with a collapse is a failure.
+  // trades a collapse for an earlier grasp, and an episode with a collapse is a failure. A
+  // remove of a box that another rests on (RestsOn) is a collapse too.
   double collapse_penalty = 10.0;
   double collapse_drop_m = 0.01;
   bool allow_support = true;  // single-arm: false
@@ -63,6 +71,9 @@ struct ClutterConfig {
 // Whether object k lies above the target: present, its top higher, and over part of the
 // target's footprint.
 bool LiesAboveTarget(const core::State& state, int k);
+// Whether box `upper` rests on box `lower`: its bottom at the other's top, over part of its
+// footprint. Removing `lower` drops `upper`.
+bool RestsOn(const core::State& state, int upper, int lower);
 
 // Action indices for a state of `objects` objects (target 0): slides first, index
 // direction + 16 * block, block 0 for no support and block k for holding object k (the target
@@ -122,7 +133,8 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
                     std::vector<int>* actions) const override;
   void PreferredActions(const core::State& state, const pomdp::History& history,
                         std::vector<int>* actions) const override;
-  // The paper's rollout rules (section III-D): grasp as soon as the target is graspable; after a
+  // The paper's rollout rules (section III-D): grasp as soon as the target is graspable (graded:
+  // as soon as some grasp fits the uncovered target); after a
   // remove, only removes (of boxes above the target) or grasp; otherwise a slide in a direction
   // that lowers the target's occlusion.
   int RolloutAction(const core::State& state, const pomdp::History& history,
@@ -136,6 +148,9 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   // top is seen and, if so, the grid cell of its visible centre and its yaw bin.
   uint64_t ObservationKey(const core::State& state) const;
   bool Graspable(const core::State& state, int object) const;
+  // The chance that grasping the target in `state` lifts it: 1 when graspable, 0 when covered
+  // or when no grasp fits; with graded_grasp, score / threshold in between.
+  double GraspSuccess(const core::State& state) const;
   // Whether the hands can carry out `slide` on `state` (world::PressContact, SupportContact).
   bool SlideFeasible(const core::State& state, const core::Slide& slide) const;
   // The same on particles spread over the root belief (ClutterConfig::feasibility_particles).

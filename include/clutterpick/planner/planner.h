@@ -69,8 +69,9 @@ Decision PlanSimple(const core::State& estimate, bool target_graspable,
 // through the model with its noise, a remove takes the box away), then kept only if its
 // predicted observation is within `tolerance_m` of the real one for every box both show
 // (perception::ObservationError, boxes matched by colour). Returns the survivors, resampled
-// with replacement to `particles` when fewer; empty when none survive (the caller then
-// rebuilds the prior from the image).
+// with replacement to `particles` when fewer; empty when none survive, or when the image shows a
+// box the belief does not hold (one that lay hidden under a box that moved or went); the caller
+// then rebuilds the prior from the image.
 std::vector<core::State> UpdateBelief(const std::vector<core::State>& particles,
                                       const core::Action& action,
                                       const model::TransitionModel& model,
