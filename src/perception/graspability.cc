@@ -14,8 +14,10 @@ namespace {
 
 // Scores closer than this are a tie.
 constexpr double kScoreTie = 0.02;
-// What the largest slant from square costs a grasp's rank (not its score).
-constexpr double kSlantCost = 0.1;
+// What a degree of slant from square costs a grasp's rank (not its score): 0.1 at 10 degrees.
+constexpr double kSlantCostPerDeg = 0.01;
+// Closing directions closer than this are one (half a degree).
+constexpr double kSameDirectionRad = 0.5 * std::numbers::pi / 180.0;
 
 // Sum of an integral image over the inclusive cell rectangle [i0, i1] x [j0, j1], clipped.
 int BoxSum(const std::vector<int>& sum, int n, int i0, int i1, int j0, int j1) {
@@ -108,39 +110,45 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
   const int center_reach =
       static_cast<int>(std::ceil(config_.max_center_offset_m / cell_m)) + blur_half;
   // Closing directions over [0, pi): across the object's own sides and slightly slanted from
-  // them, square first (a decision can stop there); without an orientation, the fixed fan.
+  // them, square first (a decision can stop there); then the fixed fan, without a direction
+  // already there. Each direction's slant is its angle from the nearest of the object's sides
+  // (none without an orientation).
   yaws_.clear();
-  slants_.clear();
-  if (object_yaw) {
-    const double step = config_.slant_step_deg * std::numbers::pi / 180.0;
-    const int slants =
-        step > 0.0 ? static_cast<int>(config_.max_slant_deg / config_.slant_step_deg + 1e-9) : 0;
+  slants_deg_.clear();
+  const double degree = std::numbers::pi / 180.0;
+  auto slant_of = [&](double yaw) {
+    if (!object_yaw) return 0.0;
+    const double off = std::remainder(yaw - *object_yaw, 0.5 * std::numbers::pi);
+    return std::abs(off) / degree;
+  };
+  auto add = [&](double yaw) {
+    yaw = std::fmod(yaw, std::numbers::pi);
+    if (yaw < 0.0) yaw += std::numbers::pi;
+    for (const double y : yaws_) {
+      const double apart = std::abs(y - yaw);
+      if (std::min(apart, std::numbers::pi - apart) < kSameDirectionRad) return;
+    }
+    yaws_.push_back(yaw);
+    slants_deg_.push_back(slant_of(yaw));
+  };
+  if (object_yaw && config_.slant_step_deg > 0.0) {
+    const int slants = static_cast<int>(config_.max_slant_deg / config_.slant_step_deg + 1e-9);
     for (int k = 0; k <= slants; ++k) {
       for (const double sign : {1.0, -1.0}) {
-        if (k == 0 && sign < 0.0) continue;
         for (const double side : {0.0, 0.5 * std::numbers::pi}) {
-          double yaw = std::fmod(*object_yaw + side + sign * k * step, std::numbers::pi);
-          if (yaw < 0.0) yaw += std::numbers::pi;
-          yaws_.push_back(yaw);
-          slants_.push_back(config_.max_slant_deg > 0.0
-                                ? k * config_.slant_step_deg / config_.max_slant_deg
-                                : 0.0);
+          add(*object_yaw + side + sign * k * config_.slant_step_deg * degree);
         }
       }
     }
-  } else {
-    for (int k = 0; k < config_.orientations; ++k) {
-      yaws_.push_back(std::numbers::pi * k / config_.orientations);
-      slants_.push_back(0.0);
-    }
   }
+  for (int k = 0; k < config_.orientations; ++k) add(std::numbers::pi * k / config_.orientations);
 
   GraspEvaluation best;
   double best_rank = -1.0;
   std::vector<float>& row_blurred = row_blurred_;
   for (size_t d = 0; d < yaws_.size(); ++d) {
     const double yaw = yaws_[d];
-    const double slant = slants_[d];
+    const double slant_deg = slants_deg_[d];
     const Vec2 ax(std::cos(yaw), std::sin(yaw));
     const Vec2 ay(-ax.y(), ax.x());
     rotated_.assign(static_cast<size_t>(n) * n, 0);
@@ -254,7 +262,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
       top_score = std::min(1.0, top_score);
       // Grasps are ranked by score less a cost of slant: a slanted grasp wins only where the
       // square one is blocked or far less robust.
-      const double rank = top_score - kSlantCost * slant;
+      const double rank = top_score - kSlantCostPerDeg * slant_deg;
       bool better = rank > best_rank + kScoreTie;
       if (!better && best.pose && rank > best_rank - kScoreTie) {
         const double best_opening = best.pose->opening_m;

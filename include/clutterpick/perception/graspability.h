@@ -19,7 +19,7 @@ namespace clutterpick::perception {
 // error) scores near 1 and an isolated lucky fit scores low.
 struct GraspabilityConfig {
   world::GripperConfig gripper;
-  int orientations = 12;               // closing directions over pi (orientation unknown)
+  int orientations = 12;               // fixed closing directions over pi
   double opening_step_m = 0.02;        // openings step, up to the gripper's maximum
   double finger_margin_m = 0.003;      // the finger footprints are grown by this much
   double min_contact_m = 0.01;         // the object fills the pads' width over at least this
@@ -27,12 +27,12 @@ struct GraspabilityConfig {
   double max_center_offset_m = 0.015;  // the jaw's centre from the centre of the object's top
   double threshold = 0.5;              // graspable when the score exceeds this ...
   double max_occlusion = 0.1;          // ... and the object's occlusion ratio is below this
-  // When the object's orientation is known, the jaw closes across its own sides, turned by at
-  // most max_slant_deg (in slant_step_deg steps), in place of the fixed fan: a jaw at a steeper
+  // When the object's orientation is known, the jaw's directions start across its own sides,
+  // and slanted from them by up to max_slant_deg in slant_step_deg steps, before the fixed
+  // fan; every degree of slant costs a grasp 0.01 of its rank (not its score). A jaw at a steep
   // slant meets a box at two corners and turns it as it closes (pile 90 of the study: a grasp
-  // 17 degrees off a long box's side swept its neighbour off the pile); a slight one can pass a
-  // neighbour that blocks the square grasp by millimetres, and wins over the square one only
-  // where that is blocked or far less robust.
+  // 17 degrees off a long box's side swept its neighbour off the pile), so a slanted grasp wins
+  // only where the square one is blocked or far less robust (a neighbour millimetres too close).
   double max_slant_deg = 10.0;
   double slant_step_deg = 5.0;
   double image_cell_m = 0.002;  // map resolution on a camera image (about one pixel)
@@ -59,9 +59,9 @@ class GraspabilityEvaluator {
 
   // `classify(xy)` returns kCellObject and/or kCellCollision bits for a table-plane point.
   // `center` is the centre of the object's top and `radius_m` bounds it; `cell_m` is the map
-  // resolution. `object_yaw`, when known, gives the jaw orientations across the object's own
-  // sides (and slightly slanted from them) in place of the fixed fan: a box that only just fits
-  // the open gripper fits it only there.
+  // resolution. `object_yaw`, when known, adds the jaw orientations across the object's own
+  // sides (and slightly slanted from them) before the fixed fan, and grasps are ranked by how
+  // square they are: a box that only just fits the open gripper fits it only square.
   GraspEvaluation Evaluate(const std::function<uint8_t(const core::Vec2&)>& classify,
                            const core::Vec2& center, double radius_m, double cell_m,
                            std::optional<double> object_yaw = std::nullopt);
@@ -87,19 +87,19 @@ class GraspabilityEvaluator {
     int n() const { return 2 * half_rotated + 1; }
   };
   Layout MakeLayout(const core::Vec2& center, double radius_m, double cell_m) const;
-  // Slides the masks over base_ at every orientation (around the object's own axes when given,
-  // else the fixed fan) and opening; returns as soon as a score exceeds `stop_above`.
+  // Slides the masks over base_ at every orientation (around the object's own axes first, when
+  // given, then the fixed fan) and opening; returns as soon as a score exceeds `stop_above`.
   GraspEvaluation Search(const Layout& layout, double stop_above, std::optional<double> object_yaw);
 
   GraspabilityConfig config_;
-  std::vector<float> height_;     // height map of a state's boxes
-  std::vector<int> top_box_;      // which box is highest in each cell
-  std::vector<int> order_;        // boxes, lowest first
-  std::vector<double> yaws_;      // the closing directions searched
-  std::vector<double> slants_;    // each one's slant from square, over max_slant_deg
-  std::vector<uint8_t> base_;     // axis-aligned map around the object
-  std::vector<uint8_t> rotated_;  // the same map in the gripper's frame
-  std::vector<int> object_sum_;   // integral images of the rotated map
+  std::vector<float> height_;       // height map of a state's boxes
+  std::vector<int> top_box_;        // which box is highest in each cell
+  std::vector<int> order_;          // boxes, lowest first
+  std::vector<double> yaws_;        // the closing directions searched
+  std::vector<double> slants_deg_;  // each one's angle from the nearest of the object's sides
+  std::vector<uint8_t> base_;       // axis-aligned map around the object
+  std::vector<uint8_t> rotated_;    // the same map in the gripper's frame
+  std::vector<int> object_sum_;     // integral images of the rotated map
   std::vector<int> collision_sum_;
   std::vector<float> graspable_;  // binary graspable map of one opening
   std::vector<float> row_blurred_;
