@@ -124,7 +124,8 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
         decision = planner::Decision{};  // nothing to plan on: the target cannot be placed
       } else if ((target_graspable || last_chance) && attempt == 0) {
         // The paper's rule (section III-D), taken in the real loop too: grasp as soon as the
-        // target is graspable. Nothing else can earn more than the discounted grasp.
+        // target is graspable. Nothing else can earn more than the discounted grasp. On the
+        // last action allowed, nothing else can succeed at all.
         decision = planner::Decision{};
       } else if (config.method == planner::Method::kSimple) {
         decision = planner::PlanSimple(particles.front(), target_graspable, excluded);

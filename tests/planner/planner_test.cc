@@ -22,6 +22,15 @@ core::ObjectState Box(double x, double y, double z, double sx, double sy, double
   return o;
 }
 
+// A box of a scene file, by id, full edge lengths and centre.
+core::Box SceneBox(const std::string& id, const core::Vec3& size, const core::Vec3& pos) {
+  core::Box box;
+  box.id = id;
+  box.size = size;
+  box.pos = pos;
+  return box;
+}
+
 // A model whose outcome is known: the target moves by the commanded vector; when nothing is
 // held, every other box drops 5 cm (a collapse), when a box is held nothing else moves.
 class CollapseUnlessHeld final : public model::TransitionModel {
@@ -207,11 +216,7 @@ TEST_F(EpisodeTest, ALoneTargetIsLiftedInOneAction) {
   core::Scene scene;
   scene.name = "alone";
   scene.target = "t";
-  core::Box box;
-  box.id = "t";
-  box.size = core::Vec3(0.12, 0.08, 0.04);
-  box.pos = core::Vec3(0.0, 0.0, 0.02);
-  scene.objects = {box};
+  scene.objects = {SceneBox("t", {0.12, 0.08, 0.04}, {0.0, 0.0, 0.02})};
   for (Method method : {Method::kProposed, Method::kSimple}) {
     eval::EpisodeConfig config;
     config.method = method;
@@ -227,19 +232,12 @@ TEST_F(EpisodeTest, ABoxThatComesIntoViewIsAddedToTheBelief) {
   // belief) has the target and the lid only. Once the lid is gone the block shows; the belief
   // that never held it is replaced by a prior from that image, and the block goes before the
   // grasp.
-  auto make = [](const std::string& id, core::Vec3 size, core::Vec3 pos) {
-    core::Box box;
-    box.id = id;
-    box.size = size;
-    box.pos = pos;
-    return box;
-  };
   core::Scene scene;
   scene.name = "lid";
   scene.target = "t";
-  scene.objects = {make("t", {0.12, 0.08, 0.03}, {0.0, 0.0, 0.015}),
-                   make("block", {0.04, 0.04, 0.02}, {0.0, 0.0, 0.04}),
-                   make("lid", {0.10, 0.10, 0.02}, {0.0, 0.0, 0.06})};
+  scene.objects = {SceneBox("t", {0.12, 0.08, 0.03}, {0.0, 0.0, 0.015}),
+                   SceneBox("block", {0.04, 0.04, 0.02}, {0.0, 0.0, 0.04}),
+                   SceneBox("lid", {0.10, 0.10, 0.02}, {0.0, 0.0, 0.06})};
   eval::EpisodeConfig config;
   config.planner.simulations = 300;
   const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
