@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <numbers>
 
 namespace clutterpick::core {
@@ -140,6 +141,27 @@ bool ConvexContains(const std::vector<Vec2>& polygon, const Vec2& point, double 
     if (inside < margin_m) return false;
   }
   return true;
+}
+
+double SignedDistanceToConvex(const std::vector<Vec2>& polygon, const Vec2& point) {
+  if (polygon.empty()) return -std::numeric_limits<double>::infinity();
+  if (polygon.size() == 1) return -(polygon[0] - point).norm();
+  double nearest = std::numeric_limits<double>::infinity();
+  for (size_t e = 0; e < polygon.size(); ++e) {
+    nearest = std::min(nearest,
+                       PointSegmentDistance(point, polygon[e], polygon[(e + 1) % polygon.size()]));
+  }
+  return ConvexContains(polygon, point) ? nearest : -nearest;
+}
+
+double SupportMargin(const OrientedRect& footprint, const std::vector<OrientedRect>& supports) {
+  const std::vector<Vec2> base = RectPolygon(footprint);
+  std::vector<Vec2> contact;
+  for (const OrientedRect& support : supports) {
+    const std::vector<Vec2> overlap = ClipConvex(base, RectPolygon(support));
+    contact.insert(contact.end(), overlap.begin(), overlap.end());
+  }
+  return SignedDistanceToConvex(ConvexHull(std::move(contact)), footprint.center);
 }
 
 bool SegmentIntersection(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2& q1,

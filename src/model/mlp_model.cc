@@ -16,7 +16,7 @@ namespace clutterpick::model {
 namespace {
 
 // 2: slide-frame features, statistics pooled over slot groups, a moved flag per box.
-constexpr int64_t kFormatVersion = 2;
+constexpr int64_t kFormatVersion = 3;
 
 torch::nn::Sequential BuildNetwork(const std::vector<int>& hidden) {
   torch::nn::Sequential net;

@@ -65,42 +65,125 @@ struct SlideFrame {
 // carry a few millimetres of error).
 constexpr double kRestingGapM = 0.006;
 
-// What the commanded slide does to the pile's geometry if slot 0 simply moves by it: each box's
-// overlap with slot 0's new footprint, and how much of it is still held up.
+// Support margins are clamped here: beyond it a box is plainly stable or plainly falls.
+constexpr double kMarginClampM = 0.05;
+
+// Boxes beside each other (not one on the other) when their heights overlap by more than a
+// resting gap.
+bool SideBySide(const core::YawBox& a, const core::YawBox& b) {
+  return std::min(a.Top(), b.Top()) - std::max(a.Bottom(), b.Bottom()) > kRestingGapM;
+}
+
+// A box's footprint gains overlap with another's by more than this (m^2, 0.1 cm^2) when one runs
+// into the other: measured states touch or interpenetrate by a little anyway.
+constexpr double kCollisionAreaM2 = 1e-5;
+
+// What the commanded slide does to the pile's geometry under two simple hypotheses, for the
+// network to correct rather than to discover from raw poses:
+// - "stay": slot 0 moves by the command and nothing else does;
+// - "carry": a rule-of-thumb outcome. Slot 0 moves; a box resting more on moving boxes than on
+//   still ones rides along, and a box beside a moving one in its way is pushed; the held box
+//   stays; a box that would run into a box that does not move (the held one, say) is blocked
+//   and stays.
+// Under each, how well each box is then held up: its centre's margin inside its support polygon
+// (physics' tipping test for a rigid box).
 struct SlideGeometry {
-  double over_moved = 0.0;       // share of the footprint over slot 0's moved footprint
-  double supported_after = 1.0;  // share of the footprint resting on something afterwards
-  bool centre_supported = true;  // its centre above what holds it up afterwards
+  double over_moved = 0.0;                // share of the footprint over slot 0's moved footprint
+  double supported_after = 1.0;           // "stay": share of the footprint resting on something
+  double margin_after = kMarginClampM;    // "stay": support margin of the centre (clamped)
+  bool carried = false;                   // "carry": the box moves with slot 0
+  bool blocked = false;                   // "carry": it would, but something in its way stays
+  double margin_carried = kMarginClampM;  // "carry": support margin of the centre (clamped)
 };
+
+double ClampedMargin(const core::OrientedRect& footprint,
+                     const std::vector<core::OrientedRect>& supports) {
+  return std::clamp(core::SupportMargin(footprint, supports), -kMarginClampM, kMarginClampM);
+}
 
 // `footprints[k]`: slot k's footprint now (present slots only); `shift`: the commanded move.
 std::array<SlideGeometry, kSlots> GeometryAfterSlide(
     const core::State& slots, const std::array<core::OrientedRect, kSlots>& footprints,
-    const Vec2& shift) {
+    const Vec2& shift, bool held) {
   std::array<SlideGeometry, kSlots> out;
-  std::array<core::OrientedRect, kSlots> after = footprints;
-  after[0].center += shift;
-  std::vector<core::OrientedRect> supports;  // reused for every box
+  std::array<core::YawBox, kSlots> boxes;
   for (int k = 0; k < kSlots; ++k) {
-    const core::ObjectState& o = slots.objects[k];
-    if (!o.present) continue;
-    const core::OrientedRect& footprint = after[k];
-    if (k != 0) out[k].over_moved = core::RectOverlapArea(footprint, after[0]) / footprint.Area();
-    if (o.Geometry().Bottom() < kRestingGapM) continue;  // on the table
-    supports.clear();
+    if (slots.objects[k].present) boxes[k] = slots.objects[k].Geometry();
+  }
+  // Who rests on whom now, and by how much area.
+  std::array<std::array<double, kSlots>, kSlots> resting{};
+  for (int k = 0; k < kSlots; ++k) {
+    if (!slots.objects[k].present || boxes[k].Bottom() < kRestingGapM) continue;
     for (int j = 0; j < kSlots; ++j) {
-      const core::ObjectState& other = slots.objects[j];
-      if (j == k || !other.present ||
-          std::abs(other.Top() - o.Geometry().Bottom()) > kRestingGapM ||
-          core::RectOverlapArea(footprints[k], footprints[j]) <= 0.0) {
+      if (j == k || !slots.objects[j].present ||
+          std::abs(boxes[j].Top() - boxes[k].Bottom()) > kRestingGapM) {
         continue;
       }
-      supports.push_back(after[j]);
+      resting[k][j] = core::RectOverlapArea(footprints[k], footprints[j]);
     }
-    out[k].supported_after = core::CoveredArea(footprint, supports) / footprint.Area();
-    out[k].centre_supported =
-        std::any_of(supports.begin(), supports.end(),
-                    [&](const core::OrientedRect& r) { return r.Contains(footprint.center); });
+  }
+  auto runs_into = [&](int k, int j) {  // k, moved by the shift, runs into j where it is now
+    if (!SideBySide(boxes[k], boxes[j])) return false;
+    core::OrientedRect moved = footprints[k];
+    moved.center += shift;
+    return core::RectOverlapArea(moved, footprints[j]) -
+               core::RectOverlapArea(footprints[k], footprints[j]) >
+           kCollisionAreaM2;
+  };
+  // "carry": grow the moving set from slot 0 until nothing changes (at most one box a pass).
+  std::array<bool, kSlots> moving{};
+  moving[0] = true;
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (int k = 1; k < kSlots; ++k) {
+      if (!slots.objects[k].present || moving[k] || out[k].blocked || (k == 1 && held)) continue;
+      double on_moving = 0.0, on_still = 0.0;
+      for (int j = 0; j < kSlots; ++j) (moving[j] ? on_moving : on_still) += resting[k][j];
+      bool pushed = false;
+      for (int j = 0; j < kSlots && !pushed; ++j) pushed = moving[j] && runs_into(j, k);
+      if (on_moving <= on_still && !pushed) continue;
+      if (held && runs_into(k, 1)) {
+        out[k].blocked = true;
+        continue;
+      }
+      moving[k] = grew = true;
+    }
+  }
+  // A carried box that runs into a blocked one is blocked too (any other box in its way was
+  // pushed along).
+  for (int k = 1; k < kSlots; ++k) {
+    if (!moving[k]) continue;
+    for (int j = 0; j < kSlots; ++j) {
+      if (j != k && slots.objects[j].present && !moving[j] && runs_into(k, j)) {
+        out[k].blocked = true;
+      }
+    }
+  }
+  for (int k = 1; k < kSlots; ++k) {
+    if (out[k].blocked) moving[k] = false;
+  }
+
+  std::array<core::OrientedRect, kSlots> stay = footprints, carry = footprints;
+  stay[0].center += shift;
+  for (int k = 0; k < kSlots; ++k) {
+    if (moving[k]) carry[k].center += shift;
+  }
+  std::vector<core::OrientedRect> supports_stay, supports_carry;  // reused for every box
+  for (int k = 0; k < kSlots; ++k) {
+    if (!slots.objects[k].present) continue;
+    out[k].carried = k != 0 && moving[k];
+    if (k != 0) out[k].over_moved = core::RectOverlapArea(stay[k], stay[0]) / stay[k].Area();
+    if (boxes[k].Bottom() < kRestingGapM) continue;  // on the table
+    supports_stay.clear();
+    supports_carry.clear();
+    for (int j = 0; j < kSlots; ++j) {
+      if (resting[k][j] <= 0.0) continue;
+      supports_stay.push_back(stay[j]);
+      supports_carry.push_back(carry[j]);
+    }
+    out[k].supported_after = core::CoveredArea(stay[k], supports_stay) / stay[k].Area();
+    out[k].margin_after = ClampedMargin(stay[k], supports_stay);
+    out[k].margin_carried = ClampedMargin(carry[k], supports_carry);
   }
   return out;
 }
@@ -116,7 +199,7 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     if (slots.objects[k].present) footprints[k] = slots.objects[k].Geometry().Footprint();
   }
   const std::array<SlideGeometry, kSlots> after =
-      GeometryAfterSlide(slots, footprints, action.distance_m * frame.along);
+      GeometryAfterSlide(slots, footprints, action.distance_m * frame.along, action.supported);
   for (int k = 0; k < kSlots; ++k) {
     const core::ObjectState& o = slots.objects[k];
     float* f = input + k * kFeaturesPerSlot;
@@ -151,7 +234,10 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
                                              relation[3],
                                              after[k].over_moved,
                                              after[k].supported_after,
-                                             after[k].centre_supported ? 1.0 : 0.0};
+                                             after[k].margin_after,
+                                             after[k].carried ? 1.0 : 0.0,
+                                             after[k].blocked ? 1.0 : 0.0,
+                                             after[k].margin_carried};
     for (int j = 0; j < kFeaturesPerSlot; ++j) f[j] = static_cast<float>(values[j]);
   }
   float* a = input + kSlots * kFeaturesPerSlot;

@@ -1,6 +1,7 @@
 #include "clutterpick/core/geometry.h"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -39,6 +40,30 @@ TEST(GeometryTest, CoveredAreaCountsOverlappingCoversOnce) {
                                  Rect(2.5, 0, 0, 2, 4)}),
               7.0, 1e-12);
   EXPECT_NEAR(CoveredArea(base, {Rect(0, 0, 0.3, 10, 10)}), 8.0, 1e-12);
+}
+
+TEST(GeometryTest, SupportMarginIsTheCentresDistanceIntoTheSupportPolygon) {
+  // A 4 x 2 plank over [-2, 2] x [-1, 1].
+  const OrientedRect plank = Rect(0, 0, 0, 4, 2);
+  // On one block under [-2, -0.5]: the centre is 0.5 beyond the contact's edge, so it tips.
+  EXPECT_NEAR(SupportMargin(plank, {Rect(-1.25, 0, 0, 1.5, 4)}), -0.5, 1e-12);
+  // Bridging two blocks under [-2, -1] and [1, 2]: the support polygon is the hull of both
+  // contacts, the whole footprint, and the centre is 1 from its nearest (long) edge.
+  EXPECT_NEAR(SupportMargin(plank, {Rect(-1.5, 0, 0, 1, 4), Rect(1.5, 0, 0, 1, 4)}), 1.0, 1e-12);
+  // A block under the corner quarter [1, 2] x [0, 1]: the contact's nearest point to the
+  // centre is (1, 0).
+  EXPECT_NEAR(SupportMargin(plank, {Rect(2, 1, 0, 2, 2)}), -1.0, 1e-12);
+  // Nothing under it.
+  EXPECT_EQ(SupportMargin(plank, {Rect(10, 0, 0, 1, 1)}), -std::numeric_limits<double>::infinity());
+  // A unit square whose block reaches under x in [0.25, 0.5] only.
+  EXPECT_NEAR(SupportMargin(Rect(0, 0, 0, 1, 1), {Rect(1, 0, 0, 1.5, 3)}), -0.25, 1e-12);
+  // Turned 45 degrees together with its block, the margin is the same.
+  EXPECT_NEAR(SupportMargin(Rect(0, 0, kPi / 4, 1, 1),
+                            {Rect(std::cos(kPi / 4), std::sin(kPi / 4), kPi / 4, 1.5, 3)}),
+              -0.25, 1e-12);
+  // A segment's distances are negative from either side.
+  EXPECT_NEAR(SignedDistanceToConvex({Vec2(0, 0), Vec2(2, 0)}, Vec2(1, 1)), -1.0, 1e-12);
+  EXPECT_NEAR(SignedDistanceToConvex({Vec2(0, 0), Vec2(2, 0)}, Vec2(1, -1)), -1.0, 1e-12);
 }
 
 TEST(GeometryTest, PenetrationDepthOfStackedAndSideBySideBoxes) {

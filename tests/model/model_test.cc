@@ -249,6 +249,71 @@ TEST(TransitionModelTest, AMirroredSampleIsTheSlideSeenInAMirror) {
   }
 }
 
+// Hand-made slots for the slide-geometry features: the boxes given, the rest absent.
+core::State HandMadeSlots(const std::vector<core::ObjectState>& boxes) {
+  core::State slots;
+  slots.objects = boxes;
+  slots.objects.resize(kSlots, core::ObjectState{Vec3::Zero(), 0.0, Vec3::Zero(), false});
+  return slots;
+}
+
+struct SlideFeatures {
+  double margin_stay, carried, blocked, margin_carried;
+};
+SlideFeatures FeaturesOf(const core::State& slots, const SlideAction& action, int k) {
+  float input[kInputSize];
+  EncodeInput(slots, action, input);
+  const float* f = input + k * kFeaturesPerSlot;
+  return {f[15], f[16], f[17], f[18]};
+}
+
+// What the slide does to the geometry, computed by hand: A (10 x 10 x 2 cm over x in [0.45,
+// 0.55]) is slid 3 cm towards +x.
+TEST(TransitionModelTest, TheSlideGeometryFeaturesSayWhatASimpleCarryWouldDo) {
+  const core::ObjectState a{Vec3(0.50, 0.50, 0.01), 0.0, Vec3(0.10, 0.10, 0.02)};
+  const SlideAction slide{0.0, 0.03, false};
+  {
+    // R (6 x 6 x 4 cm) lies on A overhanging its back edge by 1 cm (x in [0.44, 0.50]); B stands
+    // on the table touching A's front face; C stands far away.
+    const core::ObjectState r{Vec3(0.47, 0.50, 0.04), 0.0, Vec3(0.06, 0.06, 0.04)};
+    const core::ObjectState b{Vec3(0.57, 0.50, 0.02), 0.0, Vec3(0.04, 0.04, 0.04)};
+    const core::ObjectState c{Vec3(0.20, 0.20, 0.02), 0.0, Vec3(0.04, 0.04, 0.04)};
+    // No box is held: slot 1 is the nearest other box, R.
+    const core::State slots = HandMadeSlots({a, r, b, c});
+    const SlideFeatures rider = FeaturesOf(slots, slide, 1);
+    // Were R to stay, A (now [0.48, 0.58]) would hold it up over x in [0.48, 0.50] only: its
+    // centre at 0.47 is 1 cm beyond, so it tips.
+    EXPECT_NEAR(rider.margin_stay, -0.01, 1e-6);
+    // Carried along to [0.47, 0.53], it rests on [0.48, 0.53]: 2 cm of margin behind the centre.
+    EXPECT_EQ(rider.carried, 1.0f);
+    EXPECT_EQ(rider.blocked, 0.0f);
+    EXPECT_NEAR(rider.margin_carried, 0.02, 1e-6);
+    // B is in A's way and is pushed; C is not touched. Both stand on the table.
+    const SlideFeatures pushed = FeaturesOf(slots, slide, 2);
+    EXPECT_EQ(pushed.carried, 1.0f);
+    EXPECT_NEAR(pushed.margin_carried, 0.05, 1e-6);  // the clamp: plainly stable
+    EXPECT_EQ(FeaturesOf(slots, slide, 3).carried, 0.0f);
+  }
+  {
+    // R overhangs A's front edge by 1 cm instead (x in [0.50, 0.56]), and H, a tall box held by
+    // the other hand, stands 3 cm in front of A (x in [0.58, 0.62]). A moved just touches H, but
+    // R carried along would run 1 cm into it: R is blocked and stays, still wholly on A.
+    const core::ObjectState r{Vec3(0.53, 0.50, 0.04), 0.0, Vec3(0.06, 0.06, 0.04)};
+    const core::ObjectState h{Vec3(0.60, 0.50, 0.03), 0.0, Vec3(0.04, 0.04, 0.06)};
+    const core::State slots = HandMadeSlots({a, h, r});
+    const SlideAction held{0.0, 0.03, true};
+    const SlideFeatures blocked = FeaturesOf(slots, held, 2);
+    EXPECT_EQ(blocked.carried, 0.0f);
+    EXPECT_EQ(blocked.blocked, 1.0f);
+    EXPECT_NEAR(blocked.margin_carried, 0.03, 1e-6);
+    EXPECT_EQ(FeaturesOf(slots, held, 1).carried, 0.0f);  // the held box stays
+    // Not held, H is pushed and R rides along.
+    EXPECT_EQ(FeaturesOf(slots, slide, 1).carried, 1.0f);
+    EXPECT_EQ(FeaturesOf(slots, slide, 2).carried, 1.0f);
+    EXPECT_EQ(FeaturesOf(slots, slide, 2).blocked, 0.0f);
+  }
+}
+
 TEST(TransitionModelTest, TheStaticModelMovesOnlyTheTargetByTheCommandedVector) {
   const StaticModel model;
   const core::State state = SimSamples().front().before;
@@ -341,7 +406,7 @@ TEST(TransitionModelTest, BadModelFilesAreOneClearError) {
   }
   // A model built for another input size.
   torch::serialize::OutputArchive archive;
-  archive.write("clutterpick_format", torch::tensor({int64_t{2}}));
+  archive.write("clutterpick_format", torch::tensor({int64_t{3}}));
   archive.write("input_size", torch::tensor({int64_t{80}}));
   const fs::path wrong = TempFile("wrong_size.pt");
   archive.save_to(wrong.string());

@@ -64,6 +64,17 @@ std::vector<Vec2> ConvexHull(std::vector<Vec2> points);
 // (a negative margin grows the polygon)?
 bool ConvexContains(const std::vector<Vec2>& polygon, const Vec2& point, double margin_m = 0.0);
 
+// Signed distance from `point` to the boundary of a convex counter-clockwise polygon: positive
+// inside, negative outside. A polygon of one or two points is a point or a segment (distances
+// to it are negative); an empty one is infinitely far.
+double SignedDistanceToConvex(const std::vector<Vec2>& polygon, const Vec2& point);
+
+// How far the centre of `footprint` lies inside the region the `supports` hold it up on: the
+// signed distance of the centre to the convex hull of the footprint's overlaps with them. A
+// rigid box resting on supports tips when this is negative (its centre of mass is outside its
+// support polygon); minus infinity when nothing holds it up.
+double SupportMargin(const OrientedRect& footprint, const std::vector<OrientedRect>& supports);
+
 // Where the segments p0-p1 and q0-q1 cross, if they do.
 bool SegmentIntersection(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2& q1,
                          Vec2* crossing);

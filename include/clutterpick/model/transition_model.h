@@ -35,7 +35,7 @@ core::State ToSlots(const core::State& state, const std::vector<int>& order);
 // resting on the table always is). Then the action: direction cos and sin
 // (on the table), distance, and the supported box's position relative to slot 0 (x, y, in the
 // slide's frame) and its z, zeros when nothing is held.
-inline constexpr int kFeaturesPerSlot = 16;
+inline constexpr int kFeaturesPerSlot = 19;
 inline constexpr int kPresenceFeature = 8;  // index of the presence flag within a slot
 inline constexpr int kInputSize = kSlots * kFeaturesPerSlot + kActionColumns;
 // Per slot: the change of x, y (in the slide's frame), z and yaw (wrapped to [-pi/2, pi/2)), and
