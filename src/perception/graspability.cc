@@ -91,6 +91,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
   const int pad_half = static_cast<int>(std::floor(0.5 * g.pad_width_m / cell_m));
   const int finger_pad_half =
       static_cast<int>(std::ceil((0.5 * g.pad_width_m + config_.finger_margin_m) / cell_m));
+  const int bare_pad_half = static_cast<int>(std::ceil(0.5 * g.pad_width_m / cell_m));
   const int pad_cells = 2 * pad_half + 1;
   const int min_contact_cells =
       pad_cells * std::max(1, static_cast<int>(std::lround(config_.min_contact_m / cell_m)));
@@ -175,6 +176,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
     if (i_hi < 0) return best;  // no visible top at all
     Integrate(rotated_, n, kCellObject, object_sum_);
     Integrate(rotated_, n, kCellCollision, collision_sum_);
+    Integrate(rotated_, n, kCellOwnCollision, own_collision_sum_);
 
     // The window of gripper centres: the object's cells near the top's centre, and the blur
     // around them.
@@ -194,6 +196,10 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
           static_cast<int>(std::floor((half_opening - config_.finger_margin_m) / cell_m));
       const int finger_out = static_cast<int>(
           std::ceil((half_opening + g.finger_thickness_m + config_.finger_margin_m) / cell_m));
+      // The finger itself, against the object's own cells.
+      const int bare_in = static_cast<int>(std::floor(half_opening / cell_m));
+      const int bare_out =
+          static_cast<int>(std::ceil((half_opening + g.finger_thickness_m) / cell_m));
 
       graspable_.assign(static_cast<size_t>(ww) * wh, 0.0f);
       bool any = false;
@@ -209,6 +215,12 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
           const int right = BoxSum(collision_sum_, n, i + finger_in, i + finger_out,
                                    j - finger_pad_half, j + finger_pad_half);
           if (right > 0) continue;
+          if (BoxSum(own_collision_sum_, n, i - bare_out, i - bare_in, j - bare_pad_half,
+                     j + bare_pad_half) > 0 ||
+              BoxSum(own_collision_sum_, n, i + bare_in, i + bare_out, j - bare_pad_half,
+                     j + bare_pad_half) > 0) {
+            continue;
+          }
           graspable_[(j - wj0) * ww + (i - wi0)] = 1.0f;
           any = true;
         }
@@ -339,7 +351,7 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
   for (size_t c = 0; c < base_.size(); ++c) {
     uint8_t bits = 0;
     if (top_box_[c] == object) bits |= kCellObject;
-    if (height_[c] > level) bits |= kCellCollision;
+    if (height_[c] > level) bits |= top_box_[c] == object ? kCellOwnCollision : kCellCollision;
     base_[c] = bits;
   }
 

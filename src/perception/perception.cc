@@ -297,9 +297,14 @@ GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, co
       bits |= kCellObject;
     }
     // Free down to the insertion level only where the camera sees through to it; what it
-    // cannot see (behind a tall box) counts as an obstacle.
+    // cannot see (behind a tall box) counts as an obstacle: the box's own when the camera sees
+    // the box there instead.
     const Look at_level = c->view->LookAt(Vec3(xy.x(), xy.y(), c->level));
-    if (at_level.seen != Seen::kFree) bits |= kCellCollision;
+    if (at_level.seen != Seen::kFree) {
+      const bool own =
+          at_level.pixel >= 0 && c->perception->segmentation.labels[at_level.pixel] == c->box;
+      bits |= own ? kCellOwnCollision : kCellCollision;
+    }
     return bits;
   };
   GraspEvaluation result = evaluator.Evaluate(

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "clutterpick/core/error.h"
 #include "clutterpick/perception/observation_model.h"
@@ -57,6 +58,66 @@ bool RestsOn(const core::State& state, int upper, int lower) {
   const double bottom = u.pos.z() - 0.5 * u.size.z();
   return std::abs(bottom - l.Top()) < kRestingGapM &&
          core::RectOverlapArea(u.Geometry().Footprint(), l.Geometry().Footprint()) > kRestingAreaM2;
+}
+
+double LoadedSupportMargin(const core::State& state, int k) {
+  const core::ObjectState& box = state.objects[k];
+  if (box.pos.z() - 0.5 * box.size.z() < kRestingGapM)
+    return std::numeric_limits<double>::infinity();
+  const int n = state.size();
+  // The load: k and every box resting on it, directly or through others.
+  std::vector<bool> loaded(n, false);
+  loaded[k] = true;
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (int u = 0; u < n; ++u) {
+      if (loaded[u] || !state.objects[u].present) continue;
+      for (int l = 0; l < n && !loaded[u]; ++l) {
+        if (loaded[l] && RestsOn(state, u, l)) loaded[u] = grew = true;
+      }
+    }
+  }
+  core::Vec2 moment = core::Vec2::Zero();
+  double mass = 0.0;
+  for (int u = 0; u < n; ++u) {
+    if (!loaded[u]) continue;
+    const double volume = state.objects[u].size.prod();
+    moment += volume * state.objects[u].pos.head<2>();
+    mass += volume;
+  }
+  const core::OrientedRect footprint = box.Geometry().Footprint();
+  std::vector<core::OrientedRect> supports;
+  for (int l = 0; l < n; ++l) {
+    if (RestsOn(state, k, l)) supports.push_back(state.objects[l].Geometry().Footprint());
+  }
+  // The contact polygon is the footprint's; the point tested is the load's centre.
+  const std::vector<core::Vec2> base = core::RectPolygon(footprint);
+  std::vector<core::Vec2> contact;
+  for (const core::OrientedRect& support : supports) {
+    const std::vector<core::Vec2> overlap = core::ClipConvex(base, core::RectPolygon(support));
+    contact.insert(contact.end(), overlap.begin(), overlap.end());
+  }
+  return core::SignedDistanceToConvex(core::ConvexHull(std::move(contact)), moment / mass);
+}
+
+std::vector<int> ToppledByRemoving(const core::State& state, int removed) {
+  // The tipping line itself. A safety line 3 mm inside it caught pile 71 of the study (it fell
+  // at 0.3 mm inside) but forbade removes the world carries out (pile 102 stood at 1.5 mm), and
+  // the slides chosen instead collapsed more piles than it saved.
+  constexpr double kStableM = 0.0;
+  core::State after = state;
+  after.objects[removed].present = false;
+  std::vector<int> toppled;
+  for (int k = 0; k < state.size(); ++k) {
+    if (k == removed || !state.objects[k].present) continue;
+    // A box that already stands too close to its edge, by the estimate, falls only when it
+    // rested on the removed one (it stands, so something the estimate misses holds it).
+    if (LoadedSupportMargin(after, k) < kStableM &&
+        (RestsOn(state, k, removed) || LoadedSupportMargin(state, k) >= kStableM)) {
+      toppled.push_back(k);
+    }
+  }
+  return toppled;
 }
 
 ActionSpace::ActionSpace(int objects, double slide_distance_m)
@@ -181,9 +242,8 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
   if (actions_.IsRemove(action)) {
     const int object = action - kDirections * actions_.objects();
     if (Graspable(state, object)) {
-      // A box resting on the one lifted away drops with it: the remove topples the pile.
-      bool drops = false;
-      for (int k = 0; k < state.size(); ++k) drops |= RestsOn(state, k, object);
+      // A box resting on the one lifted away, or balanced by it, falls: a collapse.
+      const bool drops = !ToppledByRemoving(state, object).empty();
       state.objects[object].present = false;
       if (drops && config_.collapse_penalty > 0.0) {
         result.reward = -config_.collapse_penalty;

@@ -120,6 +120,33 @@ TEST(GraspabilityTest, ABoxThatOnlyJustFitsTheGripperIsGraspedAcrossItsOwnSide) 
   EXPECT_EQ(result.lifted_object, 0);
 }
 
+TEST(GraspabilityTest, TheFingerMarginIsForNeighboursNotForTheBoxItself) {
+  // A lone box 13.4 cm across (15 cm the other way, too wide for the jaw): fully open, the
+  // fingers have 3 mm a side. Grown by the 3 mm finger margin against the box's own edges, they
+  // would touch it and it would never be graspable; the world's gripper lifts it.
+  const core::Vec3 size{0.134, 0.15, 0.04};
+  {
+    const ObservedPile pile = ObservePile(MakeScene({MakeBox("t", size, {0.0, 0.0}, 0.2)}), 5);
+    const Judged j = Judge(pile);
+    ASSERT_TRUE(j.on_image.pose.has_value());
+    EXPECT_GT(j.on_image.score, 0.0);
+    EXPECT_NEAR(j.on_image.pose->opening_m, 0.14, 1e-9);
+    const world::ActionResult result = pile.world->Execute(core::Grasp{}, j.on_image.pose);
+    EXPECT_TRUE(result.ok) << result.reason;
+    EXPECT_EQ(result.lifted_object, 0);
+  }
+  {
+    // A neighbour 1.2 cm beyond one 15 cm side. Shifted as far from it as the box's far edge
+    // allows (3 mm), the 1 cm finger keeps 2 mm to the neighbour: less than the margin that a
+    // neighbour's edge, placed by the image to a pixel or two, keeps.
+    const ObservedPile pile = ObservePile(
+        MakeScene({MakeBox("t", size, {0.0, 0.0}), MakeBox("n", {0.06, 0.15, 0.04}, {0.109, 0.0})}),
+        5);
+    const Judged j = Judge(pile);
+    EXPECT_FALSE(j.on_image.pose.has_value()) << "score " << j.on_image.score;
+  }
+}
+
 // The scene without every box that lies over the target, or over a box taken away.
 core::Scene WithoutWhatCoversTheTarget(core::Scene scene) {
   std::vector<core::Box> taken{scene.objects[scene.TargetIndex()]};

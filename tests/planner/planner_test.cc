@@ -1,6 +1,7 @@
 // The clutter POMDP and its planners, against decisions whose right answer is known by
 // construction, and the closed loop against the world.
 #include <filesystem>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -125,6 +126,18 @@ TEST(PlannerTest, WhereOnlyASupportedSlideAvoidsCollapseThePlannerHoldsTheBox) {
   EXPECT_FALSE(std::holds_alternative<core::Slide>(single.action));
 }
 
+// Removing `box` from `pile` ends the planner's simulation with the collapse penalty.
+void ExpectRemoveCollapses(const core::State& pile, int box) {
+  const model::StaticModel model;
+  const ClutterProblem problem({pile}, model, ClutterConfig{});
+  core::Rng rng(1);
+  core::State state = pile;
+  const pomdp::StepResult result =
+      problem.Step(state, problem.actions().Encode(core::Remove{box}), rng);
+  EXPECT_TRUE(result.terminal);
+  EXPECT_EQ(result.reward, -ClutterConfig{}.collapse_penalty);
+}
+
 TEST(PlannerTest, RemovingABoxAnotherRestsOnIsACollapse) {
   // Box 1 lies on the table beside the target; box 2 rests on its far end (5% of box 1's top,
   // so box 1 passes the remove rule's occlusion test). Lifting box 1 away drops box 2.
@@ -137,19 +150,45 @@ TEST(PlannerTest, RemovingABoxAnotherRestsOnIsACollapse) {
   const model::StaticModel model;
   const ClutterProblem problem({pile}, model, ClutterConfig{});
   ASSERT_TRUE(problem.Graspable(pile, 1));
+  ExpectRemoveCollapses(pile, 1);
+  // Box 2 first, then box 1: nothing rests on either when it goes.
   core::Rng rng(1);
   core::State state = pile;
-  const pomdp::StepResult topple =
-      problem.Step(state, problem.actions().Encode(core::Remove{1}), rng);
-  EXPECT_TRUE(topple.terminal);
-  EXPECT_EQ(topple.reward, -ClutterConfig{}.collapse_penalty);
-  // Box 2 first, then box 1: nothing rests on either when it goes.
-  state = pile;
   EXPECT_EQ(problem.Step(state, problem.actions().Encode(core::Remove{2}), rng).reward, 0.0);
   const pomdp::StepResult clean =
       problem.Step(state, problem.actions().Encode(core::Remove{1}), rng);
   EXPECT_FALSE(clean.terminal);
   EXPECT_EQ(clean.reward, 0.0);
+}
+
+TEST(PlannerTest, RemovingACounterweightTopplesTheBoardItBalanced) {
+  // A 20 cm board rests on a 6 cm block (contact x in [-0.03, 0.03]); two 10 cm tall boxes
+  // stand on its ends at x = -0.07 and 0.07. Volumes (uniform density): board 400 cm^3, each
+  // box 360 cm^3. Together the load's centre is over the block's middle, 3 cm from the contact's
+  // edge. Without one box it is at 0.07 * 360 / 760 = 3.3 cm from the middle: 3 mm beyond the
+  // edge, and the board tips.
+  const core::State pile{{Box(0.20, 0.0, 0.02, 0.08, 0.08, 0.04),  // the target, apart
+                          Box(0.0, 0.0, 0.02, 0.06, 0.10, 0.04),   // the block
+                          Box(0.0, 0.0, 0.05, 0.20, 0.10, 0.02),   // the board
+                          Box(-0.07, 0.0, 0.11, 0.06, 0.06, 0.10),
+                          Box(0.07, 0.0, 0.11, 0.06, 0.06, 0.10)}};
+  EXPECT_NEAR(LoadedSupportMargin(pile, 2), 0.03, 1e-9);
+  core::State without = pile;
+  without.objects[3].present = false;
+  EXPECT_NEAR(LoadedSupportMargin(without, 2), 0.03 - 0.07 * 360.0 / 760.0, 1e-9);
+  EXPECT_EQ(ToppledByRemoving(pile, 3), std::vector<int>{2});
+  EXPECT_EQ(ToppledByRemoving(pile, 4), std::vector<int>{2});
+  // A box on the table, and the boxes on the board's ends (wholly on it), stand.
+  EXPECT_EQ(LoadedSupportMargin(pile, 1), std::numeric_limits<double>::infinity());
+  EXPECT_NEAR(LoadedSupportMargin(pile, 3), 0.03, 1e-9);
+  // With the boxes 4 cm tall (144 cm^3 each) the board keeps 1.15 cm without one of them.
+  core::State light = pile;
+  for (int k : {3, 4}) {
+    light.objects[k].size.z() = 0.04;
+    light.objects[k].pos.z() = 0.08;
+  }
+  EXPECT_TRUE(ToppledByRemoving(light, 3).empty());
+  ExpectRemoveCollapses(pile, 3);
 }
 
 TEST(PlannerTest, SimpleRemovesTheHighestBoxOverTheTargetThenGrasps) {

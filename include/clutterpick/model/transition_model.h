@@ -31,8 +31,11 @@ core::State ToSlots(const core::State& state, const std::vector<int>& order);
 // raw poses: the share of the box's footprint over slot 0's and over slot 1's, and the height of
 // its bottom above each one's top (clamped to +-5 cm); and what the commanded slide does to the
 // geometry if slot 0 simply moves by it: the share of the footprint over slot 0's new
-// footprint, the share still resting on something, and whether the centre still is (a box
-// resting on the table always is). Then the action: direction cos and sin
+// footprint, the share still resting on something, and the centre's support margin
+// (core::SupportMargin, clamped to +-5 cm; a box on the table +5 cm); and under a rule-of-thumb
+// carry (boxes resting on moving ones ride along, boxes in their way are pushed, the held box
+// and whatever runs into it stay): whether the box is carried, whether it is blocked, and its
+// support margin afterwards. Then the action: direction cos and sin
 // (on the table), distance, and the supported box's position relative to slot 0 (x, y, in the
 // slide's frame) and its z, zeros when nothing is held.
 inline constexpr int kFeaturesPerSlot = 19;

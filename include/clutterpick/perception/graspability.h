@@ -49,6 +49,12 @@ struct GraspEvaluation {
 // Cell classes of the binarised maps.
 inline constexpr uint8_t kCellObject = 1;     // the object's own visible top
 inline constexpr uint8_t kCellCollision = 2;  // something above the insertion level
+// Above the insertion level, but the object itself (its own side, or the band beyond its edge
+// that its top hides from the camera): the fingers must clear it, but not by finger_margin_m.
+// The margin is for a neighbour's edge, which the image places to a pixel or two; the object's
+// own place the jaw is centred on, and a box that only just fits the open gripper (1 to 2 mm a
+// side) could never be grasped if its own edges were grown by 3 mm.
+inline constexpr uint8_t kCellOwnCollision = 4;
 
 // The evaluation itself, on maps filled by a caller-supplied classifier of table-plane points.
 // An evaluator owns its buffers so that repeated calls (thousands per planning decision) do not
@@ -101,6 +107,7 @@ class GraspabilityEvaluator {
   std::vector<uint8_t> rotated_;    // the same map in the gripper's frame
   std::vector<int> object_sum_;     // integral images of the rotated map
   std::vector<int> collision_sum_;
+  std::vector<int> own_collision_sum_;
   std::vector<float> graspable_;  // binary graspable map of one opening
   std::vector<float> row_blurred_;
   std::vector<float> blurred_;

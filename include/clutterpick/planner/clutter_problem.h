@@ -40,7 +40,7 @@ struct ClutterConfig {
   // collapse_drop_m) ends the simulation with this penalty. The paper has no such term (0 gives
   // its rewards): there a slide that topples a box costs at most R_t = -1, so a search happily
   // trades a collapse for an earlier grasp, and an episode with a collapse is a failure. A
-  // remove of a box that another rests on (RestsOn) is a collapse too.
+  // remove that topples a box (ToppledByRemoving) is a collapse too.
   double collapse_penalty = 10.0;
   double collapse_drop_m = 0.01;
   bool allow_support = true;  // single-arm: false
@@ -72,8 +72,18 @@ struct ClutterConfig {
 // target's footprint.
 bool LiesAboveTarget(const core::State& state, int k);
 // Whether box `upper` rests on box `lower`: its bottom at the other's top, over part of its
-// footprint. Removing `lower` drops `upper`.
+// footprint.
 bool RestsOn(const core::State& state, int upper, int lower);
+// How far inside its support box k stands with its load: the signed distance (m) of the
+// combined centre of mass of k and of everything resting on it, directly or higher up (uniform
+// density), into the convex hull of its contact with the boxes it rests on. Quasi-static
+// stability: negative, it tips. A box on the table: +infinity.
+double LoadedSupportMargin(const core::State& state, int k);
+// The boxes that removing `removed` topples: outside their support after (a negative
+// margin), and inside before or resting on the removed box. A box resting on the removed one alone
+// falls; so does a column whose counterweight is taken (pile 39 of the study: of two boxes side by
+// side on a board, lifting one tipped the board and the other off the pile).
+std::vector<int> ToppledByRemoving(const core::State& state, int removed);
 
 // Action indices for a state of `objects` objects (target 0): slides first, index
 // direction + 16 * block, block 0 for no support and block k for holding object k (the target
