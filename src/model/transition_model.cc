@@ -130,7 +130,7 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(
                core::RectOverlapArea(footprints[k], footprints[j]) >
            kCollisionAreaM2;
   };
-  // "carry": grow the moving set from slot 0 until nothing changes (at most one box a pass).
+  // "carry": grow the moving set from slot 0, pass after pass, until nothing changes.
   std::array<bool, kSlots> moving{};
   moving[0] = true;
   for (bool grew = true; grew;) {
