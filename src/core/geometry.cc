@@ -155,13 +155,18 @@ double SignedDistanceToConvex(const std::vector<Vec2>& polygon, const Vec2& poin
 }
 
 double SupportMargin(const OrientedRect& footprint, const std::vector<OrientedRect>& supports) {
+  return SupportMargin(footprint, supports, footprint.center);
+}
+
+double SupportMargin(const OrientedRect& footprint, const std::vector<OrientedRect>& supports,
+                     const Vec2& point) {
   const std::vector<Vec2> base = RectPolygon(footprint);
   std::vector<Vec2> contact;
   for (const OrientedRect& support : supports) {
     const std::vector<Vec2> overlap = ClipConvex(base, RectPolygon(support));
     contact.insert(contact.end(), overlap.begin(), overlap.end());
   }
-  return SignedDistanceToConvex(ConvexHull(std::move(contact)), footprint.center);
+  return SignedDistanceToConvex(ConvexHull(std::move(contact)), point);
 }
 
 bool SegmentIntersection(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2& q1,

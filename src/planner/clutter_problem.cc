@@ -90,14 +90,7 @@ double LoadedSupportMargin(const core::State& state, int k) {
   for (int l = 0; l < n; ++l) {
     if (RestsOn(state, k, l)) supports.push_back(state.objects[l].Geometry().Footprint());
   }
-  // The contact polygon is the footprint's; the point tested is the load's centre.
-  const std::vector<core::Vec2> base = core::RectPolygon(footprint);
-  std::vector<core::Vec2> contact;
-  for (const core::OrientedRect& support : supports) {
-    const std::vector<core::Vec2> overlap = core::ClipConvex(base, core::RectPolygon(support));
-    contact.insert(contact.end(), overlap.begin(), overlap.end());
-  }
-  return core::SignedDistanceToConvex(core::ConvexHull(std::move(contact)), moment / mass);
+  return core::SupportMargin(footprint, supports, moment / mass);
 }
 
 std::vector<int> ToppledByRemoving(const core::State& state, int removed) {

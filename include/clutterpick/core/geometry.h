@@ -74,6 +74,9 @@ double SignedDistanceToConvex(const std::vector<Vec2>& polygon, const Vec2& poin
 // rigid box resting on supports tips when this is negative (its centre of mass is outside its
 // support polygon); minus infinity when nothing holds it up.
 double SupportMargin(const OrientedRect& footprint, const std::vector<OrientedRect>& supports);
+// The same for another point than the centre: a load's centre of mass over the footprint.
+double SupportMargin(const OrientedRect& footprint, const std::vector<OrientedRect>& supports,
+                     const Vec2& point);
 
 // Where the segments p0-p1 and q0-q1 cross, if they do.
 bool SegmentIntersection(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2& q1,
