@@ -53,7 +53,7 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
   }
   const core::Rng rng(config.seed);
   const core::Vec3 target_size = world.TrueState().target().size;  // a known product
-  const planner::ClutterConfig clutter = planner::ConfigFor(config.method, config.planner.clutter);
+  planner::ClutterConfig clutter = planner::ConfigFor(config.method, config.planner.clutter);
   perception::GraspabilityEvaluator image_grasp(perception::PerceptionConfig{}.graspability);
 
   std::vector<core::State> particles;
@@ -205,6 +205,7 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
       failed_removes.push_back(colors[std::get<core::Remove>(decision.action).object]);
     } else if (result.ok) {
       failed_removes.clear();  // the pile changed: a remove that failed may work now
+      if (std::holds_alternative<core::Remove>(decision.action)) clutter.removing = true;
     }
     have_last = true;
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace clutterpick::perception {
@@ -43,6 +44,28 @@ void Integrate(const std::vector<uint8_t>& map, int n, uint8_t bit, std::vector<
   }
 }
 
+// The range [*lo, *hi] of u over a convex polygon, given by its corners' (u, v), within the band
+// lo_v <= v <= hi_v; false when the polygon does not reach into the band.
+bool RangeInBand(const std::array<Vec2, 4>& corners, double lo_v, double hi_v, double* lo,
+                 double* hi) {
+  *lo = std::numeric_limits<double>::infinity();
+  *hi = -std::numeric_limits<double>::infinity();
+  auto take = [&](double u) {
+    *lo = std::min(*lo, u);
+    *hi = std::max(*hi, u);
+  };
+  for (size_t k = 0; k < corners.size(); ++k) {
+    const Vec2& a = corners[k];
+    const Vec2& b = corners[(k + 1) % corners.size()];
+    if (a.y() >= lo_v && a.y() <= hi_v) take(a.x());
+    for (const double v : {lo_v, hi_v}) {
+      if ((a.y() - v) * (b.y() - v) < 0.0)
+        take(a.x() + (b.x() - a.x()) * (v - a.y()) / (b.y() - a.y()));
+    }
+  }
+  return *lo <= *hi;
+}
+
 }  // namespace
 
 GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& center, double radius_m,
@@ -61,6 +84,7 @@ GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& cent
 }
 
 GraspEvaluation GraspabilityEvaluator::Evaluate(const std::function<uint8_t(const Vec2&)>& classify,
+                                                const core::OrientedRect& own_top,
                                                 const Vec2& center, double radius_m, double cell_m,
                                                 std::optional<double> object_yaw) {
   const Layout layout = MakeLayout(center, radius_m, cell_m);
@@ -72,10 +96,11 @@ GraspEvaluation GraspabilityEvaluator::Evaluate(const std::function<uint8_t(cons
           classify(center + cell_m * Vec2(i - layout.half_base, j - layout.half_base));
     }
   }
-  return Search(layout, 2.0, object_yaw);
+  return Search(layout, own_top, 2.0, object_yaw);
 }
 
-GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_above,
+GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
+                                              const core::OrientedRect& own_top, double stop_above,
                                               std::optional<double> object_yaw) {
   const world::GripperConfig& g = config_.gripper;
   const Vec2& center = layout.center;
@@ -91,7 +116,6 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
   const int pad_half = static_cast<int>(std::floor(0.5 * g.pad_width_m / cell_m));
   const int finger_pad_half =
       static_cast<int>(std::ceil((0.5 * g.pad_width_m + config_.finger_margin_m) / cell_m));
-  const int bare_pad_half = static_cast<int>(std::ceil(0.5 * g.pad_width_m / cell_m));
   const int pad_cells = 2 * pad_half + 1;
   const int min_contact_cells =
       pad_cells * std::max(1, static_cast<int>(std::lround(config_.min_contact_m / cell_m)));
@@ -176,7 +200,22 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
     if (i_hi < 0) return best;  // no visible top at all
     Integrate(rotated_, n, kCellObject, object_sum_);
     Integrate(rotated_, n, kCellCollision, collision_sum_);
-    Integrate(rotated_, n, kCellOwnCollision, own_collision_sum_);
+    // The object's own top in the gripper's frame, and per row of jaw centres the span of it
+    // between the pads' edges: the fingers come down outside that span, exactly (a box that
+    // only just fits the open gripper has 1 to 2 mm a side, under a cell of the planner's map).
+    std::array<Vec2, 4> own_corners = own_top.Corners();
+    for (Vec2& corner : own_corners) {
+      const Vec2 rel = corner - center;
+      corner = Vec2(rel.dot(ax), rel.dot(ay));
+    }
+    own_lo_.assign(n, 0.0);
+    own_hi_.assign(n, 0.0);
+    own_in_band_.assign(n, 0);
+    for (int j = row_lo; j <= row_hi; ++j) {
+      const double v = (j - half_rotated) * cell_m;
+      own_in_band_[j] = RangeInBand(own_corners, v - 0.5 * g.pad_width_m, v + 0.5 * g.pad_width_m,
+                                    &own_lo_[j], &own_hi_[j]);
+    }
 
     // The window of gripper centres: the object's cells near the top's centre, and the blur
     // around them.
@@ -196,10 +235,6 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
           static_cast<int>(std::floor((half_opening - config_.finger_margin_m) / cell_m));
       const int finger_out = static_cast<int>(
           std::ceil((half_opening + g.finger_thickness_m + config_.finger_margin_m) / cell_m));
-      // The finger itself, against the object's own cells.
-      const int bare_in = static_cast<int>(std::floor(half_opening / cell_m));
-      const int bare_out =
-          static_cast<int>(std::ceil((half_opening + g.finger_thickness_m) / cell_m));
 
       graspable_.assign(static_cast<size_t>(ww) * wh, 0.0f);
       bool any = false;
@@ -215,11 +250,11 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout, double stop_
           const int right = BoxSum(collision_sum_, n, i + finger_in, i + finger_out,
                                    j - finger_pad_half, j + finger_pad_half);
           if (right > 0) continue;
-          if (BoxSum(own_collision_sum_, n, i - bare_out, i - bare_in, j - bare_pad_half,
-                     j + bare_pad_half) > 0 ||
-              BoxSum(own_collision_sum_, n, i + bare_in, i + bare_out, j - bare_pad_half,
-                     j + bare_pad_half) > 0) {
-            continue;
+          // The object itself lies between the fingers, without the margin kept from a
+          // neighbour's edge (which the image places to a pixel or two).
+          if (own_in_band_[j]) {
+            const double u = (i - half_rotated) * cell_m;
+            if (own_lo_[j] <= u - half_opening || own_hi_[j] >= u + half_opening) continue;
           }
           graspable_[(j - wj0) * ww + (i - wi0)] = 1.0f;
           any = true;
@@ -351,12 +386,12 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
   for (size_t c = 0; c < base_.size(); ++c) {
     uint8_t bits = 0;
     if (top_box_[c] == object) bits |= kCellObject;
-    if (height_[c] > level) bits |= top_box_[c] == object ? kCellOwnCollision : kCellCollision;
+    if (height_[c] > level && top_box_[c] != object) bits |= kCellCollision;
     base_[c] = bits;
   }
 
   const GraspEvaluation found =
-      Search(layout, decide_only ? config_.threshold + kScoreTie : 2.0, box.yaw);
+      Search(layout, footprint, decide_only ? config_.threshold + kScoreTie : 2.0, box.yaw);
   result.score = found.score;
   result.pose = found.pose;
   result.graspable = result.score > config_.threshold && result.occlusion < config_.max_occlusion;

@@ -134,7 +134,7 @@ std::vector<OrientedRect> ExtentHypotheses(const DepthView& view, const Percepti
   if (largest) {
     *largest = grown(growth[0].back(), growth[1].back(), growth[2].back(), growth[3].back());
   }
-  std::vector<OrientedRect> hypotheses;
+  std::vector<OrientedRect> hypotheses, too_small;
   for (double gx0 : growth[0]) {
     for (double gx1 : growth[1]) {
       for (double gy0 : growth[2]) {
@@ -142,11 +142,14 @@ std::vector<OrientedRect> ExtentHypotheses(const DepthView& view, const Percepti
           const double sx = 2.0 * visible.half_extent.x() + gx0 + gx1;
           const double sy = 2.0 * visible.half_extent.y() + gy0 + gy1;
           if (sx > config.max_edge_m + 1e-9 || sy > config.max_edge_m + 1e-9) continue;
-          hypotheses.push_back(grown(gx0, gx1, gy0, gy1));
+          const bool small = std::min(sx, sy) < config.min_edge_m - 1e-9;
+          (small ? too_small : hypotheses).push_back(grown(gx0, gx1, gy0, gy1));
         }
       }
     }
   }
+  // A box smaller than the smallest product, with no room in the image to be larger: as seen.
+  if (hypotheses.empty()) hypotheses = std::move(too_small);
   return Thin(hypotheses, config.max_per_object);
 }
 

@@ -297,18 +297,22 @@ GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, co
       bits |= kCellObject;
     }
     // Free down to the insertion level only where the camera sees through to it; what it
-    // cannot see (behind a tall box) counts as an obstacle: the box's own when the camera sees
-    // the box there instead.
+    // cannot see (behind a tall box) counts as an obstacle, unless the camera sees the box
+    // itself there: inside its top, the evaluator tests the fingers against the fitted top
+    // exactly; beyond it, the band its top hides from the camera holds nothing, for a box's
+    // sides are vertical and a neighbour reaching into the band shows beside it. Counted as an
+    // obstacle, that band (2 to 3 mm at the insertion level of a 5 cm box) made a box that only
+    // just fits the open gripper ungraspable on every image (piles 30 and 151 of the study).
     const Look at_level = c->view->LookAt(Vec3(xy.x(), xy.y(), c->level));
-    if (at_level.seen != Seen::kFree) {
-      const bool own =
-          at_level.pixel >= 0 && c->perception->segmentation.labels[at_level.pixel] == c->box;
-      bits |= own ? kCellOwnCollision : kCellCollision;
+    if (at_level.seen != Seen::kFree &&
+        (at_level.pixel < 0 || c->perception->segmentation.labels[at_level.pixel] != c->box)) {
+      bits |= kCellCollision;
     }
     return bits;
   };
   GraspEvaluation result = evaluator.Evaluate(
-      classify, fitted.rect.center, fitted.rect.half_extent.norm(), evaluator.config().image_cell_m,
+      classify, fitted.rect, fitted.rect.center, fitted.rect.half_extent.norm(),
+      evaluator.config().image_cell_m,
       fitted.yaw_from_edges ? std::optional<double>(fitted.rect.yaw) : std::nullopt);
   if (box == perception.observation.target) {
     result.occlusion = perception.observation.target_occlusion;

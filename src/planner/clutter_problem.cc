@@ -94,19 +94,26 @@ double LoadedSupportMargin(const core::State& state, int k) {
 }
 
 std::vector<int> ToppledByRemoving(const core::State& state, int removed) {
-  // The tipping line itself. A safety line 3 mm inside it caught pile 71 of the study (it fell
-  // at 0.3 mm inside) but forbade removes the world carries out (pile 102 stood at 1.5 mm), and
-  // the slides chosen instead collapsed more piles than it saved.
-  constexpr double kStableM = 0.0;
+  // A remove that leaves a box this close to its tipping line tips it: the lift shakes the
+  // pile. Replayed on the study's true piles, of the boxes a remove brought within 1 mm of
+  // their edge 3 of 3 fell; of those it brought to 1-3 mm, 1 of 11, and a 3 mm line forbade
+  // removes the world carries out (pile 102 stood at 1.5 mm).
+  constexpr double kStableM = 0.001;
   core::State after = state;
   after.objects[removed].present = false;
+  const int n = state.size();
   std::vector<int> toppled;
-  for (int k = 0; k < state.size(); ++k) {
+  for (int k = 0; k < n; ++k) {
     if (k == removed || !state.objects[k].present) continue;
-    // A box that already stands too close to its edge, by the estimate, falls only when it
-    // rested on the removed one (it stands, so something the estimate misses holds it).
-    if (LoadedSupportMargin(after, k) < kStableM &&
-        (RestsOn(state, k, removed) || LoadedSupportMargin(state, k) >= kStableM)) {
+    // A box resting on the removed one, even partly, goes up with it at that edge and falls
+    // off (pile 25 of the study: a box resting 3 cm^2 of its corner on the one lifted, and
+    // balanced on another by 1.6 cm, fell all the same). Another falls when the remove takes
+    // its counterweight: it stood, and by the estimate it is now within the line. One that
+    // already stood outside its edge by the estimate stands by something the estimate misses,
+    // and one the remove does not bring nearer its edge is left as it was.
+    const double before = LoadedSupportMargin(state, k);
+    const double margin = LoadedSupportMargin(after, k);
+    if (RestsOn(state, k, removed) || (before >= 0.0 && margin < kStableM && margin < before)) {
       toppled.push_back(k);
     }
   }
@@ -171,14 +178,20 @@ core::State ClutterProblem::SampleStartState(core::Rng& rng) const {
   return particles_[rng.UniformInt(static_cast<int>(particles_.size()))];
 }
 
+bool ClutterProblem::RemovedBefore(const pomdp::History& history) const {
+  return std::any_of(history.begin(), history.end(),
+                     [&](const auto& entry) { return actions_.IsRemove(entry.action); });
+}
+
 bool ClutterProblem::Graspable(const core::State& state, int object) const {
   return state.objects[object].present &&
          grasp_.EvaluateOnState(state, object, /*decide_only=*/true).graspable;
 }
 
-double ClutterProblem::GraspSuccess(const core::State& state) const {
-  if (!state.objects[0].present) return 0.0;
-  const perception::GraspEvaluation grasp = grasp_.EvaluateOnState(state, 0, /*decide_only=*/true);
+double ClutterProblem::GraspSuccess(const core::State& state, int object) const {
+  if (!state.objects[object].present) return 0.0;
+  const perception::GraspEvaluation grasp =
+      grasp_.EvaluateOnState(state, object, /*decide_only=*/true);
   if (grasp.graspable) return 1.0;
   if (!config_.graded_grasp || grasp.occlusion >= config_.graspability.max_occlusion) return 0.0;
   return std::clamp(grasp.score / config_.graspability.threshold, 0.0, 1.0);
@@ -234,7 +247,10 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
   }
   if (actions_.IsRemove(action)) {
     const int object = action - kDirections * actions_.objects();
-    if (Graspable(state, object)) {
+    // Graded as the grasp is, but sampled: a failed remove leaves the box where it was, and the
+    // search branches on which happened.
+    const double success = GraspSuccess(state, object);
+    if (success >= 1.0 || (success > 0.0 && rng.Bernoulli(success))) {
       // A box resting on the one lifted away, or balanced by it, falls: a collapse.
       const bool drops = !ToppledByRemoving(state, object).empty();
       state.objects[object].present = false;
@@ -290,9 +306,11 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
   auto relevant_remove = [&](int k) {
     return at_root || core::RectOverlapArea(state.objects[k].Geometry().Footprint(), around) > 0.0;
   };
+  // After a remove, only removes or the grasp (the paper's rule, in the tree as in rollouts).
+  const bool removing = config_.removing || RemovedBefore(history);
   // The pusher presses on the target's visible top.
   const double occlusion = core::OcclusionRatio(state);
-  if (occlusion < 0.999) {
+  if (occlusion < 0.999 && !removing) {
     // The root offers every direction; below it, only those that uncover the target (all of
     // them when none does).
     bool uncovering[kDirections];
@@ -338,18 +356,19 @@ int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History
   // slide does is worth more than trying.
   if (GraspSuccess(state) > 0.0) return grasp;
   const int n = state.size();
-  const bool removed_before = std::any_of(history.begin(), history.end(), [&](const auto& entry) {
-    return actions_.IsRemove(entry.action);
-  });
-  if (removed_before) {
-    // Only removes of boxes above the target, or the grasp.
-    int chosen = -1, candidates = 0;
+  if (config_.removing || RemovedBefore(history)) {
+    // Only removes of boxes above the target, or the grasp (the paper's rule); of the removes,
+    // the highest box's, as the simple baseline takes them. Chosen uniformly, a rollout lifted
+    // a lower box from under a higher one about as often as not, the column fell (a collapse),
+    // and a remove's value measured the default policy more than the remove: on pile 197 of
+    // the study every remove scored below a sure failed grasp.
+    int chosen = -1;
     for (int k = 1; k < n; ++k) {
       if (!LiesAboveTarget(state, k) ||
           core::OcclusionRatio(state, k) > config_.removable_max_occlusion) {
         continue;
       }
-      if (rng.UniformInt(++candidates) == 0) chosen = k;  // uniform among them, one pass
+      if (chosen < 0 || state.objects[k].Top() > state.objects[chosen].Top()) chosen = k;
     }
     return chosen > 0 ? actions_.Encode(core::Remove{chosen}) : grasp;
   }

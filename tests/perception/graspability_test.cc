@@ -147,6 +147,38 @@ TEST(GraspabilityTest, TheFingerMarginIsForNeighboursNotForTheBoxItself) {
   }
 }
 
+TEST(GraspabilityTest, ABoxAMillimetreOrTwoNarrowerThanTheOpenJawIsGraspedAndLifted) {
+  // A lone 5 cm tall box 13.7 cm across (16 cm the other way): the open jaw (14 cm) has 1.5 mm
+  // a side. The camera cannot see the table just beyond the box's far edges at the pads' level
+  // (its top hides a band of 2 to 3 mm there), and at the planner's 4 mm cells the gap is under
+  // a cell; the fingers are tested against the box's top exactly, so both find the grasp, and
+  // the world's gripper lifts the box with the image's pose.
+  const core::Vec3 size{0.137, 0.16, 0.05};
+  const ObservedPile pile = ObservePile(MakeScene({MakeBox("t", size, {0.06, -0.03}, 1.4)}), 11);
+  const Judged j = Judge(pile);
+  ASSERT_TRUE(j.on_image.pose.has_value());
+  ASSERT_TRUE(j.on_state.pose.has_value());
+  EXPECT_GT(j.on_image.score, 0.0);
+  EXPECT_GT(j.on_state.score, 0.0);
+  const world::ActionResult result = pile.world->Execute(core::Grasp{}, j.on_image.pose);
+  EXPECT_TRUE(result.ok) << result.reason;
+  EXPECT_EQ(result.lifted_object, 0);
+
+  // On a state the fit is exact: 13.9 cm fits the 14 cm jaw, 14.05 cm does not.
+  GraspabilityEvaluator evaluator;
+  for (const double width : {0.139, 0.1405}) {
+    core::State state;
+    core::ObjectState box;
+    box.size = {width, 0.16, 0.05};
+    box.pos = {0.0013, -0.0021, 0.025};  // off the map's cell grid
+    box.yaw = 0.3;
+    state.objects.push_back(box);
+    const GraspEvaluation on_state = evaluator.EvaluateOnState(state, 0);
+    SCOPED_TRACE(width);
+    EXPECT_EQ(on_state.score > 0.0, width < 0.14);
+  }
+}
+
 // The scene without every box that lies over the target, or over a box taken away.
 core::Scene WithoutWhatCoversTheTarget(core::Scene scene) {
   std::vector<core::Box> taken{scene.objects[scene.TargetIndex()]};

@@ -1,5 +1,7 @@
 // The clutter POMDP and its planners, against decisions whose right answer is known by
 // construction, and the closed loop against the world.
+#include <algorithm>
+#include <array>
 #include <filesystem>
 #include <limits>
 
@@ -83,11 +85,11 @@ TEST(PlannerTest, ATargetGraspableAtOnceIsGraspedAtOnce) {
 }
 
 TEST(PlannerTest, AnUncoveredTargetThatOnlyJustFitsTheGripperIsGraspedNotSlidAround) {
-  // A lone 13 x 13.5 cm box: across its narrower side the open fingers have 5 mm a side, so its
-  // graspability stays below the 0.5 threshold (few jaw positions fit), yet a grasp is the only
-  // action that can ever succeed. Graded, its success is score / threshold; under the paper's
-  // hard rule the grasp is a sure failure and the search slides instead.
-  const core::State alone{{Box(0.0, 0.0, 0.02, 0.13, 0.135, 0.04)}};
+  // A lone 13.6 x 13.8 cm box: across its narrower side the open fingers have 2 mm a side, so
+  // its graspability stays below the 0.5 threshold (few jaw positions fit), yet a grasp is the
+  // only action that can ever succeed. Graded, its success is score / threshold; under the
+  // paper's hard rule the grasp is a sure failure and the search slides instead.
+  const core::State alone{{Box(0.0, 0.0, 0.02, 0.136, 0.138, 0.04)}};
   const model::StaticModel model;
   const ClutterConfig graded;
   const ClutterProblem problem({alone}, model, graded);
@@ -159,6 +161,18 @@ TEST(PlannerTest, RemovingABoxAnotherRestsOnIsACollapse) {
       problem.Step(state, problem.actions().Encode(core::Remove{1}), rng);
   EXPECT_FALSE(clean.terminal);
   EXPECT_EQ(clean.reward, 0.0);
+
+  // Box 2 also rests on a block beyond box 1 (x from 0.20 to 0.30), its centre 2.5 cm inside
+  // that contact (x from 0.20 to 0.255): statically it would stand without box 1, but the lift
+  // takes its edge up (pile 25 of the study), so the remove is a collapse all the same.
+  core::State bridged = pile;
+  bridged.objects.push_back(Box(0.25, 0.0, 0.02, 0.10, 0.06, 0.04));
+  ASSERT_TRUE(RestsOn(bridged, 2, 1));
+  ASSERT_TRUE(RestsOn(bridged, 2, 3));
+  core::State without = bridged;
+  without.objects[1].present = false;
+  EXPECT_NEAR(LoadedSupportMargin(without, 2), 0.025, 1e-9);
+  EXPECT_EQ(ToppledByRemoving(bridged, 1), std::vector<int>{2});
 }
 
 TEST(PlannerTest, RemovingACounterweightTopplesTheBoardItBalanced) {
@@ -188,7 +202,53 @@ TEST(PlannerTest, RemovingACounterweightTopplesTheBoardItBalanced) {
     light.objects[k].pos.z() = 0.08;
   }
   EXPECT_TRUE(ToppledByRemoving(light, 3).empty());
+  // 8.1 cm tall (291.6 cm^3 each): without one, the load's centre is 0.07 * 291.6 / 691.6 =
+  // 2.951 cm from the middle, 0.5 mm inside the edge. The lift shakes the pile, and a box left
+  // within 1 mm of its edge falls.
+  core::State balanced = pile;
+  for (int k : {3, 4}) {
+    balanced.objects[k].size.z() = 0.081;
+    balanced.objects[k].pos.z() = 0.06 + 0.0405;
+  }
+  core::State lifted = balanced;
+  lifted.objects[3].present = false;
+  EXPECT_NEAR(LoadedSupportMargin(lifted, 2), 0.03 - 0.07 * 291.6 / 691.6, 1e-9);
+  EXPECT_EQ(ToppledByRemoving(balanced, 3), std::vector<int>{2});
   ExpectRemoveCollapses(pile, 3);
+}
+
+TEST(PlannerTest, AfterARemoveOnlyRemovesAndTheGraspAreOffered) {
+  // The target half under box 1, box 2 on the table beside it: slides, removes and the grasp
+  // at first; once a remove happened (below the root, or in the episode before this decision),
+  // the paper's rule leaves removes and the grasp only.
+  const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
+                          Box(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
+                          Box(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
+  const model::StaticModel model;
+  auto offered = [&](const ClutterConfig& config, const pomdp::History& history) {
+    const ClutterProblem problem({pile}, model, config);
+    std::vector<int> actions;
+    problem.LegalActions(pile, history, &actions);
+    int slides = 0, removes = 0, grasps = 0;
+    for (int a : actions) {
+      slides += problem.actions().IsSlide(a);
+      removes += problem.actions().IsRemove(a);
+      grasps += problem.actions().IsGrasp(a);
+    }
+    return std::array<int, 3>{slides, removes, grasps};
+  };
+  const ClutterConfig fresh;
+  const std::array<int, 3> at_first = offered(fresh, {});
+  EXPECT_GT(at_first[0], 0);
+  EXPECT_EQ(at_first[1], 2);
+  EXPECT_EQ(at_first[2], 1);
+  const ClutterProblem problem({pile}, model, fresh);
+  const pomdp::History after_remove{{problem.actions().Encode(core::Remove{2}), 0}};
+  // Below the root, removes only of boxes within 3 cm of the target: box 2 is 6 cm away.
+  EXPECT_EQ(offered(fresh, after_remove), (std::array<int, 3>{0, 1, 1}));
+  ClutterConfig removing;
+  removing.removing = true;
+  EXPECT_EQ(offered(removing, {}), (std::array<int, 3>{0, 2, 1}));
 }
 
 TEST(PlannerTest, SimpleRemovesTheHighestBoxOverTheTargetThenGrasps) {
@@ -264,6 +324,35 @@ TEST_F(EpisodeTest, ALoneTargetIsLiftedInOneAction) {
     EXPECT_TRUE(episode.success) << MethodName(method) << " " << episode.failure;
     EXPECT_EQ(episode.action_steps, 1);
   }
+}
+
+TEST_F(EpisodeTest, AColumnOverTheTargetIsTakenDownFromTheTop) {
+  // Pile 197 of the random study, as generated: the target on the table, b1 (13.8 x 11.6 cm)
+  // on it, b2 on b1, b3 (the highest) on b2 and b1; only b3's top is uncovered, and b1 stands
+  // on the target alone. Lifting b3, then b2, then b1 frees the target (simple's four actions).
+  // The planner's belief holds b1 balanced by what is above it in many particles, so every
+  // remove risks a predicted collapse; it must still find the sequence, not settle for a grasp
+  // of the covered target, a sure failure (which it did while its rollouts after a remove
+  // picked among the removes at random).
+  core::Scene scene;
+  scene.name = "column";
+  scene.target = "t";
+  auto box = [](const std::string& id, const core::Vec3& size, const core::Vec3& pos, double yaw) {
+    core::Box b = SceneBox(id, size, pos);
+    b.yaw = yaw;
+    b.mass = std::clamp(600.0 * size.prod(), 0.05, 1.0);
+    return b;
+  };
+  scene.objects = {box("t", {0.093, 0.128, 0.032}, {-0.0678, 0.0402, 0.016}, 0.542),
+                   box("b1", {0.138, 0.116, 0.038}, {-0.0777, 0.078, 0.051}, 1.4903),
+                   box("b2", {0.079, 0.119, 0.049}, {-0.0313, 0.0698, 0.0945}, 0.2169),
+                   box("b3", {0.136, 0.095, 0.054}, {-0.0355, 0.0536, 0.146}, -0.3582)};
+  eval::EpisodeConfig config;
+  config.method = Method::kProposed;
+  const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
+  EXPECT_TRUE(episode.success) << episode.failure;
+  ASSERT_FALSE(episode.steps.empty());
+  EXPECT_EQ(episode.steps.front().action, "remove b3");
 }
 
 TEST_F(EpisodeTest, ABoxThatComesIntoViewIsAddedToTheBelief) {

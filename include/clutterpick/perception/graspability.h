@@ -47,14 +47,13 @@ struct GraspEvaluation {
 };
 
 // Cell classes of the binarised maps.
-inline constexpr uint8_t kCellObject = 1;     // the object's own visible top
-inline constexpr uint8_t kCellCollision = 2;  // something above the insertion level
-// Above the insertion level, but the object itself (its own side, or the band beyond its edge
-// that its top hides from the camera): the fingers must clear it, but not by finger_margin_m.
-// The margin is for a neighbour's edge, which the image places to a pixel or two; the object's
-// own place the jaw is centred on, and a box that only just fits the open gripper (1 to 2 mm a
-// side) could never be grasped if its own edges were grown by 3 mm.
-inline constexpr uint8_t kCellOwnCollision = 4;
+inline constexpr uint8_t kCellObject = 1;  // the object's own visible top
+// Something else above the insertion level. The object's own body is not a cell class: the
+// fingers are tested against its top rectangle exactly (see Evaluate), without the margin kept
+// from a neighbour's edge, which the image places to a pixel or two, while the jaw is centred on
+// the object's own fitted pose; and a box that only just fits the open gripper (1 to 2 mm a
+// side) could never be grasped if its own edges were grown by 3 mm or rounded to a cell.
+inline constexpr uint8_t kCellCollision = 2;
 
 // The evaluation itself, on maps filled by a caller-supplied classifier of table-plane points.
 // An evaluator owns its buffers so that repeated calls (thousands per planning decision) do not
@@ -64,12 +63,14 @@ class GraspabilityEvaluator {
   explicit GraspabilityEvaluator(const GraspabilityConfig& config = {});
 
   // `classify(xy)` returns kCellObject and/or kCellCollision bits for a table-plane point.
-  // `center` is the centre of the object's top and `radius_m` bounds it; `cell_m` is the map
+  // `own_top` is the object's top (the fingers close outside it); `center` is the centre of
+  // the object's top and `radius_m` bounds it; `cell_m` is the map
   // resolution. `object_yaw`, when known, adds the jaw orientations across the object's own
   // sides (and slightly slanted from them) before the fixed fan, and grasps are ranked by how
   // square they are: a box that only just fits the open gripper fits it only square.
   GraspEvaluation Evaluate(const std::function<uint8_t(const core::Vec2&)>& classify,
-                           const core::Vec2& center, double radius_m, double cell_m,
+                           const core::OrientedRect& own_top, const core::Vec2& center,
+                           double radius_m, double cell_m,
                            std::optional<double> object_yaw = std::nullopt);
 
   // The same test on a state (a predicted state inside the planner): a height map of the boxes
@@ -95,7 +96,8 @@ class GraspabilityEvaluator {
   Layout MakeLayout(const core::Vec2& center, double radius_m, double cell_m) const;
   // Slides the masks over base_ at every orientation (around the object's own axes first, when
   // given, then the fixed fan) and opening; returns as soon as a score exceeds `stop_above`.
-  GraspEvaluation Search(const Layout& layout, double stop_above, std::optional<double> object_yaw);
+  GraspEvaluation Search(const Layout& layout, const core::OrientedRect& own_top, double stop_above,
+                         std::optional<double> object_yaw);
 
   GraspabilityConfig config_;
   std::vector<float> height_;       // height map of a state's boxes
@@ -107,8 +109,10 @@ class GraspabilityEvaluator {
   std::vector<uint8_t> rotated_;    // the same map in the gripper's frame
   std::vector<int> object_sum_;     // integral images of the rotated map
   std::vector<int> collision_sum_;
-  std::vector<int> own_collision_sum_;
-  std::vector<float> graspable_;  // binary graspable map of one opening
+  std::vector<double> own_lo_;  // per row of jaw centres: the object's span between the pads
+  std::vector<double> own_hi_;
+  std::vector<uint8_t> own_in_band_;  // ... when it reaches between them at all
+  std::vector<float> graspable_;      // binary graspable map of one opening
   std::vector<float> row_blurred_;
   std::vector<float> blurred_;
   std::vector<float> kernel_;

@@ -20,6 +20,10 @@ struct HypothesisConfig {
   double max_row_contradiction = 0.2;  // of one row of points along a growing edge
   double max_contradiction = 0.03;     // of the points of a whole target pose
   double max_edge_m = 0.40;            // no box is larger (the scene format's limit)
+  // Nor smaller than this (the smallest product the cell handles; the scene format allows
+  // 0.01): a sliver seen beside a box over it is the edge of a box reaching under that one,
+  // not a strip 1 cm wide standing free. A box seen whole and smaller is kept as seen.
+  double min_edge_m = 0.03;
   int max_per_object = 256;
   double hidden_target_yaw_step_deg = 15.0;  // yaws tried for a target nobody can see
   // A visible target with fewer true-edge points than this has its yaw searched around the

@@ -43,6 +43,11 @@ struct ClutterConfig {
   // remove that topples a box (ToppledByRemoving) is a collapse too.
   double collapse_penalty = 10.0;
   double collapse_drop_m = 0.01;
+  // The paper's rule "after a remove, only remove or grasp" (section III-D), from the root on:
+  // set once the episode has lifted a box away. For the rollouts alone it left the real
+  // decision free to slide in a pile being taken down, and of the study's 9 episodes that did
+  // (after the grasp changes of docs/decisions.md), all 9 collapsed.
+  bool removing = false;
   bool allow_support = true;  // single-arm: false
   bool allow_remove = true;   // single-arm: false
   // A box may be removed when no more than this share of its top is covered.
@@ -79,10 +84,10 @@ bool RestsOn(const core::State& state, int upper, int lower);
 // density), into the convex hull of its contact with the boxes it rests on. Quasi-static
 // stability: negative, it tips. A box on the table: +infinity.
 double LoadedSupportMargin(const core::State& state, int k);
-// The boxes that removing `removed` topples: outside their support after (a negative
-// margin), and inside before or resting on the removed box. A box resting on the removed one alone
-// falls; so does a column whose counterweight is taken (pile 39 of the study: of two boxes side by
-// side on a board, lifting one tipped the board and the other off the pile).
+// The boxes that removing `removed` topples: every box resting on it, even partly (the lift
+// takes that edge up with it), and every box inside its support before and outside after (a
+// column whose counterweight is taken: pile 39 of the study, of two boxes side by side on a
+// board, lifting one tipped the board and the other off the pile).
 std::vector<int> ToppledByRemoving(const core::State& state, int removed);
 
 // Action indices for a state of `objects` objects (target 0): slides first, index
@@ -158,9 +163,12 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   // top is seen and, if so, the grid cell of its visible centre and its yaw bin.
   uint64_t ObservationKey(const core::State& state) const;
   bool Graspable(const core::State& state, int object) const;
-  // The chance that grasping the target in `state` lifts it: 1 when graspable, 0 when covered
-  // or when no grasp fits; with graded_grasp, score / threshold in between.
-  double GraspSuccess(const core::State& state) const;
+  // Whether the search's history below the root holds a remove.
+  bool RemovedBefore(const pomdp::History& history) const;
+  // The chance that grasping `object` (the target by default) in `state` lifts it: 1 when
+  // graspable, 0 when covered or when no grasp fits; with graded_grasp, score / threshold in
+  // between.
+  double GraspSuccess(const core::State& state, int object = 0) const;
   // Whether the hands can carry out `slide` on `state` (world::PressContact, SupportContact).
   bool SlideFeasible(const core::State& state, const core::Slide& slide) const;
   // The same on particles spread over the root belief (ClutterConfig::feasibility_particles).
