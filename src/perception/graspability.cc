@@ -211,10 +211,16 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
     own_lo_.assign(n, 0.0);
     own_hi_.assign(n, 0.0);
     own_in_band_.assign(n, 0);
+    // Steeper than the slants searched around the box's own sides (a direction of the fixed
+    // fan), the jaw meets the box at two corners and turns it as it closes; the fingers must
+    // then clear the whole box, not only its span between the pads (Scene B, 9: a jaw 34
+    // degrees off a 10 x 14 cm target fitted between the pads, turned it into a neighbour 1 cm
+    // away, and the grasp failed).
+    const bool steep = slant_deg > config_.max_slant_deg + 1e-9;
     for (int j = row_lo; j <= row_hi; ++j) {
       const double v = (j - half_rotated) * cell_m;
-      own_in_band_[j] = RangeInBand(own_corners, v - 0.5 * g.pad_width_m, v + 0.5 * g.pad_width_m,
-                                    &own_lo_[j], &own_hi_[j]);
+      const double band = steep ? std::numeric_limits<double>::infinity() : 0.5 * g.pad_width_m;
+      own_in_band_[j] = RangeInBand(own_corners, v - band, v + band, &own_lo_[j], &own_hi_[j]);
     }
 
     // The window of gripper centres: the object's cells near the top's centre, and the blur

@@ -310,8 +310,20 @@ GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, co
     }
     return bits;
   };
+  // The box's own top, which the fingers must close outside: the visible rectangle, half a
+  // pixel larger a side (its outline lies between pixels, so it may be that much short); for
+  // the target, its known size on the fitted pose. A rectangle a pixel short let a 10 cm
+  // opening "fit" a 10 cm target (Scene B, 9), and the fingers came down on its edges.
+  core::OrientedRect own_top = fitted.rect;
+  own_top.half_extent += Vec2::Constant(0.5 * fitted.pixel_pitch_m);
+  if (box == perception.observation.target) {
+    const Vec2 size = perception.target_size.head<2>();
+    const Vec2 seen = 2.0 * fitted.rect.half_extent;
+    const bool swapped = (seen - size).cwiseAbs().sum() > (seen - size.reverse()).cwiseAbs().sum();
+    own_top.half_extent = own_top.half_extent.cwiseMax(0.5 * (swapped ? size.reverse() : size));
+  }
   GraspEvaluation result = evaluator.Evaluate(
-      classify, fitted.rect, fitted.rect.center, fitted.rect.half_extent.norm(),
+      classify, own_top, fitted.rect.center, fitted.rect.half_extent.norm(),
       evaluator.config().image_cell_m,
       fitted.yaw_from_edges ? std::optional<double>(fitted.rect.yaw) : std::nullopt);
   if (box == perception.observation.target) {
