@@ -89,7 +89,7 @@ struct PlanningOptions {
   std::string model;
   long simulations = 1000;
   double collapse_penalty = 10.0;
-  double exploration = -1.0;  // negative: the reward range
+  double exploration = -1.0;  // negative: ClutterConfig's default (5)
   unsigned long seed = 0;
 };
 

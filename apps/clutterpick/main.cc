@@ -160,7 +160,8 @@ int main(int argc, char** argv) {
         ->default_val(10.0)
         ->check(CLI::Range(0.0, 1000.0));
     cmd->add_option("--exploration", planning.exploration,
-                    "UCT's exploration constant c (default: the reward range)")
+                    "UCT's exploration constant c (default 5, not the reward range: "
+                    "docs/decisions.md)")
         ->check(CLI::Range(0.0, 1000.0));
     cmd->add_option("--seed", planning.seed, "Random seed")->default_val(0);
   };
