@@ -216,10 +216,11 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
     // then clear the whole box, not only its span between the pads (Scene B, 9: a jaw 34
     // degrees off a 10 x 14 cm target fitted between the pads, turned it into a neighbour 1 cm
     // away, and the grasp failed).
-    const bool steep = slant_deg > config_.max_slant_deg + 1e-9;
+    const double band = slant_deg > config_.max_slant_deg + 1e-9
+                            ? std::numeric_limits<double>::infinity()
+                            : 0.5 * g.pad_width_m;
     for (int j = row_lo; j <= row_hi; ++j) {
       const double v = (j - half_rotated) * cell_m;
-      const double band = steep ? std::numeric_limits<double>::infinity() : 0.5 * g.pad_width_m;
       own_in_band_[j] = RangeInBand(own_corners, v - band, v + band, &own_lo_[j], &own_hi_[j]);
     }
 

@@ -51,6 +51,15 @@ bool LiesAboveTarget(const core::State& state, int k) {
          core::RectOverlapArea(o.Geometry().Footprint(), target.Geometry().Footprint()) > 0.0;
 }
 
+int HighestBoxOverTarget(const core::State& state, const std::function<bool(int)>& allowed) {
+  int chosen = -1;
+  for (int k = 1; k < state.size(); ++k) {
+    if (!LiesAboveTarget(state, k) || !allowed(k)) continue;
+    if (chosen < 0 || state.objects[k].Top() > state.objects[chosen].Top()) chosen = k;
+  }
+  return chosen;
+}
+
 bool RestsOn(const core::State& state, int upper, int lower) {
   const core::ObjectState& u = state.objects[upper];
   const core::ObjectState& l = state.objects[lower];
@@ -111,11 +120,14 @@ std::vector<int> ToppledByRemoving(const core::State& state, int removed) {
     // its counterweight: it stood, and by the estimate it is now within the line. One that
     // already stood outside its edge by the estimate stands by something the estimate misses,
     // and one the remove does not bring nearer its edge is left as it was.
-    const double before = LoadedSupportMargin(state, k);
-    const double margin = LoadedSupportMargin(after, k);
-    if (RestsOn(state, k, removed) || (before >= 0.0 && margin < kStableM && margin < before)) {
+    if (RestsOn(state, k, removed)) {
       toppled.push_back(k);
+      continue;
     }
+    const double margin = LoadedSupportMargin(after, k);
+    if (margin >= kStableM) continue;
+    const double before = LoadedSupportMargin(state, k);
+    if (before >= 0.0 && margin < before) toppled.push_back(k);
   }
   return toppled;
 }
@@ -178,9 +190,10 @@ core::State ClutterProblem::SampleStartState(core::Rng& rng) const {
   return particles_[rng.UniformInt(static_cast<int>(particles_.size()))];
 }
 
-bool ClutterProblem::RemovedBefore(const pomdp::History& history) const {
-  return std::any_of(history.begin(), history.end(),
-                     [&](const auto& entry) { return actions_.IsRemove(entry.action); });
+bool ClutterProblem::Removing(const pomdp::History& history) const {
+  return config_.removing || std::any_of(history.begin(), history.end(), [&](const auto& entry) {
+           return actions_.IsRemove(entry.action);
+         });
 }
 
 bool ClutterProblem::Graspable(const core::State& state, int object) const {
@@ -307,7 +320,7 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
     return at_root || core::RectOverlapArea(state.objects[k].Geometry().Footprint(), around) > 0.0;
   };
   // After a remove, only removes or the grasp (the paper's rule, in the tree as in rollouts).
-  const bool removing = config_.removing || RemovedBefore(history);
+  const bool removing = Removing(history);
   // The pusher presses on the target's visible top.
   const double occlusion = core::OcclusionRatio(state);
   if (occlusion < 0.999 && !removing) {
@@ -356,20 +369,15 @@ int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History
   // slide does is worth more than trying.
   if (GraspSuccess(state) > 0.0) return grasp;
   const int n = state.size();
-  if (config_.removing || RemovedBefore(history)) {
+  if (Removing(history)) {
     // Only removes of boxes above the target, or the grasp (the paper's rule); of the removes,
     // the highest box's, as the simple baseline takes them. Chosen uniformly, a rollout lifted
     // a lower box from under a higher one about as often as not, the column fell (a collapse),
     // and a remove's value measured the default policy more than the remove: on pile 197 of
     // the study every remove scored below a sure failed grasp.
-    int chosen = -1;
-    for (int k = 1; k < n; ++k) {
-      if (!LiesAboveTarget(state, k) ||
-          core::OcclusionRatio(state, k) > config_.removable_max_occlusion) {
-        continue;
-      }
-      if (chosen < 0 || state.objects[k].Top() > state.objects[chosen].Top()) chosen = k;
-    }
+    const int chosen = HighestBoxOverTarget(state, [&](int k) {
+      return core::OcclusionRatio(state, k) <= config_.removable_max_occlusion;
+    });
     return chosen > 0 ? actions_.Encode(core::Remove{chosen}) : grasp;
   }
   const double occlusion = core::OcclusionRatio(state);

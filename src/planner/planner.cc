@@ -98,17 +98,9 @@ Decision PlanSimple(const core::State& estimate, bool target_graspable,
   Decision decision;
   decision.action = core::Grasp{};
   if (!target_graspable) {
-    double highest = -1.0;
-    for (int k = 1; k < estimate.size(); ++k) {
-      if (!LiesAboveTarget(estimate, k) || Contains(excluded, core::Action{core::Remove{k}})) {
-        continue;
-      }
-      const double top = estimate.objects[k].Top();
-      if (top > highest) {
-        highest = top;
-        decision.action = core::Remove{k};
-      }
-    }
+    const int highest = HighestBoxOverTarget(
+        estimate, [&](int k) { return !Contains(excluded, core::Action{core::Remove{k}}); });
+    if (highest > 0) decision.action = core::Remove{highest};
   }
   decision.plan_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <functional>
+
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -76,6 +78,9 @@ struct ClutterConfig {
 // Whether object k lies above the target: present, its top higher, and over part of the
 // target's footprint.
 bool LiesAboveTarget(const core::State& state, int k);
+// The highest box lying above the target among those `allowed` accepts; -1 when none: the
+// simple baseline's remove, and the rollout's after a remove.
+int HighestBoxOverTarget(const core::State& state, const std::function<bool(int)>& allowed);
 // Whether box `upper` rests on box `lower`: its bottom at the other's top, over part of its
 // footprint.
 bool RestsOn(const core::State& state, int upper, int lower);
@@ -163,8 +168,9 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   // top is seen and, if so, the grid cell of its visible centre and its yaw bin.
   uint64_t ObservationKey(const core::State& state) const;
   bool Graspable(const core::State& state, int object) const;
-  // Whether the search's history below the root holds a remove.
-  bool RemovedBefore(const pomdp::History& history) const;
+  // Whether boxes are being taken away: the episode lifted one (ClutterConfig::removing) or
+  // the search's history below the root holds a remove.
+  bool Removing(const pomdp::History& history) const;
   // The chance that grasping `object` (the target by default) in `state` lifts it: 1 when
   // graspable, 0 when covered or when no grasp fits; with graded_grasp, score / threshold in
   // between.
