@@ -40,6 +40,19 @@ double PolygonArea(const std::vector<Vec2>& polygon) {
   return 0.5 * twice_area;
 }
 
+Vec2 PolygonCentroid(const std::vector<Vec2>& polygon) {
+  double twice_area = 0.0;
+  Vec2 weighted = Vec2::Zero();
+  for (size_t i = 0; i < polygon.size(); ++i) {
+    const Vec2& p = polygon[i];
+    const Vec2& q = polygon[(i + 1) % polygon.size()];
+    const double cross = p.x() * q.y() - q.x() * p.y();
+    twice_area += cross;
+    weighted += cross * (p + q);
+  }
+  return weighted / (3.0 * twice_area);
+}
+
 std::vector<Vec2> ClipConvex(const std::vector<Vec2>& subject, const std::vector<Vec2>& clip) {
   std::vector<Vec2> output = subject;
   for (size_t e = 0; e < clip.size() && !output.empty(); ++e) {

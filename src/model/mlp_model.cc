@@ -16,7 +16,7 @@ namespace clutterpick::model {
 namespace {
 
 // 2: slide-frame features, statistics pooled over slot groups, a moved flag per box.
-constexpr int64_t kFormatVersion = 3;
+constexpr int64_t kFormatVersion = 4;
 
 torch::nn::Sequential BuildNetwork(const std::vector<int>& hidden) {
   torch::nn::Sequential net;
@@ -167,7 +167,8 @@ struct MlpModel::Impl {
   // Normalised inputs; an absent slot's features are all zero, its presence flag included.
   torch::Tensor Normalise(const torch::Tensor& x) const {
     const torch::Tensor slot_mask = Presence(x).repeat_interleave(kFeaturesPerSlot, 1);
-    const torch::Tensor mask = torch::cat({slot_mask, torch::ones({x.size(0), kActionColumns})}, 1);
+    const torch::Tensor mask =
+        torch::cat({slot_mask, torch::ones({x.size(0), kActionFeatures})}, 1);
     return (x - in_mean) / in_std * mask;
   }
 
@@ -392,8 +393,9 @@ MlpModel MlpModel::Load(const std::filesystem::path& path) {
     throw core::InputError(
         name, "input_size",
         fmt::format("the model takes {} inputs; this program's features are "
-                    "{} ({} slots of {} and a {}-dimensional action)",
-                    inputs, kInputSize, kSlots, kFeaturesPerSlot, kActionColumns));
+                    "{} ({} slots of {}, {} action columns and {} of the hands' contacts)",
+                    inputs, kInputSize, kSlots, kFeaturesPerSlot, kActionColumns,
+                    kContactFeatures));
   }
   const int64_t outputs = read("output_size").item<int64_t>();
   if (outputs != kOutputSize) {

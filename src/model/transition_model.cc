@@ -5,11 +5,13 @@
 #include <cmath>
 #include <numbers>
 #include <numeric>
+#include <optional>
 
 #include <fmt/format.h>
 
 #include "clutterpick/core/error.h"
 #include "clutterpick/core/scene.h"
+#include "clutterpick/world/world.h"
 
 namespace clutterpick::model {
 
@@ -252,6 +254,37 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     a[5] = static_cast<float>(p.z());
   } else {
     a[3] = a[4] = a[5] = 0.0f;
+  }
+  // Where the hands meet the pile, planned as the world plans it.
+  float* c = a + kActionColumns;
+  std::fill(c, c + kContactFeatures, 0.0f);
+  static const world::WorldConfig hands;
+  std::optional<Vec3> supporter;
+  if (action.supported) {
+    const core::ObjectState& held = slots.objects[1];
+    const Vec2 held_xy = held.pos.head<2>();
+    if (const auto contact = world::SupportContact(slots, 1, frame.along, hands)) {
+      supporter = contact->first;
+      const Vec2 relative = frame.ToFrame(supporter->head<2>() - held_xy);
+      c[0] = static_cast<float>(relative.x());
+      c[1] = static_cast<float>(relative.y());
+      c[2] = static_cast<float>(supporter->z() - held.Geometry().Bottom());
+    }
+    if (std::abs(held.Geometry().Bottom() - slots.objects[0].Top()) < kRestingGapM) {
+      const std::vector<Vec2> contact =
+          core::ClipConvex(core::RectPolygon(footprints[1]), core::RectPolygon(footprints[0]));
+      if (contact.size() >= 3 && std::abs(core::PolygonArea(contact)) > kCollisionAreaM2) {
+        const Vec2 relative = frame.ToFrame(core::PolygonCentroid(contact) - held_xy);
+        c[3] = static_cast<float>(relative.x());
+        c[4] = static_cast<float>(relative.y());
+      }
+    }
+  }
+  if (const auto press =
+          world::PressContact(slots, 0, frame.along, action.distance_m, supporter, hands)) {
+    const Vec2 relative = frame.ToFrame(press->head<2>() - origin.head<2>());
+    c[5] = static_cast<float>(relative.x());
+    c[6] = static_cast<float>(relative.y());
   }
 }
 

@@ -289,6 +289,17 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
     moved += shift.norm();
     if (-shift.z() > config_.collapse_drop_m) collapse = true;
   }
+  // The network predicts a box's median outcome, and a fall is the minority outcome of almost
+  // every situation it is in (docs/model.md): a box predicted to stay where physics cannot keep
+  // it is one that falls. So a predicted state in which the slide has brought a box's load over
+  // its tipping line is a collapse too, by the same test as a remove's.
+  for (int k = 1; k < state.size() && !collapse; ++k) {
+    if (!state.objects[k].present || !next.objects[k].present) continue;
+    const double margin = LoadedSupportMargin(next, k);
+    if (margin >= 0.0) continue;
+    const double before = LoadedSupportMargin(state, k);
+    if (before >= 0.0 && margin < before) collapse = true;
+  }
   const double occlusion_after = core::OcclusionRatio(next);
   const double occlusion_reward = std::clamp(
       (occlusion_before - occlusion_after) / std::max(occlusion_before, 0.01) - 1.0, -1.0, 0.0);
@@ -358,7 +369,21 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
 void ClutterProblem::PreferredActions(const core::State& state, const pomdp::History& history,
                                       std::vector<int>* actions) const {
   (void)history;
-  if (Graspable(state, 0)) actions->push_back(actions_.Encode(core::Grasp{}));
+  if (Graspable(state, 0)) {
+    actions->push_back(actions_.Encode(core::Grasp{}));
+    return;
+  }
+  // Otherwise the highest removable box over the target, simple's order, as POMCP's domain
+  // knowledge: the search leaves that order on evidence only. A remove's value is a handful of
+  // sampled outcomes; without the prior, one early failed sample left the highest box's remove
+  // at 7 of 1000 visits (pile 128 of the study), and two top boxes that tied on the belief went
+  // either way (pile 39: the lower one held down a box the belief could not see). Both columns
+  // fell.
+  if (!config_.allow_remove) return;
+  const int highest = HighestBoxOverTarget(state, [&](int k) {
+    return core::OcclusionRatio(state, k) <= config_.removable_max_occlusion;
+  });
+  if (highest > 0) actions->push_back(actions_.Encode(core::Remove{highest}));
 }
 
 int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History& history,

@@ -31,6 +31,23 @@ TEST(GeometryTest, OverlapOfSquareAndItsDiamondIsTheOctagon) {
               1e-12);
 }
 
+TEST(GeometryTest, PolygonCentroidIsTheCentreOfArea) {
+  // A right triangle's centroid is its vertices' mean, whichever way round it is given.
+  const std::vector<Vec2> triangle = {Vec2(0, 0), Vec2(3, 0), Vec2(0, 3)};
+  EXPECT_NEAR((PolygonCentroid(triangle) - Vec2(1, 1)).norm(), 0.0, 1e-12);
+  const std::vector<Vec2> reversed(triangle.rbegin(), triangle.rend());
+  EXPECT_NEAR((PolygonCentroid(reversed) - Vec2(1, 1)).norm(), 0.0, 1e-12);
+  // A trapezoid (0,0) (4,0) (2,2) (0,2): a 2 x 2 square centred at (1, 1), area 4, and a
+  // triangle (2,0) (4,0) (2,2) with centroid (8/3, 2/3), area 2: (4 (1, 1) + 2 (8/3, 2/3)) / 6.
+  const std::vector<Vec2> trapezoid = {Vec2(0, 0), Vec2(4, 0), Vec2(2, 2), Vec2(0, 2)};
+  EXPECT_NEAR((PolygonCentroid(trapezoid) - Vec2(14.0 / 9.0, 8.0 / 9.0)).norm(), 0.0, 1e-12);
+  // Many vertices do not pull the centre towards them: the overlap of two squares, clipped.
+  const Vec2 centre = PolygonCentroid(
+      ClipConvex(RectPolygon(Rect(0, 0, 0, 2, 2)), RectPolygon(Rect(1, 0, kPi / 4, 2, 2))));
+  EXPECT_NEAR(centre.y(), 0.0, 1e-12);
+  EXPECT_GT(centre.x(), 0.0);
+}
+
 TEST(GeometryTest, CoveredAreaCountsOverlappingCoversOnce) {
   const OrientedRect base = Rect(0, 0, 0, 4, 2);  // area 8
   // Two covers over [-2, 0] x [-1, 1] and [-1, 1] x [-1, 1]: union [-2, 1] x [-1, 1] = 6.

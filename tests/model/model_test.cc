@@ -236,6 +236,14 @@ TEST(TransitionModelTest, AMirroredSampleIsTheSlideSeenInAMirror) {
   }
   const int action = kSlots * kFeaturesPerSlot;
   EXPECT_NEAR(b[action + 4], -a[action + 4], 1e-6);  // the held box's side of the line
+  // The hands' contacts: the sideways offsets flip (the fingertip's, the drag's, the press
+  // point's), the rest stay.
+  const float* ca = a + action + kActionColumns;
+  const float* cb = b + action + kActionColumns;
+  for (int j = 0; j < kContactFeatures; ++j) {
+    const bool flips = j == 1 || j == 4 || j == 6;
+    EXPECT_NEAR(cb[j], flips ? -ca[j] : ca[j], 1e-5) << "contact feature " << j;
+  }
   EncodeOutput(s, out_a);
   EncodeOutput(mirrored, out_b);
   for (int k = 0; k < kSlots; ++k) {
@@ -312,6 +320,34 @@ TEST(TransitionModelTest, TheSlideGeometryFeaturesSayWhatASimpleCarryWouldDo) {
     EXPECT_EQ(FeaturesOf(slots, slide, 2).carried, 1.0f);
     EXPECT_EQ(FeaturesOf(slots, slide, 2).blocked, 0.0f);
   }
+}
+
+// Where the hands meet the pile, computed by hand: A (20 x 10 x 2 cm, x in [0.40, 0.60], y in
+// [0.45, 0.55]) is slid 3 cm towards +x while H (6 x 6 x 4 cm on A's top, x in [0.52, 0.58], y
+// in [0.53, 0.59]) is held. H overhangs A's side beyond its own centre (in a pile something else
+// would hold it up; the features only measure).
+TEST(TransitionModelTest, TheContactFeaturesSayWhereTheHandsTouch) {
+  const core::ObjectState a{Vec3(0.50, 0.50, 0.01), 0.0, Vec3(0.20, 0.10, 0.02)};
+  const core::ObjectState h{Vec3(0.55, 0.56, 0.04), 0.0, Vec3(0.06, 0.06, 0.04)};
+  float input[kInputSize];
+  EncodeInput(HandMadeSlots({a, h}), SlideAction{0.0, 0.03, true}, input);
+  const float* c = input + kSlots * kFeaturesPerSlot + kActionColumns;
+  // The supporting fingertip (radius 1 cm) rests against H's +x face, 2 mm off it, on the line
+  // of the drag through H's centre, at H's mid-height: (0.592, 0.56, 0.04).
+  EXPECT_NEAR(c[0], 0.042, 1e-6);
+  EXPECT_NEAR(c[1], 0.0, 1e-6);
+  EXPECT_NEAR(c[2], 0.02, 1e-6);  // above H's bottom
+  // A drags H where they touch: x in [0.52, 0.58], y in [0.53, 0.55], centred 2 cm to H's right
+  // of its centre (y is to the slide's left).
+  EXPECT_NEAR(c[3], 0.0, 1e-6);
+  EXPECT_NEAR(c[4], -0.02, 1e-6);
+  // The pusher presses A's centre: its 3 cm sweep at y = 0.5 passes 1.7 cm from H's side,
+  // beyond the fingertip's 1 cm and the 3 mm margin.
+  EXPECT_NEAR(c[5], 0.0, 1e-6);
+  EXPECT_NEAR(c[6], 0.0, 1e-6);
+  // Nothing held: no fingertip, no drag on a held box, the same press point.
+  EncodeInput(HandMadeSlots({a, h}), SlideAction{0.0, 0.03, false}, input);
+  for (int j : {0, 1, 2, 3, 4}) EXPECT_EQ(c[j], 0.0f) << j;
 }
 
 TEST(TransitionModelTest, TheStaticModelMovesOnlyTheTargetByTheCommandedVector) {
@@ -391,22 +427,23 @@ TEST(TransitionModelTest, BadModelFilesAreOneClearError) {
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find(truncated.string()), std::string::npos);
   }
-  // A model of the first file format (raw-frame features, no moved flag).
-  {
+  // Models of the first file format (raw-frame features, no moved flag) and of the previous one
+  // (no hands' contacts).
+  for (int64_t version : {1, 3}) {
     torch::serialize::OutputArchive archive;
-    archive.write("clutterpick_format", torch::tensor({int64_t{1}}));
+    archive.write("clutterpick_format", torch::tensor({version}));
     const fs::path old = TempFile("old_format.pt");
     archive.save_to(old.string());
     try {
       MlpModel::Load(old);
-      FAIL() << "loaded a model of format 1";
+      FAIL() << "loaded a model of format " << version;
     } catch (const core::InputError& e) {
       EXPECT_EQ(e.path(), "clutterpick_format");
     }
   }
-  // A model built for another input size.
+  // A model of this format built for another input size.
   torch::serialize::OutputArchive archive;
-  archive.write("clutterpick_format", torch::tensor({int64_t{3}}));
+  archive.write("clutterpick_format", torch::tensor({int64_t{4}}));
   archive.write("input_size", torch::tensor({int64_t{80}}));
   const fs::path wrong = TempFile("wrong_size.pt");
   archive.save_to(wrong.string());

@@ -140,6 +140,28 @@ void ExpectRemoveCollapses(const core::State& pile, int box) {
   EXPECT_EQ(result.reward, -ClutterConfig{}.collapse_penalty);
 }
 
+TEST(PlannerTest, ASlideThatLeavesABoxBeyondItsTippingLineIsACollapse) {
+  // Box 1 (6 x 6 cm) rests on the target (12 x 8 cm, x in [-0.06, 0.06]) centred at x = 0.035.
+  // The static model keeps it where it is whatever the target does. Slid 3 cm towards -x, the
+  // target's edge passes under it to x = 0.03, 5 mm short of its centre: physics tips it, though
+  // no box was predicted to drop. Slid towards +x, the box's centre stays 4 cm inside.
+  const core::State pile{
+      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.035, 0.0, 0.06, 0.06, 0.06, 0.04)}};
+  const model::StaticModel model;
+  const ClutterProblem problem({pile}, model, ClutterConfig{});
+  core::Rng rng(1);
+  core::State away = pile;
+  const pomdp::StepResult tipped =
+      problem.Step(away, problem.actions().Encode(core::Slide{8, 0.03, core::kNoSupport}), rng);
+  EXPECT_TRUE(tipped.terminal);
+  EXPECT_LE(tipped.reward, -ClutterConfig{}.collapse_penalty);
+  core::State along = pile;
+  const pomdp::StepResult kept =
+      problem.Step(along, problem.actions().Encode(core::Slide{0, 0.03, core::kNoSupport}), rng);
+  EXPECT_FALSE(kept.terminal);
+  EXPECT_GT(kept.reward, -ClutterConfig{}.collapse_penalty);
+}
+
 TEST(PlannerTest, RemovingABoxAnotherRestsOnIsACollapse) {
   // Box 1 lies on the table beside the target; box 2 rests on its far end (5% of box 1's top,
   // so box 1 passes the remove rule's occlusion test). Lifting box 1 away drops box 2.
@@ -259,6 +281,29 @@ TEST(PlannerTest, SimpleRemovesTheHighestBoxOverTheTargetThenGrasps) {
   EXPECT_EQ(PlanSimple(pile, false).action, core::Action(core::Remove{2}));
   EXPECT_EQ(PlanSimple(pile, false, {core::Remove{2}}).action, core::Action(core::Remove{1}));
   EXPECT_EQ(PlanSimple(pile, true).action, core::Action(core::Grasp{}));
+}
+
+TEST(PlannerTest, TheSearchPrefersSimplesRemoveOrTheGrasp) {
+  // The same pile: a new node starts the remove simple would take (the highest box over the
+  // target) with POMCP's prior visits; a graspable target's node starts the grasp; the
+  // single-arm planner, which may not remove, prefers nothing while the target is covered.
+  const core::State pile{
+      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.03, 0.0, 0.06, 0.05, 0.05, 0.04),
+       Box(0.03, 0.0, 0.10, 0.05, 0.05, 0.04), Box(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
+  const model::StaticModel model;
+  const ClutterProblem problem({pile}, model, ClutterConfig{});
+  std::vector<int> preferred;
+  problem.PreferredActions(pile, {}, &preferred);
+  EXPECT_EQ(preferred, std::vector<int>{problem.actions().Encode(core::Remove{2})});
+  const core::State alone{{pile.objects[0]}};
+  preferred.clear();
+  const ClutterProblem lone({alone}, model, ClutterConfig{});
+  lone.PreferredActions(alone, {}, &preferred);
+  EXPECT_EQ(preferred, std::vector<int>{lone.actions().Encode(core::Grasp{})});
+  preferred.clear();
+  ClutterProblem({pile}, model, ConfigFor(Method::kSingleArm, {}))
+      .PreferredActions(pile, {}, &preferred);
+  EXPECT_TRUE(preferred.empty());
 }
 
 TEST(BeliefUpdateTest, KeepsTheParticlesThatPredictTheObservationAndDropsTheOthers) {

@@ -42,6 +42,9 @@ struct YawBox {
 // Signed area of a polygon given as vertices in order (positive when counter-clockwise).
 double PolygonArea(const std::vector<Vec2>& polygon);
 
+// Centre of area of a simple polygon with non-zero area (vertices in either order).
+Vec2 PolygonCentroid(const std::vector<Vec2>& polygon);
+
 // Intersection of two convex counter-clockwise polygons (Sutherland-Hodgman); empty when they
 // do not overlap.
 std::vector<Vec2> ClipConvex(const std::vector<Vec2>& subject, const std::vector<Vec2>& clip);

@@ -37,10 +37,18 @@ core::State ToSlots(const core::State& state, const std::vector<int>& order);
 // and whatever runs into it stay): whether the box is carried, whether it is blocked, and its
 // support margin afterwards. Then the action: direction cos and sin
 // (on the table), distance, and the supported box's position relative to slot 0 (x, y, in the
-// slide's frame) and its z, zeros when nothing is held.
+// slide's frame) and its z, zeros when nothing is held. Last, where the hands meet the pile, as
+// the world plans it on the same state (world::SupportContact, PressContact): the supporting
+// fingertip relative to the held box's centre (x, y in the slide's frame, and its height above
+// the box's bottom); the centre of the held box's contact with slot 0, where slot 0's drag acts
+// on it, relative to the same centre (the drag's lever about the fingertip turns the held box,
+// and it slides or falls off); and the pusher's press point relative to slot 0's centre.
+// Zeros where there is no such point.
 inline constexpr int kFeaturesPerSlot = 19;
 inline constexpr int kPresenceFeature = 8;  // index of the presence flag within a slot
-inline constexpr int kInputSize = kSlots * kFeaturesPerSlot + kActionColumns;
+inline constexpr int kContactFeatures = 7;
+inline constexpr int kActionFeatures = kActionColumns + kContactFeatures;
+inline constexpr int kInputSize = kSlots * kFeaturesPerSlot + kActionFeatures;
 // Per slot: the change of x, y (in the slide's frame), z and yaw (wrapped to [-pi/2, pi/2)), and
 // whether the box moved at all (1 or 0): most boxes stay exactly where they are, and a model
 // that must say so separately need not blur a few centimetres of "sometimes" over all of them.

@@ -151,6 +151,8 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   // nearby_m of it; grasp.
   void LegalActions(const core::State& state, const pomdp::History& history,
                     std::vector<int>* actions) const override;
+  // POMCP's preferred actions (prior visits and an optimistic value): the grasp when the target
+  // is graspable, else the remove of the highest removable box over it.
   void PreferredActions(const core::State& state, const pomdp::History& history,
                         std::vector<int>* actions) const override;
   // The paper's rollout rules (section III-D): grasp as soon as the target is graspable (graded:
