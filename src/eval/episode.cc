@@ -100,14 +100,16 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
     std::vector<core::Action> excluded;
     world::ActionResult result;
     // The image decides whether grasping now can work at all: where perception finds no grasp
-    // on the target (not even one below the graspability threshold), the world's gripper has
-    // no pose to use, whatever the particles say.
+    // on the target, or only one far below the graspability threshold, the world's gripper has
+    // no pose to use that lifts it, whatever the particles say.
     planner::Decision decision;
     const bool target_graspable =
         seen.observation.target >= 0 &&
         seen.observation.target_graspability > image_grasp.config().threshold &&
         seen.observation.target_occlusion < image_grasp.config().max_occlusion;
-    if (!seen.target_grasp && config.method != planner::Method::kSimple) {
+    if ((!seen.target_grasp ||
+         seen.observation.target_graspability < config.min_image_grasp_score) &&
+        config.method != planner::Method::kSimple) {
       excluded.push_back(core::Grasp{});
     }
     for (size_t i = 0; i < colors.size(); ++i) {

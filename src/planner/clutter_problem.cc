@@ -207,7 +207,9 @@ double ClutterProblem::GraspSuccess(const core::State& state, int object) const 
       grasp_.EvaluateOnState(state, object, /*decide_only=*/true);
   if (grasp.graspable) return 1.0;
   if (!config_.graded_grasp || grasp.occlusion >= config_.graspability.max_occlusion) return 0.0;
-  return std::clamp(grasp.score / config_.graspability.threshold, 0.0, 1.0);
+  return std::clamp((grasp.score - config_.graded_from_score) /
+                        (config_.graded_sure_score - config_.graded_from_score),
+                    0.0, 1.0);
 }
 
 bool ClutterProblem::SlideFeasible(const core::State& state, const core::Slide& slide) const {

@@ -87,16 +87,24 @@ TEST(PlannerTest, ATargetGraspableAtOnceIsGraspedAtOnce) {
 TEST(PlannerTest, AnUncoveredTargetThatOnlyJustFitsTheGripperIsGraspedNotSlidAround) {
   // A lone 13.6 x 13.8 cm box: across its narrower side the open fingers have 2 mm a side, so
   // its graspability stays below the 0.5 threshold (few jaw positions fit), yet a grasp is the
-  // only action that can ever succeed. Graded, its success is score / threshold; under the
-  // paper's hard rule the grasp is a sure failure and the search slides instead.
+  // only action that can ever succeed. Graded, its success rises from 0 at a score of 0.1 to 1
+  // at 0.3 (where the world's gripper lifts such boxes), and this one is above the ramp; under
+  // the paper's hard rule the grasp is a sure failure and the search slides instead.
   const core::State alone{{Box(0.0, 0.0, 0.02, 0.136, 0.138, 0.04)}};
   const model::StaticModel model;
   const ClutterConfig graded;
   const ClutterProblem problem({alone}, model, graded);
   const double success = problem.GraspSuccess(alone);
-  EXPECT_GT(success, 0.0);
-  EXPECT_LT(success, 1.0);
+  EXPECT_EQ(success, 1.0);
   EXPECT_FALSE(problem.Graspable(alone, 0));
+  // Within the ramp, the success is where the score lies along it.
+  const double score = perception::GraspabilityEvaluator(graded.graspability)
+                           .EvaluateOnState(alone, 0, /*decide_only=*/true)
+                           .score;
+  ClutterConfig ramp = graded;
+  ramp.graded_from_score = score - 0.1;
+  ramp.graded_sure_score = score + 0.3;
+  EXPECT_NEAR(ClutterProblem({alone}, model, ramp).GraspSuccess(alone), 0.25, 1e-9);
   const Decision decision = PlanWithPomcp({alone}, model, graded, 300, 1);
   EXPECT_TRUE(std::holds_alternative<core::Grasp>(decision.action));
   // The expected reward, 10 p - 10 (1 - p), nothing before it.

@@ -33,11 +33,16 @@ struct ClutterConfig {
   double failure_penalty = 10.0;  // a remove or grasp that fails
   // The paper's grasp succeeds exactly when the target's graspability exceeds the threshold.
   // Graded (docs/decisions.md), a grasp on an uncovered target below the threshold succeeds
-  // with probability score / threshold, and its reward is the expected one: a box that only
-  // just fits the open gripper scores about 0.4 at best (its fingers have millimetres to
-  // spare), and under the hard rule the planner never grasps it and slides until the step
-  // limit.
+  // with a probability that rises from 0 at graded_from_score to 1 at graded_sure_score, and
+  // its reward is the expected one: a box that only just fits the open gripper scores about
+  // 0.4 at best (its fingers have millimetres to spare), and under the hard rule the planner
+  // never grasps it and slides until the step limit. The ramp is the world's: of 300 lone
+  // targets with neighbours 0-3.5 cm away (not the benchmark's scenes), every one scoring
+  // 0.3-0.5 on its true state that the image offered a grasp for was lifted (20 of 20), and 1
+  // of 7 below 0.3.
   bool graded_grasp = true;
+  double graded_from_score = 0.1;
+  double graded_sure_score = 0.3;
   // A slide after which the model predicts a collapse (another box drops more than
   // collapse_drop_m) ends the simulation with this penalty. The paper has no such term (0 gives
   // its rewards): there a slide that topples a box costs at most R_t = -1, so a search happily
@@ -174,8 +179,8 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   // the search's history below the root holds a remove.
   bool Removing(const pomdp::History& history) const;
   // The chance that grasping `object` (the target by default) in `state` lifts it: 1 when
-  // graspable, 0 when covered or when no grasp fits; with graded_grasp, score / threshold in
-  // between.
+  // graspable, 0 when covered or when no grasp fits; with graded_grasp, the ramp from
+  // graded_from_score to graded_sure_score in between.
   double GraspSuccess(const core::State& state, int object = 0) const;
   // Whether the hands can carry out `slide` on `state` (world::PressContact, SupportContact).
   bool SlideFeasible(const core::State& state, const core::Slide& slide) const;
