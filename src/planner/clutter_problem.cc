@@ -117,19 +117,20 @@ std::vector<int> ToppledByRemoving(const core::State& state, int removed) {
     // A box resting on the removed one, even partly, goes up with it at that edge and falls
     // off (pile 25 of the study: a box resting 3 cm^2 of its corner on the one lifted, and
     // balanced on another by 1.6 cm, fell all the same). Another falls when the remove takes
-    // its counterweight: it stood, and by the estimate it is now within the line. One that
-    // already stood outside its edge by the estimate stands by something the estimate misses,
-    // and one the remove does not bring nearer its edge is left as it was.
-    if (RestsOn(state, k, removed)) {
+    // its counterweight.
+    if (RestsOn(state, k, removed) || BroughtPastTippingLine(state, after, k, kStableM)) {
       toppled.push_back(k);
-      continue;
     }
-    const double margin = LoadedSupportMargin(after, k);
-    if (margin >= kStableM) continue;
-    const double before = LoadedSupportMargin(state, k);
-    if (before >= 0.0 && margin < before) toppled.push_back(k);
   }
   return toppled;
+}
+
+bool BroughtPastTippingLine(const core::State& before, const core::State& after, int k,
+                            double line_m) {
+  const double margin = LoadedSupportMargin(after, k);
+  if (margin >= line_m) return false;  // the common case: one margin, not two
+  const double stood = LoadedSupportMargin(before, k);
+  return stood >= 0.0 && margin < stood;
 }
 
 ActionSpace::ActionSpace(int objects, double slide_distance_m)
@@ -224,6 +225,11 @@ bool ClutterProblem::SlideFeasible(const core::State& state, const core::Slide& 
       .has_value();
 }
 
+bool ClutterProblem::Removable(const core::State& state, int k) const {
+  return state.objects[k].present &&
+         core::OcclusionRatio(state, k) <= config_.removable_max_occlusion;
+}
+
 bool ClutterProblem::FeasibleOnBelief(const core::Slide& slide) const {
   // Particles spread over the belief: the world refuses a slide its true pile does not allow,
   // and the hidden extents are what the particles disagree on.
@@ -295,12 +301,11 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
   // every situation it is in (docs/model.md): a box predicted to stay where physics cannot keep
   // it is one that falls. So a predicted state in which the slide has brought a box's load over
   // its tipping line is a collapse too, by the same test as a remove's.
-  for (int k = 1; k < state.size() && !collapse; ++k) {
-    if (!state.objects[k].present || !next.objects[k].present) continue;
-    const double margin = LoadedSupportMargin(next, k);
-    if (margin >= 0.0) continue;
-    const double before = LoadedSupportMargin(state, k);
-    if (before >= 0.0 && margin < before) collapse = true;
+  // Only worth the margins when a collapse costs something.
+  for (int k = 1; k < state.size() && !collapse && config_.collapse_penalty > 0.0; ++k) {
+    if (state.objects[k].present && next.objects[k].present) {
+      collapse = BroughtPastTippingLine(state, next, k, 0.0);
+    }
   }
   const double occlusion_after = core::OcclusionRatio(next);
   const double occlusion_reward = std::clamp(
@@ -359,8 +364,7 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
   }
   if (config_.allow_remove) {
     for (int k = 1; k < n; ++k) {
-      if (state.objects[k].present && relevant_remove(k) &&
-          core::OcclusionRatio(state, k) <= config_.removable_max_occlusion) {
+      if (state.objects[k].present && relevant_remove(k) && Removable(state, k)) {
         actions->push_back(actions_.Encode(core::Remove{k}));
       }
     }
@@ -382,9 +386,7 @@ void ClutterProblem::PreferredActions(const core::State& state, const pomdp::His
   // either way (pile 39: the lower one held down a box the belief could not see). Both columns
   // fell.
   if (!config_.allow_remove) return;
-  const int highest = HighestBoxOverTarget(state, [&](int k) {
-    return core::OcclusionRatio(state, k) <= config_.removable_max_occlusion;
-  });
+  const int highest = HighestBoxOverTarget(state, [&](int k) { return Removable(state, k); });
   if (highest > 0) actions->push_back(actions_.Encode(core::Remove{highest}));
 }
 
@@ -402,9 +404,7 @@ int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History
     // a lower box from under a higher one about as often as not, the column fell (a collapse),
     // and a remove's value measured the default policy more than the remove: on pile 197 of
     // the study every remove scored below a sure failed grasp.
-    const int chosen = HighestBoxOverTarget(state, [&](int k) {
-      return core::OcclusionRatio(state, k) <= config_.removable_max_occlusion;
-    });
+    const int chosen = HighestBoxOverTarget(state, [&](int k) { return Removable(state, k); });
     return chosen > 0 ? actions_.Encode(core::Remove{chosen}) : grasp;
   }
   const double occlusion = core::OcclusionRatio(state);

@@ -1,8 +1,7 @@
 #pragma once
 
-#include <functional>
-
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -37,7 +36,7 @@ struct ClutterConfig {
   // its reward is the expected one: a box that only just fits the open gripper scores about
   // 0.4 at best (its fingers have millimetres to spare), and under the hard rule the planner
   // never grasps it and slides until the step limit. The ramp is the world's: of 300 lone
-  // targets with neighbours 0-3.5 cm away (not the benchmark's scenes), every one scoring
+  // targets with neighbours 0-3.5 cm away (bench/grasp_calibration), every one scoring
   // 0.3-0.5 on its true state that the image offered a grasp for was lifted (20 of 20), and 1
   // of 7 below 0.3.
   bool graded_grasp = true;
@@ -99,6 +98,11 @@ double LoadedSupportMargin(const core::State& state, int k);
 // column whose counterweight is taken: pile 39 of the study, of two boxes side by side on a
 // board, lifting one tipped the board and the other off the pile).
 std::vector<int> ToppledByRemoving(const core::State& state, int removed);
+// Whether a change from `before` to `after` brings box k's load within `line_m` of its tipping
+// line (LoadedSupportMargin below it), nearer than it stood, having stood before. A box that
+// already stood outside its edge by the estimate stands by something the estimate misses.
+bool BroughtPastTippingLine(const core::State& before, const core::State& after, int k,
+                            double line_m);
 
 // Action indices for a state of `objects` objects (target 0): slides first, index
 // direction + 16 * block, block 0 for no support and block k for holding object k (the target
@@ -186,6 +190,9 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   bool SlideFeasible(const core::State& state, const core::Slide& slide) const;
   // The same on particles spread over the root belief (ClutterConfig::feasibility_particles).
   bool FeasibleOnBelief(const core::Slide& slide) const;
+  // Whether box k may be lifted away: present, with at most removable_max_occlusion of its top
+  // covered.
+  bool Removable(const core::State& state, int k) const;
 
  private:
   std::vector<core::State> particles_;
