@@ -18,3 +18,7 @@ target_link_libraries(model_bench PRIVATE clutterpick::model benchmark::benchmar
 add_executable(pomdp_bench pomdp_bench.cc)
 target_link_libraries(pomdp_bench PRIVATE clutterpick::pomdp benchmark::benchmark
   clutterpick_warnings)
+
+# Not a Google Benchmark: the measurement behind the planner's graded grasp (docs/decisions.md).
+add_executable(grasp_calibration grasp_calibration.cc)
+target_link_libraries(grasp_calibration PRIVATE clutterpick::planner clutterpick_warnings)

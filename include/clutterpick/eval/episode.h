@@ -28,8 +28,8 @@ struct EpisodeConfig {
   // episode at the step limit. `plan` (one decision, shown as the planner makes it) turns it off.
   bool grasp_on_last_action = true;
   // The planners may grasp only where the image offers a pose scoring at least this: the world's
-  // gripper goes to that pose. Of 300 lone targets with neighbours 0-3.5 cm away (not the
-  // benchmark's scenes), 2 of the 8 image poses below 0.05 lifted the target, 263 of the 264
+  // gripper goes to that pose. Of 300 lone targets with neighbours 0-3.5 cm away
+  // (bench/grasp_calibration), 2 of the 8 image poses below 0.05 lifted the target, 263 of the 264
   // from 0.05 up.
   double min_image_grasp_score = 0.05;
   uint64_t seed = 0;
