@@ -65,7 +65,8 @@ core::Scene TightScene(uint64_t seed) {
     const core::Box box = MakeBox(fmt::format("n{}", side), {nw, nl, nh}, center, neighbour_yaw);
     bool clash = false;
     for (const core::Box& other : scene.objects) {
-      clash |= core::RectOverlapArea(other.Geometry().Footprint(), box.Geometry().Footprint()) > 0.0;
+      clash |=
+          core::RectOverlapArea(other.Geometry().Footprint(), box.Geometry().Footprint()) > 0.0;
     }
     if (!clash) scene.objects.push_back(box);
   }
@@ -79,8 +80,8 @@ struct Outcome {
 
 void PrintBins(const std::vector<Outcome>& outcomes, const char* name, bool by_image) {
   const double edges[] = {0.0, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.01};
-  std::printf("| %s score | image offered a pose | lifted | no image pose |\n|---|---:|---:|---:|\n",
-              name);
+  std::printf(
+      "| %s score | image offered a pose | lifted | no image pose |\n|---|---:|---:|---:|\n", name);
   for (size_t b = 0; b + 1 < std::size(edges); ++b) {
     int posed = 0, lifted = 0, unposed = 0;
     for (const Outcome& o : outcomes) {
@@ -112,8 +113,8 @@ int main(int argc, char** argv) {
     const perception::Perception seen = perception::Perceive(view, truth.target().size);
     Outcome o{state_grasp.EvaluateOnState(truth, 0).score, 0.0, false, false};
     if (seen.observation.target >= 0) {
-      const perception::GraspEvaluation grasp = perception::EvaluateGraspabilityOnImage(
-          image_grasp, view, seen, seen.observation.target);
+      const perception::GraspEvaluation grasp =
+          perception::EvaluateGraspabilityOnImage(image_grasp, view, seen, seen.observation.target);
       o.image_score = grasp.score;
       o.has_pose = grasp.pose.has_value();
       if (grasp.pose) {

@@ -435,29 +435,50 @@ int ModelEval(const ModelEvalOptions& options) {
     j["others_far_share"] = Round(e.others_far_share, 4);
     return j;
   };
+  // The others' error of a model over the static model's on the same samples, with its 95%
+  // bootstrap interval over samples.
+  auto ratio_json = [&](const model::ModelErrors& e, const model::ModelErrors& baseline) {
+    const model::RatioInterval r = model::BootstrapRatio(
+        e.others_error_sums_mm, baseline.others_error_sums_mm, 0.95, 2000, options.seed);
+    ordered_json j;
+    j["ratio"] = Round(r.ratio, 4);
+    j["ci95"] = {Round(r.low, 4), Round(r.high, 4)};
+    return j;
+  };
+  const model::ModelErrors mlp_errors = model::EvaluateModel(mlp, data.samples);
+  const model::ModelErrors static_errors = model::EvaluateModel(model::StaticModel(), data.samples);
   ordered_json document;
   document["samples"] = data.samples.size();
-  document["mlp"] = errors_json(model::EvaluateModel(mlp, data.samples));
-  document["static"] = errors_json(model::EvaluateModel(model::StaticModel(), data.samples));
+  document["mlp"] = errors_json(mlp_errors);
+  document["static"] = errors_json(static_errors);
+  document["others_to_static"]["mlp"] = ratio_json(mlp_errors, static_errors);
   if (options.physics) {
     const std::vector<model::Sample> subset(
         data.samples.begin(),
         data.samples.begin() +
             std::min<long>(options.physics_samples, static_cast<long>(data.samples.size())));
     const model::ModelErrors physics = model::EvaluateModel(model::PhysicsModel(), subset, 16);
+    const model::ModelErrors static_subset = model::EvaluateModel(model::StaticModel(), subset);
     document["physics"] = errors_json(physics);
     document["physics"]["samples"] = subset.size();
     // The learned model on the same subset, for a like-for-like comparison.
-    document["mlp_on_physics_samples"] = errors_json(model::EvaluateModel(mlp, subset));
+    const model::ModelErrors mlp_subset = model::EvaluateModel(mlp, subset);
+    document["mlp_on_physics_samples"] = errors_json(mlp_subset);
+    document["others_to_static"]["physics"] = ratio_json(physics, static_subset);
+    document["others_to_static"]["mlp_on_physics_samples"] = ratio_json(mlp_subset, static_subset);
   }
   if (options.json) {
     std::cout << document.dump(2) << "\n";
   } else {
     for (const auto& [name, e] : document.items()) {
-      if (!e.is_object()) continue;
+      if (!e.is_object() || name == "others_to_static") continue;
       std::printf("%-24s pos %.2f mm, others %.2f mm, target %.2f mm, yaw %.2f deg\n", name.c_str(),
                   e["pos_mae_mm"].get<double>(), e["others_pos_mae_mm"].get<double>(),
                   e["target_pos_mae_mm"].get<double>(), e["yaw_mae_deg"].get<double>());
+    }
+    for (const auto& [name, r] : document["others_to_static"].items()) {
+      std::printf("%-24s others' error %.3f x static's (95%% interval %.3f-%.3f)\n", name.c_str(),
+                  r["ratio"].get<double>(), r["ci95"][0].get<double>(), r["ci95"][1].get<double>());
     }
   }
   return 0;

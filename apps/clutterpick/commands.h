@@ -65,6 +65,7 @@ struct ModelEvalOptions {
   bool json = false;
   bool physics = false;
   long physics_samples = 200;  // the oracle is slow: the first this many samples
+  unsigned long seed = 0;      // the bootstrap intervals' resampling
 };
 int ModelEval(const ModelEvalOptions& options);
 

@@ -113,6 +113,8 @@ int main(int argc, char** argv) {
                    "Samples for the physics oracle")
       ->default_val(200)
       ->check(CLI::Range(1L, 1000000L));
+  model_eval_cmd->add_option("--seed", model_eval.seed, "Seed of the bootstrap intervals")
+      ->default_val(0);
 
   app::PomdpBenchOptions pomdp_bench;
   CLI::App* pomdp_bench_cmd = app.add_subcommand(

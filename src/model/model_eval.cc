@@ -2,7 +2,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <numbers>
+#include <numeric>
+#include <stdexcept>
+
+#include "clutterpick/core/rng.h"
 
 namespace clutterpick::model {
 
@@ -23,6 +28,7 @@ ModelErrors EvaluateModel(const TransitionModel& model, const std::vector<Sample
     }
     const std::vector<core::State> predicted = model.PredictSlots(before, actions, nullptr);
     for (size_t i = first; i < last; ++i) {
+      double& others_error_sum = errors.others_error_sums_mm.emplace_back(0.0);
       const core::State& truth = samples[i].after;
       const core::State& guess = predicted[i - first];
       for (int k = 0; k < kSlots; ++k) {
@@ -33,6 +39,7 @@ ModelErrors EvaluateModel(const TransitionModel& model, const std::vector<Sample
         (k == 0 ? target_sum : others_sum) += error_mm;
         if (k > 0) {
           others_errors.push_back(error_mm);
+          others_error_sum += error_mm;
           far += (truth.objects[k].pos - samples[i].before.objects[k].pos).norm() > 0.06;
         }
         ++(k == 0 ? target_count : others_count);
@@ -55,6 +62,40 @@ ModelErrors EvaluateModel(const TransitionModel& model, const std::vector<Sample
   }
   errors.seconds_per_sample = samples.empty() ? 0.0 : seconds / samples.size();
   return errors;
+}
+
+RatioInterval BootstrapRatio(const std::vector<double>& a, const std::vector<double>& b,
+                             double confidence, int draws, uint64_t seed) {
+  if (a.size() != b.size() || a.empty() || draws < 1 || !(confidence > 0.0 && confidence < 1.0)) {
+    throw std::invalid_argument(
+        "BootstrapRatio: equal, non-empty samples and a confidence in (0, 1)");
+  }
+  auto ratio = [](double numerator, double denominator) {
+    return denominator > 0.0 ? numerator / denominator : std::numeric_limits<double>::quiet_NaN();
+  };
+  RatioInterval out;
+  out.ratio =
+      ratio(std::accumulate(a.begin(), a.end(), 0.0), std::accumulate(b.begin(), b.end(), 0.0));
+  core::Rng rng(seed);
+  const int n = static_cast<int>(a.size());
+  std::vector<double> resampled(draws);
+  for (double& r : resampled) {
+    double sum_a = 0.0, sum_b = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const int i = rng.UniformInt(n);
+      sum_a += a[i];
+      sum_b += b[i];
+    }
+    r = ratio(sum_a, sum_b);
+  }
+  std::sort(resampled.begin(), resampled.end());
+  // The percentiles' nearest ranks.
+  auto rank = [&](double q) {
+    return resampled[std::clamp<long>(std::lround(q * (draws - 1)), 0, draws - 1)];
+  };
+  out.low = rank(0.5 * (1.0 - confidence));
+  out.high = rank(0.5 * (1.0 + confidence));
+  return out;
 }
 
 }  // namespace clutterpick::model

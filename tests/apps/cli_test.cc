@@ -274,6 +274,17 @@ TEST(CliTest, DatasetTrainAndModelEvalRunEndToEndAndRejectBadFiles) {
       EXPECT_TRUE(report[name].contains(key)) << name << " " << key;
     }
   }
+  // The others' ratio is the two models' own others' errors (same rows), inside its interval;
+  // the interval's resampling is seeded, so the document repeats byte for byte.
+  const auto& ratio = report["others_to_static"]["mlp"];
+  EXPECT_NEAR(ratio["ratio"].get<double>(),
+              report["mlp"]["others_pos_mae_mm"].get<double>() /
+                  report["static"]["others_pos_mae_mm"].get<double>(),
+              2e-3 * ratio["ratio"].get<double>() + 1e-3);
+  EXPECT_LE(ratio["ci95"][0].get<double>(), ratio["ratio"].get<double>());
+  EXPECT_GE(ratio["ci95"][1].get<double>(), ratio["ratio"].get<double>());
+  EXPECT_EQ(RunCli("model-eval --model " + model + " --data " + data + " --json").out,
+            evaluated.out);
 
   // Bad files: one line, exit 2, naming the file.
   const fs::path not_model = WriteFile("not_a_model.pt", "hello");

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
@@ -360,6 +361,53 @@ TEST(TransitionModelTest, TheStaticModelMovesOnlyTheTargetByTheCommandedVector) 
           .norm(),
       0.0, 1e-12);
   for (int k = 1; k < kSlots; ++k) EXPECT_EQ(after.objects[k].pos, state.objects[k].pos);
+}
+
+TEST(ModelEvalTest, TheErrorsAreDistancesBetweenPredictedAndRecordedCentres) {
+  // The static model moves the slid box by the command, so only the others' recorded motion is
+  // error: a box pushed 30 mm along x and 40 mm along z is 50 mm off.
+  Sample sample = SimSamples().front();
+  sample.action = {0.0, 0.03, false};
+  sample.after = sample.before;
+  sample.after.objects[0].pos.x() += 0.03;
+  sample.after.objects[1].pos += Vec3(0.03, 0.0, 0.04);
+  int others = 0;
+  for (int k = 1; k < kSlots; ++k) others += sample.before.objects[k].present;
+  ASSERT_GE(others, 1);
+  const ModelErrors errors = EvaluateModel(StaticModel(), {sample, sample});
+  EXPECT_NEAR(errors.target_pos_mae_mm, 0.0, 1e-9);
+  EXPECT_NEAR(errors.others_pos_mae_mm, 50.0 / others, 1e-6);
+  EXPECT_NEAR(errors.pos_mae_mm, 50.0 / (others + 1), 1e-6);
+  ASSERT_EQ(errors.others_error_sums_mm.size(), 2u);
+  EXPECT_NEAR(errors.others_error_sums_mm[0], 50.0, 1e-6);
+}
+
+TEST(ModelEvalTest, TheBootstrapIntervalOfARatioIsItsResampledSpread) {
+  // Every sample with the same ratio: every resampling has it too.
+  const RatioInterval constant = BootstrapRatio({1.0, 2.0, 4.0}, {2.0, 4.0, 8.0}, 0.95, 500, 1);
+  EXPECT_DOUBLE_EQ(constant.ratio, 0.5);
+  EXPECT_DOUBLE_EQ(constant.low, 0.5);
+  EXPECT_DOUBLE_EQ(constant.high, 0.5);
+  // Two samples of ratios 1 and 0: a resampling draws both firsts (ratio 1) or both seconds (0)
+  // a quarter of the time each, so the central 95% runs from 0 to 1; the pooled ratio is 1/2.
+  const RatioInterval two = BootstrapRatio({1.0, 0.0}, {1.0, 1.0}, 0.95, 2000, 1);
+  EXPECT_DOUBLE_EQ(two.ratio, 0.5);
+  EXPECT_DOUBLE_EQ(two.low, 0.0);
+  EXPECT_DOUBLE_EQ(two.high, 1.0);
+  // Seeded: the same seed, the same interval.
+  std::vector<double> a, b;
+  core::Rng rng(5);
+  for (int i = 0; i < 50; ++i) {
+    a.push_back(rng.Uniform(0.0, 1.0));
+    b.push_back(rng.Uniform(0.5, 1.5));
+  }
+  const RatioInterval first = BootstrapRatio(a, b, 0.9, 300, 7);
+  const RatioInterval again = BootstrapRatio(a, b, 0.9, 300, 7);
+  EXPECT_EQ(first.low, again.low);
+  EXPECT_EQ(first.high, again.high);
+  EXPECT_LT(first.low, first.ratio);
+  EXPECT_GT(first.high, first.ratio);
+  EXPECT_THROW(BootstrapRatio({1.0}, {1.0, 2.0}, 0.95, 10, 0), std::invalid_argument);
 }
 
 TEST(TransitionModelTest, TrainingOnATinyDatasetDrivesTheLossDownDeterministically) {

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "clutterpick/model/dataset.h"
@@ -18,9 +19,24 @@ struct ModelErrors {
   // events that dominate the mean errors.
   double others_far_share = 0.0;
   double seconds_per_sample = 0.0;
+  // Per sample, in the samples' order: the sum of the others' errors (mm), for intervals over
+  // samples.
+  std::vector<double> others_error_sums_mm;
 };
 
 ModelErrors EvaluateModel(const TransitionModel& model, const std::vector<Sample>& samples,
                           int batch_size = 256);
+
+// The ratio sum(a) / sum(b) of two models' per-sample error sums on the same samples, and its
+// percentile bootstrap interval: `draws` resamplings of the samples with replacement, seeded.
+// A few boxes that fall make about half of the others' mean error, so on a few hundred samples
+// this ratio is uncertain by several hundredths, and a bar on it needs its interval.
+struct RatioInterval {
+  double ratio = 0.0;
+  double low = 0.0;
+  double high = 0.0;
+};
+RatioInterval BootstrapRatio(const std::vector<double>& a, const std::vector<double>& b,
+                             double confidence, int draws, uint64_t seed);
 
 }  // namespace clutterpick::model
