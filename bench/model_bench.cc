@@ -1,6 +1,6 @@
 // Transition model speed: the MLP at batch 1 and 256 (with the floating-point rate it reaches),
-// the static baseline, and the physics oracle. Run with OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE
-// unset (see docs/benchmarks.md).
+// its input features alone, the static baseline, and the physics oracle. Run with OPENBLAS_CORETYPE
+// and OPENBLAS_L2_SIZE unset (see docs/benchmarks.md).
 #include <benchmark/benchmark.h>
 
 #include "clutterpick/core/rng.h"
@@ -66,6 +66,23 @@ void BM_StaticBatch(benchmark::State& state) {
   RunBatch(state, model::StaticModel(), static_cast<int>(state.range(0)));
 }
 BENCHMARK(BM_StaticBatch)->Arg(256)->Unit(benchmark::kMicrosecond);
+
+// The network's inputs alone: the slot features, the slide geometry and the hands' contacts
+// (world::SupportContact and PressContact), the part of a prediction that is not the network.
+void BM_EncodeInput(benchmark::State& state) {
+  core::Rng rng(2);
+  const std::vector<core::State> slots = RandomSlots(256, rng);
+  const model::SlideAction action{0.3, 0.03, true};
+  std::vector<float> input(model::kInputSize);
+  for (auto _ : state) {
+    for (const core::State& s : slots) {
+      model::EncodeInput(s, action, input.data());
+      benchmark::DoNotOptimize(input.data());
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(slots.size()));
+}
+BENCHMARK(BM_EncodeInput)->Unit(benchmark::kMicrosecond);
 
 void BM_Physics(benchmark::State& state) {
   // A calm three-box pile: build the world, settle, slide with support.

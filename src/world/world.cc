@@ -128,48 +128,57 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
   const double top = box.Top();
   constexpr double kStep = 0.005;
   constexpr double kMargin = 0.003;
-  std::optional<Vec3> best;
-  double best_score = 1e9;
+  // Only boxes higher than the top face can cover it or stand in the sweep's way.
+  struct Obstacle {
+    core::OrientedRect footprint;
+    bool in_sweep;  // its bottom is below the fingertip's height
+  };
+  std::vector<Obstacle> obstacles;
+  for (int j = 0; j < state.size(); ++j) {
+    if (j == s || !state.objects[j].present) continue;
+    const core::YawBox other = state.objects[j].Geometry();
+    if (other.Top() <= top + core::kAboveToleranceM) continue;
+    obstacles.push_back({other.Footprint(), other.Bottom() < top + 2 * r + kMargin});
+  }
+  const bool supporter_in_sweep =
+      supporter && std::abs(supporter->z() - (top + r)) < 2 * r + kMargin;
+  auto clear = [&](const Vec2& p, const Vec2& end) {
+    for (const Obstacle& o : obstacles) {
+      // Covered from above, so the fingertip cannot come down here.
+      if (o.footprint.Contains(p, r + kMargin)) return false;
+      // In the way of the sweep at the fingertip's height.
+      if (o.in_sweep && core::SegmentIntersectsRect(p, end, o.footprint, r + kMargin)) return false;
+    }
+    return !(supporter_in_sweep &&
+             core::PointSegmentDistance(supporter->head<2>(), p, end) < 2 * r + kMargin);
+  };
   const double ax = std::max(0.0, rect.half_extent.x() - r);
   const double ay = std::max(0.0, rect.half_extent.y() - r);
   // A grid of at most kStep spacing, edges and centre lines included (an even count of steps;
   // the tolerance keeps 0.14 / 0.005 from rounding up to 29).
   const int nx = 2 * static_cast<int>(std::ceil(ax / kStep - 1e-9));
   const int ny = 2 * static_cast<int>(std::ceil(ay / kStep - 1e-9));
-  for (int ix = 0; ix <= nx; ++ix) {
+  auto grid_point = [&](int ix, int iy) {
     const double a = nx > 0 ? -ax + 2.0 * ax * ix / nx : 0.0;
+    const double b = ny > 0 ? -ay + 2.0 * ay * iy / ny : 0.0;
+    return Vec2(rect.center + a * rect.AxisX() + b * rect.AxisY());
+  };
+  // The centre is the only point of score 0, and most presses find it clear.
+  const Vec2 centre = grid_point(nx / 2, ny / 2);
+  if (clear(centre, centre + distance * direction)) return Vec3(centre.x(), centre.y(), top);
+  std::optional<Vec3> best;
+  double best_score = 1e9;
+  for (int ix = 0; ix <= nx; ++ix) {
     for (int iy = 0; iy <= ny; ++iy) {
-      const double b = ny > 0 ? -ay + 2.0 * ay * iy / ny : 0.0;
-      const Vec2 p = rect.center + a * rect.AxisX() + b * rect.AxisY();
-      const Vec2 end = p + distance * direction;
+      const Vec2 p = grid_point(ix, iy);
       // The push's moment arm about the centre turns the box; distance along the push matters
       // less. So rank by the perpendicular offset first.
       const Vec2 offset = p - rect.center;
       const double score = std::abs(offset.x() * direction.y() - offset.y() * direction.x()) +
                            0.25 * std::abs(offset.dot(direction));
-      if (score >= best_score) continue;
-      bool clear = true;
-      for (int j = 0; j < state.size() && clear; ++j) {
-        if (j == s || !state.objects[j].present) continue;
-        const core::YawBox other = state.objects[j].Geometry();
-        if (other.Top() <= top + core::kAboveToleranceM) continue;
-        const core::OrientedRect footprint = other.Footprint();
-        // Covered from above, so the fingertip cannot come down here.
-        if (footprint.Contains(p, r + kMargin)) clear = false;
-        // In the way of the sweep at the fingertip's height.
-        if (other.Bottom() < top + 2 * r + kMargin &&
-            core::SegmentIntersectsRect(p, end, footprint, r + kMargin)) {
-          clear = false;
-        }
-      }
-      if (clear && supporter && std::abs(supporter->z() - (top + r)) < 2 * r + kMargin &&
-          core::PointSegmentDistance(supporter->head<2>(), p, end) < 2 * r + kMargin) {
-        clear = false;
-      }
-      if (clear) {
-        best = Vec3(p.x(), p.y(), top);
-        best_score = score;
-      }
+      if (score >= best_score || !clear(p, p + distance * direction)) continue;
+      best = Vec3(p.x(), p.y(), top);
+      best_score = score;
     }
   }
   return best;
