@@ -1,6 +1,7 @@
 // clutterpick: the command-line program. It parses flags and calls the library, nothing more.
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -11,6 +12,19 @@ namespace {
 
 constexpr int kExitBadInput = 2;
 constexpr int kExitInternal = 1;
+
+// Every subcommand's --seed: an unsigned number, so that "-3" is refused rather than wrapped
+// round to 2^64 - 3.
+void AddSeedOption(CLI::App* command, unsigned long* seed, const std::string& help) {
+  const CLI::Validator unsigned_number(
+      [](std::string& text) {
+        return text.find('-') == std::string::npos
+                   ? std::string()
+                   : "expected a whole number from 0 up, got " + text;
+      },
+      "UINT");
+  command->add_option("--seed", *seed, help)->default_val(0)->check(unsigned_number);
+}
 
 }  // namespace
 
@@ -36,7 +50,7 @@ int main(int argc, char** argv) {
       "--do", simulate.actions,
       "An action: \"slide DIR DIST [SUPPORT_ID]\", \"remove ID\" or \"grasp\" (repeatable)");
   simulate_cmd->add_flag("--json", simulate.json, "Print one JSON document");
-  simulate_cmd->add_option("--seed", simulate.seed, "Random seed")->default_val(0);
+  AddSeedOption(simulate_cmd, &simulate.seed, "Random seed");
 
   app::GenerateOptions generate;
   CLI::App* generate_cmd =
@@ -57,7 +71,7 @@ int main(int argc, char** argv) {
   generate_cmd->add_option("--turn", generate.turn_deg, "Largest turn of a box (degrees, perturb)")
       ->default_val(10.0)
       ->check(CLI::Range(0.0, 90.0));
-  generate_cmd->add_option("--seed", generate.seed, "Random seed")->default_val(0);
+  AddSeedOption(generate_cmd, &generate.seed, "Random seed");
 
   app::ObserveOptions observe;
   CLI::App* observe_cmd = app.add_subcommand(
@@ -68,8 +82,7 @@ int main(int argc, char** argv) {
                    "Output directory: depth.png, segments.png, scene.png, "
                    "observation.json, belief.json")
       ->required();
-  observe_cmd->add_option("--seed", observe.seed, "Random seed (camera noise, belief sampling)")
-      ->default_val(0);
+  AddSeedOption(observe_cmd, &observe.seed, "Random seed (camera noise, belief sampling)");
 
   app::DatasetOptions dataset;
   CLI::App* dataset_cmd = app.add_subcommand(
@@ -81,7 +94,7 @@ int main(int argc, char** argv) {
       ->default_val(3000)
       ->check(CLI::Range(1L, 10000000L));
   dataset_cmd->add_option("--out", dataset.out, "Output file (.h5)")->required();
-  dataset_cmd->add_option("--seed", dataset.seed, "Random seed")->default_val(0);
+  AddSeedOption(dataset_cmd, &dataset.seed, "Random seed");
   dataset_cmd->add_option("--threads", dataset.threads, "Worker threads")
       ->default_val(2)
       ->check(CLI::Range(1, 64));
@@ -95,7 +108,7 @@ int main(int argc, char** argv) {
   train_cmd->add_option("--epochs", train.epochs, "Epochs")
       ->default_val(400)
       ->check(CLI::Range(1, 100000));
-  train_cmd->add_option("--seed", train.seed, "Random seed")->default_val(0);
+  AddSeedOption(train_cmd, &train.seed, "Random seed");
   train_cmd->add_option("--loss", train.loss, "Loss of the motion: mse (the paper's) | huber | l1")
       ->default_val("mse")
       ->check(CLI::IsMember({"mse", "huber", "l1"}));
@@ -113,8 +126,7 @@ int main(int argc, char** argv) {
                    "Samples for the physics oracle")
       ->default_val(200)
       ->check(CLI::Range(1L, 1000000L));
-  model_eval_cmd->add_option("--seed", model_eval.seed, "Seed of the bootstrap intervals")
-      ->default_val(0);
+  AddSeedOption(model_eval_cmd, &model_eval.seed, "Seed of the bootstrap intervals");
 
   app::PomdpBenchOptions pomdp_bench;
   CLI::App* pomdp_bench_cmd = app.add_subcommand(
@@ -146,7 +158,7 @@ int main(int argc, char** argv) {
       ->add_option("--exploration", pomdp_bench.exploration,
                    "UCT constant c (default: the problem's, docs/pomdp.md)")
       ->check(CLI::Range(0.0, 1e9));
-  pomdp_bench_cmd->add_option("--seed", pomdp_bench.seed, "Random seed")->default_val(0);
+  AddSeedOption(pomdp_bench_cmd, &pomdp_bench.seed, "Random seed");
   pomdp_bench_cmd->add_flag("--json", pomdp_bench.json, "Print one JSON document");
 
   // The planner's flags, shared by plan, run, evaluate and demo.
@@ -165,7 +177,7 @@ int main(int argc, char** argv) {
                     "UCT's exploration constant c (default 5, not the reward range: "
                     "docs/decisions.md)")
         ->check(CLI::Range(0.0, 1000.0));
-    cmd->add_option("--seed", planning.seed, "Random seed")->default_val(0);
+    AddSeedOption(cmd, &planning.seed, "Random seed");
   };
   const auto methods = CLI::IsMember({"proposed", "single-arm", "simple"});
 

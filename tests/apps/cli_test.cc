@@ -108,6 +108,12 @@ TEST(CliTest, MissingFileAndBadFlagsExitTwo) {
   EXPECT_NE(bad_action.err.find("slide 99 0.03"), std::string::npos) << bad_action.err;
   EXPECT_TRUE(bad_action.out.empty());
   EXPECT_EQ(RunCli("simulate " + scene.string() + " --do 'remove nobody'").exit_code, 2);
+  // A negative seed is refused, not wrapped round to a huge unsigned one.
+  const Outcome negative_seed = RunCli("simulate " + scene.string() + " --seed -3");
+  EXPECT_EQ(negative_seed.exit_code, 2);
+  EXPECT_NE(negative_seed.err.find("--seed"), std::string::npos) << negative_seed.err;
+  EXPECT_TRUE(negative_seed.out.empty());
+  EXPECT_EQ(RunCli("simulate " + scene.string() + " --seed 18446744073709551615").exit_code, 0);
 }
 
 TEST(CliTest, EverySubcommandHasHelp) {
