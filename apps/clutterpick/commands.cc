@@ -458,11 +458,14 @@ int ModelEval(const ModelEvalOptions& options) {
         data.samples.begin() +
             std::min<long>(options.physics_samples, static_cast<long>(data.samples.size())));
     const model::ModelErrors physics = model::EvaluateModel(model::PhysicsModel(), subset, 16);
-    const model::ModelErrors static_subset = model::EvaluateModel(model::StaticModel(), subset);
+    // The learned and static models on the same subset, for a like-for-like comparison (the
+    // whole set's figures when the subset is all of it).
+    const bool whole = subset.size() == data.samples.size();
+    const model::ModelErrors static_subset =
+        whole ? static_errors : model::EvaluateModel(model::StaticModel(), subset);
+    const model::ModelErrors mlp_subset = whole ? mlp_errors : model::EvaluateModel(mlp, subset);
     document["physics"] = errors_json(physics);
     document["physics"]["samples"] = subset.size();
-    // The learned model on the same subset, for a like-for-like comparison.
-    const model::ModelErrors mlp_subset = model::EvaluateModel(mlp, subset);
     document["mlp_on_physics_samples"] = errors_json(mlp_subset);
     document["others_to_static"]["physics"] = ratio_json(physics, static_subset);
     document["others_to_static"]["mlp_on_physics_samples"] = ratio_json(mlp_subset, static_subset);
@@ -477,6 +480,10 @@ int ModelEval(const ModelEvalOptions& options) {
                   e["target_pos_mae_mm"].get<double>(), e["yaw_mae_deg"].get<double>());
     }
     for (const auto& [name, r] : document["others_to_static"].items()) {
+      if (!r["ratio"].is_number()) {  // the static model has no error on the others
+        std::printf("%-24s others' error: no ratio (the static model's is 0)\n", name.c_str());
+        continue;
+      }
       std::printf("%-24s others' error %.3f x static's (95%% interval %.3f-%.3f)\n", name.c_str(),
                   r["ratio"].get<double>(), r["ci95"][0].get<double>(), r["ci95"][1].get<double>());
     }

@@ -15,7 +15,9 @@ namespace clutterpick::model {
 
 namespace {
 
-// 2: slide-frame features, statistics pooled over slot groups, a moved flag per box.
+// The model file's format; files of another are refused. 2: slide-frame features, statistics
+// pooled over slot groups, a moved flag per box. 3: a rule-of-thumb carry and support margins.
+// 4: where the hands touch (the supporting fingertip, the drag on the held box, the press point).
 constexpr int64_t kFormatVersion = 4;
 
 torch::nn::Sequential BuildNetwork(const std::vector<int>& hidden) {

@@ -70,29 +70,32 @@ RatioInterval BootstrapRatio(const std::vector<double>& a, const std::vector<dou
     throw std::invalid_argument(
         "BootstrapRatio: equal, non-empty samples and a confidence in (0, 1)");
   }
-  auto ratio = [](double numerator, double denominator) {
-    return denominator > 0.0 ? numerator / denominator : std::numeric_limits<double>::quiet_NaN();
-  };
   RatioInterval out;
-  out.ratio =
-      ratio(std::accumulate(a.begin(), a.end(), 0.0), std::accumulate(b.begin(), b.end(), 0.0));
+  const double total_b = std::accumulate(b.begin(), b.end(), 0.0);
+  out.ratio = total_b > 0.0 ? std::accumulate(a.begin(), a.end(), 0.0) / total_b
+                            : std::numeric_limits<double>::quiet_NaN();
   core::Rng rng(seed);
   const int n = static_cast<int>(a.size());
-  std::vector<double> resampled(draws);
-  for (double& r : resampled) {
+  std::vector<double> resampled;
+  resampled.reserve(draws);
+  for (int d = 0; d < draws; ++d) {
     double sum_a = 0.0, sum_b = 0.0;
     for (int j = 0; j < n; ++j) {
       const int i = rng.UniformInt(n);
       sum_a += a[i];
       sum_b += b[i];
     }
-    r = ratio(sum_a, sum_b);
+    // A resampling with nothing in the denominator has no ratio (and NaN cannot be sorted).
+    if (sum_b > 0.0) resampled.push_back(sum_a / sum_b);
+  }
+  if (resampled.empty()) {
+    out.low = out.high = std::numeric_limits<double>::quiet_NaN();
+    return out;
   }
   std::sort(resampled.begin(), resampled.end());
   // The percentiles' nearest ranks.
-  auto rank = [&](double q) {
-    return resampled[std::clamp<long>(std::lround(q * (draws - 1)), 0, draws - 1)];
-  };
+  const long last = static_cast<long>(resampled.size()) - 1;
+  auto rank = [&](double q) { return resampled[std::clamp<long>(std::lround(q * last), 0, last)]; };
   out.low = rank(0.5 * (1.0 - confidence));
   out.high = rank(0.5 * (1.0 + confidence));
   return out;

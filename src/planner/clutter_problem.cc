@@ -197,15 +197,23 @@ bool ClutterProblem::Removing(const pomdp::History& history) const {
          });
 }
 
+const perception::GraspEvaluation& ClutterProblem::EvaluateGrasp(const core::State& state,
+                                                                 int object) const {
+  if (last_grasp_.object != object || !(last_grasp_.state == state)) {
+    last_grasp_.evaluation = grasp_.EvaluateOnState(state, object, /*decide_only=*/true);
+    last_grasp_.object = object;
+    last_grasp_.state = state;
+  }
+  return last_grasp_.evaluation;
+}
+
 bool ClutterProblem::Graspable(const core::State& state, int object) const {
-  return state.objects[object].present &&
-         grasp_.EvaluateOnState(state, object, /*decide_only=*/true).graspable;
+  return state.objects[object].present && EvaluateGrasp(state, object).graspable;
 }
 
 double ClutterProblem::GraspSuccess(const core::State& state, int object) const {
   if (!state.objects[object].present) return 0.0;
-  const perception::GraspEvaluation grasp =
-      grasp_.EvaluateOnState(state, object, /*decide_only=*/true);
+  const perception::GraspEvaluation& grasp = EvaluateGrasp(state, object);
   if (grasp.graspable) return 1.0;
   if (!config_.graded_grasp || grasp.occlusion >= config_.graspability.max_occlusion) return 0.0;
   return std::clamp((grasp.score - config_.graded_from_score) /

@@ -408,6 +408,16 @@ TEST(ModelEvalTest, TheBootstrapIntervalOfARatioIsItsResampledSpread) {
   EXPECT_LT(first.low, first.ratio);
   EXPECT_GT(first.high, first.ratio);
   EXPECT_THROW(BootstrapRatio({1.0}, {1.0, 2.0}, 0.95, 10, 0), std::invalid_argument);
+  // A resampling with nothing in the denominator is left out: of (a, b) = (1, 0) and (1, 1),
+  // drawing the first twice has no ratio, the mixed draws give 2 and the second twice 1.
+  const RatioInterval partly = BootstrapRatio({1.0, 1.0}, {0.0, 1.0}, 0.95, 2000, 1);
+  EXPECT_DOUBLE_EQ(partly.ratio, 2.0);
+  EXPECT_DOUBLE_EQ(partly.low, 1.0);
+  EXPECT_DOUBLE_EQ(partly.high, 2.0);
+  const RatioInterval none = BootstrapRatio({1.0, 2.0}, {0.0, 0.0}, 0.95, 100, 1);
+  EXPECT_TRUE(std::isnan(none.ratio));
+  EXPECT_TRUE(std::isnan(none.low));
+  EXPECT_TRUE(std::isnan(none.high));
 }
 
 TEST(TransitionModelTest, TrainingOnATinyDatasetDrivesTheLossDownDeterministically) {

@@ -117,6 +117,27 @@ TEST(PlannerTest, AnUncoveredTargetThatOnlyJustFitsTheGripperIsGraspedNotSlidAro
   EXPECT_FALSE(std::holds_alternative<core::Grasp>(paper.action));
 }
 
+TEST(PlannerTest, TheKeptGraspEvaluationIsTheOneOfTheStateAskedAbout) {
+  // The problem keeps its last grasp evaluation; asking about another state, or another box,
+  // must evaluate that one. A lone 12 x 8 cm box is graspable; a box over it, not; the box on
+  // top, alone in its own top, is.
+  const core::State alone{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04)}};
+  core::State covered = alone;
+  covered.objects.push_back(Box(0.0, 0.0, 0.06, 0.10, 0.10, 0.04));
+  const model::StaticModel model;
+  const ClutterProblem problem({alone}, model, ClutterConfig{});
+  EXPECT_TRUE(problem.Graspable(alone, 0));
+  EXPECT_EQ(problem.GraspSuccess(alone), 1.0);
+  EXPECT_FALSE(problem.Graspable(covered, 0));
+  EXPECT_EQ(problem.GraspSuccess(covered), 0.0);
+  EXPECT_TRUE(problem.Graspable(covered, 1));
+  EXPECT_FALSE(problem.Graspable(covered, 0));
+  core::State moved = covered;
+  moved.objects[1].pos.x() += 0.2;  // off the target: uncovered again
+  EXPECT_TRUE(problem.Graspable(moved, 0));
+  EXPECT_FALSE(problem.Graspable(covered, 0));
+}
+
 TEST(PlannerTest, WhereOnlyASupportedSlideAvoidsCollapseThePlannerHoldsTheBox) {
   // A board too wide for the gripper either way (20 x 20 cm) lies over half of the target: it
   // cannot be removed, the target cannot be grasped under it, and (by the model) sliding the

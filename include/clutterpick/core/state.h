@@ -18,6 +18,7 @@ struct ObjectState {
 
   YawBox Geometry() const { return {pos, yaw, size}; }
   double Top() const { return pos.z() + 0.5 * size.z(); }
+  bool operator==(const ObjectState&) const = default;  // exactly equal, member by member
 };
 
 // The state of a pile. Object 0 is always the target (DESIGN.md section 2).
@@ -26,6 +27,7 @@ struct State {
 
   const ObjectState& target() const { return objects.front(); }
   int size() const { return static_cast<int>(objects.size()); }
+  bool operator==(const State&) const = default;
 };
 
 // Scene object indices with the target first, then the others in file order: the order of every

@@ -29,6 +29,7 @@ ModelErrors EvaluateModel(const TransitionModel& model, const std::vector<Sample
 
 // The ratio sum(a) / sum(b) of two models' per-sample error sums on the same samples, and its
 // percentile bootstrap interval: `draws` resamplings of the samples with replacement, seeded.
+// NaN where there is no ratio: sum(b) is 0 (a resampling whose sum(b) is 0 is left out).
 // A few boxes that fall make about half of the others' mean error, so on a few hundred samples
 // this ratio is uncertain by several hundredths, and a bar on it needs its interval.
 struct RatioInterval {

@@ -200,6 +200,17 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   ClutterConfig config_;
   ActionSpace actions_;
   mutable perception::GraspabilityEvaluator grasp_;
+  // The last grasp evaluation (EvaluateGrasp) and what it was of.
+  struct LastGrasp {
+    int object = -1;
+    core::State state;
+    perception::GraspEvaluation evaluation;
+  };
+  mutable LastGrasp last_grasp_;
+  // The grasp evaluation of `object` in `state` (decide only), the search's costliest call. A
+  // new node's preferred actions, the rollout's first action and a grasp's reward ask for it on
+  // the same state one after another, so the last one is kept.
+  const perception::GraspEvaluation& EvaluateGrasp(const core::State& state, int object) const;
 };
 
 }  // namespace clutterpick::planner
