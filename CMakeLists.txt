@@ -127,6 +127,7 @@ add_library(clutterpick_eval
   src/eval/report.cc
   src/eval/plots.cc
   src/eval/scene_generator.cc
+  src/eval/stability.cc
   src/eval/scripted_slide.cc
   src/eval/top_down_picture.cc
 )

@@ -22,3 +22,7 @@ target_link_libraries(pomdp_bench PRIVATE clutterpick::pomdp benchmark::benchmar
 # Not a Google Benchmark: the measurement behind the planner's graded grasp (docs/decisions.md).
 add_executable(grasp_calibration grasp_calibration.cc)
 target_link_libraries(grasp_calibration PRIVATE clutterpick::planner clutterpick_warnings)
+
+# Not a Google Benchmark: the world's stillness study behind the table top (docs/decisions.md).
+add_executable(stability_study stability_study.cc)
+target_link_libraries(stability_study PRIVATE clutterpick::eval fmt::fmt clutterpick_warnings)

@@ -81,19 +81,9 @@ ordered_json StepJson(const std::string& text, const world::ActionResult& result
   return step;
 }
 
-// What went wrong while settling, in one phrase; empty when the scene is stable.
-std::string DescribeInstability(const world::SettleReport& report,
-                                const std::vector<std::string>& ids) {
-  if (report.fault) return "simulation fault while settling: " + *report.fault;
-  if (report.stable) return "";
-  return fmt::format("unstable: \"{}\" moved {:.1f} mm while settling (largest tilt {:.1f} deg){}",
-                     ids[report.worst_object], report.max_shift_m * 1e3, report.max_tilt_deg,
-                     report.settled ? "" : "; it did not come to rest");
-}
-
 void WarnUnstable(const std::string& source, const world::SettleReport& report,
                   const std::vector<std::string>& ids) {
-  const std::string problem = DescribeInstability(report, ids);
+  const std::string problem = world::DescribeInstability(report, ids);
   if (!problem.empty()) {
     std::fprintf(stderr, "clutterpick: warning: %s: %s\n", source.c_str(), problem.c_str());
   }
@@ -138,26 +128,32 @@ class Stopwatch {
 }  // namespace
 
 int Validate(const ValidateOptions& options) {
+  // Every file is checked, a bad one reported on its line; the exit status says if any was bad.
+  int bad = 0;
   for (const std::string& file : options.scenes) {
-    const core::Scene scene = core::LoadScene(file);  // throws on any invalid file: exit 2
-    std::string verdict = "ok";
-    if (options.settle) {
-      world::World world(scene);
-      const world::SettleReport report = world.Settle();
-      if (!report.stable) {
-        if (options.strict) {
-          throw core::InputError(file, "objects", DescribeInstability(report, world.ids()));
+    try {
+      const core::Scene scene = core::LoadScene(file);
+      std::string verdict = "ok";
+      if (options.settle) {
+        world::World world(scene);
+        const world::SettleReport report = world.Settle();
+        const std::string problem = world::DescribeInstability(report, world.ids());
+        if (!problem.empty() && !options.allow_unstable) {
+          throw core::InputError(file, "objects", problem);
         }
-        WarnUnstable(file, report, world.ids());
-        verdict = "ok (unstable)";
-      } else {
-        verdict = fmt::format("ok, stable (largest shift {:.1f} mm)", report.max_shift_m * 1e3);
+        verdict = problem.empty() ? fmt::format("ok, stable (largest shift {:.1f} mm)",
+                                                report.max_shift_m * 1e3)
+                                  : "ok (unstable, allowed): " + problem;
       }
+      std::printf("%s: %s: %zu boxes, target \"%s\"\n", file.c_str(), verdict.c_str(),
+                  scene.objects.size(), scene.target.c_str());
+    } catch (const core::InputError& e) {
+      std::fflush(stdout);
+      std::fprintf(stderr, "clutterpick: %s\n", e.what());
+      ++bad;
     }
-    std::printf("%s: %s: %zu boxes, target \"%s\"\n", file.c_str(), verdict.c_str(),
-                scene.objects.size(), scene.target.c_str());
   }
-  return 0;
+  return bad == 0 ? 0 : kExitBadInput;
 }
 
 int Simulate(const SimulateOptions& options) {
@@ -244,7 +240,7 @@ int Observe(const ObserveOptions& options) {
   world::World world(scene);
   const world::SettleReport settle = world.Settle();
   WarnUnstable(options.scene, settle, world.ids());
-  if (settle.fault) throw std::runtime_error(DescribeInstability(settle, world.ids()));
+  if (settle.fault) throw std::runtime_error(world::DescribeInstability(settle, world.ids()));
 
   Stopwatch clock;
   const core::Rng rng(options.seed);
@@ -514,7 +510,19 @@ eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOp
   config.planner.clutter.collapse_penalty = options.collapse_penalty;
   if (options.exploration >= 0.0) config.planner.clutter.exploration = options.exploration;
   config.seed = options.seed;
+  config.allow_unstable = options.allow_unstable;
   return config;
+}
+
+// An episode of the scene in `file`, an unstable scene refused as validate refuses it.
+eval::EpisodeResult RunSceneEpisode(const std::string& file, const core::Scene& scene,
+                                    const model::TransitionModel& model,
+                                    const eval::EpisodeConfig& config) {
+  try {
+    return eval::RunEpisode(scene, model, config);
+  } catch (const eval::UnstableScene& e) {
+    throw core::InputError(file, "objects", e.what());
+  }
 }
 
 // Scene files: each directory's *.json (sorted), each file as given.
@@ -558,12 +566,14 @@ double Percentile(std::vector<double> values, double q) {
 
 // Every episode of scenes x methods x repeats on `threads` workers; the same seed gives the same
 // episodes in the same order however they are scheduled (each has its own seed).
-std::vector<eval::EpisodeResult> RunEpisodes(const std::vector<core::Scene>& scenes,
+std::vector<eval::EpisodeResult> RunEpisodes(const std::vector<std::string>& files,
+                                             const std::vector<core::Scene>& scenes,
                                              const std::vector<std::string>& methods, int repeats,
                                              const PlanningOptions& planning,
                                              const model::TransitionModel& model, int threads,
                                              const std::string& pictures) {
   struct Job {
+    const std::string* file;
     const core::Scene* scene;
     std::string method;
     uint64_t seed;
@@ -575,26 +585,30 @@ std::vector<eval::EpisodeResult> RunEpisodes(const std::vector<core::Scene>& sce
       // The methods of one scene and repeat share a seed: the same camera noise where their
       // histories agree (common random numbers make the comparison sharper).
       const uint64_t seed = root.Fork(s * 1000003ull + static_cast<uint64_t>(r)).NextU64();
-      for (const std::string& method : methods) jobs.push_back({&scenes[s], method, seed});
+      for (const std::string& method : methods) {
+        jobs.push_back({&files[s], &scenes[s], method, seed});
+      }
     }
   }
   std::vector<eval::EpisodeResult> results(jobs.size());
   std::atomic<size_t> next{0}, done{0};
   std::mutex error_mutex;
   std::exception_ptr error;
+  std::atomic<bool> failed{false};  // the first error stops every worker
   if (threads > 1) model::SetInferenceThreads(1);
   auto work = [&] {
-    for (size_t i = next++; i < jobs.size(); i = next++) {
+    for (size_t i = next++; i < jobs.size() && !failed; i = next++) {
       try {
         eval::EpisodeConfig config = EpisodeConfigFor(jobs[i].method, planning, "--methods");
         config.seed = jobs[i].seed;
         config.keep_images =
             pictures == "all" ||
             (pictures == "auto" && eval::SuiteOf(jobs[i].scene->name) != "random piles");
-        results[i] = eval::RunEpisode(*jobs[i].scene, model, config);
+        results[i] = RunSceneEpisode(*jobs[i].file, *jobs[i].scene, model, config);
       } catch (...) {
         const std::lock_guard<std::mutex> lock(error_mutex);
         if (!error) error = std::current_exception();
+        failed = true;
       }
       const size_t finished = ++done;
       if (StderrIsTerminal()) {
@@ -659,11 +673,13 @@ int Plan(const PlanOptions& options) {
   config.grasp_on_last_action = false;
   // One decision is the first step of an episode; the world then carries it out, which plan
   // reports but does not need.
-  const eval::EpisodeResult episode = eval::RunEpisode(scene, *model, config);
+  const eval::EpisodeResult episode = RunSceneEpisode(options.scene, scene, *model, config);
   ordered_json out;
   out["scene"] = scene.name;
   out["method"] = planner::MethodName(config.method);
   out["model"] = model->name();
+  out["stable"] = episode.stable;
+  if (!episode.stable) out["instability"] = episode.instability;
   if (episode.steps.empty()) {
     out["action"] = nullptr;
   } else {
@@ -687,6 +703,10 @@ int Plan(const PlanOptions& options) {
   if (options.json) {
     std::cout << out.dump(2) << "\n";
   } else {
+    if (!episode.stable) {
+      std::cout << fmt::format("{}: allowed to plan unstable: {}\n", scene.name,
+                               episode.instability);
+    }
     std::cout << fmt::format("{}: {} (value {})\n", scene.name, out["action"].dump(),
                              out.value("value", 0.0));
   }
@@ -698,7 +718,7 @@ int Run(const RunOptions& options) {
   const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
   eval::EpisodeConfig config = EpisodeConfigFor(options.method, options.planning, "--method");
   config.keep_images = !options.report_dir.empty();
-  const eval::EpisodeResult episode = eval::RunEpisode(scene, *model, config);
+  const eval::EpisodeResult episode = RunSceneEpisode(options.scene, scene, *model, config);
   if (!options.report_dir.empty()) {
     WriteResults({episode}, options.report_dir, "clutterpick run: " + scene.name, model->name());
   }
@@ -706,6 +726,10 @@ int Run(const RunOptions& options) {
   if (options.json) {
     std::cout << out.dump(2) << "\n";
   } else {
+    if (!episode.stable) {
+      std::cout << fmt::format("{}: allowed to run unstable: {}\n", scene.name,
+                               episode.instability);
+    }
     for (const eval::EpisodeStep& s : episode.steps) {
       std::cout << fmt::format("{:<22} moved {:6.1f} mm  plan {:7.1f} ms{}\n", s.action,
                                s.moving_amount_mm, s.plan_ms, s.ok ? "" : "  (" + s.reason + ")");
@@ -719,13 +743,16 @@ int Run(const RunOptions& options) {
 
 int Evaluate(const EvaluateOptions& options) {
   const std::vector<std::string> methods = SplitMethods(options.methods);
+  std::vector<std::string> files;
   std::vector<core::Scene> scenes;
-  for (const fs::path& file : CollectScenes(options.scenes))
+  for (const fs::path& file : CollectScenes(options.scenes)) {
+    files.push_back(file.string());
     scenes.push_back(core::LoadScene(file));
+  }
   const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
   const std::vector<eval::EpisodeResult> episodes =
-      RunEpisodes(scenes, methods, options.repeats, options.planning, *model, options.threads,
-                  options.pictures);
+      RunEpisodes(files, scenes, methods, options.repeats, options.planning, *model,
+                  options.threads, options.pictures);
   WriteResults(episodes, options.out_dir, "clutterpick evaluation", model->name());
   std::cout << eval::TablesMarkdown(eval::Summarise(episodes));
   std::cout << fmt::format("\nwrote {}\n", (fs::path(options.out_dir) / "report.html").string());
@@ -736,10 +763,13 @@ int Demo(const DemoOptions& options) {
   const fs::path scenes_dir = options.scenes_dir.empty()
                                   ? fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes"
                                   : fs::path(options.scenes_dir);
+  std::vector<std::string> files;
   std::vector<core::Scene> scenes;
   for (const std::string prefix : {"pattern", "sceneA", "sceneB"}) {
-    for (const fs::path& file : SceneFiles(scenes_dir, prefix))
+    for (const fs::path& file : SceneFiles(scenes_dir, prefix)) {
+      files.push_back(file.string());
       scenes.push_back(core::LoadScene(file));
+    }
   }
   if (scenes.empty()) {
     throw core::InputError(scenes_dir.string(), "", "no pattern*, sceneA* or sceneB* scenes found");
@@ -751,7 +781,7 @@ int Demo(const DemoOptions& options) {
       scenes.size(), model->name().c_str(), options.planning.simulations, options.threads);
   Stopwatch clock;
   const std::vector<eval::EpisodeResult> episodes =
-      RunEpisodes(scenes, {"proposed", "single-arm", "simple"}, 1, options.planning, *model,
+      RunEpisodes(files, scenes, {"proposed", "single-arm", "simple"}, 1, options.planning, *model,
                   options.threads, "auto");
   const std::vector<eval::MethodSummary> summary =
       WriteResults(episodes, options.out_dir, "clutterpick demo", model->name());

@@ -7,10 +7,14 @@
 // flags) and returns the process exit code: 0 success, 2 bad input, 1 internal failure.
 namespace clutterpick::app {
 
+constexpr int kExitBadInput = 2;
+constexpr int kExitInternal = 1;
+
 struct ValidateOptions {
   std::vector<std::string> scenes;
   bool settle = true;
-  bool strict = false;  // an unstable scene is an error (benchmark scenes)
+  bool strict = false;          // the default; accepted for scripts written before 2026-12
+  bool allow_unstable = false;  // an unstable scene is reported, not an error
 };
 int Validate(const ValidateOptions& options);
 
@@ -92,6 +96,7 @@ struct PlanningOptions {
   double collapse_penalty = 10.0;
   double exploration = -1.0;  // negative: ClutterConfig's default (5)
   unsigned long seed = 0;
+  bool allow_unstable = false;  // run a scene that does not settle stably
 };
 
 struct PlanOptions {

@@ -10,8 +10,8 @@
 
 namespace {
 
-constexpr int kExitBadInput = 2;
-constexpr int kExitInternal = 1;
+using clutterpick::app::kExitBadInput;
+using clutterpick::app::kExitInternal;
 
 // Every subcommand's --seed: an unsigned number, so that "-3" is refused rather than wrapped
 // round to 2^64 - 3.
@@ -40,7 +40,13 @@ int main(int argc, char** argv) {
   validate_cmd->add_option("scenes", validate.scenes, "Scene files (clutterpick.scene/1)")
       ->required();
   validate_cmd->add_flag("!--no-settle", validate.settle, "Skip the settling (stability) check");
-  validate_cmd->add_flag("--strict", validate.strict, "Treat an unstable scene as an error");
+  CLI::Option* allow_unstable = validate_cmd->add_flag(
+      "--allow-unstable", validate.allow_unstable,
+      "Report a scene that does not settle stably as ok (unstable, allowed) instead of an error");
+  validate_cmd
+      ->add_flag("--strict", validate.strict,
+                 "An unstable scene is an error (the default; kept for scripts)")
+      ->excludes(allow_unstable);
 
   app::SimulateOptions simulate;
   CLI::App* simulate_cmd =
@@ -178,6 +184,9 @@ int main(int argc, char** argv) {
                     "docs/decisions.md)")
         ->check(CLI::Range(0.0, 1000.0));
     AddSeedOption(cmd, &planning.seed, "Random seed");
+    cmd->add_flag("--allow-unstable", planning.allow_unstable,
+                  "Run a scene that does not settle stably (refused otherwise, as validate "
+                  "refuses it); the output says it was unstable");
   };
   const auto methods = CLI::IsMember({"proposed", "single-arm", "simple"});
 

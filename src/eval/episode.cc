@@ -46,6 +46,10 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
   episode.ids = world.ids();
   const world::SettleReport settle = world.Settle();
   episode.stable = settle.stable;
+  episode.instability = world::DescribeInstability(settle, world.ids());
+  if (!settle.stable && !settle.fault && !config.allow_unstable) {
+    throw UnstableScene(episode.instability);
+  }
   if (settle.fault) {
     episode.failure = "sim_fault";
     episode.final_state = world.TrueState();

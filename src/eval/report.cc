@@ -129,6 +129,8 @@ ordered_json EpisodeJson(const EpisodeResult& episode, bool with_timing) {
   ordered_json out;
   out["scene"] = episode.scene;
   out["method"] = episode.method;
+  out["stable"] = episode.stable;
+  if (!episode.stable) out["instability"] = episode.instability;
   out["success"] = episode.success;
   out["failure"] = episode.failure.empty() ? ordered_json(nullptr) : ordered_json(episode.failure);
   out["steps"] = steps;

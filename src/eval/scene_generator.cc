@@ -14,6 +14,10 @@ namespace clutterpick::eval {
 namespace {
 
 const std::string kTargetId = "t";
+// A box rests on the tops within this of the highest one under it, with its centre at least
+// kRestMarginM inside the region they hold it up on.
+constexpr double kFlatToleranceM = 5e-4;
+constexpr double kRestMarginM = 0.005;
 
 // The highest top, among boxes `placed`, under `footprint` (overlap above a sliver counts).
 double SupportHeight(const core::Scene& scene, const std::vector<int>& placed,
@@ -100,8 +104,9 @@ std::vector<int> Layers(const core::Scene& scene) {
 }
 
 // Adds `box` to the pile, dropped onto what is beneath it; false (and the scene unchanged)
-// when the pile would be invalid, taller than `max_layers` or unstable.
-bool TryAdd(core::Scene& scene, core::Box box, int max_layers) {
+// when the pile would be invalid, taller than `max_layers` or would not rest as written.
+bool TryAdd(core::Scene& scene, core::Box box, const PileConfig& pile) {
+  const int max_layers = pile.max_layers;
   KeepOnTable(scene.table, box);
   core::Scene next = scene;
   next.objects.push_back(box);
@@ -112,13 +117,30 @@ bool TryAdd(core::Scene& scene, core::Box box, int max_layers) {
   added.pos.z() = SupportHeight(next, placed, added.Geometry().Footprint()) + 0.5 * added.size.z();
   RoundForFile(next);
   if (max_layers > 0 && Layers(next).back() > max_layers) return false;
+  // It rests flat only on the boxes whose tops are at the height it comes down to, and only
+  // with its centre well inside where they hold it; elsewhere it would lean on a corner.
+  if (added.Geometry().Bottom() > 1e-9) {
+    const core::OrientedRect footprint = added.Geometry().Footprint();
+    std::vector<core::OrientedRect> supports;
+    for (int j : placed) {
+      const core::YawBox other = next.objects[j].Geometry();
+      if (std::abs(other.Top() - added.Geometry().Bottom()) < kFlatToleranceM)
+        supports.push_back(other.Footprint());
+    }
+    if (core::SupportMargin(footprint, supports) < kRestMarginM) return false;
+  }
   // Boxes that go under a stacked target come before it: check them as a pile of their own.
   core::Scene check = next;
   if (check.TargetIndex() < 0) check.target = check.objects.front().id;
   // Building the world costs more than settling it: size the solver to the pile being checked.
   const world::WorldConfig config =
-      world::SizedForSettling({}, static_cast<int>(check.objects.size()));
-  if (!Valid(check) || !CheckStability(check, config).stable) return false;
+      world::SizedForSettling(pile.world, static_cast<int>(check.objects.size()));
+  if (!Valid(check)) return false;
+  const world::SettleReport settle = CheckStability(check, config);
+  if (!settle.stable || settle.max_shift_m > pile.rest_shift_m ||
+      settle.max_tilt_deg > pile.rest_tilt_deg) {
+    return false;
+  }
   scene = std::move(next);
   return true;
 }
@@ -160,10 +182,10 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
         base.size.z() = std::min(base.size.z(), 0.04);
         base.pos.head<2>() =
             target.pos.head<2>() + core::Vec2(rng.Uniform(-0.04, 0.04), rng.Uniform(-0.04, 0.04));
-        ok = TryAdd(scene, base, config.max_layers);
+        ok = TryAdd(scene, base, config);
       }
     }
-    if (!ok || !TryAdd(scene, target, config.max_layers)) continue;
+    if (!ok || !TryAdd(scene, target, config)) continue;
 
     int failures = 0;
     while (static_cast<int>(scene.objects.size()) < count && failures < kTriesPerBox) {
@@ -174,7 +196,7 @@ core::Scene RandomPile(const PileConfig& config, core::Rng& rng, const std::stri
                                      : rng.Uniform(0.5 * config.spread_m, config.spread_m);
       box.pos.head<2>() =
           target.pos.head<2>() + distance * core::Vec2(std::cos(angle), std::sin(angle));
-      if (TryAdd(scene, box, config.max_layers)) {
+      if (TryAdd(scene, box, config)) {
         ++next_id;
         failures = 0;
       } else {

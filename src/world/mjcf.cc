@@ -41,7 +41,8 @@ std::string Rgba(const Rgb& c) {
 std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& table,
                       const WorldConfig& config) {
   // Geom groups: 0 boxes, 1 table and floor (both seen by the camera), 2 robot (never seen).
-  // Collision bits: the robot (contype 2) touches boxes and table but not itself.
+  // Collision bits: 1 boxes and floor; 2 the robot, which touches those and the table but not
+  // itself; 4 the table's plane, which a box accepts while its centre is over the table.
   constexpr double kTranslationArmature = 0.5;
   constexpr double kFingertipMass = 0.05;
   constexpr double kGripperMass = 0.3;
@@ -62,9 +63,12 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
   xml += "<mujoco model=\"clutterpick\">\n";
   xml += "  <compiler angle=\"radian\" inertiafromgeom=\"true\"/>\n";
   xml += fmt::format(
-      "  <option timestep=\"{}\" integrator=\"Euler\" cone=\"elliptic\" iterations=\"100\" "
-      "tolerance=\"1e-10\"/>\n",
-      config.timestep_s);
+      "  <option timestep=\"{}\" integrator=\"Euler\" cone=\"elliptic\" impratio=\"{}\" "
+      "iterations=\"100\" tolerance=\"1e-10\" noslip_iterations=\"{}\"/>\n",
+      config.timestep_s, config.impratio, config.noslip_iterations);
+  xml += fmt::format("  <default><geom solref=\"{} 1\" solimp=\"{} {} 0.001\"/></default>\n",
+                     config.contact_timeconst_s, config.contact_impedance[0],
+                     config.contact_impedance[1]);
   xml += fmt::format("  <size nconmax=\"{}\" njmax=\"{}\"/>\n", config.max_contacts,
                      config.max_constraint_rows);
   xml += "  <worldbody>\n";
@@ -72,10 +76,19 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
       "    <geom name=\"floor\" type=\"plane\" size=\"10 10 0.1\" pos=\"0 0 -0.75\" group=\"1\" "
       "friction=\"0.8 0.005 0.0001\" rgba=\"{}\"/>\n",
       Rgba(kFloorColor));
-  xml += fmt::format(
-      "    <geom name=\"table\" type=\"box\" size=\"{} {} 0.025\" pos=\"0 0 -0.025\" group=\"1\" "
-      "friction=\"{} 0.005 0.0001\" rgba=\"{}\"/>\n",
-      0.5 * table.size.x(), 0.5 * table.size.y(), table.friction, Rgba(kTableColor));
+  // The table top: a plane (contact bit 4, which the robot and only the boxes over the table
+  // accept: World::Impl::UpdateTableContacts), or one box geom.
+  if (config.table_top == TableTop::kPlane) {
+    xml += fmt::format(
+        "    <geom name=\"table\" type=\"plane\" size=\"{} {} 0.1\" group=\"1\" contype=\"4\" "
+        "conaffinity=\"0\" friction=\"{} 0.005 0.0001\" rgba=\"{}\"/>\n",
+        0.5 * table.size.x(), 0.5 * table.size.y(), table.friction, Rgba(kTableColor));
+  } else {
+    xml += fmt::format(
+        "    <geom name=\"table\" type=\"box\" size=\"{} {} 0.025\" pos=\"0 0 -0.025\" "
+        "group=\"1\" friction=\"{} 0.005 0.0001\" rgba=\"{}\"/>\n",
+        0.5 * table.size.x(), 0.5 * table.size.y(), table.friction, Rgba(kTableColor));
+  }
 
   for (size_t i = 0; i < boxes.size(); ++i) {
     const core::Box& b = boxes[i];
@@ -83,7 +96,8 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
         "    <body name=\"obj{0}\" pos=\"{1} {2} {3}\" euler=\"0 0 {4}\">\n"
         "      <freejoint name=\"obj{0}\"/>\n"
         "      <geom name=\"obj{0}\" type=\"box\" size=\"{5} {6} {7}\" mass=\"{8}\" "
-        "friction=\"{9} 0.005 0.0001\" group=\"0\" rgba=\"{10}\"/>\n"
+        "friction=\"{9} 0.005 0.0001\" group=\"0\" contype=\"1\" conaffinity=\"5\" "
+        "rgba=\"{10}\"/>\n"
         "    </body>\n",
         i, b.pos.x(), b.pos.y(), b.pos.z(), b.yaw, 0.5 * b.size.x(), 0.5 * b.size.y(),
         0.5 * b.size.z(), b.mass, b.friction, Rgba(ObjectColor(static_cast<int>(i))));
@@ -100,7 +114,7 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
     xml += "      " + Joint(hand + "_z", "slide", "0 0 1", z, kTranslationArmature) + "\n";
     xml += fmt::format(
         "      <geom name=\"{}\" type=\"sphere\" size=\"{}\" mass=\"{}\" friction=\"{} 0.005 "
-        "0.0001\" group=\"2\" contype=\"2\" conaffinity=\"1\" rgba=\"0.9 0.9 0.9 1\"/>\n",
+        "0.0001\" group=\"2\" contype=\"2\" conaffinity=\"5\" rgba=\"0.9 0.9 0.9 1\"/>\n",
         hand, r, kFingertipMass, config.fingertip_friction);
     xml += "    </body>\n";
   }
@@ -121,7 +135,7 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
     xml += "        " + Joint(fmt::format("finger_{}", side), "slide", "1 0 0", finger, 0.1) + "\n";
     xml += fmt::format(
         "        <geom name=\"finger_{}\" type=\"box\" size=\"{} {} {}\" pos=\"0 0 {}\" "
-        "mass=\"{}\" friction=\"1.0 0.005 0.0001\" group=\"2\" contype=\"2\" conaffinity=\"1\" "
+        "mass=\"{}\" friction=\"1.0 0.005 0.0001\" group=\"2\" contype=\"2\" conaffinity=\"5\" "
         "rgba=\"0.3 0.3 0.3 1\"/>\n",
         side, 0.5 * g.finger_thickness_m, 0.5 * g.pad_width_m, 0.5 * g.finger_height_m,
         finger_center_z, kFingerMass);

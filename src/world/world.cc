@@ -25,6 +25,9 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 const Vec3 kPusherPark(-1.5, 0.0, 1.5);
 const Vec3 kSupporterPark(1.5, 0.0, 1.5);
 const Vec3 kGripperPark(0.0, 1.5, 1.5);
+// A box's contact affinity (BuildMjcf's bits): boxes and the robot, and the table top or not.
+constexpr int kBoxOverTable = 1 | 4;
+constexpr int kBoxOffTable = 1;
 
 // Fraction of a timed move done after `t_s` of `duration_s`, in [0, 1]; 1 for a zero duration.
 double Progress(double t_s, double duration_s) {
@@ -256,8 +259,21 @@ struct World::Impl {
 
   // --- simulation ------------------------------------------------------------------------------
 
+  // A box takes the table plane's contacts while its centre is over the table, where a real
+  // table would hold it up; past the edge it falls.
+  void UpdateTableContacts() {
+    if (config.table_top != TableTop::kPlane) return;
+    const Vec2 half = 0.5 * table.size;
+    for (size_t i = 0; i < boxes.size(); ++i) {
+      const mjtNum* q = d->qpos + qpos[i];
+      const bool over = std::abs(q[0]) <= half.x() && std::abs(q[1]) <= half.y();
+      m->geom_conaffinity[geom[i]] = over ? kBoxOverTable : kBoxOffTable;
+    }
+  }
+
   bool Step() {
     if (fault) return false;
+    UpdateTableContacts();
     try {
       mj_step(m, d);
     } catch (const std::runtime_error& error) {
@@ -319,7 +335,10 @@ struct World::Impl {
   }
 
   // Kinematics of the current qpos, so positions read from mjData are up to date.
-  void Sync() { mj_forward(m, d); }
+  void Sync() {
+    UpdateTableContacts();
+    mj_forward(m, d);
+  }
 
   // Speeds of box i from its free joint's velocity (linear m/s, angular rad/s).
   double LinearSpeed(int i) const {
@@ -637,6 +656,14 @@ SettleReport World::Settle(bool stop_when_unstable) {
                   report.max_shift_m <= w.config.unstable_shift_m &&
                   report.max_tilt_deg <= w.config.unstable_tilt_deg;
   return report;
+}
+
+std::string DescribeInstability(const SettleReport& report, const std::vector<std::string>& ids) {
+  if (report.fault) return "simulation fault while settling: " + *report.fault;
+  if (report.stable) return "";
+  return fmt::format("unstable: \"{}\" moved {:.1f} mm while settling (largest tilt {:.1f} deg){}",
+                     ids[report.worst_object], report.max_shift_m * 1e3, report.max_tilt_deg,
+                     report.settled ? "" : "; it did not come to rest");
 }
 
 ActionResult World::Execute(const core::Action& action,

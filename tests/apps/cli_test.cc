@@ -193,15 +193,50 @@ TEST(CliTest, ValidateAcceptsTheShippedScenesStrictly) {
   EXPECT_NE(outcome.out.find("stable"), std::string::npos);
 }
 
-TEST(CliTest, StrictValidationRejectsAnUnstableScene) {
-  // A box balanced on the target's edge, mostly overhanging: it topples while settling.
-  const fs::path scene = WriteFile("unstable.json", SceneWith("[0, 0, 0.05]", "[0.12, 0, 0.05]"));
-  const Outcome lenient = RunCli("validate " + scene.string());
-  EXPECT_EQ(lenient.exit_code, 0);
-  EXPECT_NE(lenient.err.find("unstable"), std::string::npos) << lenient.err;
-  const Outcome strict = RunCli("validate --strict " + scene.string());
-  EXPECT_EQ(strict.exit_code, 2);
-  EXPECT_NE(strict.err.find("unstable"), std::string::npos) << strict.err;
+TEST(CliTest, AnUnstableSceneIsRefusedUnlessAllowedAndEveryFileIsChecked) {
+  // A box balanced on the target's edge, mostly overhanging: it topples while settling. And the
+  // same box 28 cm in the air: it falls.
+  const fs::path tipping = WriteFile("unstable.json", SceneWith("[0, 0, 0.05]", "[0.12, 0, 0.05]"));
+  const fs::path floating = WriteFile("floating.json", SceneWith("[0, 0, 0.05]", "[0, 0, 0.28]"));
+  const fs::path good = WriteFile("good.json", kScene);
+  const Outcome validate =
+      RunCli("validate " + tipping.string() + " " + good.string() + " " + floating.string());
+  EXPECT_EQ(validate.exit_code, 2);
+  // Both bad files on a line each, the good one between them checked and reported.
+  EXPECT_EQ(std::count(validate.err.begin(), validate.err.end(), '\n'), 2) << validate.err;
+  EXPECT_NE(validate.err.find(tipping.string() + ": objects: unstable: \"b1\""), std::string::npos)
+      << validate.err;
+  EXPECT_NE(validate.err.find(floating.string() + ": objects: unstable: \"b1\" moved"),
+            std::string::npos)
+      << validate.err;
+  EXPECT_NE(validate.out.find(good.string() + ": ok, stable"), std::string::npos) << validate.out;
+  EXPECT_EQ(RunCli("validate --strict " + floating.string()).err,
+            RunCli("validate " + floating.string()).err);
+  const Outcome allowed = RunCli("validate --allow-unstable " + floating.string());
+  EXPECT_EQ(allowed.exit_code, 0) << allowed.err;
+  EXPECT_NE(allowed.out.find("ok (unstable, allowed)"), std::string::npos) << allowed.out;
+  EXPECT_EQ(RunCli("validate --strict --allow-unstable " + floating.string()).exit_code, 2);
+
+  // plan, run and evaluate refuse it with validate's message and write nothing.
+  const std::string message = RunCli("validate " + floating.string()).err;
+  const fs::path out = fs::path(testing::TempDir()) / "unstable_evaluate";
+  fs::remove_all(out);
+  for (const std::string& command :
+       {"plan " + floating.string() + " --sims 10", "run " + floating.string() + " --sims 10",
+        "evaluate --scenes " + floating.string() + " --sims 10 --out " + out.string()}) {
+    const Outcome refused = RunCli(command);
+    EXPECT_EQ(refused.exit_code, 2) << command;
+    EXPECT_EQ(refused.err, message) << command;
+    EXPECT_TRUE(refused.out.empty()) << refused.out;
+  }
+  EXPECT_FALSE(fs::exists(out));
+  // Allowed, the output says so.
+  const Outcome run =
+      RunCli("run " + floating.string() + " --sims 10 --method simple --json --allow-unstable");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json episode = nlohmann::json::parse(run.out);
+  EXPECT_FALSE(episode["stable"].get<bool>());
+  EXPECT_NE(episode["instability"].get<std::string>().find("\"b1\" moved"), std::string::npos);
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
 #include "clutterpick/world/world.h"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -151,6 +153,92 @@ TEST(WorldTest, AStablePileLeftAloneStaysPut) {
   for (int i = 0; i < before.size(); ++i) {
     EXPECT_LT((after.objects[i].pos - before.objects[i].pos).norm(), 0.001) << world.ids()[i];
   }
+}
+
+// The distance box `id` moved and its tilt after `seconds` alone, from its pose in the scene.
+std::pair<double, double> DriftAlone(const core::Scene& scene, const std::string& id,
+                                     double seconds) {
+  World world(scene);
+  const auto index = std::find(world.ids().begin(), world.ids().end(), id) - world.ids().begin();
+  const Vec3 start = world.TrueState().objects[index].pos;
+  EXPECT_TRUE(world.Wait(seconds));
+  return {(world.TrueState().objects[index].pos - start).norm(),
+          world.Report(static_cast<int>(index)).tilt_deg};
+}
+
+TEST(TableTest, ALoneBoxThatMuJoCosBoxTableThrewStandsStill) {
+  // A box alone near the table's corner, which a box geom as the table top threw 110 mm and
+  // turned upside down (MuJoCo 2.2's box-box collider); on the table's plane it stays put.
+  core::Scene scene =
+      MakeScene({MakeBox("t", {0.1401, 0.0844, 0.0374}, {0.0463, -0.0352, 0.0187}, 3.2958),
+                 MakeBox("d0", {0.069, 0.0916, 0.0284}, {-0.2109, 0.1241, 0.0142}, 2.2915)});
+  scene.objects[0].mass = 0.118;
+  scene.objects[0].friction = 0.525;
+  scene.objects[1].mass = 0.286;
+  scene.objects[1].friction = 0.412;
+  World world(scene);
+  const SettleReport settle = world.Settle();
+  EXPECT_TRUE(settle.stable);
+  EXPECT_LT(settle.max_shift_m, 0.001);
+  for (const std::string id : {"t", "d0"}) {
+    const auto [shift, tilt] = DriftAlone(scene, id, 5.0);
+    EXPECT_LT(shift, 0.001) << id;
+    EXPECT_LT(tilt, 1.0) << id;
+  }
+}
+
+TEST(TableTest, ABoxPushedOverTheEdgeRestsUntilItsCentreIsPastItThenFallsOff) {
+  World world(MakeScene({MakeBox("t", {0.10, 0.08, 0.04}, {0, 0, 0.02}),
+                         MakeBox("n", {0.06, 0.06, 0.04}, {0.25, 0, 0.02})}));
+  ASSERT_TRUE(world.Settle().stable);
+  // 4 cm along +x: its centre 1 cm inside the edge at x = 0.30 m, 2 cm of it overhanging. Its
+  // centre of mass is over the table, so it rests there, level.
+  const ActionResult over = world.SlideAlong(0.0, 0.04, core::kNoSupport, 1);
+  ASSERT_TRUE(over.ok) << over.reason;
+  EXPECT_FALSE(over.collapse);
+  const Vec3 resting = world.TrueState().objects[1].pos;
+  EXPECT_GT(resting.x() + 0.03, 0.31);
+  EXPECT_NEAR(resting.z(), 0.02, 0.001);
+  ASSERT_TRUE(world.Wait(2.0));
+  EXPECT_LT((world.TrueState().objects[1].pos - resting).norm(), 0.001);
+  EXPECT_LT(world.Report(1).tilt_deg, 1.0);
+  // 5 cm more takes its centre 4 cm past the edge: it falls towards the floor, 0.75 m below.
+  const ActionResult off = world.SlideAlong(0.0, 0.05, core::kNoSupport, 1);
+  ASSERT_TRUE(off.ok) << off.reason;
+  EXPECT_FALSE(off.fault);
+  EXPECT_TRUE(off.collapse);
+  EXPECT_EQ(off.collapsed, std::vector<int>{1});
+  EXPECT_LT(world.TrueState().objects[1].pos.z(), -0.5);
+  EXPECT_LT(off.translation_m[0], 0.001);  // the target was not touched
+}
+
+TEST(WorldTest, ABoardAcrossTwoBoxesStaysOnTheOneBearingItWhenTheOtherIsSlidOut) {
+  // A board wider than the jaws open both ways (0.20 x 0.17 m) on two 4 cm boxes 1 cm apart,
+  // its centre 4 cm inside the neighbour "n" and its other end 5 cm over the target.
+  core::Scene scene = MakeScene({MakeBox("t", {0.10, 0.10, 0.04}, {-0.06, 0, 0.02}),
+                                 MakeBox("n", {0.10, 0.10, 0.04}, {0.05, 0, 0.02}),
+                                 MakeBox("b", {0.20, 0.17, 0.03}, {0.04, 0, 0.055})});
+  scene.objects[2].mass = 0.3;
+  const auto [shift, tilt] = DriftAlone(scene, "b", 5.0);
+  EXPECT_LT(shift, 0.001);
+  EXPECT_LT(tilt, 1.0);
+
+  World world(scene);
+  ASSERT_TRUE(world.Settle().stable);
+  const int board = 2;
+  ASSERT_EQ(world.ids()[board], "b");
+  const Vec3 board_before = world.TrueState().objects[board].pos;
+  // Along -x, 7 cm: the target comes out from under the board, the supporter holding the board.
+  const ActionResult result = world.Slide({8, 0.07, board});
+  ASSERT_TRUE(result.ok) << result.reason;
+  EXPECT_GT(result.translation_m[0], 0.05);
+  EXPECT_FALSE(result.collapse);
+  const core::State after = world.TrueState();
+  EXPECT_LT((after.objects[board].pos - board_before).norm(), 0.005);
+  EXPECT_LT(world.Report(board).tilt_deg, 2.0);
+  EXPECT_NEAR(after.objects[board].pos.z(), board_before.z(), 0.002);  // still on "n"
+  // The target is wholly out from under the board.
+  EXPECT_LT(after.objects[0].pos.x() + 0.05, board_before.x() - 0.10);
 }
 
 TEST(WorldTest, GraspLiftsAnUnobstructedBoxOutOfTheWorkspace) {

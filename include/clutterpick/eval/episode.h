@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,15 @@ struct EpisodeConfig {
   double min_image_grasp_score = 0.05;
   uint64_t seed = 0;
   bool keep_images = false;  // keep a preview of each step's depth frame (for reports)
+  // Run a scene that does not settle stably; otherwise RunEpisode throws UnstableScene.
+  bool allow_unstable = false;
+};
+
+// A scene that does not stand as written: what a box did while settling
+// (world::DescribeInstability).
+class UnstableScene : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 struct EpisodeStep {
@@ -62,7 +72,8 @@ struct EpisodeStep {
 struct EpisodeResult {
   std::string scene;
   std::string method;
-  bool stable = true;  // the scene settled without moving
+  bool stable = true;       // the scene settled without moving
+  std::string instability;  // what moved while settling, when it was not stable
   bool success = false;
   // collapse | grasp_failed | step_limit | sim_fault; empty on success.
   std::string failure;

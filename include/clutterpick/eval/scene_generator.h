@@ -21,9 +21,17 @@ struct PileConfig {
   double stack_probability = 0.5;   // chance that a box is put on top of others
   double target_stacked_probability = 0.25;
   double spread_m = 0.09;  // boxes land within this distance of the target
-  // At most this many boxes on top of each other, counting the bottom one (0: no limit).
-  int max_layers = 0;
-  int max_attempts = 200;  // whole piles tried before giving up
+  // At most this many boxes on top of each other, counting the bottom one (0: no limit). Taller
+  // towers stand in the world but the camera 1 m above sees their sides, which perception does
+  // not model (docs/decisions.md, "Random piles rest as written").
+  int max_layers = 4;
+  int max_attempts = 200;    // whole piles tried before giving up
+  world::WorldConfig world;  // the world each pile must stand in
+  // A box is kept only where the pile then rests as written: while settling, no box moves more
+  // than this or tilts more than this (stricter than the world's 5 mm and 5 degrees, which a
+  // box leaning on a corner of a higher neighbour passes).
+  double rest_shift_m = 0.001;
+  double rest_tilt_deg = 1.0;
 };
 
 // Settles `scene` in a world and reports whether it is stable (DESIGN.md section 3: no box

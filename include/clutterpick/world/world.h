@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <memory>
 #include <optional>
 #include <string>
@@ -28,9 +29,26 @@ struct GripperConfig {
   double speed_mps = 0.1;  // coming down and lifting
 };
 
+// What boxes rest on. MuJoCo 2.2's box-box collider throws boxes resting on a large box geom
+// (docs/decisions.md, "The table top"), so the top is a plane by default.
+enum class TableTop {
+  // A plane at z = 0 that holds a box while the box's centre is over the table; past the edge
+  // the box falls to the floor.
+  kPlane,
+  // One box geom 5 cm thick, as before 2026-12: kept to reproduce the comparison.
+  kBox,
+};
+
 // Every physical parameter of the robot cell; defaults follow DESIGN.md section 4.2.
 struct WorldConfig {
+  TableTop table_top = TableTop::kPlane;
   double timestep_s = 0.002;
+  // Contacts: solref's time constant (critically damped), the elliptic cones' friction-to-normal
+  // impedance ratio and MuJoCo's no-slip passes; docs/decisions.md, "Contact stiffness".
+  double contact_timeconst_s = 0.005;
+  std::array<double, 2> contact_impedance = {0.95, 0.99};  // solimp's dmin and dmax
+  double impratio = 10.0;
+  int noslip_iterations = 0;
   // MuJoCo 2.2 preallocates its solver: dense matrices grow with the square of the row limit.
   int max_contacts = 500;
   int max_constraint_rows = 1500;
@@ -93,6 +111,10 @@ struct SettleReport {
   int worst_object = -1;  // State index of the box that moved most
   std::optional<std::string> fault;
 };
+
+// What went wrong while settling, in one phrase, e.g. "unstable: \"b2\" moved 12.0 mm while
+// settling (largest tilt 3.0 deg)"; empty when the pile is stable. `ids` in State order.
+std::string DescribeInstability(const SettleReport& report, const std::vector<std::string>& ids);
 
 // The robot cell: a MuJoCo simulation of the pile, two fingertips, a parallel gripper and an
 // RGB-D camera. It is the planner's *world*; only its camera images may reach perception.
