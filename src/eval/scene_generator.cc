@@ -106,7 +106,6 @@ std::vector<int> Layers(const core::Scene& scene) {
 // Adds `box` to the pile, dropped onto what is beneath it; false (and the scene unchanged)
 // when the pile would be invalid, taller than `max_layers` or would not rest as written.
 bool TryAdd(core::Scene& scene, core::Box box, const PileConfig& pile) {
-  const int max_layers = pile.max_layers;
   KeepOnTable(scene.table, box);
   core::Scene next = scene;
   next.objects.push_back(box);
@@ -116,18 +115,18 @@ bool TryAdd(core::Scene& scene, core::Box box, const PileConfig& pile) {
   core::Box& added = next.objects.back();
   added.pos.z() = SupportHeight(next, placed, added.Geometry().Footprint()) + 0.5 * added.size.z();
   RoundForFile(next);
-  if (max_layers > 0 && Layers(next).back() > max_layers) return false;
+  if (pile.max_layers > 0 && Layers(next).back() > pile.max_layers) return false;
   // It rests flat only on the boxes whose tops are at the height it comes down to, and only
   // with its centre well inside where they hold it; elsewhere it would lean on a corner.
-  if (added.Geometry().Bottom() > 1e-9) {
-    const core::OrientedRect footprint = added.Geometry().Footprint();
+  const core::YawBox geometry = added.Geometry();
+  if (geometry.Bottom() > 1e-9) {
     std::vector<core::OrientedRect> supports;
     for (int j : placed) {
       const core::YawBox other = next.objects[j].Geometry();
-      if (std::abs(other.Top() - added.Geometry().Bottom()) < kFlatToleranceM)
+      if (std::abs(other.Top() - geometry.Bottom()) < kFlatToleranceM)
         supports.push_back(other.Footprint());
     }
-    if (core::SupportMargin(footprint, supports) < kRestMarginM) return false;
+    if (core::SupportMargin(geometry.Footprint(), supports) < kRestMarginM) return false;
   }
   // Boxes that go under a stacked target come before it: check them as a pile of their own.
   core::Scene check = next;

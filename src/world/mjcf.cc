@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "clutterpick/world/world.h"
+#include "contact_bits.h"
 
 namespace clutterpick::world {
 namespace {
@@ -41,8 +42,12 @@ std::string Rgba(const Rgb& c) {
 std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& table,
                       const WorldConfig& config) {
   // Geom groups: 0 boxes, 1 table and floor (both seen by the camera), 2 robot (never seen).
-  // Collision bits: 1 boxes and floor; 2 the robot, which touches those and the table but not
-  // itself; 4 the table's plane, which a box accepts while its centre is over the table.
+  // Collision bits: contact_bits.h.
+  using namespace contact_bits;
+  const std::string box_bits =
+      fmt::format("contype=\"{}\" conaffinity=\"{}\"", kBoxes, kBoxOverTable);
+  const std::string robot_bits =
+      fmt::format("contype=\"{}\" conaffinity=\"{}\"", kRobot, kRobotAffinity);
   constexpr double kTranslationArmature = 0.5;
   constexpr double kFingertipMass = 0.05;
   constexpr double kGripperMass = 0.3;
@@ -80,9 +85,9 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
   // accept: World::Impl::UpdateTableContacts), or one box geom.
   if (config.table_top == TableTop::kPlane) {
     xml += fmt::format(
-        "    <geom name=\"table\" type=\"plane\" size=\"{} {} 0.1\" group=\"1\" contype=\"4\" "
+        "    <geom name=\"table\" type=\"plane\" size=\"{} {} 0.1\" group=\"1\" contype=\"{}\" "
         "conaffinity=\"0\" friction=\"{} 0.005 0.0001\" rgba=\"{}\"/>\n",
-        0.5 * table.size.x(), 0.5 * table.size.y(), table.friction, Rgba(kTableColor));
+        0.5 * table.size.x(), 0.5 * table.size.y(), kTablePlane, table.friction, Rgba(kTableColor));
   } else {
     xml += fmt::format(
         "    <geom name=\"table\" type=\"box\" size=\"{} {} 0.025\" pos=\"0 0 -0.025\" "
@@ -96,11 +101,10 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
         "    <body name=\"obj{0}\" pos=\"{1} {2} {3}\" euler=\"0 0 {4}\">\n"
         "      <freejoint name=\"obj{0}\"/>\n"
         "      <geom name=\"obj{0}\" type=\"box\" size=\"{5} {6} {7}\" mass=\"{8}\" "
-        "friction=\"{9} 0.005 0.0001\" group=\"0\" contype=\"1\" conaffinity=\"5\" "
-        "rgba=\"{10}\"/>\n"
+        "friction=\"{9} 0.005 0.0001\" group=\"0\" {11} rgba=\"{10}\"/>\n"
         "    </body>\n",
         i, b.pos.x(), b.pos.y(), b.pos.z(), b.yaw, 0.5 * b.size.x(), 0.5 * b.size.y(),
-        0.5 * b.size.z(), b.mass, b.friction, Rgba(ObjectColor(static_cast<int>(i))));
+        0.5 * b.size.z(), b.mass, b.friction, Rgba(ObjectColor(static_cast<int>(i))), box_bits);
   }
 
   // Two fingertips, each a sphere on three servoed slide joints (x, y, z); they differ only in
@@ -114,8 +118,8 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
     xml += "      " + Joint(hand + "_z", "slide", "0 0 1", z, kTranslationArmature) + "\n";
     xml += fmt::format(
         "      <geom name=\"{}\" type=\"sphere\" size=\"{}\" mass=\"{}\" friction=\"{} 0.005 "
-        "0.0001\" group=\"2\" contype=\"2\" conaffinity=\"5\" rgba=\"0.9 0.9 0.9 1\"/>\n",
-        hand, r, kFingertipMass, config.fingertip_friction);
+        "0.0001\" group=\"2\" {} rgba=\"0.9 0.9 0.9 1\"/>\n",
+        hand, r, kFingertipMass, config.fingertip_friction, robot_bits);
     xml += "    </body>\n";
   }
 
@@ -135,10 +139,9 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
     xml += "        " + Joint(fmt::format("finger_{}", side), "slide", "1 0 0", finger, 0.1) + "\n";
     xml += fmt::format(
         "        <geom name=\"finger_{}\" type=\"box\" size=\"{} {} {}\" pos=\"0 0 {}\" "
-        "mass=\"{}\" friction=\"1.0 0.005 0.0001\" group=\"2\" contype=\"2\" conaffinity=\"5\" "
-        "rgba=\"0.3 0.3 0.3 1\"/>\n",
+        "mass=\"{}\" friction=\"1.0 0.005 0.0001\" group=\"2\" {} rgba=\"0.3 0.3 0.3 1\"/>\n",
         side, 0.5 * g.finger_thickness_m, 0.5 * g.pad_width_m, 0.5 * g.finger_height_m,
-        finger_center_z, kFingerMass);
+        finger_center_z, kFingerMass, robot_bits);
     xml += "      </body>\n";
   }
   xml += "    </body>\n";

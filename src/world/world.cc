@@ -12,6 +12,7 @@
 #include <mujoco/mujoco.h>
 
 #include "clutterpick/core/error.h"
+#include "contact_bits.h"
 
 namespace clutterpick::world {
 namespace {
@@ -25,9 +26,6 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 const Vec3 kPusherPark(-1.5, 0.0, 1.5);
 const Vec3 kSupporterPark(1.5, 0.0, 1.5);
 const Vec3 kGripperPark(0.0, 1.5, 1.5);
-// A box's contact affinity (BuildMjcf's bits): boxes and the robot, and the table top or not.
-constexpr int kBoxOverTable = 1 | 4;
-constexpr int kBoxOffTable = 1;
 
 // Fraction of a timed move done after `t_s` of `duration_s`, in [0, 1]; 1 for a zero duration.
 double Progress(double t_s, double duration_s) {
@@ -267,7 +265,8 @@ struct World::Impl {
     for (size_t i = 0; i < boxes.size(); ++i) {
       const mjtNum* q = d->qpos + qpos[i];
       const bool over = std::abs(q[0]) <= half.x() && std::abs(q[1]) <= half.y();
-      m->geom_conaffinity[geom[i]] = over ? kBoxOverTable : kBoxOffTable;
+      m->geom_conaffinity[geom[i]] =
+          over ? contact_bits::kBoxOverTable : contact_bits::kBoxOffTable;
     }
   }
 
