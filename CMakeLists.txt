@@ -29,6 +29,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 find_package(Threads REQUIRED)
 
+include(cmake/ModuleBoundaries.cmake)
+
 add_library(clutterpick_warnings INTERFACE)
 target_compile_options(clutterpick_warnings INTERFACE -Wall -Wextra -Wpedantic)
 # GCC 12 reports -Wrestrict inside libstdc++'s own std::string code at -O2 (GCC bug 105651);
@@ -48,6 +50,7 @@ endif()
 add_library(clutterpick_core
   src/core/action.cc
   src/core/error.cc
+  src/core/files.cc
   src/core/geometry.cc
   src/core/observation.cc
   src/core/rng.cc
@@ -60,15 +63,29 @@ target_link_libraries(clutterpick_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt
   PRIVATE clutterpick_warnings)
 
-# --- world: the MuJoCo robot cell --------------------------------------------------------------
+# --- cell: the robot cell as every module sees it: hands, camera, the pile's rules -------------
+add_library(clutterpick_cell
+  src/cell/camera.cc
+  src/cell/contacts.cc
+  src/cell/hands.cc
+  src/cell/rules.cc
+)
+add_library(clutterpick::cell ALIAS clutterpick_cell)
+target_link_libraries(clutterpick_cell
+  PUBLIC clutterpick_core
+  PRIVATE clutterpick_warnings)
+
+# --- world: the MuJoCo simulation of the cell --------------------------------------------------
 add_library(clutterpick_world
-  src/world/camera.cc
   src/world/mjcf.cc
-  src/world/world.cc
+  src/world/controllers.cc
+  src/world/outcome.cc
+  src/world/render.cc
+  src/world/simulation.cc
 )
 add_library(clutterpick::world ALIAS clutterpick_world)
 target_link_libraries(clutterpick_world
-  PUBLIC clutterpick_core
+  PUBLIC clutterpick_cell
   PRIVATE mujoco::mujoco clutterpick_warnings)
 
 # --- perception: segmentation, boxes, graspability, prior belief ----------------------------
@@ -84,7 +101,7 @@ add_library(clutterpick_perception
 )
 add_library(clutterpick::perception ALIAS clutterpick_perception)
 target_link_libraries(clutterpick_perception
-  PUBLIC clutterpick_world
+  PUBLIC clutterpick_cell
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs clutterpick_warnings)
 
 # --- model: transition models, datasets, training (LibTorch, HDF5) ---------------------------
@@ -97,8 +114,17 @@ add_library(clutterpick_model
 add_library(clutterpick::model ALIAS clutterpick_model)
 target_include_directories(clutterpick_model PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(clutterpick_model
-  PUBLIC clutterpick_perception
+  PUBLIC clutterpick_cell
   PRIVATE ${TORCH_LIBRARIES} ${HDF5_C_LIBRARIES} Threads::Threads clutterpick_warnings)
+
+# --- physics: the oracle transition model, MuJoCo worlds built from particles -----------------
+add_library(clutterpick_physics
+  src/physics/physics_model.cc
+)
+add_library(clutterpick::physics ALIAS clutterpick_physics)
+target_link_libraries(clutterpick_physics
+  PUBLIC clutterpick_model clutterpick_world
+  PRIVATE clutterpick_warnings)
 
 # --- pomdp: the generic POMCP engine (depends on core only) and its benchmark problems ---------
 add_library(clutterpick_pomdp
@@ -120,6 +146,22 @@ target_link_libraries(clutterpick_planner
   PUBLIC clutterpick_model clutterpick_pomdp clutterpick_perception
   PRIVATE clutterpick_warnings)
 
+# --- agent: the robot's closed loop (observe, believe, decide, record) ------------------------
+add_library(clutterpick_agent
+  src/agent/agent.cc
+)
+add_library(clutterpick::agent ALIAS clutterpick_agent)
+target_link_libraries(clutterpick_agent
+  PUBLIC clutterpick_planner
+  PRIVATE clutterpick_warnings)
+
+# The modules that reason about the pile must not link the simulator (its true state): the
+# robot sees the world only through camera frames. Checked at configure time.
+foreach(module IN ITEMS clutterpick_cell clutterpick_perception clutterpick_model
+        clutterpick_planner clutterpick_agent)
+  clutterpick_forbid_link(${module} clutterpick_world)
+endforeach()
+
 # --- eval: scene generation and episodes -------------------------------------------------------
 add_library(clutterpick_eval
   src/eval/data_generation.cc
@@ -128,19 +170,21 @@ add_library(clutterpick_eval
   src/eval/plots.cc
   src/eval/scene_generator.cc
   src/eval/stability.cc
+  src/eval/study.cc
   src/eval/scripted_slide.cc
   src/eval/top_down_picture.cc
 )
 add_library(clutterpick::eval ALIAS clutterpick_eval)
 target_link_libraries(clutterpick_eval
-  PUBLIC clutterpick_world clutterpick_perception clutterpick_model clutterpick_planner
+  PUBLIC clutterpick_world clutterpick_physics clutterpick_agent
   PRIVATE PkgConfig::CAIRO clutterpick_warnings)
 
 # One target for users of the whole library.
 add_library(clutterpick INTERFACE)
 add_library(clutterpick::clutterpick ALIAS clutterpick)
-target_link_libraries(clutterpick INTERFACE clutterpick_core clutterpick_world clutterpick_pomdp
-  clutterpick_perception clutterpick_model clutterpick_planner clutterpick_eval)
+target_link_libraries(clutterpick INTERFACE clutterpick_core clutterpick_cell clutterpick_world
+  clutterpick_pomdp clutterpick_perception clutterpick_model clutterpick_physics
+  clutterpick_planner clutterpick_agent clutterpick_eval)
 
 # --- the command-line program ------------------------------------------------------------------
 add_executable(clutterpick_cli

@@ -12,7 +12,7 @@ target_compile_definitions(perception_bench PRIVATE
   CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(model_bench model_bench.cc)
-target_link_libraries(model_bench PRIVATE clutterpick::model benchmark::benchmark
+target_link_libraries(model_bench PRIVATE clutterpick::physics benchmark::benchmark
   clutterpick_warnings)
 
 add_executable(pomdp_bench pomdp_bench.cc)
@@ -21,7 +21,7 @@ target_link_libraries(pomdp_bench PRIVATE clutterpick::pomdp benchmark::benchmar
 
 # Not a Google Benchmark: the measurement behind the planner's graded grasp (docs/decisions.md).
 add_executable(grasp_calibration grasp_calibration.cc)
-target_link_libraries(grasp_calibration PRIVATE clutterpick::planner clutterpick_warnings)
+target_link_libraries(grasp_calibration PRIVATE clutterpick::planner clutterpick::world clutterpick_warnings)
 
 # Not a Google Benchmark: the world's stillness study behind the table top (docs/decisions.md).
 add_executable(stability_study stability_study.cc)

@@ -108,8 +108,8 @@ int main(int argc, char** argv) {
     world.Settle();
     const core::State truth = world.TrueState();
     core::Rng camera(9);
-    const world::RgbdImage image = world.Render(camera);
-    const perception::DepthView view(image, world.config().camera.noise_sigma_at_1m_m);
+    const cell::RgbdImage image = world.Render(camera);
+    const perception::DepthView view(image, world.config().cell.camera.noise_sigma_at_1m_m);
     const perception::Perception seen = perception::Perceive(view, truth.target().size);
     Outcome o{state_grasp.EvaluateOnState(truth, 0).score, 0.0, false, false};
     if (seen.observation.target >= 0) {

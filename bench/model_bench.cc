@@ -6,6 +6,7 @@
 #include "clutterpick/core/rng.h"
 #include "clutterpick/model/mlp_model.h"
 #include "clutterpick/model/transition_model.h"
+#include "clutterpick/physics/physics_model.h"
 
 namespace {
 
@@ -68,7 +69,7 @@ void BM_StaticBatch(benchmark::State& state) {
 BENCHMARK(BM_StaticBatch)->Arg(256)->Unit(benchmark::kMicrosecond);
 
 // The network's inputs alone: the slot features, the slide geometry and the hands' contacts
-// (world::SupportContact and PressContact), the part of a prediction that is not the network.
+// (cell::SupportContact and PressContact), the part of a prediction that is not the network.
 void BM_EncodeInput(benchmark::State& state) {
   core::Rng rng(2);
   const std::vector<core::State> slots = RandomSlots(256, rng);
@@ -92,7 +93,7 @@ void BM_Physics(benchmark::State& state) {
   s.objects[0] = {core::Vec3(0.0, 0.0, 0.02), 0.0, core::Vec3(0.14, 0.09, 0.04), true};
   s.objects[1] = {core::Vec3(0.04, 0.0, 0.065), 0.2, core::Vec3(0.06, 0.06, 0.05), true};
   s.objects[2] = {core::Vec3(-0.15, 0.08, 0.025), 0.4, core::Vec3(0.08, 0.06, 0.05), true};
-  const model::PhysicsModel physics;
+  const physics::PhysicsModel physics;
   for (auto _ : state) {
     benchmark::DoNotOptimize(physics.PredictSlots({s}, {{0.0, 0.03, true}}, nullptr));
   }

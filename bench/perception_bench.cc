@@ -19,7 +19,7 @@ using namespace clutterpick;
 // One settled world and its frame, shared by the stages.
 struct Frame {
   world::World world{bench::TenBoxPile()};
-  world::RgbdImage image;
+  cell::RgbdImage image;
   core::Vec3 target_size;
   Frame() {
     world.Settle();

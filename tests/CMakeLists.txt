@@ -15,6 +15,9 @@ endfunction()
 clutterpick_add_test(core_test
   SOURCES core/action_test.cc core/geometry_test.cc core/rng_test.cc core/scene_test.cc
   LIBS clutterpick::core)
+clutterpick_add_test(cell_test
+  SOURCES cell/cell_test.cc
+  LIBS clutterpick::cell)
 clutterpick_add_test(world_test
   SOURCES world/camera_test.cc world/world_test.cc
   LIBS clutterpick::world)
@@ -35,6 +38,24 @@ target_include_directories(model_test PRIVATE ${HDF5_INCLUDE_DIRS})
 clutterpick_add_test(pomdp_test
   SOURCES pomdp/pomcp_test.cc
   LIBS clutterpick::pomdp)
+# Its own program: it replaces the global operator new to count allocations.
+clutterpick_add_test(allocation_test
+  SOURCES planner/allocation_test.cc
+  LIBS clutterpick::planner)
+clutterpick_add_test(agent_test
+  SOURCES agent/agent_test.cc
+  LIBS clutterpick::agent clutterpick::eval)
 clutterpick_add_test(planner_test
   SOURCES planner/planner_test.cc
   LIBS clutterpick::planner clutterpick::eval)
+
+# The module-boundary check itself: it refuses a link through an intermediate library and
+# accepts a clean graph (the real graph is checked when the project is configured).
+foreach(graph IN ITEMS link_through link_clean)
+  add_test(NAME ModuleBoundaries.${graph}
+    COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/cmake/${graph}
+            -B ${CMAKE_CURRENT_BINARY_DIR}/boundaries/${graph}
+            -DBOUNDARIES=${PROJECT_SOURCE_DIR}/cmake/ModuleBoundaries.cmake)
+endforeach()
+set_tests_properties(ModuleBoundaries.link_through PROPERTIES
+  PASS_REGULAR_EXPRESSION "planner links world: the modules that reason about the pile")

@@ -19,6 +19,7 @@
 
 #include "clutterpick/core/action.h"
 #include "clutterpick/core/error.h"
+#include "clutterpick/core/files.h"
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
 #include "clutterpick/eval/data_generation.h"
@@ -26,6 +27,7 @@
 #include "clutterpick/eval/plots.h"
 #include "clutterpick/eval/report.h"
 #include "clutterpick/eval/scene_generator.h"
+#include "clutterpick/eval/study.h"
 #include "clutterpick/eval/top_down_picture.h"
 #include "clutterpick/model/dataset.h"
 #include "clutterpick/model/mlp_model.h"
@@ -33,6 +35,7 @@
 #include "clutterpick/perception/belief.h"
 #include "clutterpick/perception/perception.h"
 #include "clutterpick/perception/perception_io.h"
+#include "clutterpick/physics/physics_model.h"
 #include "clutterpick/pomdp/episode.h"
 #include "clutterpick/pomdp/rocksample.h"
 #include "clutterpick/pomdp/tiger.h"
@@ -99,17 +102,6 @@ std::vector<fs::path> SceneFiles(const fs::path& dir, const std::string& prefix)
   }
   std::sort(files.begin(), files.end());
   return files;
-}
-
-// Writes text to `path` through a temporary file renamed into place.
-void WriteTextFile(const fs::path& path, const std::string& text) {
-  const fs::path temporary = path.string() + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary);
-    out << text;
-    if (!out) throw std::runtime_error(fmt::format("{}: cannot write", temporary.string()));
-  }
-  fs::rename(temporary, path);
 }
 
 class Stopwatch {
@@ -245,9 +237,9 @@ int Observe(const ObserveOptions& options) {
   Stopwatch clock;
   const core::Rng rng(options.seed);
   core::Rng camera_rng = rng.Fork(1);
-  const world::RgbdImage image = world.Render(camera_rng);
+  const cell::RgbdImage image = world.Render(camera_rng);
   const double render_ms = clock.Lap();
-  const perception::DepthView view(image, world.config().camera.noise_sigma_at_1m_m);
+  const perception::DepthView view(image, world.config().cell.camera.noise_sigma_at_1m_m);
   // The robot knows the target's size, as it knows its printed colour: nothing else of the
   // scene reaches perception.
   const core::Vec3 target_size = world.TrueState().target().size;
@@ -270,8 +262,9 @@ int Observe(const ObserveOptions& options) {
       "graspability {:.2f}",
       scene.name, o.boxes.size(), o.target_occlusion, o.target_graspability);
   eval::WriteTopDownPng(picture, out / "scene.png");
-  WriteTextFile(out / "observation.json", perception::ObservationToJson(o).dump(2) + "\n");
-  WriteTextFile(out / "belief.json", perception::BeliefToJson(belief).dump(1) + "\n");
+  core::WriteTextAtomically(out / "observation.json",
+                            perception::ObservationToJson(o).dump(2) + "\n");
+  core::WriteTextAtomically(out / "belief.json", perception::BeliefToJson(belief).dump(1) + "\n");
 
   std::cout << fmt::format(
       "{}: {} boxes seen; target {}, occlusion {:.3f} (exact {:.3f}), graspability {:.2f}\n"
@@ -339,7 +332,7 @@ int Train(const TrainOptions& options) {
     train_loss.push_back(e.train);
     validation_loss.push_back(e.validation);
   }
-  WriteTextFile(out.string() + ".loss.csv", csv);
+  core::WriteTextAtomically(out.string() + ".loss.csv", csv);
   // The epoch whose weights the model keeps: the lowest validation loss (the last without one).
   model::EpochLoss kept = history.empty() ? model::EpochLoss{} : history.back();
   for (const model::EpochLoss& e : history) {
@@ -453,7 +446,7 @@ int ModelEval(const ModelEvalOptions& options) {
         data.samples.begin(),
         data.samples.begin() +
             std::min<long>(options.physics_samples, static_cast<long>(data.samples.size())));
-    const model::ModelErrors physics = model::EvaluateModel(model::PhysicsModel(), subset, 16);
+    const model::ModelErrors physics = model::EvaluateModel(physics::PhysicsModel(), subset, 16);
     // The learned and static models on the same subset, for a like-for-like comparison (the
     // whole set's figures when the subset is all of it).
     const bool whole = subset.size() == data.samples.size();
@@ -496,7 +489,7 @@ namespace {
 // The planner's transition model: a model file, or the static baseline, or the physics oracle.
 std::unique_ptr<model::TransitionModel> LoadPlannerModel(const std::string& spec) {
   if (spec == "static") return std::make_unique<model::StaticModel>();
-  if (spec == "physics") return std::make_unique<model::PhysicsModel>();
+  if (spec == "physics") return std::make_unique<physics::PhysicsModel>();
   const fs::path path =
       spec.empty() ? fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt" : fs::path(spec);
   return std::make_unique<model::MlpModel>(model::MlpModel::Load(path));
@@ -505,24 +498,14 @@ std::unique_ptr<model::TransitionModel> LoadPlannerModel(const std::string& spec
 eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOptions& options,
                                      const std::string& source) {
   eval::EpisodeConfig config;
-  config.method = planner::ParseMethod(method, source);
-  config.planner.simulations = options.simulations;
-  config.planner.clutter.collapse_penalty = options.collapse_penalty;
-  if (options.exploration >= 0.0) config.planner.clutter.exploration = options.exploration;
-  config.seed = options.seed;
+  config.agent.method = planner::ParseMethod(method, source);
+  config.agent.planner.simulations = options.simulations;
+  config.agent.planner.clutter.collapse_penalty = options.collapse_penalty;
+  if (options.exploration >= 0.0) config.agent.planner.clutter.exploration = options.exploration;
+  config.agent.seed = options.seed;
+  config.agent.reuse_tree = options.reuse_tree;
   config.allow_unstable = options.allow_unstable;
   return config;
-}
-
-// An episode of the scene in `file`, an unstable scene refused as validate refuses it.
-eval::EpisodeResult RunSceneEpisode(const std::string& file, const core::Scene& scene,
-                                    const model::TransitionModel& model,
-                                    const eval::EpisodeConfig& config) {
-  try {
-    return eval::RunEpisode(scene, model, config);
-  } catch (const eval::UnstableScene& e) {
-    throw core::InputError(file, "objects", e.what());
-  }
 }
 
 // Scene files: each directory's *.json (sorted), each file as given.
@@ -555,15 +538,6 @@ std::vector<std::string> SplitMethods(const std::string& text) {
   return methods;
 }
 
-double Percentile(std::vector<double> values, double q) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const double position = q * static_cast<double>(values.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(position));
-  const size_t hi = std::min(values.size() - 1, lo + 1);
-  return values[lo] + (position - static_cast<double>(lo)) * (values[hi] - values[lo]);
-}
-
 // Every episode of scenes x methods x repeats on `threads` workers; the same seed gives the same
 // episodes in the same order however they are scheduled (each has its own seed).
 std::vector<eval::EpisodeResult> RunEpisodes(const std::vector<std::string>& files,
@@ -572,13 +546,7 @@ std::vector<eval::EpisodeResult> RunEpisodes(const std::vector<std::string>& fil
                                              const PlanningOptions& planning,
                                              const model::TransitionModel& model, int threads,
                                              const std::string& pictures) {
-  struct Job {
-    const std::string* file;
-    const core::Scene* scene;
-    std::string method;
-    uint64_t seed;
-  };
-  std::vector<Job> jobs;
+  std::vector<eval::StudyJob> jobs;
   const core::Rng root(planning.seed);
   for (size_t s = 0; s < scenes.size(); ++s) {
     for (int r = 0; r < repeats; ++r) {
@@ -586,81 +554,20 @@ std::vector<eval::EpisodeResult> RunEpisodes(const std::vector<std::string>& fil
       // histories agree (common random numbers make the comparison sharper).
       const uint64_t seed = root.Fork(s * 1000003ull + static_cast<uint64_t>(r)).NextU64();
       for (const std::string& method : methods) {
-        jobs.push_back({&files[s], &scenes[s], method, seed});
+        eval::EpisodeConfig config = EpisodeConfigFor(method, planning, "--methods");
+        config.agent.seed = seed;
+        config.keep_images = pictures == "all" || (pictures == "auto" &&
+                                                   eval::SuiteOf(scenes[s].name) != "random piles");
+        jobs.push_back({files[s], &scenes[s], config});
       }
     }
   }
-  std::vector<eval::EpisodeResult> results(jobs.size());
-  std::atomic<size_t> next{0}, done{0};
-  std::mutex error_mutex;
-  std::exception_ptr error;
-  std::atomic<bool> failed{false};  // the first error stops every worker
-  if (threads > 1) model::SetInferenceThreads(1);
-  auto work = [&] {
-    for (size_t i = next++; i < jobs.size() && !failed; i = next++) {
-      try {
-        eval::EpisodeConfig config = EpisodeConfigFor(jobs[i].method, planning, "--methods");
-        config.seed = jobs[i].seed;
-        config.keep_images =
-            pictures == "all" ||
-            (pictures == "auto" && eval::SuiteOf(jobs[i].scene->name) != "random piles");
-        results[i] = RunSceneEpisode(*jobs[i].file, *jobs[i].scene, model, config);
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        failed = true;
-      }
-      const size_t finished = ++done;
-      if (StderrIsTerminal()) {
-        std::fprintf(stderr, "\repisode %zu/%zu", finished, jobs.size());
-      }
-    }
+  auto progress = [](size_t done, size_t total) {
+    if (StderrIsTerminal()) std::fprintf(stderr, "\repisode %zu/%zu", done, total);
   };
-  std::vector<std::thread> workers;
-  for (int t = 1; t < threads; ++t) workers.emplace_back(work);
-  work();
-  for (std::thread& t : workers) t.join();
+  std::vector<eval::EpisodeResult> results = eval::RunStudy(jobs, model, threads, progress);
   if (StderrIsTerminal()) std::fprintf(stderr, "\n");
-  if (error) std::rethrow_exception(error);
   return results;
-}
-
-// results.json (no wall-clock fields: the same seed gives the same file), timing.json,
-// table.md, table.csv, report.html; returns the summary.
-std::vector<eval::MethodSummary> WriteResults(const std::vector<eval::EpisodeResult>& episodes,
-                                              const fs::path& out, const std::string& title,
-                                              const std::string& model_name) {
-  fs::create_directories(out);
-  ordered_json list = ordered_json::array();
-  ordered_json timing = ordered_json::array();
-  std::vector<double> plan_ms, model_calls;
-  for (const eval::EpisodeResult& e : episodes) {
-    list.push_back(eval::EpisodeJson(e, false));
-    ordered_json steps = ordered_json::array();
-    for (const eval::EpisodeStep& s : e.steps) {
-      steps.push_back(Round(s.plan_ms, 1));
-      if (e.method != "simple") {
-        plan_ms.push_back(s.plan_ms);
-        model_calls.push_back(static_cast<double>(s.model_calls));
-      }
-    }
-    timing.push_back({{"scene", e.scene}, {"method", e.method}, {"plan_ms", steps}});
-  }
-  const std::vector<eval::MethodSummary> summary = eval::Summarise(episodes);
-  WriteTextFile(out / "results.json",
-                ordered_json{{"model", model_name}, {"episodes", list}}.dump(1) + "\n");
-  WriteTextFile(out / "timing.json",
-                ordered_json{{"decisions", plan_ms.size()},
-                             {"plan_ms_median", Round(Percentile(plan_ms, 0.5), 1)},
-                             {"plan_ms_p90", Round(Percentile(plan_ms, 0.9), 1)},
-                             {"model_calls_median", Round(Percentile(model_calls, 0.5), 1)},
-                             {"episodes", timing}}
-                        .dump(1) +
-                    "\n");
-  WriteTextFile(out / "table.md", eval::TablesMarkdown(summary));
-  WriteTextFile(out / "table.csv", eval::TablesCsv(summary));
-  WriteTextFile(out / "report.html", eval::ReportHtml(episodes, summary, title));
-  return summary;
 }
 
 }  // namespace
@@ -673,10 +580,10 @@ int Plan(const PlanOptions& options) {
   config.grasp_on_last_action = false;
   // One decision is the first step of an episode; the world then carries it out, which plan
   // reports but does not need.
-  const eval::EpisodeResult episode = RunSceneEpisode(options.scene, scene, *model, config);
+  const eval::EpisodeResult episode = eval::RunSceneEpisode(options.scene, scene, *model, config);
   ordered_json out;
   out["scene"] = scene.name;
-  out["method"] = planner::MethodName(config.method);
+  out["method"] = planner::MethodName(config.agent.method);
   out["model"] = model->name();
   out["stable"] = episode.stable;
   if (!episode.stable) out["instability"] = episode.instability;
@@ -718,9 +625,10 @@ int Run(const RunOptions& options) {
   const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
   eval::EpisodeConfig config = EpisodeConfigFor(options.method, options.planning, "--method");
   config.keep_images = !options.report_dir.empty();
-  const eval::EpisodeResult episode = RunSceneEpisode(options.scene, scene, *model, config);
+  const eval::EpisodeResult episode = eval::RunSceneEpisode(options.scene, scene, *model, config);
   if (!options.report_dir.empty()) {
-    WriteResults({episode}, options.report_dir, "clutterpick run: " + scene.name, model->name());
+    eval::WriteResults({episode}, options.report_dir, "clutterpick run: " + scene.name,
+                       model->name());
   }
   const ordered_json out = eval::EpisodeJson(episode, true);
   if (options.json) {
@@ -753,7 +661,7 @@ int Evaluate(const EvaluateOptions& options) {
   const std::vector<eval::EpisodeResult> episodes =
       RunEpisodes(files, scenes, methods, options.repeats, options.planning, *model,
                   options.threads, options.pictures);
-  WriteResults(episodes, options.out_dir, "clutterpick evaluation", model->name());
+  eval::WriteResults(episodes, options.out_dir, "clutterpick evaluation", model->name());
   std::cout << eval::TablesMarkdown(eval::Summarise(episodes));
   std::cout << fmt::format("\nwrote {}\n", (fs::path(options.out_dir) / "report.html").string());
   return 0;
@@ -784,7 +692,7 @@ int Demo(const DemoOptions& options) {
       RunEpisodes(files, scenes, {"proposed", "single-arm", "simple"}, 1, options.planning, *model,
                   options.threads, "auto");
   const std::vector<eval::MethodSummary> summary =
-      WriteResults(episodes, options.out_dir, "clutterpick demo", model->name());
+      eval::WriteResults(episodes, options.out_dir, "clutterpick demo", model->name());
   std::cout << eval::TablesMarkdown(summary);
   std::printf("\n%zu episodes in %.0f s; wrote %s\n", episodes.size(), clock.Lap() / 1e3,
               (fs::path(options.out_dir) / "report.html").c_str());

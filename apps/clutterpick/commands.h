@@ -97,6 +97,7 @@ struct PlanningOptions {
   double exploration = -1.0;  // negative: ClutterConfig's default (5)
   unsigned long seed = 0;
   bool allow_unstable = false;  // run a scene that does not settle stably
+  bool reuse_tree = false;      // keep the search tree from one decision to the next
 };
 
 struct PlanOptions {

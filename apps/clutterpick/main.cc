@@ -187,6 +187,9 @@ int main(int argc, char** argv) {
     cmd->add_flag("--allow-unstable", planning.allow_unstable,
                   "Run a scene that does not settle stably (refused otherwise, as validate "
                   "refuses it); the output says it was unstable");
+    cmd->add_flag("--reuse-tree", planning.reuse_tree,
+                  "Keep the search tree from one decision to the next: the subtree below the "
+                  "action taken and the observation seen is searched on");
   };
   const auto methods = CLI::IsMember({"proposed", "single-arm", "simple"});
 

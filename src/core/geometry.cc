@@ -53,8 +53,11 @@ Vec2 PolygonCentroid(const std::vector<Vec2>& polygon) {
   return weighted / (3.0 * twice_area);
 }
 
-std::vector<Vec2> ClipConvex(const std::vector<Vec2>& subject, const std::vector<Vec2>& clip) {
-  std::vector<Vec2> output = subject;
+void ClipConvexInto(const std::vector<Vec2>& subject, const std::vector<Vec2>& clip,
+                    std::vector<Vec2>* out, std::vector<Vec2>* scratch) {
+  std::vector<Vec2>& output = *out;
+  std::vector<Vec2>& input = *scratch;
+  output.assign(subject.begin(), subject.end());
   for (size_t e = 0; e < clip.size() && !output.empty(); ++e) {
     const Vec2& a = clip[e];
     const Vec2& b = clip[(e + 1) % clip.size()];
@@ -63,8 +66,8 @@ std::vector<Vec2> ClipConvex(const std::vector<Vec2>& subject, const std::vector
     auto side = [&](const Vec2& p) {
       return edge.x() * (p.y() - a.y()) - edge.y() * (p.x() - a.x());
     };
-    std::vector<Vec2> input;
     input.swap(output);
+    output.clear();
     for (size_t i = 0; i < input.size(); ++i) {
       const Vec2& p = input[i];
       const Vec2& q = input[(i + 1) % input.size()];
@@ -75,58 +78,103 @@ std::vector<Vec2> ClipConvex(const std::vector<Vec2>& subject, const std::vector
     }
   }
   if (output.size() < 3) output.clear();
+}
+
+std::vector<Vec2> ClipConvex(const std::vector<Vec2>& subject, const std::vector<Vec2>& clip) {
+  std::vector<Vec2> output, scratch;
+  ClipConvexInto(subject, clip, &output, &scratch);
   return output;
 }
 
-std::vector<Vec2> RectPolygon(const OrientedRect& rect) {
+void RectPolygonInto(const OrientedRect& rect, std::vector<Vec2>* out) {
   const auto corners = rect.Corners();
-  return {corners.begin(), corners.end()};
+  out->assign(corners.begin(), corners.end());
+}
+
+std::vector<Vec2> RectPolygon(const OrientedRect& rect) {
+  std::vector<Vec2> polygon;
+  RectPolygonInto(rect, &polygon);
+  return polygon;
 }
 
 double RectOverlapArea(const OrientedRect& a, const OrientedRect& b) {
-  return std::max(0.0, PolygonArea(ClipConvex(RectPolygon(a), RectPolygon(b))));
+  thread_local std::vector<Vec2> pa, pb, overlap, scratch;
+  RectPolygonInto(a, &pa);
+  RectPolygonInto(b, &pb);
+  ClipConvexInto(pa, pb, &overlap, &scratch);
+  return std::max(0.0, PolygonArea(overlap));
 }
 
-double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<Vec2>>& covers) {
+namespace {
+
+// Buffers of CoveredArea: one clipped region per depth of the inclusion-exclusion.
+struct CoverScratch {
+  std::vector<const std::vector<Vec2>*> overlapping;
+  std::vector<std::vector<Vec2>> levels;
+  std::vector<Vec2> scratch;
+};
+
+// Adds the terms of the subsets that start at or after `first` under `region` (depth terms in).
+void VisitCovers(CoverScratch& c, size_t first, const std::vector<Vec2>& region, size_t depth,
+                 double* area) {
+  std::vector<Vec2>& next = c.levels[depth];
+  for (size_t i = first; i < c.overlapping.size(); ++i) {
+    ClipConvexInto(region, *c.overlapping[i], &next, &c.scratch);
+    const double next_area = PolygonArea(next);
+    if (next.empty() || next_area <= 0.0) continue;
+    *area += (depth % 2 == 0 ? 1.0 : -1.0) * next_area;
+    VisitCovers(c, i + 1, next, depth + 1, area);
+  }
+}
+
+}  // namespace
+
+double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<Vec2>>& covers,
+                   size_t count) {
   // Inclusion-exclusion: area(U_i A_i n B) = sum over non-empty subsets S of
   // (-1)^(|S|+1) area(n_{i in S} A_i n B). Every intersection of convex sets is convex, so each
   // term is one more clip; a subset whose intersection is empty prunes all of its supersets.
-  std::vector<const std::vector<Vec2>*> overlapping;
-  for (const std::vector<Vec2>& cover : covers) {
-    if (PolygonArea(ClipConvex(base, cover)) > 0.0) overlapping.push_back(&cover);
+  thread_local CoverScratch c;
+  c.overlapping.clear();
+  if (c.levels.empty()) c.levels.resize(1);
+  for (size_t i = 0; i < count; ++i) {
+    ClipConvexInto(base, covers[i], &c.levels[0], &c.scratch);
+    if (PolygonArea(c.levels[0]) > 0.0) c.overlapping.push_back(&covers[i]);
   }
+  if (c.levels.size() < c.overlapping.size() + 1) c.levels.resize(c.overlapping.size() + 1);
   double area = 0.0;
-  std::function<void(size_t, const std::vector<Vec2>&, int)> visit =
-      [&](size_t first, const std::vector<Vec2>& region, int depth) {
-        for (size_t i = first; i < overlapping.size(); ++i) {
-          std::vector<Vec2> next = ClipConvex(region, *overlapping[i]);
-          const double next_area = PolygonArea(next);
-          if (next.empty() || next_area <= 0.0) continue;
-          area += (depth % 2 == 0 ? 1.0 : -1.0) * next_area;
-          visit(i + 1, next, depth + 1);
-        }
-      };
-  visit(0, base, 0);
+  VisitCovers(c, 0, base, 0, &area);
   return std::clamp(area, 0.0, std::max(0.0, PolygonArea(base)));
 }
 
-double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& covers) {
-  std::vector<std::vector<Vec2>> cover_polygons;
-  cover_polygons.reserve(covers.size());
-  for (const OrientedRect& cover : covers) cover_polygons.push_back(RectPolygon(cover));
-  return CoveredArea(RectPolygon(base), cover_polygons);
+double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<Vec2>>& covers) {
+  return CoveredArea(base, covers, covers.size());
 }
 
-std::vector<Vec2> ConvexHull(std::vector<Vec2> points) {
+double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& covers) {
+  thread_local std::vector<std::vector<Vec2>> cover_polygons;
+  thread_local std::vector<Vec2> base_polygon;
+  if (cover_polygons.size() < covers.size()) cover_polygons.resize(covers.size());
+  for (size_t i = 0; i < covers.size(); ++i) RectPolygonInto(covers[i], &cover_polygons[i]);
+  RectPolygonInto(base, &base_polygon);
+  return CoveredArea(base_polygon, cover_polygons, covers.size());
+}
+
+void ConvexHullInto(std::vector<Vec2>* points_in, std::vector<Vec2>* hull_out) {
+  std::vector<Vec2>& points = *points_in;
+  std::vector<Vec2>& hull = *hull_out;
   std::sort(points.begin(), points.end(), [](const Vec2& a, const Vec2& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
   });
   points.erase(std::unique(points.begin(), points.end()), points.end());
-  if (points.size() < 3) return points;
+  if (points.size() < 3) {
+    hull.assign(points.begin(), points.end());
+    return;
+  }
   auto cross = [](const Vec2& o, const Vec2& a, const Vec2& b) {
     return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
   };
-  std::vector<Vec2> hull(2 * points.size());
+  hull.resize(2 * points.size());
   size_t k = 0;
   for (size_t i = 0; i < points.size(); ++i) {  // lower hull
     while (k >= 2 && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
@@ -137,6 +185,11 @@ std::vector<Vec2> ConvexHull(std::vector<Vec2> points) {
     hull[k++] = points[i - 1];
   }
   hull.resize(k - 1);
+}
+
+std::vector<Vec2> ConvexHull(std::vector<Vec2> points) {
+  std::vector<Vec2> hull;
+  ConvexHullInto(&points, &hull);
   return hull;
 }
 
@@ -173,13 +226,16 @@ double SupportMargin(const OrientedRect& footprint, const std::vector<OrientedRe
 
 double SupportMargin(const OrientedRect& footprint, const std::vector<OrientedRect>& supports,
                      const Vec2& point) {
-  const std::vector<Vec2> base = RectPolygon(footprint);
-  std::vector<Vec2> contact;
+  thread_local std::vector<Vec2> base, support_polygon, overlap, scratch, contact, hull;
+  RectPolygonInto(footprint, &base);
+  contact.clear();
   for (const OrientedRect& support : supports) {
-    const std::vector<Vec2> overlap = ClipConvex(base, RectPolygon(support));
+    RectPolygonInto(support, &support_polygon);
+    ClipConvexInto(base, support_polygon, &overlap, &scratch);
     contact.insert(contact.end(), overlap.begin(), overlap.end());
   }
-  return SignedDistanceToConvex(ConvexHull(std::move(contact)), point);
+  ConvexHullInto(&contact, &hull);
+  return SignedDistanceToConvex(hull, point);
 }
 
 bool SegmentIntersection(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2& q1,

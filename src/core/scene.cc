@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clutterpick/core/error.h"
+#include "clutterpick/core/files.h"
 
 namespace clutterpick::core {
 namespace {
@@ -252,14 +253,7 @@ std::string DumpScene(const Scene& scene) {
 }
 
 void SaveScene(const Scene& scene, const std::filesystem::path& path) {
-  const std::filesystem::path temporary = path.string() + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(path.string(), "", "cannot write the file");
-    out << DumpScene(scene);
-    if (!out) throw InputError(path.string(), "", "write failed");
-  }
-  std::filesystem::rename(temporary, path);
+  WriteTextAtomically(path, DumpScene(scene));
 }
 
 }  // namespace clutterpick::core

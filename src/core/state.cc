@@ -26,7 +26,8 @@ double OcclusionRatio(const State& state) { return OcclusionRatio(state, 0); }
 double OcclusionRatio(const State& state, int object) {
   const ObjectState& base = state.objects[object];
   const OrientedRect top = base.Geometry().Footprint();
-  std::vector<OrientedRect> covers;
+  thread_local std::vector<OrientedRect> covers;
+  covers.clear();
   for (int i = 0; i < state.size(); ++i) {
     const ObjectState& other = state.objects[i];
     if (i != object && other.present && other.Top() > base.Top() + kAboveToleranceM) {

@@ -37,8 +37,8 @@ struct Measured {
 
 std::optional<Measured> Measure(const world::World& world, core::Rng& rng,
                                 const Vec3& target_size) {
-  const world::RgbdImage image = world.Render(rng);
-  const perception::DepthView view(image, world.config().camera.noise_sigma_at_1m_m);
+  const cell::RgbdImage image = world.Render(rng);
+  const perception::DepthView view(image, world.config().cell.camera.noise_sigma_at_1m_m);
   const perception::Perception seen = perception::Perceive(view, target_size);
   if (seen.observation.target < 0) return std::nullopt;
   core::Rng belief_rng = rng.Fork(77);
@@ -124,7 +124,7 @@ std::optional<Sample> RealSample(const GenerationConfig& config, long index) {
     int world_support = core::kNoSupport;
     if (held != core::kNoSupport) {
       for (int i = 1; i < world.TrueState().size(); ++i) {
-        if (world::ObjectColor(i) == before->colors[held]) world_support = i;
+        if (cell::ObjectColor(i) == before->colors[held]) world_support = i;
       }
       if (world_support == core::kNoSupport) continue;
     }

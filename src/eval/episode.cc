@@ -3,8 +3,6 @@
 #include <algorithm>
 
 #include "clutterpick/eval/top_down_picture.h"
-#include "clutterpick/perception/belief.h"
-#include "clutterpick/perception/depth_view.h"
 #include "clutterpick/perception/perception.h"
 #include "clutterpick/world/world.h"
 
@@ -17,7 +15,7 @@ std::vector<int> WorldIndices(const std::vector<core::Rgb>& colors, int world_ob
   std::vector<int> map(colors.size(), -1);
   for (size_t i = 0; i < colors.size(); ++i) {
     for (int j = 0; j < world_objects; ++j) {
-      if (world::ObjectColor(j) == colors[i]) map[i] = j;
+      if (cell::ObjectColor(j) == colors[i]) map[i] = j;
     }
   }
   return map;
@@ -40,7 +38,7 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
                          const EpisodeConfig& config) {
   EpisodeResult episode;
   episode.scene = scene.name;
-  episode.method = planner::MethodName(config.method);
+  episode.method = planner::MethodName(config.agent.method);
   episode.table = scene.table;
   world::World world(scene);
   episode.ids = world.ids();
@@ -55,24 +53,16 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
     episode.final_state = world.TrueState();
     return episode;
   }
-  const core::Rng rng(config.seed);
-  const core::Vec3 target_size = world.TrueState().target().size;  // a known product
-  planner::ClutterConfig clutter = planner::ConfigFor(config.method, config.planner.clutter);
-  perception::GraspabilityEvaluator image_grasp(perception::PerceptionConfig{}.graspability);
+  const core::Rng rng(config.agent.seed);
+  // The target is a known product: the robot knows its size from the catalogue (the scene).
+  const core::Vec3 target_size = scene.objects[scene.TargetIndex()].size;
+  agent::Agent robot(target_size, model, config.agent, world.config().cell);
 
-  std::vector<core::State> particles;
-  std::vector<core::Rgb> colors;
-  core::Action last_effect = core::Grasp{};  // what the last action did to the pile
-  bool have_last = false;
-  // Boxes (by colour: a rebuilt belief renumbers them) the world's gripper failed to remove
-  // since the pile last changed: the same pose on the same pile fails the same way (pile 93 of
-  // the study tried one box ten times).
-  std::vector<core::Rgb> failed_removes;
   for (int step = 0; step < config.max_actions; ++step) {
     core::Rng camera_rng = rng.Fork(4 * static_cast<uint64_t>(step));
-    const world::RgbdImage image = world.Render(camera_rng);
-    const perception::DepthView view(image, world.config().camera.noise_sigma_at_1m_m);
-    const perception::Perception seen = perception::Perceive(view, target_size);
+    const cell::RgbdImage image = world.Render(camera_rng);
+    robot.Observe(image);
+    const perception::Perception& seen = robot.perception();
 
     EpisodeStep record;
     record.true_before = world.TrueState();
@@ -80,101 +70,32 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
     record.occlusion = seen.observation.target_occlusion;
     record.graspability = seen.observation.target_graspability;
     if (config.keep_images) record.depth_png = DepthPreviewPngBytes(image, 2);
-
-    core::Rng belief_rng = rng.Fork(4 * static_cast<uint64_t>(step) + 1);
-    if (have_last && !particles.empty()) {
-      particles = planner::UpdateBelief(particles, last_effect, model, seen.observation, colors,
-                                        image.intrinsics, config.planner.belief_tolerance_m,
-                                        config.planner.belief_particles, belief_rng);
-    }
-    std::vector<int> observed_box;  // per belief object: its box in this frame's observation
-    if (particles.empty()) {
-      perception::BeliefConfig belief_config;
-      belief_config.particles = config.planner.belief_particles;
-      const perception::Belief prior = perception::PriorBelief(seen, belief_rng, belief_config);
-      particles.clear();
-      for (const perception::Particle& p : prior.particles) particles.push_back(p.state);
-      colors = prior.colors;
-      record.belief_rebuilt = true;
-    }
-    record.belief_particles = static_cast<int>(particles.size());
-    const std::vector<int> to_world = WorldIndices(colors, static_cast<int>(episode.ids.size()));
+    record.belief_rebuilt = robot.belief_rebuilt();
+    record.belief_particles = static_cast<int>(robot.particles().size());
+    const std::vector<int> to_world =
+        WorldIndices(robot.colors(), static_cast<int>(episode.ids.size()));
 
     // Plan; a refused action is planned again without it.
-    std::vector<core::Action> excluded;
-    world::ActionResult result;
-    // The image decides whether grasping now can work at all: where perception finds no grasp
-    // on the target, or only one far below the graspability threshold, the world's gripper has
-    // no pose to use that lifts it, whatever the particles say.
-    planner::Decision decision;
-    const bool target_graspable =
-        seen.observation.target >= 0 &&
-        seen.observation.target_graspability > image_grasp.config().threshold &&
-        seen.observation.target_occlusion < image_grasp.config().max_occlusion;
-    if ((!seen.target_grasp ||
-         seen.observation.target_graspability < config.min_image_grasp_score) &&
-        config.method != planner::Method::kSimple) {
-      excluded.push_back(core::Grasp{});
-    }
-    for (size_t i = 0; i < colors.size(); ++i) {
-      if (std::find(failed_removes.begin(), failed_removes.end(), colors[i]) !=
-          failed_removes.end()) {
-        excluded.push_back(core::Remove{static_cast<int>(i)});
-      }
-    }
-    // On the last action allowed, anything but a grasp ends the episode at the step limit: a
-    // grasp (with the estimate's pose when the image has none) is the only chance left.
     const bool last_chance = config.grasp_on_last_action && step + 1 == config.max_actions;
+    agent::Command command;
+    world::ActionResult result;
     for (int attempt = 0; attempt <= config.max_refusals; ++attempt) {
-      if (particles.empty()) {
-        decision = planner::Decision{};  // nothing to plan on: the target cannot be placed
-      } else if ((target_graspable || last_chance) && attempt == 0) {
-        // The paper's rule (section III-D), taken in the real loop too: grasp as soon as the
-        // target is graspable. Nothing else can earn more than the discounted grasp. On the
-        // last action allowed, nothing else can succeed at all.
-        decision = planner::Decision{};
-      } else if (config.method == planner::Method::kSimple) {
-        decision = planner::PlanSimple(particles.front(), target_graspable, excluded);
-      } else {
-        decision = planner::PlanWithPomcp(particles, model, clutter, config.planner.simulations,
-                                          rng.Fork(4 * static_cast<uint64_t>(step) + 2).NextU64(),
-                                          excluded);
-      }
-      const core::Action action = ToWorld(decision.action, to_world);
-      std::optional<world::GraspPose> pose;
-      int gripped = -1;  // the belief's object the gripper goes for
-      if (std::holds_alternative<core::Grasp>(action)) {
-        pose = seen.target_grasp;
-        gripped = 0;
-      } else if (const auto* remove = std::get_if<core::Remove>(&action)) {
-        gripped = std::get<core::Remove>(decision.action).object;
-        const int box = remove->object;
-        for (size_t b = 0; b < seen.observation.boxes.size(); ++b) {
-          if (seen.observation.boxes[b].color == world::ObjectColor(box)) {
-            pose = perception::EvaluateGraspabilityOnImage(image_grasp, view, seen,
-                                                           static_cast<int>(b))
-                       .pose;
-          }
-        }
-      }
-      if (gripped >= 0 && !pose && !particles.empty()) {
-        // Perception found no grasp: the robot closes across the box as it believes it to be
-        // (never the simulator's own idea of the box), fully open if nothing narrower fits.
-        const core::ObjectState& estimate = particles.front().objects[gripped];
-        pose = world::NominalGraspPoseOf(estimate, world.config().gripper);
-        if (!pose) {
-          pose = world::GraspPose{estimate.pos.head<2>(), estimate.yaw,
-                                  world.config().gripper.max_opening_m};
-        }
-      }
+      command = robot.Decide(last_chance);
+      if (!command.give_up.empty()) break;
+      const core::Action action = ToWorld(command.action, to_world);
       record.action = core::FormatAction(action, episode.ids);
       record.world_action = action;
-      result = world.Execute(action, pose);
+      result = world.Execute(action, command.pose);
       if (!result.rejected) break;
       ++record.refused;
       record.refusals.push_back(record.action + ": " + result.reason);
-      excluded.push_back(decision.action);
+      robot.Refused(command);
     }
+    if (!command.give_up.empty()) {
+      episode.failure = command.give_up;
+      break;
+    }
+    const planner::Decision& decision = command.decision;
     record.ok = result.ok;
     record.reason = result.reason;
     record.collapse = result.collapse;
@@ -204,16 +125,7 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
       episode.failure = "collapse";
       break;
     }
-    // What the belief update replays: a slide as commanded; a remove only if the box went.
-    last_effect = decision.action;
-    if (std::holds_alternative<core::Remove>(decision.action) && !result.ok) {
-      last_effect = core::Grasp{};  // nothing was lifted
-      failed_removes.push_back(colors[std::get<core::Remove>(decision.action).object]);
-    } else if (result.ok) {
-      failed_removes.clear();  // the pile changed: a remove that failed may work now
-      if (std::holds_alternative<core::Remove>(decision.action)) clutter.removing = true;
-    }
-    have_last = true;
+    robot.Record(command, result.ok);
   }
   if (!episode.success && episode.failure.empty()) episode.failure = "step_limit";
   episode.final_state = world.TrueState();

@@ -20,7 +20,7 @@ TopDownPicture PictureOfState(const core::State& state, const std::vector<std::s
   TopDownPicture picture;
   picture.table_size = table.size;
   // Labels go on what can be seen from straight above: a camera far away is orthographic.
-  world::CameraIntrinsics far_camera;
+  cell::CameraIntrinsics far_camera;
   far_camera.camera_height_m = 1e4;
   const std::vector<perception::PredictedBox> seen =
       perception::PredictObservation(state, far_camera, 1e-6);
@@ -80,7 +80,7 @@ void WriteTopDownPng(const TopDownPicture& picture, const std::filesystem::path&
   if (!out) throw std::runtime_error(fmt::format("{}: cannot write the picture", path.string()));
 }
 
-std::string DepthPreviewPngBytes(const world::RgbdImage& image, int every) {
+std::string DepthPreviewPngBytes(const cell::RgbdImage& image, int every) {
   every = std::max(1, every);
   const int width = image.width() / every, height = image.height() / every;
   cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, width, height);

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -10,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "clutterpick/core/error.h"
+#include "clutterpick/core/files.h"
 
 namespace clutterpick::model {
 
@@ -18,7 +20,8 @@ namespace {
 // The model file's format; files of another are refused. 2: slide-frame features, statistics
 // pooled over slot groups, a moved flag per box. 3: a rule-of-thumb carry and support margins.
 // 4: where the hands touch (the supporting fingertip, the drag on the held box, the press point).
-constexpr int64_t kFormatVersion = 4;
+// 5: the fingerprint of the features and the hands they were computed with.
+constexpr int64_t kFormatVersion = 5;
 
 torch::nn::Sequential BuildNetwork(const std::vector<int>& hidden) {
   torch::nn::Sequential net;
@@ -37,7 +40,8 @@ struct Tensors {
   torch::Tensor x, y, mask;
 };
 
-Tensors ToTensors(const std::vector<Sample>& samples, double max_translation_m) {
+Tensors ToTensors(const std::vector<Sample>& samples, double max_translation_m,
+                  const FeatureConfig& features) {
   const int64_t n = static_cast<int64_t>(samples.size());
   Tensors t{torch::zeros({n, kInputSize}), torch::zeros({n, kOutputSize}),
             torch::zeros({n, kOutputSize})};
@@ -47,7 +51,7 @@ Tensors ToTensors(const std::vector<Sample>& samples, double max_translation_m) 
   float input[kInputSize];
   float output[kOutputSize];
   for (int64_t i = 0; i < n; ++i) {
-    EncodeInput(samples[i].before, samples[i].action, input);
+    EncodeInput(samples[i].before, samples[i].action, input, features);
     EncodeOutput(samples[i], output, max_translation_m);
     for (int j = 0; j < kInputSize; ++j) x[i][j] = input[j];
     // The moved flag is learned for every box there is, the motion for the boxes that moved.
@@ -161,6 +165,7 @@ torch::Tensor Loss(const std::string& kind, const torch::Tensor& prediction,
 
 struct MlpModel::Impl {
   std::vector<int> hidden;
+  FeatureConfig features;
   mutable torch::nn::Sequential net{nullptr};  // forward() is not const in LibTorch
   torch::Tensor in_mean, in_std, out_mean, out_std;
   double sigma_target = 0.0;
@@ -230,10 +235,12 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
     const size_t recorded = train_samples.size();
     for (size_t i = 0; i < recorded; ++i) train_samples.push_back(Mirrored(train_samples[i]));
   }
-  const Tensors train = ToTensors(train_samples, config.max_target_translation_m);
-  const Tensors validation = ToTensors(validation_samples, config.max_target_translation_m);
+  const Tensors train = ToTensors(train_samples, config.max_target_translation_m, config.features);
+  const Tensors validation =
+      ToTensors(validation_samples, config.max_target_translation_m, config.features);
 
   auto impl = std::make_unique<Impl>();
+  impl->features = config.features;
   impl->hidden = config.hidden;
   impl->net = BuildNetwork(config.hidden);
   std::tie(impl->in_mean, impl->in_std) =
@@ -317,16 +324,25 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
 std::vector<core::State> MlpModel::PredictSlots(const std::vector<core::State>& slots,
                                                 const std::vector<SlideAction>& actions,
                                                 core::Rng* noise) const {
-  const int64_t n = static_cast<int64_t>(slots.size());
   std::vector<core::State> out;
-  if (n == 0) return out;
+  PredictSlotsInto(slots, actions, noise, &out);
+  return out;
+}
+
+void MlpModel::PredictSlotsInto(const std::vector<core::State>& slots,
+                                const std::vector<SlideAction>& actions, core::Rng* noise,
+                                std::vector<core::State>* out) const {
+  const int64_t n = static_cast<int64_t>(slots.size());
+  out->resize(slots.size());
+  if (n == 0) return;
   torch::Tensor x = torch::empty({n, kInputSize});
   float* data = x.data_ptr<float>();
-  for (int64_t i = 0; i < n; ++i) EncodeInput(slots[i], actions[i], data + i * kInputSize);
+  for (int64_t i = 0; i < n; ++i) {
+    EncodeInput(slots[i], actions[i], data + i * kInputSize, impl_->features);
+  }
   const torch::Tensor y = impl_->Forward(x).contiguous();
-  std::vector<float> row(kOutputSize);
+  thread_local std::vector<float> row(kOutputSize);
   const float* predicted = y.data_ptr<float>();
-  out.reserve(slots.size());
   for (int64_t i = 0; i < n; ++i) {
     std::copy(predicted + i * kOutputSize, predicted + (i + 1) * kOutputSize, row.begin());
     if (noise) {
@@ -341,9 +357,8 @@ std::vector<core::State> MlpModel::PredictSlots(const std::vector<core::State>& 
         slot[1] += static_cast<float>(noise->Normal(0.0, sigma));
       }
     }
-    out.push_back(ApplyOutput(slots[i], actions[i], row.data()));
+    ApplyOutputInto(slots[i], actions[i], row.data(), &(*out)[i]);
   }
-  return out;
 }
 
 void MlpModel::Save(const std::filesystem::path& path) const {
@@ -351,6 +366,7 @@ void MlpModel::Save(const std::filesystem::path& path) const {
   archive.write("clutterpick_format", torch::tensor({kFormatVersion}));
   archive.write("input_size", torch::tensor({static_cast<int64_t>(kInputSize)}));
   archive.write("output_size", torch::tensor({static_cast<int64_t>(kOutputSize)}));
+  archive.write("features", torch::tensor({std::bit_cast<int64_t>(Fingerprint(impl_->features))}));
   std::vector<int64_t> hidden(impl_->hidden.begin(), impl_->hidden.end());
   archive.write("hidden", torch::tensor(hidden));
   archive.write("in_mean", impl_->in_mean);
@@ -361,13 +377,11 @@ void MlpModel::Save(const std::filesystem::path& path) const {
   torch::serialize::OutputArchive weights;
   impl_->net->save(weights);
   archive.write("network", weights);
-  // Written whole to a temporary file and renamed, so that a reader never sees half a model.
-  const std::filesystem::path temporary = path.string() + ".tmp";
-  archive.save_to(temporary.string());
-  std::filesystem::rename(temporary, path);
+  core::WriteFileAtomically(
+      path, [&](const std::filesystem::path& temporary) { archive.save_to(temporary.string()); });
 }
 
-MlpModel MlpModel::Load(const std::filesystem::path& path) {
+MlpModel MlpModel::Load(const std::filesystem::path& path, const FeatureConfig& features) {
   const std::string name = path.string();
   if (!std::filesystem::exists(path)) throw core::InputError(name, "", "no such file");
   torch::serialize::InputArchive archive;
@@ -405,7 +419,16 @@ MlpModel MlpModel::Load(const std::filesystem::path& path) {
         name, "output_size",
         fmt::format("the model gives {} outputs, expected {}", outputs, kOutputSize));
   }
+  const uint64_t fingerprint = std::bit_cast<uint64_t>(read("features").item<int64_t>());
+  if (fingerprint != Fingerprint(features)) {
+    throw core::InputError(
+        name, "features",
+        fmt::format("trained with features or hands {:016x}, but this program's are {:016x} "
+                    "(the hands' geometry or the encoding changed: retrain the model)",
+                    fingerprint, Fingerprint(features)));
+  }
   auto impl = std::make_unique<Impl>();
+  impl->features = features;
   const torch::Tensor hidden = read("hidden");
   for (int64_t i = 0; i < hidden.numel(); ++i) {
     const int64_t h = hidden[i].item<int64_t>();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <numbers>
 #include <numeric>
@@ -10,43 +11,59 @@
 #include <fmt/format.h>
 
 #include "clutterpick/core/error.h"
-#include "clutterpick/core/scene.h"
-#include "clutterpick/world/world.h"
 
 namespace clutterpick::model {
 
 using core::Vec2;
 using core::Vec3;
 
-std::vector<int> SlotOrder(const core::State& state, int moved, int support) {
-  std::vector<int> order = {moved};
-  if (support != core::kNoSupport) order.push_back(support);
-  std::vector<int> others;
+void SlotOrderInto(const core::State& state, int moved, int support, std::vector<int>* order,
+                   std::vector<int>* others) {
+  order->assign(1, moved);
+  if (support != core::kNoSupport) order->push_back(support);
+  others->clear();
   for (int i = 0; i < state.size(); ++i) {
-    if (i != moved && i != support && state.objects[i].present) others.push_back(i);
+    if (i != moved && i != support && state.objects[i].present) others->push_back(i);
   }
+  // By distance to the moved box, ties in index order: a stable insertion sort (the lists are
+  // short, and std::stable_sort would allocate its buffer).
   const Vec2 center = state.objects[moved].pos.head<2>();
-  std::stable_sort(others.begin(), others.end(), [&](int a, int b) {
-    return (state.objects[a].pos.head<2>() - center).squaredNorm() <
-           (state.objects[b].pos.head<2>() - center).squaredNorm();
-  });
-  for (int i : others) {
-    if (static_cast<int>(order.size()) >= kSlots) break;
-    order.push_back(i);
+  auto distance = [&](int i) { return (state.objects[i].pos.head<2>() - center).squaredNorm(); };
+  std::vector<int>& o = *others;
+  for (size_t i = 1; i < o.size(); ++i) {
+    const int value = o[i];
+    const double key = distance(value);
+    size_t j = i;
+    for (; j > 0 && key < distance(o[j - 1]); --j) o[j] = o[j - 1];
+    o[j] = value;
   }
+  for (int i : o) {
+    if (static_cast<int>(order->size()) >= kSlots) break;
+    order->push_back(i);
+  }
+}
+
+std::vector<int> SlotOrder(const core::State& state, int moved, int support) {
+  std::vector<int> order, others;
+  SlotOrderInto(state, moved, support, &order, &others);
   return order;
+}
+
+void ToSlotsInto(const core::State& state, const std::vector<int>& order, core::State* slots) {
+  slots->objects.resize(kSlots);
+  for (int k = 0; k < kSlots; ++k) {
+    if (k < static_cast<int>(order.size())) {
+      slots->objects[k] = state.objects[order[k]];
+    } else {
+      slots->objects[k] = core::ObjectState{};
+      slots->objects[k].present = false;
+    }
+  }
 }
 
 core::State ToSlots(const core::State& state, const std::vector<int>& order) {
   core::State slots;
-  slots.objects.resize(kSlots);
-  for (int k = 0; k < kSlots; ++k) {
-    if (k < static_cast<int>(order.size())) {
-      slots.objects[k] = state.objects[order[k]];
-    } else {
-      slots.objects[k].present = false;
-    }
-  }
+  ToSlotsInto(state, order, &slots);
   return slots;
 }
 
@@ -63,17 +80,13 @@ struct SlideFrame {
   Vec2 ToTable(const Vec2& v) const { return v.x() * along + v.y() * left; }
 };
 
-// A box rests on another when its bottom is this close to the other's top (measured states
-// carry a few millimetres of error).
-constexpr double kRestingGapM = 0.006;
-
 // Support margins are clamped here: beyond it a box is plainly stable or plainly falls.
 constexpr double kMarginClampM = 0.05;
 
-// Boxes beside each other (not one on the other) when their heights overlap by more than a
+// Boxes beside each other (not one on the other) when their heights overlap by more than the
 // resting gap.
-bool SideBySide(const core::YawBox& a, const core::YawBox& b) {
-  return std::min(a.Top(), b.Top()) - std::max(a.Bottom(), b.Bottom()) > kRestingGapM;
+bool SideBySide(const core::YawBox& a, const core::YawBox& b, double rest_gap_m) {
+  return std::min(a.Top(), b.Top()) - std::max(a.Bottom(), b.Bottom()) > rest_gap_m;
 }
 
 // A box's footprint gains overlap with another's by more than this (m^2, 0.1 cm^2) when one runs
@@ -106,7 +119,7 @@ double ClampedMargin(const core::OrientedRect& footprint,
 // `footprints[k]`: slot k's footprint now (present slots only); `shift`: the commanded move.
 std::array<SlideGeometry, kSlots> GeometryAfterSlide(
     const core::State& slots, const std::array<core::OrientedRect, kSlots>& footprints,
-    const Vec2& shift, bool held) {
+    const Vec2& shift, bool held, double rest_gap_m) {
   std::array<SlideGeometry, kSlots> out;
   std::array<core::YawBox, kSlots> boxes;
   for (int k = 0; k < kSlots; ++k) {
@@ -115,17 +128,17 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(
   // Who rests on whom now, and by how much area.
   std::array<std::array<double, kSlots>, kSlots> resting{};
   for (int k = 0; k < kSlots; ++k) {
-    if (!slots.objects[k].present || boxes[k].Bottom() < kRestingGapM) continue;
+    if (!slots.objects[k].present || boxes[k].Bottom() < rest_gap_m) continue;
     for (int j = 0; j < kSlots; ++j) {
       if (j == k || !slots.objects[j].present ||
-          std::abs(boxes[j].Top() - boxes[k].Bottom()) > kRestingGapM) {
+          std::abs(boxes[j].Top() - boxes[k].Bottom()) > rest_gap_m) {
         continue;
       }
       resting[k][j] = core::RectOverlapArea(footprints[k], footprints[j]);
     }
   }
   auto runs_into = [&](int k, int j) {  // k, moved by the shift, runs into j where it is now
-    if (!SideBySide(boxes[k], boxes[j])) return false;
+    if (!SideBySide(boxes[k], boxes[j], rest_gap_m)) return false;
     core::OrientedRect moved = footprints[k];
     moved.center += shift;
     return core::RectOverlapArea(moved, footprints[j]) -
@@ -170,12 +183,12 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(
   for (int k = 0; k < kSlots; ++k) {
     if (moving[k]) carry[k].center += shift;
   }
-  std::vector<core::OrientedRect> supports_stay, supports_carry;  // reused for every box
+  thread_local std::vector<core::OrientedRect> supports_stay, supports_carry;  // reused
   for (int k = 0; k < kSlots; ++k) {
     if (!slots.objects[k].present) continue;
     out[k].carried = k != 0 && moving[k];
     if (k != 0) out[k].over_moved = core::RectOverlapArea(stay[k], stay[0]) / stay[k].Area();
-    if (boxes[k].Bottom() < kRestingGapM) continue;  // on the table
+    if (boxes[k].Bottom() < rest_gap_m) continue;  // on the table
     supports_stay.clear();
     supports_carry.clear();
     for (int j = 0; j < kSlots; ++j) {
@@ -192,7 +205,25 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(
 
 }  // namespace
 
-void EncodeInput(const core::State& slots, const SlideAction& action, float* input) {
+uint64_t Fingerprint(const FeatureConfig& features) {
+  // FNV-1a over the hands' digest, the layout and the encoding's constants.
+  uint64_t hash = 14695981039346656037ull;
+  auto mix = [&hash](uint64_t word) {
+    for (int byte = 0; byte < 8; ++byte) {
+      hash ^= (word >> (8 * byte)) & 0xff;
+      hash *= 1099511628211ull;
+    }
+  };
+  mix(cell::Fingerprint(features.hands));
+  for (int size : {kSlots, kFeaturesPerSlot, kActionColumns, kContactFeatures}) mix(size);
+  for (double value : {features.support.rest_gap_m, kMarginClampM, kCollisionAreaM2}) {
+    mix(std::bit_cast<uint64_t>(value));
+  }
+  return hash;
+}
+
+void EncodeInput(const core::State& slots, const SlideAction& action, float* input,
+                 const FeatureConfig& features) {
   const Vec3 origin = slots.objects[0].pos;
   const SlideFrame frame(action.angle_rad);
   // Each footprint once: the contact relations and the slide geometry all clip them.
@@ -201,7 +232,8 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     if (slots.objects[k].present) footprints[k] = slots.objects[k].Geometry().Footprint();
   }
   const std::array<SlideGeometry, kSlots> after =
-      GeometryAfterSlide(slots, footprints, action.distance_m * frame.along, action.supported);
+      GeometryAfterSlide(slots, footprints, action.distance_m * frame.along, action.supported,
+                         features.support.rest_gap_m);
   for (int k = 0; k < kSlots; ++k) {
     const core::ObjectState& o = slots.objects[k];
     float* f = input + k * kFeaturesPerSlot;
@@ -258,21 +290,22 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
   // Where the hands meet the pile, planned as the world plans it.
   float* c = a + kActionColumns;
   std::fill(c, c + kContactFeatures, 0.0f);
-  static const world::WorldConfig hands;
   std::optional<Vec3> supporter;
   if (action.supported) {
     const core::ObjectState& held = slots.objects[1];
     const Vec2 held_xy = held.pos.head<2>();
-    if (const auto contact = world::SupportContact(slots, 1, frame.along, hands)) {
+    if (const auto contact = cell::SupportContact(slots, 1, frame.along, features.hands)) {
       supporter = contact->first;
       const Vec2 relative = frame.ToFrame(supporter->head<2>() - held_xy);
       c[0] = static_cast<float>(relative.x());
       c[1] = static_cast<float>(relative.y());
       c[2] = static_cast<float>(supporter->z() - held.Geometry().Bottom());
     }
-    if (std::abs(held.Geometry().Bottom() - slots.objects[0].Top()) < kRestingGapM) {
-      const std::vector<Vec2> contact =
-          core::ClipConvex(core::RectPolygon(footprints[1]), core::RectPolygon(footprints[0]));
+    if (std::abs(held.Geometry().Bottom() - slots.objects[0].Top()) < features.support.rest_gap_m) {
+      thread_local std::vector<Vec2> held_polygon, moved_polygon, contact, scratch;
+      core::RectPolygonInto(footprints[1], &held_polygon);
+      core::RectPolygonInto(footprints[0], &moved_polygon);
+      core::ClipConvexInto(held_polygon, moved_polygon, &contact, &scratch);
       if (contact.size() >= 3 && std::abs(core::PolygonArea(contact)) > kCollisionAreaM2) {
         const Vec2 relative = frame.ToFrame(core::PolygonCentroid(contact) - held_xy);
         c[3] = static_cast<float>(relative.x());
@@ -281,7 +314,7 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     }
   }
   if (const auto press =
-          world::PressContact(slots, 0, frame.along, action.distance_m, supporter, hands)) {
+          cell::PressContact(slots, 0, frame.along, action.distance_m, supporter, features.hands)) {
     const Vec2 relative = frame.ToFrame(press->head<2>() - origin.head<2>());
     c[5] = static_cast<float>(relative.x());
     c[6] = static_cast<float>(relative.y());
@@ -314,18 +347,48 @@ bool Moved(const core::ObjectState& before, const core::ObjectState& after) {
          core::YawDistance(after.yaw, before.yaw) > kMovedTurnRad;
 }
 
-core::State ApplyOutput(const core::State& slots, const SlideAction& action, const float* output) {
+void ApplyOutputInto(const core::State& slots, const SlideAction& action, const float* output,
+                     core::State* after) {
   const SlideFrame frame(action.angle_rad);
-  core::State after = slots;
+  *after = slots;
   for (int k = 0; k < kSlots; ++k) {
-    core::ObjectState& o = after.objects[k];
+    core::ObjectState& o = after->objects[k];
     const float* d = output + k * kOutputsPerSlot;
     if (!o.present || d[kMovedOutput] < 0.5f) continue;
     const Vec2 planar = frame.ToTable(Vec2(d[0], d[1]));
     o.pos += Vec3(planar.x(), planar.y(), d[2]);
     o.yaw = core::WrapHalfTurn(o.yaw + d[3]);
   }
+}
+
+core::State ApplyOutput(const core::State& slots, const SlideAction& action, const float* output) {
+  core::State after;
+  ApplyOutputInto(slots, action, output, &after);
   return after;
+}
+
+void TransitionModel::PredictSlotsInto(const std::vector<core::State>& slots,
+                                       const std::vector<SlideAction>& actions, core::Rng* noise,
+                                       std::vector<core::State>* out) const {
+  *out = PredictSlots(slots, actions, noise);
+}
+
+void TransitionModel::PredictInto(const core::State& state, const core::Slide& slide,
+                                  core::Rng* noise, core::State* out) const {
+  struct Workspace {
+    std::vector<int> order, others;
+    std::vector<core::State> slots = std::vector<core::State>(1);
+    std::vector<SlideAction> actions = std::vector<SlideAction>(1);
+    std::vector<core::State> predicted;
+  };
+  thread_local Workspace w;
+  SlotOrderInto(state, 0, slide.support, &w.order, &w.others);
+  ToSlotsInto(state, w.order, &w.slots[0]);
+  w.actions[0] = {core::SlideDirectionAngle(slide.direction), slide.distance_m,
+                  slide.support != core::kNoSupport};
+  PredictSlotsInto(w.slots, w.actions, noise, &w.predicted);
+  *out = state;
+  for (size_t k = 0; k < w.order.size(); ++k) out->objects[w.order[k]] = w.predicted[0].objects[k];
 }
 
 core::State TransitionModel::Predict(const core::State& state, const core::Slide& slide,
@@ -359,67 +422,22 @@ std::vector<core::State> TransitionModel::PredictBatch(const std::vector<core::S
 
 std::vector<core::State> StaticModel::PredictSlots(const std::vector<core::State>& slots,
                                                    const std::vector<SlideAction>& actions,
-                                                   core::Rng*) const {
-  std::vector<core::State> out = slots;
+                                                   core::Rng* noise) const {
+  std::vector<core::State> out;
+  PredictSlotsInto(slots, actions, noise, &out);
+  return out;
+}
+
+void StaticModel::PredictSlotsInto(const std::vector<core::State>& slots,
+                                   const std::vector<SlideAction>& actions, core::Rng*,
+                                   std::vector<core::State>* out) const {
+  out->resize(slots.size());
   for (size_t i = 0; i < slots.size(); ++i) {
     const SlideAction& a = actions[i];
-    out[i].objects[0].pos += a.distance_m * Vec3(std::cos(a.angle_rad), std::sin(a.angle_rad), 0.0);
+    (*out)[i] = slots[i];
+    (*out)[i].objects[0].pos +=
+        a.distance_m * Vec3(std::cos(a.angle_rad), std::sin(a.angle_rad), 0.0);
   }
-  return out;
-}
-
-namespace {
-
-// A particle in slot order as a scene: the present slots, slot 0 as the target.
-core::Scene ParticleScene(const core::State& slots, std::vector<int>* slot_of) {
-  core::Scene scene;
-  scene.name = "particle";
-  for (int k = 0; k < kSlots; ++k) {
-    const core::ObjectState& o = slots.objects[k];
-    if (!o.present) continue;
-    core::Box box;
-    box.id = fmt::format("s{}", k);
-    box.pos = o.pos;
-    box.yaw = o.yaw;
-    box.size = o.size;
-    scene.objects.push_back(box);
-    slot_of->push_back(k);
-  }
-  scene.target = scene.objects.empty() ? std::string() : scene.objects.front().id;
-  return scene;
-}
-
-}  // namespace
-
-std::vector<core::State> PhysicsModel::PredictSlots(const std::vector<core::State>& slots,
-                                                    const std::vector<SlideAction>& actions,
-                                                    core::Rng*) const {
-  std::vector<core::State> out;
-  out.reserve(slots.size());
-  const StaticModel fallback;
-  for (size_t i = 0; i < slots.size(); ++i) {
-    std::vector<int> slot_of;
-    const core::Scene scene = ParticleScene(slots[i], &slot_of);
-    core::State predicted = slots[i];
-    try {
-      core::ValidateSceneGeometry(scene, scene.name);
-      world::World world(scene, config_);
-      world.Settle();
-      const int support = actions[i].supported ? 1 : core::kNoSupport;
-      world.SlideAlong(actions[i].angle_rad, actions[i].distance_m, support, 0);
-      const core::State after = world.TrueState();
-      for (size_t j = 0; j < slot_of.size(); ++j) {
-        core::ObjectState& o = predicted.objects[slot_of[j]];
-        o.pos = after.objects[j].pos;
-        o.yaw = after.objects[j].yaw;
-      }
-    } catch (const core::InputError&) {
-      // A physically impossible particle (boxes interpenetrate): no better guess than static.
-      predicted = fallback.PredictSlots({slots[i]}, {actions[i]}, nullptr).front();
-    }
-    out.push_back(std::move(predicted));
-  }
-  return out;
 }
 
 }  // namespace clutterpick::model

@@ -10,7 +10,7 @@ namespace clutterpick::perception {
 
 using core::Vec3;
 
-DepthView::DepthView(const world::RgbdImage& image, double noise_sigma_at_1m_m,
+DepthView::DepthView(const cell::RgbdImage& image, double noise_sigma_at_1m_m,
                      double surface_tolerance_m)
     : image_(image),
       noise_sigma_at_1m_m_(noise_sigma_at_1m_m),

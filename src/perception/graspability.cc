@@ -70,7 +70,7 @@ bool RangeInBand(const std::array<Vec2, 4>& corners, double lo_v, double hi_v, d
 
 GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& center, double radius_m,
                                                                 double cell_m) const {
-  const world::GripperConfig& g = config_.gripper;
+  const cell::GripperConfig& g = config_.gripper;
   // The gripper's frame must reach the outer face of a fully open finger around every point of
   // the object; the axis-aligned base map must hold that frame at every orientation.
   const double reach_m = radius_m + 0.5 * g.max_opening_m + g.finger_thickness_m +
@@ -102,7 +102,7 @@ GraspEvaluation GraspabilityEvaluator::Evaluate(const std::function<uint8_t(cons
 GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
                                               const core::OrientedRect& own_top, double stop_above,
                                               std::optional<double> object_yaw) {
-  const world::GripperConfig& g = config_.gripper;
+  const cell::GripperConfig& g = config_.gripper;
   const Vec2& center = layout.center;
   const double cell_m = layout.cell_m;
   const int half_base = layout.half_base;
@@ -330,7 +330,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
         const int j = top_cell / ww;
         const Vec2 offset =
             cell_m * ((i + wi0 - half_rotated) * ax + (j + wj0 - half_rotated) * ay);
-        best.pose = world::GraspPose{center + offset, yaw, opening};
+        best.pose = cell::GraspPose{center + offset, yaw, opening};
         if (best.score > stop_above) return best;
       }
     }
@@ -345,13 +345,13 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
   GraspEvaluation result;
   result.occlusion = core::OcclusionRatio(state, object);
   // The occlusion rule is cheap and decides most states of a pile alone.
-  if (decide_only && result.occlusion >= config_.max_occlusion) return result;
+  if (decide_only && result.occlusion >= config_.rule.max_occlusion) return result;
 
   const core::OrientedRect footprint = box.Geometry().Footprint();
   const Layout layout =
       MakeLayout(footprint.center, footprint.half_extent.norm(), config_.state_cell_m);
   // Pads reach the insertion depth below the top, less for a thin box (as the world's gripper).
-  const double level = box.Top() - std::min(config_.gripper.insertion_depth_m, 0.8 * box.size.z());
+  const double level = box.Top() - cell::PadDepth(config_.gripper, box.size.z());
 
   // A height map of the boxes around the object, painted lowest first, then binarised.
   const int n_base = layout.n_base();
@@ -398,10 +398,10 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
   }
 
   const GraspEvaluation found =
-      Search(layout, footprint, decide_only ? config_.threshold + kScoreTie : 2.0, box.yaw);
+      Search(layout, footprint, decide_only ? config_.rule.threshold + kScoreTie : 2.0, box.yaw);
   result.score = found.score;
   result.pose = found.pose;
-  result.graspable = result.score > config_.threshold && result.occlusion < config_.max_occlusion;
+  result.graspable = config_.rule.Graspable(result.score, result.occlusion);
   return result;
 }
 

@@ -11,22 +11,36 @@ using core::Vec3;
 
 namespace {
 
+// The buffers of one prediction, kept per thread so that repeated predictions do not allocate.
+struct Workspace {
+  std::vector<Vec2> footprint;
+  std::vector<Vec2> points;
+  std::vector<Vec2> clipped;
+  std::vector<Vec2> scratch;
+  std::vector<std::vector<Vec2>> hulls;  // the first `hull_count` are in use
+  size_t hull_count = 0;
+  std::vector<int> label;
+  std::vector<int> stack;
+  std::vector<int> piece;
+};
+
 // The silhouette of the part of `box` above `plane_z`, projected through the camera centre
-// onto the horizontal plane z = plane_z.
-std::vector<Vec2> Silhouette(const core::ObjectState& box, double plane_z, double camera_z) {
+// onto the horizontal plane z = plane_z, into `hull`.
+void Silhouette(const core::ObjectState& box, double plane_z, double camera_z,
+                std::vector<Vec2>* points, std::vector<Vec2>* hull) {
   const core::OrientedRect rect = box.Geometry().Footprint();
   const double heights[2] = {std::max(box.pos.z() - 0.5 * box.size.z(), plane_z), box.Top()};
-  std::vector<Vec2> points;
+  points->clear();
   for (double z : heights) {
     const double scale = (camera_z - plane_z) / (camera_z - z);
-    for (const Vec2& corner : rect.Corners()) points.push_back(scale * corner);
+    for (const Vec2& corner : rect.Corners()) points->push_back(scale * corner);
   }
-  return core::ConvexHull(points);
+  core::ConvexHullInto(points, hull);
 }
 
-bool InsideAny(const std::vector<std::vector<Vec2>>& polygons, const Vec2& p, size_t skip_a,
-               size_t skip_b) {
-  for (size_t i = 0; i < polygons.size(); ++i) {
+bool InsideAny(const std::vector<std::vector<Vec2>>& polygons, size_t count, const Vec2& p,
+               size_t skip_a, size_t skip_b) {
+  for (size_t i = 0; i < count; ++i) {
     if (i == skip_a || i == skip_b) continue;
     if (core::ConvexContains(polygons[i], p, 1e-9)) return true;
   }
@@ -36,35 +50,48 @@ bool InsideAny(const std::vector<std::vector<Vec2>>& polygons, const Vec2& p, si
 }  // namespace
 
 std::vector<PredictedBox> PredictObservation(const core::State& state,
-                                             const world::CameraIntrinsics& camera,
+                                             const cell::CameraIntrinsics& camera,
                                              double min_visible_area_m2) {
+  std::vector<PredictedBox> predicted;
+  PredictObservationInto(state, camera, &predicted, min_visible_area_m2);
+  return predicted;
+}
+
+void PredictObservationInto(const core::State& state, const cell::CameraIntrinsics& camera,
+                            std::vector<PredictedBox>* predicted_out, double min_visible_area_m2) {
+  thread_local Workspace w;
+  std::vector<PredictedBox>& predicted = *predicted_out;
   const double camera_z = camera.camera_height_m;
   const size_t none = std::numeric_limits<size_t>::max();
-  std::vector<PredictedBox> predicted(state.objects.size());
+  predicted.assign(state.objects.size(), PredictedBox{});
   for (int i = 0; i < state.size(); ++i) {
     const core::ObjectState& box = state.objects[i];
     if (!box.present) continue;
     const double top = box.Top();
     const core::OrientedRect rect = box.Geometry().Footprint();
-    const std::vector<Vec2> footprint = core::RectPolygon(rect);
-    std::vector<std::vector<Vec2>> hulls;
+    core::RectPolygonInto(rect, &w.footprint);
+    const std::vector<Vec2>& footprint = w.footprint;
+    std::vector<std::vector<Vec2>>& hulls = w.hulls;
+    w.hull_count = 0;
     for (int j = 0; j < state.size(); ++j) {
       const core::ObjectState& other = state.objects[j];
       if (j == i || !other.present || other.Top() <= top + core::kAboveToleranceM) continue;
-      std::vector<Vec2> hull = Silhouette(other, top, camera_z);
-      if (hull.size() >= 3 && core::PolygonArea(core::ClipConvex(footprint, hull)) > 0.0) {
-        hulls.push_back(std::move(hull));
-      }
+      if (hulls.size() <= w.hull_count) hulls.resize(w.hull_count + 1);
+      std::vector<Vec2>& hull = hulls[w.hull_count];
+      Silhouette(other, top, camera_z, &w.points, &hull);
+      if (hull.size() < 3) continue;
+      core::ClipConvexInto(footprint, hull, &w.clipped, &w.scratch);
+      if (core::PolygonArea(w.clipped) > 0.0) ++w.hull_count;
     }
     PredictedBox& out = predicted[i];
     const double area = rect.Area();
-    out.visible_area_m2 = std::max(0.0, area - core::CoveredArea(footprint, hulls));
+    out.visible_area_m2 = std::max(0.0, area - core::CoveredArea(footprint, hulls, w.hull_count));
     out.visible_fraction = out.visible_area_m2 / area;
     out.visible = out.visible_area_m2 > min_visible_area_m2;
     out.yaw = core::WrapHalfTurn(box.yaw);
     if (!out.visible) continue;
 
-    if (hulls.empty()) {
+    if (w.hull_count == 0) {
       out.center = rect.center;
       out.size = 2.0 * rect.half_extent;
       continue;
@@ -81,18 +108,19 @@ std::vector<PredictedBox> PredictObservation(const core::State& state,
     const double cy = size.y() / ny;
     const Vec2 ax = rect.AxisX();
     const Vec2 ay = rect.AxisY();
-    std::vector<int> label(static_cast<size_t>(nx) * ny, -2);  // -2 hidden, -1 visible
+    std::vector<int>& label = w.label;
+    label.assign(static_cast<size_t>(nx) * ny, -2);  // -2 hidden, -1 visible
     for (int j = 0; j < ny; ++j) {
       for (int i = 0; i < nx; ++i) {
         const Vec2 p = rect.center + (-0.5 * size.x() + (i + 0.5) * cx) * ax +
                        (-0.5 * size.y() + (j + 0.5) * cy) * ay;
-        if (!InsideAny(hulls, p, none, none)) label[j * nx + i] = -1;
+        if (!InsideAny(hulls, w.hull_count, p, none, none)) label[j * nx + i] = -1;
       }
     }
     double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
     int kept_cells = 0;
-    std::vector<int> stack;
-    std::vector<int> piece;
+    std::vector<int>& stack = w.stack;
+    std::vector<int>& piece = w.piece;
     for (int start = 0; start < nx * ny; ++start) {
       if (label[start] != -1) continue;
       piece.clear();
@@ -128,7 +156,6 @@ std::vector<PredictedBox> PredictObservation(const core::State& state,
     out.center = rect.center + 0.5 * (lo[0] + hi[0]) * ax + 0.5 * (lo[1] + hi[1]) * ay;
     out.size = Vec2(hi[0] - lo[0], hi[1] - lo[1]);
   }
-  return predicted;
 }
 
 double ObservationError(const std::vector<PredictedBox>& predicted,

@@ -271,8 +271,7 @@ GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, co
   const RegionBox& fitted = perception.boxes[box];
   const double top = region.top_z;
   // The object's thickness is unknown; its top height above the table bounds it.
-  const double pad_level =
-      top - std::min(evaluator.config().gripper.insertion_depth_m, 0.8 * std::max(0.0, top));
+  const double pad_level = top - cell::PadDepth(evaluator.config().gripper, std::max(0.0, top));
   // Freedom is asked no lower than where the table itself reads as free beyond its noise: a
   // point counts as free only when the measured surface lies a tolerance below it, so a level
   // a few millimetres above the table (a thin box's pads) would see the table's noise as
@@ -302,7 +301,7 @@ GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, co
     // exactly; beyond it, the band its top hides from the camera holds nothing, for a box's
     // sides are vertical and a neighbour reaching into the band shows beside it. Counted as an
     // obstacle, that band (2 to 3 mm at the insertion level of a 5 cm box) made a box that only
-    // just fits the open gripper ungraspable on every image (piles 30 and 151 of the study).
+    // just fits the open gripper ungraspable on every image (docs/decisions.md).
     const Look at_level = c->view->LookAt(Vec3(xy.x(), xy.y(), c->level));
     if (at_level.seen != Seen::kFree &&
         (at_level.pixel < 0 || c->perception->segmentation.labels[at_level.pixel] != c->box)) {
@@ -332,8 +331,7 @@ GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, co
     result.occlusion =
         OrthographicOcclusion(view, perception, fitted.rect, region.plane, config.hypotheses);
   }
-  result.graspable = result.score > evaluator.config().threshold &&
-                     result.occlusion < evaluator.config().max_occlusion;
+  result.graspable = evaluator.config().rule.Graspable(result.score, result.occlusion);
   return result;
 }
 

@@ -86,7 +86,7 @@ json BeliefToJson(const Belief& belief) {
   return document;
 }
 
-void WriteDepthPng(const world::RgbdImage& image, const std::filesystem::path& path) {
+void WriteDepthPng(const cell::RgbdImage& image, const std::filesystem::path& path) {
   cv::Mat depth(image.height(), image.width(), CV_16UC1);
   for (int v = 0; v < image.height(); ++v) {
     for (int u = 0; u < image.width(); ++u) {

@@ -12,11 +12,6 @@ namespace clutterpick::planner {
 namespace {
 
 constexpr int kDirections = core::kSlideDirections;
-// A box rests on another when its bottom is within this of the other's top (settled piles sit
-// within a millimetre or two; a tilted box's centre-line bottom lies lower) ...
-constexpr double kRestingGapM = 0.01;
-// ... over more than this much of its footprint (boxes that merely touch at an edge do not).
-constexpr double kRestingAreaM2 = 1e-4;
 
 // FNV-1a over 32-bit words: the observation keys the search branches on.
 uint64_t Mix(uint64_t hash, int64_t word) {
@@ -42,95 +37,23 @@ int UncoveringDirections(const core::State& state, double occlusion, double dist
   return count;
 }
 
-}  // namespace
-
-bool LiesAboveTarget(const core::State& state, int k) {
-  const core::ObjectState& target = state.objects[0];
-  const core::ObjectState& o = state.objects[k];
-  return o.present && o.Top() > target.Top() + core::kAboveToleranceM &&
-         core::RectOverlapArea(o.Geometry().Footprint(), target.Geometry().Footprint()) > 0.0;
+// The state graspability's search, with the cell's gripper and grasp rule.
+perception::GraspabilityConfig GraspabilityOf(const ClutterConfig& config) {
+  perception::GraspabilityConfig graspability = config.graspability;
+  graspability.gripper = config.cell.hands.gripper;
+  graspability.rule = config.cell.grasp;
+  return graspability;
 }
+
+}  // namespace
 
 int HighestBoxOverTarget(const core::State& state, const std::function<bool(int)>& allowed) {
   int chosen = -1;
   for (int k = 1; k < state.size(); ++k) {
-    if (!LiesAboveTarget(state, k) || !allowed(k)) continue;
+    if (!cell::LiesAboveTarget(state, k) || !allowed(k)) continue;
     if (chosen < 0 || state.objects[k].Top() > state.objects[chosen].Top()) chosen = k;
   }
   return chosen;
-}
-
-bool RestsOn(const core::State& state, int upper, int lower) {
-  const core::ObjectState& u = state.objects[upper];
-  const core::ObjectState& l = state.objects[lower];
-  if (!u.present || !l.present || upper == lower) return false;
-  const double bottom = u.pos.z() - 0.5 * u.size.z();
-  return std::abs(bottom - l.Top()) < kRestingGapM &&
-         core::RectOverlapArea(u.Geometry().Footprint(), l.Geometry().Footprint()) > kRestingAreaM2;
-}
-
-double LoadedSupportMargin(const core::State& state, int k) {
-  const core::ObjectState& box = state.objects[k];
-  if (box.pos.z() - 0.5 * box.size.z() < kRestingGapM)
-    return std::numeric_limits<double>::infinity();
-  const int n = state.size();
-  // The load: k and every box resting on it, directly or through others.
-  std::vector<bool> loaded(n, false);
-  loaded[k] = true;
-  for (bool grew = true; grew;) {
-    grew = false;
-    for (int u = 0; u < n; ++u) {
-      if (loaded[u] || !state.objects[u].present) continue;
-      for (int l = 0; l < n && !loaded[u]; ++l) {
-        if (loaded[l] && RestsOn(state, u, l)) loaded[u] = grew = true;
-      }
-    }
-  }
-  core::Vec2 moment = core::Vec2::Zero();
-  double mass = 0.0;
-  for (int u = 0; u < n; ++u) {
-    if (!loaded[u]) continue;
-    const double volume = state.objects[u].size.prod();
-    moment += volume * state.objects[u].pos.head<2>();
-    mass += volume;
-  }
-  const core::OrientedRect footprint = box.Geometry().Footprint();
-  std::vector<core::OrientedRect> supports;
-  for (int l = 0; l < n; ++l) {
-    if (RestsOn(state, k, l)) supports.push_back(state.objects[l].Geometry().Footprint());
-  }
-  return core::SupportMargin(footprint, supports, moment / mass);
-}
-
-std::vector<int> ToppledByRemoving(const core::State& state, int removed) {
-  // A remove that leaves a box this close to its tipping line tips it: the lift shakes the
-  // pile. Replayed on the study's true piles, of the boxes a remove brought within 1 mm of
-  // their edge 3 of 3 fell; of those it brought to 1-3 mm, 1 of 11, and a 3 mm line forbade
-  // removes the world carries out (pile 102 stood at 1.5 mm).
-  constexpr double kStableM = 0.001;
-  core::State after = state;
-  after.objects[removed].present = false;
-  const int n = state.size();
-  std::vector<int> toppled;
-  for (int k = 0; k < n; ++k) {
-    if (k == removed || !state.objects[k].present) continue;
-    // A box resting on the removed one, even partly, goes up with it at that edge and falls
-    // off (pile 25 of the study: a box resting 3 cm^2 of its corner on the one lifted, and
-    // balanced on another by 1.6 cm, fell all the same). Another falls when the remove takes
-    // its counterweight.
-    if (RestsOn(state, k, removed) || BroughtPastTippingLine(state, after, k, kStableM)) {
-      toppled.push_back(k);
-    }
-  }
-  return toppled;
-}
-
-bool BroughtPastTippingLine(const core::State& before, const core::State& after, int k,
-                            double line_m) {
-  const double margin = LoadedSupportMargin(after, k);
-  if (margin >= line_m) return false;  // the common case: one margin, not two
-  const double stood = LoadedSupportMargin(before, k);
-  return stood >= 0.0 && margin < stood;
 }
 
 ActionSpace::ActionSpace(int objects, double slide_distance_m)
@@ -166,13 +89,23 @@ std::vector<core::State> CountingModel::PredictSlots(const std::vector<core::Sta
   return inner_.PredictSlots(slots, actions, noise);
 }
 
+void CountingModel::PredictSlotsInto(const std::vector<core::State>& slots,
+                                     const std::vector<model::SlideAction>& actions,
+                                     core::Rng* noise, std::vector<core::State>* out) const {
+  calls_ += static_cast<long>(slots.size());
+  inner_.PredictSlotsInto(slots, actions, noise, out);
+}
+
 ClutterProblem::ClutterProblem(std::vector<core::State> particles,
-                               const model::TransitionModel& model, const ClutterConfig& config)
+                               const model::TransitionModel& model, const ClutterConfig& config,
+                               bool removing)
     : particles_(std::move(particles)),
       model_(model),
       config_(config),
+      removing_(removing),
       actions_(particles_.empty() ? 1 : particles_.front().size(), config.slide_distance_m),
-      grasp_(config.graspability) {
+      camera_(cell::CameraIntrinsics::FromConfig(config.cell.camera)),
+      grasp_(GraspabilityOf(config)) {
   if (particles_.empty()) throw core::InputError("planner", "belief", "has no particles");
   for (const core::State& p : particles_) {
     if (p.size() != actions_.objects()) {
@@ -192,7 +125,9 @@ core::State ClutterProblem::SampleStartState(core::Rng& rng) const {
 }
 
 bool ClutterProblem::Removing(const pomdp::History& history) const {
-  return config_.removing || std::any_of(history.begin(), history.end(), [&](const auto& entry) {
+  const auto below_root =
+      history.begin() + static_cast<std::ptrdiff_t>(std::min(root_steps_, history.size()));
+  return removing_ || std::any_of(below_root, history.end(), [&](const auto& entry) {
            return actions_.IsRemove(entry.action);
          });
 }
@@ -215,7 +150,7 @@ double ClutterProblem::GraspSuccess(const core::State& state, int object) const 
   if (!state.objects[object].present) return 0.0;
   const perception::GraspEvaluation& grasp = EvaluateGrasp(state, object);
   if (grasp.graspable) return 1.0;
-  if (!config_.graded_grasp || grasp.occlusion >= config_.graspability.max_occlusion) return 0.0;
+  if (!config_.graded_grasp || grasp.occlusion >= config_.cell.grasp.max_occlusion) return 0.0;
   return std::clamp((grasp.score - config_.graded_from_score) /
                         (config_.graded_sure_score - config_.graded_from_score),
                     0.0, 1.0);
@@ -225,11 +160,11 @@ bool ClutterProblem::SlideFeasible(const core::State& state, const core::Slide& 
   const core::Vec2 direction = core::SlideDirectionVector(slide.direction);
   std::optional<core::Vec3> supporter;
   if (slide.support != core::kNoSupport) {
-    const auto contact = world::SupportContact(state, slide.support, direction, config_.world);
+    const auto contact = cell::SupportContact(state, slide.support, direction, config_.cell.hands);
     if (!contact) return false;
     supporter = contact->first;
   }
-  return world::PressContact(state, 0, direction, slide.distance_m, supporter, config_.world)
+  return cell::PressContact(state, 0, direction, slide.distance_m, supporter, config_.cell.hands)
       .has_value();
 }
 
@@ -249,9 +184,32 @@ bool ClutterProblem::FeasibleOnBelief(const core::Slide& slide) const {
   return true;
 }
 
+void ClutterProblem::SetRoot(std::vector<core::State> particles, bool removing, size_t root_steps) {
+  if (particles.empty()) throw core::InputError("planner", "belief", "has no particles");
+  particles_ = std::move(particles);
+  removing_ = removing;
+  root_steps_ = root_steps;
+}
+
+uint64_t ClutterProblem::ObservationKeyOf(const core::Observation& observation,
+                                          const std::vector<core::Rgb>& colors) const {
+  uint64_t hash = 1469598103934665603ull;
+  for (const core::Rgb& color : colors) {
+    const core::ObservedBox* box = observation.FindColor(color);
+    if (!box) {
+      hash = Mix(hash, -1);
+      continue;
+    }
+    const std::array<int, 2> cell = config_.grid.Cell(box->center);
+    hash = Mix(hash, (static_cast<int64_t>(cell[0]) << 40) ^ (static_cast<int64_t>(cell[1]) << 16) ^
+                         config_.grid.YawBin(box->yaw));
+  }
+  return hash;
+}
+
 uint64_t ClutterProblem::ObservationKey(const core::State& state) const {
-  const std::vector<perception::PredictedBox> seen =
-      perception::PredictObservation(state, config_.camera);
+  thread_local std::vector<perception::PredictedBox> seen;
+  perception::PredictObservationInto(state, camera_, &seen);
   uint64_t hash = 1469598103934665603ull;
   for (size_t i = 0; i < seen.size(); ++i) {
     if (!seen[i].visible) {
@@ -281,7 +239,7 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
     const double success = GraspSuccess(state, object);
     if (success >= 1.0 || (success > 0.0 && rng.Bernoulli(success))) {
       // A box resting on the one lifted away, or balanced by it, falls: a collapse.
-      const bool drops = !ToppledByRemoving(state, object).empty();
+      const bool drops = !cell::ToppledByRemoving(state, object, config_.cell.support).empty();
       state.objects[object].present = false;
       if (drops && config_.collapse_penalty > 0.0) {
         result.reward = -config_.collapse_penalty;
@@ -296,14 +254,16 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
   }
   const core::Slide slide = std::get<core::Slide>(actions_.Decode(action));
   const double occlusion_before = core::OcclusionRatio(state);
-  core::State next = model_.Predict(state, slide, &rng);
+  // Per thread, so that the state's buffers are reused (the engine's hot loop allocates nothing).
+  thread_local core::State next;
+  model_.PredictInto(state, slide, &rng, &next);
   double moved = 0.0;
   bool collapse = false;
   for (int k = 1; k < state.size(); ++k) {
     if (!state.objects[k].present) continue;
     const core::Vec3 shift = next.objects[k].pos - state.objects[k].pos;
     moved += shift.norm();
-    if (-shift.z() > config_.collapse_drop_m) collapse = true;
+    if (-shift.z() > config_.cell.collapse.drop_m) collapse = true;
   }
   // The network predicts a box's median outcome, and a fall is the minority outcome of almost
   // every situation it is in (docs/model.md): a box predicted to stay where physics cannot keep
@@ -312,7 +272,7 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
   // Only worth the margins when a collapse costs something.
   for (int k = 1; k < state.size() && !collapse && config_.collapse_penalty > 0.0; ++k) {
     if (state.objects[k].present && next.objects[k].present) {
-      collapse = BroughtPastTippingLine(state, next, k, 0.0);
+      collapse = cell::BroughtPastTippingLine(state, next, k, 0.0, config_.cell.support);
     }
   }
   const double occlusion_after = core::OcclusionRatio(next);
@@ -324,7 +284,7 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
     result.reward -= config_.collapse_penalty;
     result.terminal = true;
   }
-  state = std::move(next);
+  std::swap(state, next);
   if (!result.terminal) result.observation = ObservationKey(state);
   return result;
 }
@@ -333,7 +293,7 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
                                   std::vector<int>* actions) const {
   const int n = state.size();
   if (!state.objects[0].present) return;
-  const bool at_root = history.empty();
+  const bool at_root = history.size() == root_steps_;
   // Below the root only the actions that can matter (a search of 1000 simulations tries every
   // action of a node once before it repeats any, so 17 n + 1 of them would leave the tree one
   // level deep): slides that uncover the target, holding nothing or a box lying on it, and
@@ -341,7 +301,7 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
   const core::OrientedRect target = state.objects[0].Geometry().Footprint();
   core::OrientedRect around = target;
   around.half_extent += core::Vec2::Constant(config_.nearby_m);
-  auto relevant_support = [&](int k) { return at_root || LiesAboveTarget(state, k); };
+  auto relevant_support = [&](int k) { return at_root || cell::LiesAboveTarget(state, k); };
   auto relevant_remove = [&](int k) {
     return at_root || core::RectOverlapArea(state.objects[k].Geometry().Footprint(), around) > 0.0;
   };
@@ -388,11 +348,8 @@ void ClutterProblem::PreferredActions(const core::State& state, const pomdp::His
     return;
   }
   // Otherwise the highest removable box over the target, simple's order, as POMCP's domain
-  // knowledge: the search leaves that order on evidence only. A remove's value is a handful of
-  // sampled outcomes; without the prior, one early failed sample left the highest box's remove
-  // at 7 of 1000 visits (pile 128 of the study), and two top boxes that tied on the belief went
-  // either way (pile 39: the lower one held down a box the belief could not see). Both columns
-  // fell.
+  // knowledge: the search leaves that order on evidence only (a remove's value is a handful of
+  // sampled outcomes; docs/decisions.md).
   if (!config_.allow_remove) return;
   const int highest = HighestBoxOverTarget(state, [&](int k) { return Removable(state, k); });
   if (highest > 0) actions->push_back(actions_.Encode(core::Remove{highest}));
@@ -408,10 +365,8 @@ int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History
   const int n = state.size();
   if (Removing(history)) {
     // Only removes of boxes above the target, or the grasp (the paper's rule); of the removes,
-    // the highest box's, as the simple baseline takes them. Chosen uniformly, a rollout lifted
-    // a lower box from under a higher one about as often as not, the column fell (a collapse),
-    // and a remove's value measured the default policy more than the remove: on pile 197 of
-    // the study every remove scored below a sure failed grasp.
+    // the highest box's, as the simple baseline takes them: chosen uniformly, a rollout lifted a
+    // lower box from under a higher one about as often as not (docs/decisions.md).
     const int chosen = HighestBoxOverTarget(state, [&](int k) { return Removable(state, k); });
     return chosen > 0 ? actions_.Encode(core::Remove{chosen}) : grasp;
   }
@@ -432,7 +387,7 @@ int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History
     double best = 0.0;
     const core::OrientedRect target = state.objects[0].Geometry().Footprint();
     for (int k = 1; k < n; ++k) {
-      if (!LiesAboveTarget(state, k)) continue;
+      if (!cell::LiesAboveTarget(state, k)) continue;
       const double overlap = core::RectOverlapArea(state.objects[k].Geometry().Footprint(), target);
       if (overlap > best) {
         best = overlap;

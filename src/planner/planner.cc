@@ -8,7 +8,6 @@
 
 #include "clutterpick/core/error.h"
 #include "clutterpick/perception/observation_model.h"
-#include "clutterpick/pomdp/pomcp.h"
 
 namespace clutterpick::planner {
 
@@ -48,34 +47,30 @@ bool Contains(const std::vector<core::Action>& actions, const core::Action& acti
 
 }  // namespace
 
-Decision PlanWithPomcp(const std::vector<core::State>& particles,
-                       const model::TransitionModel& model, const ClutterConfig& config,
-                       long simulations, uint64_t seed, const std::vector<core::Action>& excluded) {
-  const auto start = std::chrono::steady_clock::now();
-  ClutterProblem problem(particles, model, config);
+pomdp::PomcpConfig SearchConfigFor(const ClutterConfig& config, uint64_t seed) {
   pomdp::PomcpConfig search;
   search.max_depth = config.max_depth;
   search.exploration = config.exploration;
-  search.start_particles = 1;  // replaced by the belief below
+  search.start_particles = 1;  // replaced by the belief
   search.seed = seed;
-  pomdp::Pomcp<core::State> pomcp(problem, search);
-  pomcp.SetRootParticles(particles);
-  const pomdp::SearchReport report = pomcp.Search({simulations, 0.0});
+  return search;
+}
 
+Decision ChooseAtRoot(const std::vector<pomdp::ActionStats>& root_stats, const ActionSpace& actions,
+                      const std::vector<core::Action>& excluded) {
   Decision decision;
-  decision.simulations = report.simulations;
-  std::vector<pomdp::ActionStats> stats = pomcp.RootStats();
+  std::vector<pomdp::ActionStats> stats = root_stats;
   decision.legal_actions = static_cast<int>(stats.size());
   std::stable_sort(stats.begin(), stats.end(),
                    [](const auto& a, const auto& b) { return a.visits > b.visits; });
   long most = 0;
   for (const auto& s : stats) {
-    if (!Contains(excluded, problem.actions().Decode(s.action))) most = std::max(most, s.visits);
+    if (!Contains(excluded, actions.Decode(s.action))) most = std::max(most, s.visits);
   }
   double best = -std::numeric_limits<double>::infinity();
   bool chosen = false;
   for (const auto& s : stats) {
-    const core::Action action = problem.actions().Decode(s.action);
+    const core::Action action = actions.Decode(s.action);
     decision.root.push_back({action, s.visits, s.value});
     if (Contains(excluded, action) || s.visits == 0 || 10 * s.visits < most) continue;
     if (s.value > best) {
@@ -86,6 +81,20 @@ Decision PlanWithPomcp(const std::vector<core::State>& particles,
     }
   }
   if (!chosen) decision.action = core::Grasp{};  // nothing else is left to try
+  return decision;
+}
+
+Decision PlanWithPomcp(const std::vector<core::State>& particles,
+                       const model::TransitionModel& model, const ClutterConfig& config,
+                       long simulations, uint64_t seed, const std::vector<core::Action>& excluded,
+                       bool removing) {
+  const auto start = std::chrono::steady_clock::now();
+  ClutterProblem problem(particles, model, config, removing);
+  pomdp::Pomcp<core::State> pomcp(problem, SearchConfigFor(config, seed));
+  pomcp.SetRootParticles(particles);
+  const pomdp::SearchReport report = pomcp.Search({simulations, 0.0});
+  Decision decision = ChooseAtRoot(pomcp.RootStats(), problem.actions(), excluded);
+  decision.simulations = report.simulations;
   decision.model_calls = problem.model_calls();
   decision.plan_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -112,7 +121,7 @@ std::vector<core::State> UpdateBelief(const std::vector<core::State>& particles,
                                       const model::TransitionModel& model,
                                       const core::Observation& observation,
                                       const std::vector<core::Rgb>& colors,
-                                      const world::CameraIntrinsics& camera, double tolerance_m,
+                                      const cell::CameraIntrinsics& camera, double tolerance_m,
                                       int particles_wanted, core::Rng& rng) {
   // A box the belief does not hold has come into view (it lay hidden under one that moved or
   // went): no particle can explain it, and a belief without it would plan as if the target

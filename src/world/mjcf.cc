@@ -7,6 +7,12 @@
 #include "contact_bits.h"
 
 namespace clutterpick::world {
+
+using cell::GripperConfig;
+using cell::kFloorColor;
+using cell::kTableColor;
+using cell::ObjectColor;
+using cell::Rgb;
 namespace {
 
 // Position-servo joint with a force limit, critically damped for the moving inertia it drives.
@@ -52,8 +58,8 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
   constexpr double kFingertipMass = 0.05;
   constexpr double kGripperMass = 0.3;
   constexpr double kFingerMass = 0.05;
-  const double r = config.fingertip_radius_m;
-  const GripperConfig& g = config.gripper;
+  const double r = config.cell.hands.fingertip_radius_m;
+  const GripperConfig& g = config.cell.hands.gripper;
 
   const double kp = config.hand_stiffness_n_per_m;
   const Servo hand_xy{kp, kFingertipMass + kTranslationArmature, -40, 40};

@@ -15,6 +15,7 @@
 #include "clutterpick/model/mlp_model.h"
 #include "clutterpick/model/model_eval.h"
 #include "clutterpick/model/transition_model.h"
+#include "clutterpick/physics/physics_model.h"
 
 namespace clutterpick::model {
 namespace {
@@ -174,7 +175,7 @@ TEST(DatasetTest, ATransformedSampleObeysPhysicsInvariance) {
   pile.objects[1] = {Vec3(0.04, 0.0, 0.065), 0.2, Vec3(0.06, 0.06, 0.05), true};
   pile.objects[2] = {Vec3(-0.15, 0.08, 0.025), 0.4, Vec3(0.08, 0.06, 0.05), true};
   const SlideAction action{0.0, 0.03, true};
-  const PhysicsModel physics;
+  const physics::PhysicsModel physics;
   const core::State after = physics.PredictSlots({pile}, {action}, nullptr).front();
   const Sample recorded{pile, after, action};
   const Sample turned = eval::Transformed(recorded, 0.5 * std::numbers::pi, Vec2(0.03, -0.02));
@@ -485,9 +486,20 @@ TEST(TransitionModelTest, BadModelFilesAreOneClearError) {
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find(truncated.string()), std::string::npos);
   }
-  // Models of the first file format (raw-frame features, no moved flag) and of the previous one
-  // (no hands' contacts).
-  for (int64_t version : {1, 3}) {
+  // Trained with other hands: the contacts its inputs encode are not this program's.
+  FeatureConfig other_hands;
+  other_hands.hands.gripper.max_opening_m = 0.12;
+  try {
+    MlpModel::Load(good, other_hands);
+    FAIL() << "loaded a model trained for other hands";
+  } catch (const core::InputError& e) {
+    EXPECT_EQ(e.path(), "features");
+    EXPECT_NE(std::string(e.what()).find("retrain"), std::string::npos);
+  }
+  EXPECT_NO_THROW(MlpModel::Load(good));
+  // Models of the first file format (raw-frame features, no moved flag), of the third (no
+  // hands' contacts) and of the fourth (no fingerprint of the features).
+  for (int64_t version : {1, 3, 4}) {
     torch::serialize::OutputArchive archive;
     archive.write("clutterpick_format", torch::tensor({version}));
     const fs::path old = TempFile("old_format.pt");
@@ -501,7 +513,7 @@ TEST(TransitionModelTest, BadModelFilesAreOneClearError) {
   }
   // A model of this format built for another input size.
   torch::serialize::OutputArchive archive;
-  archive.write("clutterpick_format", torch::tensor({int64_t{4}}));
+  archive.write("clutterpick_format", torch::tensor({int64_t{5}}));
   archive.write("input_size", torch::tensor({int64_t{80}}));
   const fs::path wrong = TempFile("wrong_size.pt");
   archive.save_to(wrong.string());

@@ -110,7 +110,7 @@ TEST(GraspabilityTest, ABoxThatOnlyJustFitsTheGripperIsGraspedAcrossItsOwnSide) 
   EXPECT_GT(j.on_image.score, 0.0);
   EXPECT_GT(j.on_state.score, 0.0);
   // The jaw closes across the 12.4 cm side (the box's x axis, modulo pi), fully open.
-  for (const world::GraspPose& pose : {*j.on_image.pose, *j.on_state.pose}) {
+  for (const cell::GraspPose& pose : {*j.on_image.pose, *j.on_state.pose}) {
     const double apart = std::remainder(pose.closing_yaw - yaw, std::numbers::pi);
     EXPECT_LT(std::abs(apart), 0.03);
     EXPECT_NEAR(pose.opening_m, 0.14, 1e-9);

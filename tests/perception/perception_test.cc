@@ -98,7 +98,7 @@ PileReport Evaluate(const ObservedPile& pile) {
     const core::ObjectState& t = truth.objects[i];
     if (predicted[i].visible_fraction < 0.999) continue;
     ++report.fully_visible;
-    const core::ObservedBox* seen = observation.FindColor(world::ObjectColor(i));
+    const core::ObservedBox* seen = observation.FindColor(cell::ObjectColor(i));
     if (!seen) {
       report.notes += fmt::format(" object {} fully visible but not found;", i);
       continue;
@@ -117,7 +117,7 @@ PileReport Evaluate(const ObservedPile& pile) {
     bool real = false;
     for (int i = 0; i < truth.size(); ++i) {
       const core::ObjectState& t = truth.objects[i];
-      if (box.color == world::ObjectColor(i) &&
+      if (box.color == cell::ObjectColor(i) &&
           t.Geometry().Footprint().Contains(box.center, 0.005) &&
           std::abs(box.top_z - t.Top()) < 0.01) {
         real = true;
@@ -136,7 +136,7 @@ PileReport Evaluate(const ObservedPile& pile) {
       predicted,
       [&] {
         std::vector<core::Rgb> colors;
-        for (int i = 0; i < truth.size(); ++i) colors.push_back(world::ObjectColor(i));
+        for (int i = 0; i < truth.size(); ++i) colors.push_back(cell::ObjectColor(i));
         return colors;
       }(),
       observation);
@@ -170,7 +170,7 @@ PileReport Evaluate(const ObservedPile& pile) {
     if (predicted[i].visible_fraction >= 0.999) continue;
     int object = -1;
     for (size_t k = 1; k < belief.colors.size(); ++k) {
-      if (belief.colors[k] == world::ObjectColor(i)) object = static_cast<int>(k);
+      if (belief.colors[k] == cell::ObjectColor(i)) object = static_cast<int>(k);
     }
     if (object < 0) continue;  // not seen at all: not in the belief
     ++report.partly_hidden;
@@ -270,7 +270,7 @@ TEST(PerceptionTest, TwoTouchingBoxesOfEqualHeightAreSplit) {
   const core::Observation& o = pile.perception.observation;
   ASSERT_EQ(o.boxes.size(), 2u);
   for (int i = 0; i < 2; ++i) {
-    const core::ObservedBox* seen = o.FindColor(world::ObjectColor(i));
+    const core::ObservedBox* seen = o.FindColor(cell::ObjectColor(i));
     ASSERT_NE(seen, nullptr);
     EXPECT_LT((seen->center - pile.truth.objects[i].pos.head<2>()).norm(), 0.005);
     EXPECT_NEAR(std::max(seen->size.x(), seen->size.y()), 0.10, 0.005);
@@ -326,7 +326,7 @@ TEST(PerceptionTest, AHiddenTargetGivesAnObservationWithoutItAndABeliefAboutIt) 
 }
 
 TEST(PerceptionTest, AnEmptyImageOrACameraSeeingNothingGivesAnEmptyObservation) {
-  world::RgbdImage empty;
+  cell::RgbdImage empty;
   const DepthView empty_view(empty, 0.001);
   const Perception nothing = Perceive(empty_view, {0.1, 0.1, 0.05});
   EXPECT_TRUE(nothing.observation.boxes.empty());
@@ -334,8 +334,8 @@ TEST(PerceptionTest, AnEmptyImageOrACameraSeeingNothingGivesAnEmptyObservation) 
   EXPECT_EQ(nothing.observation.target_occlusion, 1.0);
 
   // A full frame in which no ray hit anything.
-  world::RgbdImage blank;
-  blank.intrinsics = world::CameraIntrinsics::FromConfig(world::CameraConfig{});
+  cell::RgbdImage blank;
+  blank.intrinsics = cell::CameraIntrinsics::FromConfig(cell::CameraConfig{});
   blank.depth_m.assign(640 * 480, 0.0f);
   blank.rgb.assign(640 * 480 * 3, 0);
   const DepthView blank_view(blank, 0.001);
@@ -346,7 +346,7 @@ TEST(PerceptionTest, AnEmptyImageOrACameraSeeingNothingGivesAnEmptyObservation) 
   EXPECT_TRUE(belief.particles.empty());
 
   // A frame whose buffers do not match its size is a programming error, reported as such.
-  world::RgbdImage broken = blank;
+  cell::RgbdImage broken = blank;
   broken.depth_m.resize(10);
   EXPECT_THROW(DepthView(broken, 0.001), std::invalid_argument);
 }

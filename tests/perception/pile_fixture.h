@@ -16,7 +16,7 @@ struct ObservedPile {
   std::string name;
   std::unique_ptr<world::World> world;
   core::State truth;
-  world::RgbdImage image;
+  cell::RgbdImage image;
   std::unique_ptr<DepthView> view;
   Perception perception;
 };
@@ -31,7 +31,7 @@ inline ObservedPile ObservePile(const core::Scene& scene, uint64_t seed,
   core::Rng rng(seed);
   pile.image = pile.world->Render(rng);
   pile.view =
-      std::make_unique<DepthView>(pile.image, pile.world->config().camera.noise_sigma_at_1m_m);
+      std::make_unique<DepthView>(pile.image, pile.world->config().cell.camera.noise_sigma_at_1m_m);
   pile.perception = Perceive(*pile.view, pile.truth.target().size, config);
   return pile;
 }

@@ -18,6 +18,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
+const cell::SupportTolerances kSupport = ClutterConfig{}.cell.support;
+
 core::ObjectState Box(double x, double y, double z, double sx, double sy, double sz) {
   core::ObjectState o;
   o.pos = core::Vec3(x, y, z);
@@ -197,9 +199,9 @@ TEST(PlannerTest, RemovingABoxAnotherRestsOnIsACollapse) {
   const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
                           Box(0.15, 0.0, 0.02, 0.10, 0.06, 0.04),
                           Box(0.225, 0.0, 0.06, 0.06, 0.06, 0.04)}};
-  EXPECT_TRUE(RestsOn(pile, 2, 1));
-  EXPECT_FALSE(RestsOn(pile, 1, 2));
-  EXPECT_FALSE(RestsOn(pile, 0, 1));  // side by side on the table
+  EXPECT_TRUE(cell::RestsOn(pile, 2, 1, kSupport));
+  EXPECT_FALSE(cell::RestsOn(pile, 1, 2, kSupport));
+  EXPECT_FALSE(cell::RestsOn(pile, 0, 1, kSupport));  // side by side on the table
   const model::StaticModel model;
   const ClutterProblem problem({pile}, model, ClutterConfig{});
   ASSERT_TRUE(problem.Graspable(pile, 1));
@@ -215,15 +217,15 @@ TEST(PlannerTest, RemovingABoxAnotherRestsOnIsACollapse) {
 
   // Box 2 also rests on a block beyond box 1 (x from 0.20 to 0.30), its centre 2.5 cm inside
   // that contact (x from 0.20 to 0.255): statically it would stand without box 1, but the lift
-  // takes its edge up (pile 25 of the study), so the remove is a collapse all the same.
+  // takes its edge up, so the remove is a collapse all the same.
   core::State bridged = pile;
   bridged.objects.push_back(Box(0.25, 0.0, 0.02, 0.10, 0.06, 0.04));
-  ASSERT_TRUE(RestsOn(bridged, 2, 1));
-  ASSERT_TRUE(RestsOn(bridged, 2, 3));
+  ASSERT_TRUE(cell::RestsOn(bridged, 2, 1, kSupport));
+  ASSERT_TRUE(cell::RestsOn(bridged, 2, 3, kSupport));
   core::State without = bridged;
   without.objects[1].present = false;
-  EXPECT_NEAR(LoadedSupportMargin(without, 2), 0.025, 1e-9);
-  EXPECT_EQ(ToppledByRemoving(bridged, 1), std::vector<int>{2});
+  EXPECT_NEAR(cell::LoadedSupportMargin(without, 2, kSupport), 0.025, 1e-9);
+  EXPECT_EQ(cell::ToppledByRemoving(bridged, 1, kSupport), std::vector<int>{2});
 }
 
 TEST(PlannerTest, RemovingACounterweightTopplesTheBoardItBalanced) {
@@ -237,22 +239,22 @@ TEST(PlannerTest, RemovingACounterweightTopplesTheBoardItBalanced) {
                           Box(0.0, 0.0, 0.05, 0.20, 0.10, 0.02),   // the board
                           Box(-0.07, 0.0, 0.11, 0.06, 0.06, 0.10),
                           Box(0.07, 0.0, 0.11, 0.06, 0.06, 0.10)}};
-  EXPECT_NEAR(LoadedSupportMargin(pile, 2), 0.03, 1e-9);
+  EXPECT_NEAR(cell::LoadedSupportMargin(pile, 2, kSupport), 0.03, 1e-9);
   core::State without = pile;
   without.objects[3].present = false;
-  EXPECT_NEAR(LoadedSupportMargin(without, 2), 0.03 - 0.07 * 360.0 / 760.0, 1e-9);
-  EXPECT_EQ(ToppledByRemoving(pile, 3), std::vector<int>{2});
-  EXPECT_EQ(ToppledByRemoving(pile, 4), std::vector<int>{2});
+  EXPECT_NEAR(cell::LoadedSupportMargin(without, 2, kSupport), 0.03 - 0.07 * 360.0 / 760.0, 1e-9);
+  EXPECT_EQ(cell::ToppledByRemoving(pile, 3, kSupport), std::vector<int>{2});
+  EXPECT_EQ(cell::ToppledByRemoving(pile, 4, kSupport), std::vector<int>{2});
   // A box on the table, and the boxes on the board's ends (wholly on it), stand.
-  EXPECT_EQ(LoadedSupportMargin(pile, 1), std::numeric_limits<double>::infinity());
-  EXPECT_NEAR(LoadedSupportMargin(pile, 3), 0.03, 1e-9);
+  EXPECT_EQ(cell::LoadedSupportMargin(pile, 1, kSupport), std::numeric_limits<double>::infinity());
+  EXPECT_NEAR(cell::LoadedSupportMargin(pile, 3, kSupport), 0.03, 1e-9);
   // With the boxes 4 cm tall (144 cm^3 each) the board keeps 1.15 cm without one of them.
   core::State light = pile;
   for (int k : {3, 4}) {
     light.objects[k].size.z() = 0.04;
     light.objects[k].pos.z() = 0.08;
   }
-  EXPECT_TRUE(ToppledByRemoving(light, 3).empty());
+  EXPECT_TRUE(cell::ToppledByRemoving(light, 3, kSupport).empty());
   // 8.1 cm tall (291.6 cm^3 each): without one, the load's centre is 0.07 * 291.6 / 691.6 =
   // 2.951 cm from the middle, 0.5 mm inside the edge. The lift shakes the pile, and a box left
   // within 1 mm of its edge falls.
@@ -263,8 +265,8 @@ TEST(PlannerTest, RemovingACounterweightTopplesTheBoardItBalanced) {
   }
   core::State lifted = balanced;
   lifted.objects[3].present = false;
-  EXPECT_NEAR(LoadedSupportMargin(lifted, 2), 0.03 - 0.07 * 291.6 / 691.6, 1e-9);
-  EXPECT_EQ(ToppledByRemoving(balanced, 3), std::vector<int>{2});
+  EXPECT_NEAR(cell::LoadedSupportMargin(lifted, 2, kSupport), 0.03 - 0.07 * 291.6 / 691.6, 1e-9);
+  EXPECT_EQ(cell::ToppledByRemoving(balanced, 3, kSupport), std::vector<int>{2});
   ExpectRemoveCollapses(pile, 3);
 }
 
@@ -276,8 +278,9 @@ TEST(PlannerTest, AfterARemoveOnlyRemovesAndTheGraspAreOffered) {
                           Box(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
                           Box(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
   const model::StaticModel model;
-  auto offered = [&](const ClutterConfig& config, const pomdp::History& history) {
-    const ClutterProblem problem({pile}, model, config);
+  auto offered = [&](const ClutterConfig& config, const pomdp::History& history,
+                     bool removing = false) {
+    const ClutterProblem problem({pile}, model, config, removing);
     std::vector<int> actions;
     problem.LegalActions(pile, history, &actions);
     int slides = 0, removes = 0, grasps = 0;
@@ -297,9 +300,31 @@ TEST(PlannerTest, AfterARemoveOnlyRemovesAndTheGraspAreOffered) {
   const pomdp::History after_remove{{problem.actions().Encode(core::Remove{2}), 0}};
   // Below the root, removes only of boxes within 3 cm of the target: box 2 is 6 cm away.
   EXPECT_EQ(offered(fresh, after_remove), (std::array<int, 3>{0, 1, 1}));
-  ClutterConfig removing;
-  removing.removing = true;
-  EXPECT_EQ(offered(removing, {}), (std::array<int, 3>{0, 2, 1}));
+  EXPECT_EQ(offered(fresh, {}, /*removing=*/true), (std::array<int, 3>{0, 2, 1}));
+}
+
+TEST(PlannerTest, AKeptTreesNewRootOffersWhatAFreshRootOffers) {
+  // After a real step the engine's history holds it; a problem told so (SetRoot) offers the
+  // root's actions to that history, as a fresh problem does to an empty one, and counts only
+  // removes below the new root as "removing".
+  const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
+                          Box(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
+                          Box(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
+  const model::StaticModel model;
+  const ClutterProblem fresh({pile}, model, ClutterConfig{});
+  std::vector<int> at_fresh_root;
+  fresh.LegalActions(pile, {}, &at_fresh_root);
+  ClutterProblem kept({pile}, model, ClutterConfig{});
+  // The real step was a remove that failed: the pile is unchanged and nothing was lifted.
+  const pomdp::History real{{kept.actions().Encode(core::Remove{2}), 7}};
+  kept.SetRoot({pile}, /*removing=*/false, real.size());
+  std::vector<int> at_kept_root;
+  kept.LegalActions(pile, real, &at_kept_root);
+  EXPECT_EQ(at_kept_root, at_fresh_root);
+  EXPECT_FALSE(kept.Removing(real));
+  pomdp::History below = real;
+  below.push_back({kept.actions().Encode(core::Remove{2}), 9});
+  EXPECT_TRUE(kept.Removing(below));
 }
 
 TEST(PlannerTest, SimpleRemovesTheHighestBoxOverTheTargetThenGrasps) {
@@ -342,8 +367,8 @@ TEST(BeliefUpdateTest, KeepsTheParticlesThatPredictTheObservationAndDropsTheOthe
   const core::State a{
       {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
   const model::StaticModel model;
-  const world::CameraIntrinsics camera = world::CameraIntrinsics::FromConfig({});
-  const std::vector<core::Rgb> colors = {world::kTargetColor, world::ObjectColor(1)};
+  const cell::CameraIntrinsics camera = cell::CameraIntrinsics::FromConfig({});
+  const std::vector<core::Rgb> colors = {cell::kTargetColor, cell::ObjectColor(1)};
   core::Observation seen;
   core::ObservedBox target;
   target.center = core::Vec2(0.03, 0.0);
@@ -368,7 +393,7 @@ TEST(BeliefUpdateTest, KeepsTheParticlesThatPredictTheObservationAndDropsTheOthe
   // is dropped for a fresh prior, however well its particles match the other boxes.
   core::ObservedBox newcomer = other;
   newcomer.center = core::Vec2(-0.15, 0.0);
-  newcomer.color = world::ObjectColor(2);
+  newcomer.color = cell::ObjectColor(2);
   seen.boxes.push_back(newcomer);
   EXPECT_TRUE(UpdateBelief({a}, east, model, seen, colors, camera, 0.02, 8, rng).empty());
 }
@@ -392,8 +417,8 @@ TEST_F(EpisodeTest, ALoneTargetIsLiftedInOneAction) {
   scene.objects = {SceneBox("t", {0.12, 0.08, 0.04}, {0.0, 0.0, 0.02})};
   for (Method method : {Method::kProposed, Method::kSimple}) {
     eval::EpisodeConfig config;
-    config.method = method;
-    config.planner.simulations = 200;
+    config.agent.method = method;
+    config.agent.planner.simulations = 200;
     const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
     EXPECT_TRUE(episode.success) << MethodName(method) << " " << episode.failure;
     EXPECT_EQ(episode.action_steps, 1);
@@ -422,7 +447,7 @@ TEST_F(EpisodeTest, AColumnOverTheTargetIsTakenDownFromTheTop) {
                    box("b2", {0.079, 0.119, 0.049}, {-0.0313, 0.0698, 0.0945}, 0.2169),
                    box("b3", {0.136, 0.095, 0.054}, {-0.0355, 0.0536, 0.146}, -0.3582)};
   eval::EpisodeConfig config;
-  config.method = Method::kProposed;
+  config.agent.method = Method::kProposed;
   const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
   EXPECT_TRUE(episode.success) << episode.failure;
   ASSERT_FALSE(episode.steps.empty());
@@ -441,7 +466,7 @@ TEST_F(EpisodeTest, ABoxThatComesIntoViewIsAddedToTheBelief) {
                    SceneBox("block", {0.04, 0.04, 0.02}, {0.0, 0.0, 0.04}),
                    SceneBox("lid", {0.10, 0.10, 0.02}, {0.0, 0.0, 0.06})};
   eval::EpisodeConfig config;
-  config.planner.simulations = 300;
+  config.agent.planner.simulations = 300;
   const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
   ASSERT_GE(episode.steps.size(), 3u);
   EXPECT_EQ(episode.steps[0].action, "remove lid");
@@ -457,7 +482,7 @@ TEST_F(EpisodeTest, TheLastActionAllowedIsAGrasp) {
   const core::Scene scene =
       core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / "pattern01.json");
   eval::EpisodeConfig config;
-  config.planner.simulations = 200;
+  config.agent.planner.simulations = 200;
   config.max_actions = 1;
   const eval::EpisodeResult last = eval::RunEpisode(scene, *model_, config);
   ASSERT_EQ(last.steps.size(), 1u);
@@ -475,8 +500,8 @@ TEST_F(EpisodeTest, TheWorldRefusesNoActionThePlannerSends) {
     const core::Scene scene =
         core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / (name + ".json"));
     eval::EpisodeConfig config;
-    config.planner.simulations = 300;
-    config.seed = 3;
+    config.agent.planner.simulations = 300;
+    config.agent.seed = 3;
     const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
     ASSERT_FALSE(episode.steps.empty()) << name;
     for (const eval::EpisodeStep& step : episode.steps) {

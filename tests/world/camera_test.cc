@@ -1,15 +1,16 @@
-#include "clutterpick/world/camera.h"
+#include "clutterpick/world/world.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
-#include "clutterpick/world/world.h"
+#include "clutterpick/cell/camera.h"
 
 namespace clutterpick::world {
 namespace {
 
 using core::Vec3;
+using namespace cell;
 
 core::Scene OneBoxScene(double height) {
   core::Scene scene;
@@ -52,7 +53,7 @@ TEST(CameraTest, DepthAtABoxTopIsTheCameraHeightMinusTheTopWithinNoise) {
     const int u = static_cast<int>(pixel.x());
     const int v = static_cast<int>(pixel.y());
     const double expected = image.intrinsics.camera_height_m - top;
-    const double sigma = DepthNoiseSigma(world.config().camera, expected);
+    const double sigma = DepthNoiseSigma(world.config().cell.camera, expected);
     // 3 sigma of the noise plus half a quantum.
     EXPECT_NEAR(image.Depth(u, v), expected, 3 * sigma + 0.5e-4);
     // Averaging a 9 x 9 patch beats the noise down: within 3 sigma / 9.
@@ -68,7 +69,7 @@ TEST(CameraTest, DepthAtABoxTopIsTheCameraHeightMinusTheTopWithinNoise) {
     const int tv = static_cast<int>(table_pixel.y());
     EXPECT_EQ(image.Color(tu, tv), kTableColor);
     EXPECT_NEAR(image.Depth(tu, tv), image.intrinsics.camera_height_m,
-                3 * DepthNoiseSigma(world.config().camera, 1.0) + 0.5e-4);
+                3 * DepthNoiseSigma(world.config().cell.camera, 1.0) + 0.5e-4);
     // Beyond the table's edge the camera sees the floor, 0.75 m further down.
     EXPECT_EQ(image.Color(2, 240), kFloorColor);
   }

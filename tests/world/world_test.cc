@@ -39,37 +39,6 @@ core::Scene SmallBoxOnLargeTarget() {
                     MakeBox("s", {0.05, 0.05, 0.04}, {0, 0, 0.05})});
 }
 
-TEST(PressContactTest, PressesTheClearPointOfTheTopNearestThePushLine) {
-  // A 12 cm square box (top at 4 cm) and, resting on it, a 4 cm wide bar across its whole
-  // depth, centred 1 cm behind its centre. With the default 1 cm fingertip and 3 mm clearance,
-  // the bar (grown by 1.3 cm) blocks x in [-4.3, 2.3] cm from above, and a 3 cm push along +x
-  // starting behind it runs into it. The 5 mm grid spans x, y in [-5, 5] cm. Pushing along +x,
-  // the clear point nearest the push line through the centre is (2.5, 0); along -x it is
-  // (-4.5, 0). Alone, the box is pressed at its centre.
-  core::State state;
-  state.objects = {{Vec3(0.0, 0.0, 0.02), 0.0, Vec3(0.12, 0.12, 0.04), true},
-                   {Vec3(-0.01, 0.0, 0.06), 0.0, Vec3(0.04, 0.20, 0.04), true}};
-  const WorldConfig config;
-  const auto forward = PressContact(state, 0, Vec2(1, 0), 0.03, std::nullopt, config);
-  ASSERT_TRUE(forward.has_value());
-  EXPECT_NEAR((*forward - Vec3(0.025, 0.0, 0.04)).norm(), 0.0, 1e-9);
-  const auto backward = PressContact(state, 0, Vec2(-1, 0), 0.03, std::nullopt, config);
-  ASSERT_TRUE(backward.has_value());
-  EXPECT_NEAR((*backward - Vec3(-0.045, 0.0, 0.04)).norm(), 0.0, 1e-9);
-  // The supporting fingertip at (5, 0) cm, at the pusher's height: a sweep passing within two
-  // radii and the clearance (2.3 cm) of it is taken, so the nearest clear points are
-  // (2.5, +-2.5) cm.
-  const auto beside = PressContact(state, 0, Vec2(1, 0), 0.03, Vec3(0.05, 0.0, 0.05), config);
-  ASSERT_TRUE(beside.has_value());
-  EXPECT_NEAR(beside->x(), 0.025, 1e-9);
-  EXPECT_NEAR(std::abs(beside->y()), 0.025, 1e-9);
-  EXPECT_NEAR(beside->z(), 0.04, 1e-12);
-  state.objects.resize(1);
-  const auto alone = PressContact(state, 0, Vec2(0, 1), 0.03, std::nullopt, config);
-  ASSERT_TRUE(alone.has_value());
-  EXPECT_NEAR((*alone - Vec3(0.0, 0.0, 0.04)).norm(), 0.0, 1e-9);
-}
-
 class LoneBoxSlideTest : public testing::TestWithParam<int> {};
 
 TEST_P(LoneBoxSlideTest, MovesTheCommandedDistanceInTheCommandedDirection) {

@@ -48,6 +48,10 @@ Vec2 PolygonCentroid(const std::vector<Vec2>& polygon);
 // Intersection of two convex counter-clockwise polygons (Sutherland-Hodgman); empty when they
 // do not overlap.
 std::vector<Vec2> ClipConvex(const std::vector<Vec2>& subject, const std::vector<Vec2>& clip);
+// The same into `out`, with `scratch` for the passes (neither may be an input): no allocation
+// once the buffers have grown. The hot loops of the planner use these forms.
+void ClipConvexInto(const std::vector<Vec2>& subject, const std::vector<Vec2>& clip,
+                    std::vector<Vec2>* out, std::vector<Vec2>* scratch);
 
 // Area (m^2) of the overlap of two oriented rectangles.
 double RectOverlapArea(const OrientedRect& a, const OrientedRect& b);
@@ -58,10 +62,15 @@ double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& co
 
 // The same for a convex counter-clockwise polygon covered by convex counter-clockwise polygons.
 double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<Vec2>>& covers);
+// The same for the first `count` of `covers`.
+double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<Vec2>>& covers,
+                   size_t count);
 
 // Convex hull of a point set, counter-clockwise, without collinear points (Andrew's monotone
 // chain). Fewer than three distinct points give what there is.
 std::vector<Vec2> ConvexHull(std::vector<Vec2> points);
+// The same into `hull`; `points` is reordered.
+void ConvexHullInto(std::vector<Vec2>* points, std::vector<Vec2>* hull);
 
 // Is `point` inside the convex counter-clockwise polygon, at least `margin_m` from its boundary
 // (a negative margin grows the polygon)?
@@ -87,6 +96,7 @@ bool SegmentIntersection(const Vec2& p0, const Vec2& p1, const Vec2& q0, const V
 
 // The corners of a rectangle as a counter-clockwise polygon.
 std::vector<Vec2> RectPolygon(const OrientedRect& rect);
+void RectPolygonInto(const OrientedRect& rect, std::vector<Vec2>* out);
 
 // Does the segment from `a` to `b` come within `margin_m` of the rectangle?
 bool SegmentIntersectsRect(const Vec2& a, const Vec2& b, const OrientedRect& rect, double margin_m);

@@ -6,21 +6,20 @@
 #include <string>
 #include <vector>
 
+#include "clutterpick/agent/agent.h"
 #include "clutterpick/core/action.h"
 #include "clutterpick/core/geometry.h"
 #include "clutterpick/core/scene.h"
 #include "clutterpick/core/state.h"
 #include "clutterpick/model/transition_model.h"
 #include "clutterpick/planner/planner.h"
-#include "clutterpick/world/camera.h"
 
 namespace clutterpick::eval {
 
 // One closed-loop episode (DESIGN.md section 4.7): settle, then observe, update the belief,
 // plan and act until a grasp, a collapse, a simulation fault or the action limit.
 struct EpisodeConfig {
-  planner::Method method = planner::Method::kProposed;
-  planner::PlannerConfig planner;
+  agent::AgentConfig agent;  // the method, the planner and the seed
   int max_actions = 10;
   // A step whose action the world refuses before anything moves (its estimate of the pile was
   // off) is planned again without that action, at most this many times.
@@ -28,12 +27,6 @@ struct EpisodeConfig {
   // On the last action allowed, grasp whatever the planner would do: anything else ends the
   // episode at the step limit. `plan` (one decision, shown as the planner makes it) turns it off.
   bool grasp_on_last_action = true;
-  // The planners may grasp only where the image offers a pose scoring at least this: the world's
-  // gripper goes to that pose. Of 300 lone targets with neighbours 0-3.5 cm away
-  // (bench/grasp_calibration), 2 of the 8 image poses below 0.05 lifted the target, 263 of the 264
-  // from 0.05 up.
-  double min_image_grasp_score = 0.05;
-  uint64_t seed = 0;
   bool keep_images = false;  // keep a preview of each step's depth frame (for reports)
   // Run a scene that does not settle stably; otherwise RunEpisode throws UnstableScene.
   bool allow_unstable = false;
@@ -75,7 +68,8 @@ struct EpisodeResult {
   bool stable = true;       // the scene settled without moving
   std::string instability;  // what moved while settling, when it was not stable
   bool success = false;
-  // collapse | grasp_failed | step_limit | sim_fault; empty on success.
+  // collapse | grasp_failed | step_limit | sim_fault | target_not_seen | no_grasp_pose; empty
+  // on success.
   std::string failure;
   std::vector<EpisodeStep> steps;
   int action_steps = 0;

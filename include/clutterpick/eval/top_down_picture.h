@@ -5,11 +5,11 @@
 #include <string>
 #include <vector>
 
+#include "clutterpick/cell/camera.h"
 #include "clutterpick/core/geometry.h"
 #include "clutterpick/core/observation.h"
 #include "clutterpick/core/scene.h"
 #include "clutterpick/core/state.h"
-#include "clutterpick/world/camera.h"
 
 namespace clutterpick::eval {
 
@@ -50,6 +50,6 @@ void WriteTopDownPng(const TopDownPicture& picture, const std::filesystem::path&
 std::string TopDownPngBytes(const TopDownPicture& picture, double pixels_per_m = 1000.0);
 // A small greyscale PNG of a depth frame (every `every`-th pixel; near is bright, no return
 // dark red), for reports.
-std::string DepthPreviewPngBytes(const world::RgbdImage& image, int every = 2);
+std::string DepthPreviewPngBytes(const cell::RgbdImage& image, int every = 2);
 
 }  // namespace clutterpick::eval

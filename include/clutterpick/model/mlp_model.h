@@ -31,6 +31,7 @@ struct TrainConfig {
   // After the last epoch, go back to the weights of the epoch with the lowest validation loss.
   bool keep_best = true;
   unsigned long seed = 0;
+  FeatureConfig features;  // the hands whose contacts the inputs encode
 };
 
 struct EpochLoss {
@@ -54,14 +55,17 @@ class MlpModel final : public TransitionModel {
                         std::vector<EpochLoss>* history,
                         const std::function<void(const EpochLoss&)>& progress = {});
   // Throws core::InputError naming the file and the problem (not a model file, truncated,
-  // built for another input or output size).
-  static MlpModel Load(const std::filesystem::path& path);
+  // built for another input or output size, or trained with other features or hands).
+  static MlpModel Load(const std::filesystem::path& path, const FeatureConfig& features = {});
   void Save(const std::filesystem::path& path) const;
 
   std::string name() const override { return "mlp"; }
   std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
                                         const std::vector<SlideAction>& actions,
                                         core::Rng* noise) const override;
+  void PredictSlotsInto(const std::vector<core::State>& slots,
+                        const std::vector<SlideAction>& actions, core::Rng* noise,
+                        std::vector<core::State>* out) const override;
 
   // Standard deviation (m) of the translation noise added per axis: the target's and the
   // others'.

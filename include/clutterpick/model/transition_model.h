@@ -1,16 +1,17 @@
 #pragma once
 
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <numbers>
 #include <string>
 #include <vector>
 
+#include "clutterpick/cell/cell.h"
 #include "clutterpick/core/action.h"
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/state.h"
 #include "clutterpick/model/dataset.h"
-#include "clutterpick/world/world.h"
 
 namespace clutterpick::model {
 
@@ -20,8 +21,12 @@ namespace clutterpick::model {
 // none): the moved box, the supported box, then the other present boxes by distance to the moved
 // one; at most kSlots of them.
 std::vector<int> SlotOrder(const core::State& state, int moved, int support);
+// The same into `order`, with `others` for the sort: no allocation once they have grown.
+void SlotOrderInto(const core::State& state, int moved, int support, std::vector<int>* order,
+                   std::vector<int>* others);
 // The state rearranged into kSlots slots (absent padding after the objects).
 core::State ToSlots(const core::State& state, const std::vector<int>& order);
+void ToSlotsInto(const core::State& state, const std::vector<int>& order, core::State* slots);
 
 // Horizontal vectors are expressed in the slide's frame (x along the commanded direction, y to
 // its left), so that the same push in another direction looks the same to the network.
@@ -38,7 +43,7 @@ core::State ToSlots(const core::State& state, const std::vector<int>& order);
 // support margin afterwards. Then the action: direction cos and sin
 // (on the table), distance, and the supported box's position relative to slot 0 (x, y, in the
 // slide's frame) and its z, zeros when nothing is held. Last, where the hands meet the pile, as
-// the world plans it on the same state (world::SupportContact, PressContact): the supporting
+// the world plans it on the same state (cell::SupportContact, PressContact): the supporting
 // fingertip relative to the held box's centre (x, y in the slide's frame, and its height above
 // the box's bottom); the centre of the held box's contact with slot 0, where slot 0's drag acts
 // on it, relative to the same centre (the drag's lever about the fingertip turns the held box,
@@ -60,7 +65,18 @@ inline constexpr double kMovedTranslationM = 0.005;
 inline constexpr double kMovedTurnRad = 5.0 * std::numbers::pi / 180.0;
 bool Moved(const core::ObjectState& before, const core::ObjectState& after);
 
-void EncodeInput(const core::State& slots, const SlideAction& action, float* input);
+// What the input encoding depends on besides the state: the hands, whose contacts it plans as
+// the world does, and when one box rests on another. A model file records its fingerprint and
+// refuses to load against another.
+struct FeatureConfig {
+  cell::HandsConfig hands;
+  cell::SupportTolerances support{.rest_gap_m = 0.006};
+};
+// A digest of the encoding: its layout, its constants and the hands.
+uint64_t Fingerprint(const FeatureConfig& features);
+
+void EncodeInput(const core::State& slots, const SlideAction& action, float* input,
+                 const FeatureConfig& features = {});
 // The recorded changes; a translation longer than `max_translation_m` (a box that fell) is
 // shortened to it, keeping its direction.
 void EncodeOutput(const Sample& sample, float* output,
@@ -68,6 +84,8 @@ void EncodeOutput(const Sample& sample, float* output,
 // The slots after applying predicted changes of a slide `action`: a slot whose moved flag is
 // below one half, and an absent slot, stay as they are.
 core::State ApplyOutput(const core::State& slots, const SlideAction& action, const float* output);
+void ApplyOutputInto(const core::State& slots, const SlideAction& action, const float* output,
+                     core::State* after);
 
 // --- Models ----------------------------------------------------------------------------------
 
@@ -83,9 +101,18 @@ class TransitionModel {
   virtual std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
                                                 const std::vector<SlideAction>& actions,
                                                 core::Rng* noise) const = 0;
+  // The same into `out`, whose states' buffers are reused: the form of the planner's hot loop.
+  // Default: PredictSlots.
+  virtual void PredictSlotsInto(const std::vector<core::State>& slots,
+                                const std::vector<SlideAction>& actions, core::Rng* noise,
+                                std::vector<core::State>* out) const;
 
   // The state (State order, target first) after `slide` of the target.
   core::State Predict(const core::State& state, const core::Slide& slide, core::Rng* noise) const;
+  // The same into `out`: nothing allocated here once warm, nor by a model whose
+  // PredictSlotsInto allocates nothing of its own (the network's library aside).
+  void PredictInto(const core::State& state, const core::Slide& slide, core::Rng* noise,
+                   core::State* out) const;
   // Many at once: one batched call of the network.
   std::vector<core::State> PredictBatch(const std::vector<core::State>& states,
                                         const std::vector<core::Slide>& slides,
@@ -99,20 +126,9 @@ class StaticModel final : public TransitionModel {
   std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
                                         const std::vector<SlideAction>& actions,
                                         core::Rng* noise) const override;
-};
-
-// The oracle: the MuJoCo world built from the particle's state, settled, and the slide carried
-// out by the fingertips. Slow (about 0.1 s a prediction), exact up to the world's own physics.
-class PhysicsModel final : public TransitionModel {
- public:
-  explicit PhysicsModel(const world::WorldConfig& config = {}) : config_(config) {}
-  std::string name() const override { return "physics"; }
-  std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
-                                        const std::vector<SlideAction>& actions,
-                                        core::Rng* noise) const override;
-
- private:
-  world::WorldConfig config_;
+  void PredictSlotsInto(const std::vector<core::State>& slots,
+                        const std::vector<SlideAction>& actions, core::Rng* noise,
+                        std::vector<core::State>* out) const override;
 };
 
 }  // namespace clutterpick::model

@@ -2,8 +2,8 @@
 
 #include <vector>
 
+#include "clutterpick/cell/camera.h"
 #include "clutterpick/core/geometry.h"
-#include "clutterpick/world/camera.h"
 
 namespace clutterpick::perception {
 
@@ -30,11 +30,11 @@ class DepthView {
   // is within max(`surface_tolerance_m`, 3 sigma) of the measured one. The view keeps a
   // reference to `image`, which must outlive it. Throws std::invalid_argument when the image's
   // buffers do not match its size.
-  DepthView(const world::RgbdImage& image, double noise_sigma_at_1m_m,
+  DepthView(const cell::RgbdImage& image, double noise_sigma_at_1m_m,
             double surface_tolerance_m = 0.003);
 
-  const world::RgbdImage& image() const { return image_; }
-  const world::CameraIntrinsics& intrinsics() const { return image_.intrinsics; }
+  const cell::RgbdImage& image() const { return image_; }
+  const cell::CameraIntrinsics& intrinsics() const { return image_.intrinsics; }
   int width() const { return image_.width(); }
   int height() const { return image_.height(); }
   int pixel_count() const { return width() * height(); }
@@ -55,7 +55,7 @@ class DepthView {
   Look LookAt(const core::Vec3& point) const;
 
  private:
-  const world::RgbdImage& image_;
+  const cell::RgbdImage& image_;
   double noise_sigma_at_1m_m_;
   double surface_tolerance_m_;
   std::vector<core::Vec3> points_;

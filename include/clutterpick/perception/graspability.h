@@ -5,9 +5,9 @@
 #include <optional>
 #include <vector>
 
+#include "clutterpick/cell/cell.h"
 #include "clutterpick/core/geometry.h"
 #include "clutterpick/core/state.h"
-#include "clutterpick/world/world.h"
 
 namespace clutterpick::perception {
 
@@ -18,21 +18,18 @@ namespace clutterpick::perception {
 // here" map is blurred so that a grasp surrounded by graspable positions (robust to position
 // error) scores near 1 and an isolated lucky fit scores low.
 struct GraspabilityConfig {
-  world::GripperConfig gripper;
-  int orientations = 12;               // fixed closing directions over pi
-  double opening_step_m = 0.02;        // openings step, up to the gripper's maximum
+  cell::GripperConfig gripper;
+  cell::GraspRule rule;          // graspable: score above its threshold, occlusion below its limit
+  int orientations = 12;         // fixed closing directions over pi
+  double opening_step_m = 0.02;  // openings step, up to the gripper's maximum
   double finger_margin_m = 0.003;      // the finger footprints are grown by this much
   double min_contact_m = 0.01;         // the object fills the pads' width over at least this
   double blur_sigma_m = 0.004;         // Gaussian blur of the graspable map (position error)
   double max_center_offset_m = 0.015;  // the jaw's centre from the centre of the object's top
-  double threshold = 0.5;              // graspable when the score exceeds this ...
-  double max_occlusion = 0.1;          // ... and the object's occlusion ratio is below this
   // When the object's orientation is known, the jaw's directions start across its own sides,
   // and slanted from them by up to max_slant_deg in slant_step_deg steps, before the fixed
-  // fan; every degree of slant costs a grasp 0.01 of its rank (not its score). A jaw at a steep
-  // slant meets a box at two corners and turns it as it closes (pile 90 of the study: a grasp
-  // 17 degrees off a long box's side swept its neighbour off the pile), so a slanted grasp wins
-  // only where the square one is blocked or far less robust (a neighbour millimetres too close).
+  // fan; every degree of slant costs a grasp 0.01 of its rank (not its score): a jaw at a steep
+  // slant meets a box at two corners and turns it as it closes (docs/decisions.md).
   double max_slant_deg = 10.0;
   double slant_step_deg = 5.0;
   double image_cell_m = 0.002;  // map resolution on a camera image (about one pixel)
@@ -40,10 +37,10 @@ struct GraspabilityConfig {
 };
 
 struct GraspEvaluation {
-  double score = 0.0;                    // in [0, 1]
-  std::optional<world::GraspPose> pose;  // the best grasp, when the score is positive
+  double score = 0.0;                   // in [0, 1]
+  std::optional<cell::GraspPose> pose;  // the best grasp, when the score is positive
   double occlusion = 0.0;
-  bool graspable = false;  // score > threshold and occlusion < max_occlusion
+  bool graspable = false;  // by the grasp rule
 };
 
 // Cell classes of the binarised maps.

@@ -2,9 +2,9 @@
 
 #include <vector>
 
+#include "clutterpick/cell/camera.h"
 #include "clutterpick/core/observation.h"
 #include "clutterpick/core/state.h"
-#include "clutterpick/world/camera.h"
 
 namespace clutterpick::perception {
 
@@ -24,8 +24,12 @@ struct PredictedBox {
 // One entry per object of the state (absent objects are not visible). A top is visible when
 // more than `min_visible_area_m2` of it can be seen (segmentation's smallest region).
 std::vector<PredictedBox> PredictObservation(const core::State& state,
-                                             const world::CameraIntrinsics& camera,
+                                             const cell::CameraIntrinsics& camera,
                                              double min_visible_area_m2 = 1.0e-4);
+// The same into `predicted`: no allocation once its buffers have grown (the planner's hot loop).
+void PredictObservationInto(const core::State& state, const cell::CameraIntrinsics& camera,
+                            std::vector<PredictedBox>* predicted,
+                            double min_visible_area_m2 = 1.0e-4);
 
 // The belief update's test (DESIGN.md section 4.6): the largest distance between a predicted
 // and an observed centre over the boxes both show, matched by colour (`colors[i]` is object i's);

@@ -3,12 +3,12 @@
 #include <optional>
 #include <vector>
 
+#include "clutterpick/cell/camera.h"
 #include "clutterpick/core/geometry.h"
 #include "clutterpick/core/observation.h"
 #include "clutterpick/perception/depth_view.h"
 #include "clutterpick/perception/graspability.h"
 #include "clutterpick/perception/segmentation.h"
-#include "clutterpick/world/camera.h"
 
 namespace clutterpick::perception {
 
@@ -36,7 +36,7 @@ struct PerceptionConfig {
   SegmentationConfig segmentation;
   core::ObservationGrid grid;
   // The target is a known product: its printed colour and its size.
-  core::Rgb target_color = world::kTargetColor;
+  core::Rgb target_color = cell::kTargetColor;
   int target_color_tolerance = 40;
   double target_size_tolerance_m = 0.01;
   int min_true_edge_points = 12;  // fewer visible true edges: take the region's own orientation
@@ -83,7 +83,7 @@ struct Perception {
   double target_top_z = 0.0;  // measured top of the target (or its size when hidden)
   // Footprints the known target may have, consistent with the image (the prior's hypotheses).
   std::vector<core::OrientedRect> target_poses;
-  std::optional<world::GraspPose> target_grasp;  // best grasp on the target, if any
+  std::optional<cell::GraspPose> target_grasp;  // best grasp on the target, if any
 };
 
 // Segments the frame, fits boxes, recognises the target (by colour and known size), estimates

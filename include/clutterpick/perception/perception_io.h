@@ -4,10 +4,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "clutterpick/cell/camera.h"
 #include "clutterpick/core/observation.h"
 #include "clutterpick/perception/belief.h"
 #include "clutterpick/perception/segmentation.h"
-#include "clutterpick/world/camera.h"
 
 namespace clutterpick::perception {
 
@@ -19,7 +19,7 @@ nlohmann::ordered_json BeliefToJson(const Belief& belief);
 
 // Depth as a 16-bit PNG in millimetres (0 where nothing was hit). Throws std::runtime_error
 // when the file cannot be written.
-void WriteDepthPng(const world::RgbdImage& image, const std::filesystem::path& path);
+void WriteDepthPng(const cell::RgbdImage& image, const std::filesystem::path& path);
 // Each region in its own box colour, the table grey, everything else black.
 void WriteSegmentsPng(const Segmentation& segmentation, int width, int height,
                       const std::filesystem::path& path);

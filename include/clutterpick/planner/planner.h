@@ -10,6 +10,7 @@
 #include "clutterpick/core/state.h"
 #include "clutterpick/model/transition_model.h"
 #include "clutterpick/planner/clutter_problem.h"
+#include "clutterpick/pomdp/pomcp.h"
 
 namespace clutterpick::planner {
 
@@ -55,10 +56,18 @@ struct Decision {
 // never chosen. The choice is the highest value among the root's actions with at least a tenth
 // of the most visits, so that a lucky action tried twice does not win over one the search
 // settled on.
+// The engine's parameters for a clutter search.
+pomdp::PomcpConfig SearchConfigFor(const ClutterConfig& config, uint64_t seed);
+// The decision from a search's root statistics: the highest value among the actions with at
+// least a tenth of the most visits, never one in `excluded` (a grasp when nothing is left).
+Decision ChooseAtRoot(const std::vector<pomdp::ActionStats>& stats, const ActionSpace& actions,
+                      const std::vector<core::Action>& excluded);
+
+// `removing`: the episode has lifted a box away (ClutterProblem's).
 Decision PlanWithPomcp(const std::vector<core::State>& particles,
                        const model::TransitionModel& model, const ClutterConfig& config,
                        long simulations, uint64_t seed,
-                       const std::vector<core::Action>& excluded = {});
+                       const std::vector<core::Action>& excluded = {}, bool removing = false);
 
 // The simple baseline on a state estimate: grasp when `target_graspable` (perception's verdict
 // on the image), else remove the highest box lying over the target; grasp when there is none.
@@ -77,7 +86,7 @@ std::vector<core::State> UpdateBelief(const std::vector<core::State>& particles,
                                       const model::TransitionModel& model,
                                       const core::Observation& observation,
                                       const std::vector<core::Rgb>& colors,
-                                      const world::CameraIntrinsics& camera, double tolerance_m,
+                                      const cell::CameraIntrinsics& camera, double tolerance_m,
                                       int particles_wanted, core::Rng& rng);
 
 }  // namespace clutterpick::planner

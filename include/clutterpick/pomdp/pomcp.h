@@ -92,6 +92,9 @@ class Pomcp {
   bool Update(int action, uint64_t observation);
   // Replaces the tree with a fresh root whose belief is `particles` (the real history is kept).
   void SetRootParticles(std::vector<State> particles);
+  // Replaces the root's belief and keeps the tree below it: for a caller that filters the
+  // belief after a real step itself (and calls Update only to move the root).
+  void ReplaceRootBelief(std::vector<State> particles) { root_particles_ = std::move(particles); }
 
   const std::vector<State>& root_particles() const { return root_particles_; }
   const History& history() const { return history_; }

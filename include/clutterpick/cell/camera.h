@@ -7,7 +7,7 @@
 #include "clutterpick/core/geometry.h"
 #include "clutterpick/core/observation.h"
 
-namespace clutterpick::world {
+namespace clutterpick::cell {
 
 // A top-down RGB-D camera like the RealSense SR305 (DESIGN.md section 4.2).
 struct CameraConfig {
@@ -61,4 +61,4 @@ struct RgbdImage {
 // Standard deviation of the depth noise at `depth_m`.
 double DepthNoiseSigma(const CameraConfig& config, double depth_m);
 
-}  // namespace clutterpick::world
+}  // namespace clutterpick::cell

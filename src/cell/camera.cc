@@ -1,9 +1,9 @@
-#include "clutterpick/world/camera.h"
+#include "clutterpick/cell/camera.h"
 
 #include <cmath>
 #include <numbers>
 
-namespace clutterpick::world {
+namespace clutterpick::cell {
 
 Rgb ObjectColor(int state_index) {
   if (state_index == 0) return kTargetColor;
@@ -51,4 +51,4 @@ double DepthNoiseSigma(const CameraConfig& config, double depth_m) {
   return config.noise_sigma_at_1m_m * depth_m * depth_m;
 }
 
-}  // namespace clutterpick::world
+}  // namespace clutterpick::cell

@@ -1,0 +1,30 @@
+#pragma once
+
+#include <optional>
+#include <utility>
+
+#include "clutterpick/cell/hands.h"
+#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/state.h"
+
+namespace clutterpick::cell {
+
+// How the hands meet the pile for a slide, planned on a state. The world plans on its true
+// state and the planner and the model on their estimates, with these same rules, so that the
+// planner does not send a slide the world would refuse.
+
+// The supporting fingertip's centre against the side face of box `k` whose outward normal is
+// closest to `direction`, clear of every other box, and that face's normal; none when no such
+// place is free.
+std::optional<std::pair<core::Vec3, core::Vec2>> SupportContact(const core::State& state, int k,
+                                                                const core::Vec2& direction,
+                                                                const HandsConfig& hands);
+
+// The pusher's press point on box `s`'s uncovered top from which the fingertip can sweep
+// `distance` along `direction` without running into a higher box or the supporter; none when
+// there is none.
+std::optional<core::Vec3> PressContact(const core::State& state, int s, const core::Vec2& direction,
+                                       double distance, const std::optional<core::Vec3>& supporter,
+                                       const HandsConfig& hands);
+
+}  // namespace clutterpick::cell

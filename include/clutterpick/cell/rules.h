@@ -1,0 +1,61 @@
+#pragma once
+
+#include <vector>
+
+#include "clutterpick/core/state.h"
+
+namespace clutterpick::cell {
+
+// When the robot may grasp a box (paper section III-A): its graspability score above the
+// threshold and its top covered by less than the occlusion limit.
+struct GraspRule {
+  double threshold = 0.5;
+  double max_occlusion = 0.1;
+  bool Graspable(double score, double occlusion) const {
+    return score > threshold && occlusion < max_occlusion;
+  }
+};
+
+// When one box rests on another.
+struct SupportTolerances {
+  double rest_gap_m = 0.01;       // its bottom is this close to the other's top ...
+  double rest_overlap_m2 = 1e-4;  // ... over more than this much of its footprint
+  // A remove that leaves a box this close to its tipping line tips it (m).
+  double remove_topple_line_m = 0.001;
+};
+
+// When a box has collapsed: it tipped or dropped by more than this.
+struct CollapseRule {
+  double tilt_deg = 15.0;
+  double drop_m = 0.01;
+};
+
+// The support graph of a state, quasi-static and with uniform density.
+
+// Whether box `upper` rests on box `lower`: its bottom at the other's top, over part of its
+// footprint.
+bool RestsOn(const core::State& state, int upper, int lower, const SupportTolerances& tolerances);
+
+// How far inside its support box k stands with its load: the signed distance (m) of the
+// combined centre of mass of k and of everything resting on it, directly or higher up, into the
+// convex hull of its contact with the boxes it rests on. Negative, it tips. A box on the table:
+// +infinity.
+double LoadedSupportMargin(const core::State& state, int k, const SupportTolerances& tolerances);
+
+// Whether a change from `before` to `after` brings box k's load within `line_m` of its tipping
+// line, nearer than it stood, having stood before. A box that already stood outside its edge by
+// the estimate stands by something the estimate misses.
+bool BroughtPastTippingLine(const core::State& before, const core::State& after, int k,
+                            double line_m, const SupportTolerances& tolerances);
+
+// The boxes that removing `removed` topples: every box resting on it, even partly (the lift takes
+// that edge up with it), and every box a remove brings past its tipping line (a column whose
+// counterweight is taken).
+std::vector<int> ToppledByRemoving(const core::State& state, int removed,
+                                   const SupportTolerances& tolerances);
+
+// Whether object k lies above the target (object 0): present, its top higher, and over part of
+// the target's footprint.
+bool LiesAboveTarget(const core::State& state, int k);
+
+}  // namespace clutterpick::cell

@@ -1,0 +1,28 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "clutterpick/model/transition_model.h"
+#include "clutterpick/world/world.h"
+
+namespace clutterpick::physics {
+
+// The oracle transition model: the MuJoCo world built from the particle's state, settled, and
+// the slide carried out by the fingertips. Slow (about 0.1 s a prediction), exact up to the
+// world's own physics. It lives beside the world, so that the modules that reason about the
+// pile (perception, model, planner, agent) never link the simulator; the apps hand it to them
+// as a model::TransitionModel.
+class PhysicsModel final : public model::TransitionModel {
+ public:
+  explicit PhysicsModel(const world::WorldConfig& config = {}) : config_(config) {}
+  std::string name() const override { return "physics"; }
+  std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
+                                        const std::vector<model::SlideAction>& actions,
+                                        core::Rng* noise) const override;
+
+ private:
+  world::WorldConfig config_;
+};
+
+}  // namespace clutterpick::physics

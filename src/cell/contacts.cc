@@ -1,0 +1,148 @@
+#include "clutterpick/cell/contacts.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace clutterpick::cell {
+
+using core::Vec2;
+using core::Vec3;
+
+// Where the supporter rests: against the side face of box k whose outward normal is closest to
+// the slide direction, clear of every other box (and of the column above it). Returns the
+// fingertip centre and the face's outward normal. When two faces are about equally aligned (a
+// slide along the box's diagonal) either holds the box as well, so the second is tried when
+// the first is not free: otherwise a yaw differing by a hundredth of a degree would decide
+// between a free face and a blocked one.
+std::optional<std::pair<Vec3, Vec2>> SupportContact(const core::State& state, int k,
+                                                    const Vec2& direction,
+                                                    const HandsConfig& hands) {
+  const core::YawBox box = state.objects[k].Geometry();
+  const core::OrientedRect rect = box.Footprint();
+  const Vec2 normals[4] = {rect.AxisX(), rect.AxisY(), -rect.AxisX(), -rect.AxisY()};
+  const double depth[4] = {rect.half_extent.x(), rect.half_extent.y(), rect.half_extent.x(),
+                           rect.half_extent.y()};
+  // Faces by alignment with the direction, near-ties in face order: the insertion sort that
+  // std::stable_sort runs on four elements, without the buffer it would allocate.
+  auto better = [&](int a, int b) {
+    return normals[a].dot(direction) > normals[b].dot(direction) + 1e-9;
+  };
+  int order[4] = {0, 1, 2, 3};
+  for (int i = 1; i < 4; ++i) {
+    const int face = order[i];
+    int j = i;
+    if (better(face, order[0])) {
+      for (; j > 0; --j) order[j] = order[j - 1];
+    } else {
+      for (; better(face, order[j - 1]); --j) order[j] = order[j - 1];
+    }
+    order[j] = face;
+  }
+  constexpr double kEquallyAligned = 0.05;  // cosines: faces within about 4 degrees of a tie
+  const double r = hands.fingertip_radius_m;
+  const double height = std::max(box.center.z(), box.Bottom() + r + 0.002);
+  for (int rank = 0; rank < 2; ++rank) {
+    const int face = order[rank];
+    if (rank > 0 &&
+        normals[face].dot(direction) < normals[order[0]].dot(direction) - kEquallyAligned) {
+      break;
+    }
+    const Vec2 n = normals[face];
+    const Vec2 tangent(-n.y(), n.x());
+    const double half_length = depth[(face + 1) % 4];
+    const double reach = std::max(0.0, half_length - r);
+    // Best is where the drag's line of action (through the box's centre along the slide) meets
+    // the face: there the contact force has no moment about the box, which would otherwise
+    // pivot around the fingertip and slip off it.
+    const double aligned = std::clamp(
+        depth[face] * direction.dot(tangent) / std::max(direction.dot(n), 1e-6), -reach, reach);
+    for (double shift : {0.0, 0.01, -0.01, 0.02, -0.02, 0.04, -0.04}) {
+      const double offset = aligned + shift;
+      if (std::abs(offset) > reach + 1e-9) continue;
+      const Vec2 xy = rect.center + n * (depth[face] + r + 0.002) + tangent * offset;
+      const Vec3 point(xy.x(), xy.y(), height);
+      bool clear = true;
+      for (int j = 0; j < state.size() && clear; ++j) {
+        if (j == k || !state.objects[j].present) continue;
+        const core::YawBox other = state.objects[j].Geometry();
+        if (core::PointBoxDistance(point, other) <= r + 0.001) clear = false;
+        // The column the fingertip comes down through.
+        if (other.Top() > height - r && other.Footprint().Contains(xy, r + 0.001)) clear = false;
+      }
+      if (clear) return std::pair{point, n};
+    }
+  }
+  return std::nullopt;
+}
+
+// Where the pusher presses: a point of box s's top face that no higher box covers, from which
+// the fingertip can sweep `distance` along `direction` without running into another box or the
+// supporter. Of those, the one whose push line passes closest to the face's centre.
+std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& direction,
+                                 double distance, const std::optional<Vec3>& supporter,
+                                 const HandsConfig& hands) {
+  const core::YawBox box = state.objects[s].Geometry();
+  const core::OrientedRect rect = box.Footprint();
+  const double r = hands.fingertip_radius_m;
+  const double top = box.Top();
+  constexpr double kStep = 0.005;
+  constexpr double kMargin = 0.003;
+  // Only boxes higher than the top face can cover it or stand in the sweep's way.
+  struct Obstacle {
+    core::OrientedRect footprint;
+    bool in_sweep;  // its bottom is below the fingertip's height
+  };
+  thread_local std::vector<Obstacle> obstacles;  // reused: the planner calls this per slide
+  obstacles.clear();
+  for (int j = 0; j < state.size(); ++j) {
+    if (j == s || !state.objects[j].present) continue;
+    const core::YawBox other = state.objects[j].Geometry();
+    if (other.Top() <= top + core::kAboveToleranceM) continue;
+    obstacles.push_back({other.Footprint(), other.Bottom() < top + 2 * r + kMargin});
+  }
+  const bool supporter_in_sweep =
+      supporter && std::abs(supporter->z() - (top + r)) < 2 * r + kMargin;
+  auto clear = [&](const Vec2& p, const Vec2& end) {
+    for (const Obstacle& o : obstacles) {
+      // Covered from above, so the fingertip cannot come down here.
+      if (o.footprint.Contains(p, r + kMargin)) return false;
+      // In the way of the sweep at the fingertip's height.
+      if (o.in_sweep && core::SegmentIntersectsRect(p, end, o.footprint, r + kMargin)) return false;
+    }
+    return !(supporter_in_sweep &&
+             core::PointSegmentDistance(supporter->head<2>(), p, end) < 2 * r + kMargin);
+  };
+  const double ax = std::max(0.0, rect.half_extent.x() - r);
+  const double ay = std::max(0.0, rect.half_extent.y() - r);
+  // A grid of at most kStep spacing, edges and centre lines included (an even count of steps;
+  // the tolerance keeps 0.14 / 0.005 from rounding up to 29).
+  const int nx = 2 * static_cast<int>(std::ceil(ax / kStep - 1e-9));
+  const int ny = 2 * static_cast<int>(std::ceil(ay / kStep - 1e-9));
+  auto grid_point = [&](int ix, int iy) {
+    const double a = nx > 0 ? -ax + 2.0 * ax * ix / nx : 0.0;
+    const double b = ny > 0 ? -ay + 2.0 * ay * iy / ny : 0.0;
+    return Vec2(rect.center + a * rect.AxisX() + b * rect.AxisY());
+  };
+  // The centre is the only point of score 0, and most presses find it clear.
+  const Vec2 centre = grid_point(nx / 2, ny / 2);
+  if (clear(centre, centre + distance * direction)) return Vec3(centre.x(), centre.y(), top);
+  std::optional<Vec3> best;
+  double best_score = 1e9;
+  for (int ix = 0; ix <= nx; ++ix) {
+    for (int iy = 0; iy <= ny; ++iy) {
+      const Vec2 p = grid_point(ix, iy);
+      // The push's moment arm about the centre turns the box; distance along the push matters
+      // less. So rank by the perpendicular offset first.
+      const Vec2 offset = p - rect.center;
+      const double score = std::abs(offset.x() * direction.y() - offset.y() * direction.x()) +
+                           0.25 * std::abs(offset.dot(direction));
+      if (score >= best_score || !clear(p, p + distance * direction)) continue;
+      best = Vec3(p.x(), p.y(), top);
+      best_score = score;
+    }
+  }
+  return best;
+}
+
+}  // namespace clutterpick::cell

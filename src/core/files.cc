@@ -1,0 +1,34 @@
+#include "clutterpick/core/files.h"
+
+#include <fstream>
+#include <system_error>
+
+#include "clutterpick/core/error.h"
+
+namespace clutterpick::core {
+
+namespace fs = std::filesystem;
+
+void WriteFileAtomically(const fs::path& path,
+                         const std::function<void(const fs::path& temporary)>& write) {
+  const fs::path temporary = path.string() + ".tmp";
+  try {
+    write(temporary);
+    fs::rename(temporary, path);
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw;
+  }
+}
+
+void WriteTextAtomically(const fs::path& path, const std::string& text) {
+  WriteFileAtomically(path, [&](const fs::path& temporary) {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(path.string(), "", "cannot write the file");
+    out << text;
+    if (!out) throw InputError(path.string(), "", "write failed");
+  });
+}
+
+}  // namespace clutterpick::core

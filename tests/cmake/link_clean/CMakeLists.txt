@@ -1,0 +1,10 @@
+# The world links the model (as the physics oracle does), the planner only the model: allowed.
+cmake_minimum_required(VERSION 3.25)
+project(boundary_clean LANGUAGES NONE)
+include(${BOUNDARIES})
+add_library(model INTERFACE)
+add_library(world INTERFACE)
+target_link_libraries(world INTERFACE model)
+add_library(planner INTERFACE)
+target_link_libraries(planner INTERFACE model)
+clutterpick_forbid_link(planner world)

@@ -1,0 +1,10 @@
+# A planner that reaches the world through the model: the boundary check must refuse it.
+cmake_minimum_required(VERSION 3.25)
+project(boundary_violation LANGUAGES NONE)
+include(${BOUNDARIES})
+add_library(world INTERFACE)
+add_library(model INTERFACE)
+target_link_libraries(model INTERFACE world)
+add_library(planner INTERFACE)
+target_link_libraries(planner INTERFACE $<LINK_ONLY:model>)
+clutterpick_forbid_link(planner world)
