@@ -578,8 +578,7 @@ int Plan(const PlanOptions& options) {
   eval::EpisodeConfig config = EpisodeConfigFor(options.method, options.planning, "--method");
   config.max_actions = 1;
   config.grasp_on_last_action = false;
-  // One decision is the first step of an episode; the world then carries it out, which plan
-  // reports but does not need.
+  config.decide_only = true;  // the agent's first decision, not carried out
   const eval::EpisodeResult episode = eval::RunSceneEpisode(options.scene, scene, *model, config);
   ordered_json out;
   out["scene"] = scene.name;

@@ -53,6 +53,7 @@ void Agent::Observe(const cell::RgbdImage& image) {
   if (particles_.empty()) {
     perception::BeliefConfig belief_config;
     belief_config.particles = config_.planner.belief_particles;
+    belief_config.support = cell_.support;
     const perception::Belief prior = perception::PriorBelief(seen_, belief_rng, belief_config);
     for (const perception::Particle& p : prior.particles) particles_.push_back(p.state);
     colors_ = prior.colors;

@@ -85,6 +85,7 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
       const core::Action action = ToWorld(command.action, to_world);
       record.action = core::FormatAction(action, episode.ids);
       record.world_action = action;
+      if (config.decide_only) break;
       result = world.Execute(action, command.pose);
       if (!result.rejected) break;
       ++record.refused;
@@ -110,6 +111,7 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
     if (is_slide) record.moving_amount_mm = result.moving_amount_m * 1e3;
     episode.moving_amount_mm += record.moving_amount_mm;
     episode.steps.push_back(std::move(record));
+    if (config.decide_only) break;
     ++episode.action_steps;
 
     if (result.fault) {
@@ -127,7 +129,9 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
     }
     robot.Record(command, result.ok);
   }
-  if (!episode.success && episode.failure.empty()) episode.failure = "step_limit";
+  if (!episode.success && episode.failure.empty() && !config.decide_only) {
+    episode.failure = "step_limit";
+  }
   episode.final_state = world.TrueState();
   return episode;
 }

@@ -22,7 +22,7 @@ bool BuildParticleState(const Belief& belief, const std::vector<int>& choice,
 
   bool valid = true;
   std::vector<double> bottom(n, 0.0);
-  const double tol = config.height_tolerance_m;
+  const double tol = config.support.rest_gap_m;
   for (size_t a = 0; a < n; ++a) {
     const size_t i = order[a];
     const double top = belief.top_z[i];
@@ -30,7 +30,7 @@ bool BuildParticleState(const Belief& belief, const std::vector<int>& choice,
     for (size_t b = 0; b < a; ++b) {
       const size_t j = order[b];
       if (belief.top_z[j] >= top - tol) continue;  // not below
-      if (core::RectOverlapArea(rects[i], rects[j]) < config.support_overlap_m2) continue;
+      if (core::RectOverlapArea(rects[i], rects[j]) <= config.support.rest_overlap_m2) continue;
       if (i == 0) {
         // The target's height is known: what lies under it must not reach into it.
         if (belief.top_z[j] > top - target_size.z() + tol) valid = false;

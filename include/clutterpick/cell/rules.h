@@ -16,9 +16,9 @@ struct GraspRule {
   }
 };
 
-// When one box rests on another.
+// When one box rests on another: the one test of the planner, the belief and the model.
 struct SupportTolerances {
-  double rest_gap_m = 0.01;       // its bottom is this close to the other's top ...
+  double rest_gap_m = 0.006;      // its bottom is this close to the other's top ...
   double rest_overlap_m2 = 1e-4;  // ... over more than this much of its footprint
   // A remove that leaves a box this close to its tipping line tips it (m).
   double remove_topple_line_m = 0.001;

@@ -27,6 +27,9 @@ struct EpisodeConfig {
   // On the last action allowed, grasp whatever the planner would do: anything else ends the
   // episode at the step limit. `plan` (one decision, shown as the planner makes it) turns it off.
   bool grasp_on_last_action = true;
+  // Stop at the first decision without carrying it out (`plan`): the episode's one step holds
+  // the agent's choice.
+  bool decide_only = false;
   bool keep_images = false;  // keep a preview of each step's depth frame (for reports)
   // Run a scene that does not settle stably; otherwise RunEpisode throws UnstableScene.
   bool allow_unstable = false;

@@ -70,7 +70,7 @@ bool Moved(const core::ObjectState& before, const core::ObjectState& after);
 // refuses to load against another.
 struct FeatureConfig {
   cell::HandsConfig hands;
-  cell::SupportTolerances support{.rest_gap_m = 0.006};
+  cell::SupportTolerances support;
 };
 // A digest of the encoding: its layout, its constants and the hands.
 uint64_t Fingerprint(const FeatureConfig& features);

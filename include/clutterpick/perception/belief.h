@@ -2,6 +2,7 @@
 
 #include <vector>
 
+#include "clutterpick/cell/rules.h"
 #include "clutterpick/core/observation.h"
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/state.h"
@@ -10,10 +11,11 @@
 namespace clutterpick::perception {
 
 struct BeliefConfig {
-  int particles = 256;                 // K: the belief holds at most this many
-  double support_overlap_m2 = 2.0e-4;  // a lower top overlapping this much supports a box
-  double height_tolerance_m = 0.004;   // of tops that touch
-  int attempts_per_particle = 8;       // draws of inconsistent combinations before giving up
+  int particles = 256;  // K: the belief holds at most this many
+  // A lower top supports a box when it lies more than the resting gap below the box's top and
+  // their footprints overlap by more than the tolerances' area.
+  cell::SupportTolerances support;
+  int attempts_per_particle = 8;  // draws of inconsistent combinations before giving up
 };
 
 struct Particle {
