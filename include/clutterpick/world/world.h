@@ -108,7 +108,8 @@ class World {
   SettleReport Settle(bool stop_when_unstable = false);
 
   // Carries out an action and reports what happened. A Remove or Grasp uses the given pose,
-  // or NominalGraspPose of the box when none is given.
+  // or NominalGraspPose of the box when none is given: for a user's scripted actions only
+  // (`simulate`), since it reads the true state. The agent always gives a pose.
   ActionResult Execute(const core::Action& action,
                        const std::optional<cell::GraspPose>& grasp_pose = std::nullopt);
   // Slides object `slid_object` (the target unless told otherwise) as `slide` commands.
