@@ -588,6 +588,7 @@ int Plan(const PlanOptions& options) {
   if (!episode.stable) out["instability"] = episode.instability;
   if (episode.steps.empty()) {
     out["action"] = nullptr;
+    out["failure"] = episode.failure;  // nothing to act on, e.g. target_not_seen
   } else {
     const eval::EpisodeStep& step = episode.steps.front();
     out["action"] = step.action;
@@ -613,8 +614,12 @@ int Plan(const PlanOptions& options) {
       std::cout << fmt::format("{}: allowed to plan unstable: {}\n", scene.name,
                                episode.instability);
     }
-    std::cout << fmt::format("{}: {} (value {})\n", scene.name, out["action"].dump(),
-                             out.value("value", 0.0));
+    if (episode.steps.empty()) {
+      std::cout << fmt::format("{}: no action ({})\n", scene.name, episode.failure);
+    } else {
+      std::cout << fmt::format("{}: {} (value {})\n", scene.name, out["action"].dump(),
+                               out.value("value", 0.0));
+    }
   }
   return 0;
 }

@@ -131,21 +131,17 @@ std::optional<cell::GraspPose> Agent::GripperPose(const core::Action& action) {
 
 planner::Decision Agent::Search() {
   const auto start = std::chrono::steady_clock::now();
-  if (tree_ && tree_step_ != step_) {
-    // A decision of an earlier step: keep its subtree where the belief allows (the same
-    // particles' history, the action carried out and the observation seen), else start afresh.
+  if (!tree_ || tree_step_ != step_) {
+    // This step's search: on the last step's subtree where the belief allows (the same
+    // particles' history, the action carried out and the observation seen), else afresh.
     const bool reused =
-        config_.reuse_tree && !rebuilt_ && tree_action_ >= 0 &&
+        tree_ && config_.reuse_tree && !rebuilt_ && tree_action_ >= 0 &&
         tree_->Update(tree_action_, problem_->ObservationKeyOf(seen_.observation, colors_));
     if (reused) {
       problem_->SetRoot(particles_, removing_, tree_->history().size());
       tree_->ReplaceRootBelief(particles_);
     } else {
-      tree_.reset();
-    }
-  }
-  if (!tree_ || tree_step_ != step_) {
-    if (!tree_) {
+      tree_.reset();  // it refers to the problem
       problem_ = std::make_unique<planner::ClutterProblem>(particles_, model_, clutter_, removing_);
       tree_ = std::make_unique<pomdp::Pomcp<core::State>>(
           *problem_, planner::SearchConfigFor(

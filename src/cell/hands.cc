@@ -1,8 +1,9 @@
 #include "clutterpick/cell/hands.h"
 
 #include <algorithm>
-#include <bit>
 #include <numbers>
+
+#include "clutterpick/core/hash.h"
 
 namespace clutterpick::cell {
 
@@ -25,19 +26,12 @@ std::optional<GraspPose> NominalGraspPoseOf(const core::ObjectState& box, const 
 }
 
 uint64_t Fingerprint(const HandsConfig& hands) {
-  // FNV-1a over the values' bit patterns, in declaration order.
-  uint64_t hash = 14695981039346656037ull;
-  auto mix = [&hash](double value) {
-    const uint64_t bits = std::bit_cast<uint64_t>(value);
-    for (int byte = 0; byte < 8; ++byte) {
-      hash ^= (bits >> (8 * byte)) & 0xff;
-      hash *= 1099511628211ull;
-    }
-  };
+  // The lengths' bit patterns, in declaration order.
+  uint64_t hash = core::kFnvOffsetBasis;
   const GripperConfig& g = hands.gripper;
   for (double v : {hands.fingertip_radius_m, g.max_opening_m, g.finger_thickness_m, g.pad_width_m,
                    g.pad_height_m, g.finger_height_m, g.clearance_m, g.insertion_depth_m}) {
-    mix(v);
+    hash = core::HashMix(hash, v);
   }
   return hash;
 }

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <bit>
 #include <cmath>
 #include <numbers>
 #include <numeric>
@@ -11,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "clutterpick/core/error.h"
+#include "clutterpick/core/hash.h"
 
 namespace clutterpick::model {
 
@@ -206,18 +206,13 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(
 }  // namespace
 
 uint64_t Fingerprint(const FeatureConfig& features) {
-  // FNV-1a over the hands' digest, the layout and the encoding's constants.
-  uint64_t hash = 14695981039346656037ull;
-  auto mix = [&hash](uint64_t word) {
-    for (int byte = 0; byte < 8; ++byte) {
-      hash ^= (word >> (8 * byte)) & 0xff;
-      hash *= 1099511628211ull;
-    }
-  };
-  mix(cell::Fingerprint(features.hands));
-  for (int size : {kSlots, kFeaturesPerSlot, kActionColumns, kContactFeatures}) mix(size);
+  // The hands' digest, the layout and the encoding's constants.
+  uint64_t hash = core::HashMix(core::kFnvOffsetBasis, cell::Fingerprint(features.hands));
+  for (int size : {kSlots, kFeaturesPerSlot, kActionColumns, kContactFeatures}) {
+    hash = core::HashMix(hash, static_cast<uint64_t>(size));
+  }
   for (double value : {features.support.rest_gap_m, kMarginClampM, kCollisionAreaM2}) {
-    mix(std::bit_cast<uint64_t>(value));
+    hash = core::HashMix(hash, value);
   }
   return hash;
 }
@@ -393,7 +388,9 @@ void TransitionModel::PredictInto(const core::State& state, const core::Slide& s
 
 core::State TransitionModel::Predict(const core::State& state, const core::Slide& slide,
                                      core::Rng* noise) const {
-  return PredictBatch({state}, {slide}, noise).front();
+  core::State out;
+  PredictInto(state, slide, noise, &out);
+  return out;
 }
 
 std::vector<core::State> TransitionModel::PredictBatch(const std::vector<core::State>& states,

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "clutterpick/core/error.h"
+#include "clutterpick/core/hash.h"
 #include "clutterpick/perception/observation_model.h"
 
 namespace clutterpick::planner {
@@ -13,13 +14,18 @@ namespace {
 
 constexpr int kDirections = core::kSlideDirections;
 
-// FNV-1a over 32-bit words: the observation keys the search branches on.
-uint64_t Mix(uint64_t hash, int64_t word) {
-  for (int byte = 0; byte < 8; ++byte) {
-    hash ^= static_cast<uint64_t>(word >> (8 * byte)) & 0xffu;
-    hash *= 1099511628211ull;
-  }
-  return hash;
+// Where observation keys start (not FNV's basis: changing it would renumber every key).
+constexpr uint64_t kKeySeed = 1469598103934665603ull;
+
+// One object's part of an observation key: hidden, or the grid cell of its visible centre and
+// its yaw bin (FNV-1a steps over 64-bit words).
+uint64_t MixSeen(uint64_t hash, bool visible, const core::Vec2& center, double yaw,
+                 const core::ObservationGrid& grid) {
+  if (!visible) return core::HashMix(hash, static_cast<uint64_t>(-1));
+  const std::array<int, 2> cell = grid.Cell(center);
+  return core::HashMix(
+      hash, static_cast<uint64_t>((static_cast<int64_t>(cell[0]) << 40) ^
+                                  (static_cast<int64_t>(cell[1]) << 16) ^ grid.YawBin(yaw)));
 }
 
 // Which directions' commanded move, the other boxes staying put, uncovers some of the target
@@ -193,16 +199,11 @@ void ClutterProblem::SetRoot(std::vector<core::State> particles, bool removing, 
 
 uint64_t ClutterProblem::ObservationKeyOf(const core::Observation& observation,
                                           const std::vector<core::Rgb>& colors) const {
-  uint64_t hash = 1469598103934665603ull;
+  uint64_t hash = kKeySeed;
   for (const core::Rgb& color : colors) {
     const core::ObservedBox* box = observation.FindColor(color);
-    if (!box) {
-      hash = Mix(hash, -1);
-      continue;
-    }
-    const std::array<int, 2> cell = config_.grid.Cell(box->center);
-    hash = Mix(hash, (static_cast<int64_t>(cell[0]) << 40) ^ (static_cast<int64_t>(cell[1]) << 16) ^
-                         config_.grid.YawBin(box->yaw));
+    hash = box ? MixSeen(hash, true, box->center, box->yaw, config_.grid)
+               : MixSeen(hash, false, core::Vec2::Zero(), 0.0, config_.grid);
   }
   return hash;
 }
@@ -210,15 +211,9 @@ uint64_t ClutterProblem::ObservationKeyOf(const core::Observation& observation,
 uint64_t ClutterProblem::ObservationKey(const core::State& state) const {
   thread_local std::vector<perception::PredictedBox> seen;
   perception::PredictObservationInto(state, camera_, &seen);
-  uint64_t hash = 1469598103934665603ull;
-  for (size_t i = 0; i < seen.size(); ++i) {
-    if (!seen[i].visible) {
-      hash = Mix(hash, -1);
-      continue;
-    }
-    const std::array<int, 2> cell = config_.grid.Cell(seen[i].center);
-    hash = Mix(hash, (static_cast<int64_t>(cell[0]) << 40) ^ (static_cast<int64_t>(cell[1]) << 16) ^
-                         config_.grid.YawBin(seen[i].yaw));
+  uint64_t hash = kKeySeed;
+  for (const perception::PredictedBox& box : seen) {
+    hash = MixSeen(hash, box.visible, box.center, box.yaw, config_.grid);
   }
   return hash;
 }
