@@ -169,6 +169,7 @@ add_library(clutterpick_eval
   src/eval/report.cc
   src/eval/plots.cc
   src/eval/scene_generator.cc
+  src/eval/slide_scenes.cc
   src/eval/stability.cc
   src/eval/study.cc
   src/eval/scripted_slide.cc

@@ -27,6 +27,7 @@
 #include "clutterpick/eval/plots.h"
 #include "clutterpick/eval/report.h"
 #include "clutterpick/eval/scene_generator.h"
+#include "clutterpick/eval/slide_scenes.h"
 #include "clutterpick/eval/study.h"
 #include "clutterpick/eval/top_down_picture.h"
 #include "clutterpick/model/dataset.h"
@@ -201,17 +202,37 @@ int Generate(const GenerateOptions& options) {
     if (options.base.empty()) throw core::InputError("--base", "", "perturb needs a base scene");
     base = core::LoadScene(options.base);
   }
-  const std::string prefix = !options.prefix.empty() ? options.prefix : base ? base->name : "pile";
+  // The slide suite's families: one, or all three in turn.
+  std::vector<eval::SlideFamily> families;
+  for (const eval::SlideFamily family : eval::kSlideFamilies) {
+    if (options.kind == "slide" || options.kind == eval::SlideFamilyName(family))
+      families.push_back(family);
+  }
+  const std::string prefix = !options.prefix.empty() ? options.prefix
+                             : base                  ? base->name
+                             : families.empty()      ? "pile"
+                                                     : "slide";
   // Generate everything first: a failure leaves no partial output.
   std::vector<core::Scene> scenes;
   for (int k = 0; k < options.count; ++k) {
-    const std::string name = fmt::format("{}_{:03d}", prefix, k + 1);
     core::Rng scene_rng = rng.Fork(static_cast<uint64_t>(k));
+    std::string name = fmt::format("{}_{:03d}", prefix, k + 1);
+    if (!families.empty()) {
+      const eval::SlideFamily family = families[k % families.size()];
+      name = fmt::format("{}_{}_{:03d}", prefix, eval::SlideFamilyName(family),
+                         k / families.size() + 1);
+    }
     if (StderrIsTerminal())
       std::fprintf(stderr, "\r%s (%d/%d)", name.c_str(), k + 1, options.count);
-    scenes.push_back(base ? eval::PerturbScene(*base, options.shift_m,
-                                               options.turn_deg * M_PI / 180.0, scene_rng, name)
-                          : eval::RandomPile(eval::PileConfig{}, scene_rng, name));
+    if (base) {
+      scenes.push_back(eval::PerturbScene(*base, options.shift_m, options.turn_deg * M_PI / 180.0,
+                                          scene_rng, name));
+    } else if (!families.empty()) {
+      scenes.push_back(
+          eval::SlidePile(families[k % families.size()], eval::PileConfig{}, scene_rng, name));
+    } else {
+      scenes.push_back(eval::RandomPile(eval::PileConfig{}, scene_rng, name));
+    }
   }
   if (StderrIsTerminal()) std::fprintf(stderr, "\n");
   fs::create_directories(out);
@@ -422,6 +443,8 @@ int ModelEval(const ModelEvalOptions& options) {
     j["yaw_mae_deg"] = Round(e.yaw_mae_deg, 3);
     j["others_pos_median_mm"] = Round(e.others_pos_median_mm, 3);
     j["others_far_share"] = Round(e.others_far_share, 4);
+    j["held_pos_mae_mm"] = Round(e.held_pos_mae_mm, 3);
+    j["held_boxes"] = e.held_boxes;
     return j;
   };
   // The others' error of a model over the static model's on the same samples, with its 95%
@@ -677,24 +700,25 @@ int Demo(const DemoOptions& options) {
                                   : fs::path(options.scenes_dir);
   std::vector<std::string> files;
   std::vector<core::Scene> scenes;
-  for (const std::string prefix : {"pattern", "sceneA", "sceneB"}) {
+  for (const std::string prefix : {"pattern", "sceneA", "sceneB", "slide"}) {
     for (const fs::path& file : SceneFiles(scenes_dir, prefix)) {
       files.push_back(file.string());
       scenes.push_back(core::LoadScene(file));
     }
   }
   if (scenes.empty()) {
-    throw core::InputError(scenes_dir.string(), "", "no pattern*, sceneA* or sceneB* scenes found");
+    throw core::InputError(scenes_dir.string(), "",
+                           "no pattern*, sceneA*, sceneB* or slide* scenes found");
   }
   const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
   std::printf(
-      "The proposed planner and both baselines on the ten patterns and Scenes A and B\n"
-      "(%zu scenes, model %s, %ld simulations per decision, %d threads).\n",
+      "The proposed planner and the baselines on the ten patterns, Scenes A and B and the slide\n"
+      "suite (%zu scenes, model %s, %ld simulations per decision, %d threads).\n",
       scenes.size(), model->name().c_str(), options.planning.simulations, options.threads);
   Stopwatch clock;
   const std::vector<eval::EpisodeResult> episodes =
-      RunEpisodes(files, scenes, {"proposed", "single-arm", "simple"}, 1, options.planning, *model,
-                  options.threads, "auto");
+      RunEpisodes(files, scenes, {"proposed", "single-arm", "simple", "simple-target"}, 1,
+                  options.planning, *model, options.threads, "auto");
   const std::vector<eval::MethodSummary> summary =
       eval::WriteResults(episodes, options.out_dir, "clutterpick demo", model->name());
   std::cout << eval::TablesMarkdown(summary);

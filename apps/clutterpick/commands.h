@@ -27,7 +27,7 @@ struct SimulateOptions {
 int Simulate(const SimulateOptions& options);
 
 struct GenerateOptions {
-  std::string kind;  // random | perturb
+  std::string kind;  // random | perturb | slide | board | edge | stack
   std::string base;  // scene to perturb
   int count = 10;
   std::string out_dir;

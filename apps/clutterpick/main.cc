@@ -61,9 +61,12 @@ int main(int argc, char** argv) {
   app::GenerateOptions generate;
   CLI::App* generate_cmd =
       app.add_subcommand("generate", "Write random stable piles or perturbations of a scene");
-  generate_cmd->add_option("kind", generate.kind, "random | perturb")
+  generate_cmd
+      ->add_option("kind", generate.kind,
+                   "random | perturb | slide (the slide suite: board, edge and stack in turn) | "
+                   "board | edge | stack")
       ->required()
-      ->check(CLI::IsMember({"random", "perturb"}));
+      ->check(CLI::IsMember({"random", "perturb", "slide", "board", "edge", "stack"}));
   generate_cmd->add_option("--base", generate.base, "Scene to perturb (perturb only)");
   generate_cmd->add_option("--count", generate.count, "How many scenes")
       ->default_val(10)
@@ -93,9 +96,11 @@ int main(int argc, char** argv) {
   app::DatasetOptions dataset;
   CLI::App* dataset_cmd = app.add_subcommand(
       "dataset", "Generate a transition dataset (HDF5); resumes an interrupted file");
-  dataset_cmd->add_option("--kind", dataset.kind, "sim | real")
+  dataset_cmd
+      ->add_option("--kind", dataset.kind,
+                   "sim | real | slide (slide-suite piles, the target slid, a box over it held)")
       ->required()
-      ->check(CLI::IsMember({"sim", "real"}));
+      ->check(CLI::IsMember({"sim", "real", "slide"}));
   dataset_cmd->add_option("--samples", dataset.samples, "Rows (real: after augmentation)")
       ->default_val(3000)
       ->check(CLI::Range(1L, 10000000L));
@@ -191,13 +196,13 @@ int main(int argc, char** argv) {
                   "Keep the search tree from one decision to the next: the subtree below the "
                   "action taken and the observation seen is searched on");
   };
-  const auto methods = CLI::IsMember({"proposed", "single-arm", "simple"});
+  const auto methods = CLI::IsMember({"proposed", "single-arm", "simple", "simple-target"});
 
   app::PlanOptions plan;
   CLI::App* plan_cmd = app.add_subcommand(
       "plan", "Observe a scene and choose one action: the root's action values and visits");
   plan_cmd->add_option("scene", plan.scene, "Scene file")->required();
-  plan_cmd->add_option("--method", plan.method, "proposed | single-arm | simple")
+  plan_cmd->add_option("--method", plan.method, "proposed | single-arm | simple | simple-target")
       ->default_val("proposed")
       ->check(methods);
   add_planning(plan_cmd, plan.planning);
@@ -207,7 +212,7 @@ int main(int argc, char** argv) {
   CLI::App* run_cmd = app.add_subcommand(
       "run", "One closed-loop episode: observe, update the belief, plan, act, until done");
   run_cmd->add_option("scene", run.scene, "Scene file")->required();
-  run_cmd->add_option("--method", run.method, "proposed | single-arm | simple")
+  run_cmd->add_option("--method", run.method, "proposed | single-arm | simple | simple-target")
       ->default_val("proposed")
       ->check(methods);
   add_planning(run_cmd, run.planning);
@@ -219,7 +224,7 @@ int main(int argc, char** argv) {
       "evaluate", "Many scenes x methods x repeats on both cores: results, tables, report");
   evaluate_cmd->add_option("--scenes", evaluate.scenes, "Scene directories or files")->required();
   evaluate_cmd->add_option("--methods", evaluate.methods, "Comma-separated methods")
-      ->default_val("proposed,single-arm,simple");
+      ->default_val("proposed,single-arm,simple,simple-target");
   evaluate_cmd->add_option("--repeats", evaluate.repeats, "Episodes per scene and method")
       ->default_val(1)
       ->check(CLI::Range(1, 10000));
@@ -234,7 +239,8 @@ int main(int argc, char** argv) {
 
   app::DemoOptions demo;
   CLI::App* demo_cmd = app.add_subcommand(
-      "demo", "The main job: all three methods on the shipped patterns and Scenes A and B");
+      "demo",
+      "The main job: every method on the shipped patterns, Scenes A and B and the slide suite");
   demo_cmd->add_option("--out", demo.out_dir, "Output directory")->default_val("demo-out");
   demo_cmd->add_option("--scenes", demo.scenes_dir,
                        "Scene directory (default: the shipped scenes/)");

@@ -17,6 +17,10 @@ perception::PerceptionConfig PerceptionFor(const cell::CellConfig& cell) {
   return config;
 }
 
+bool IsSimple(planner::Method method) {
+  return method == planner::Method::kSimple || method == planner::Method::kSimpleTarget;
+}
+
 }  // namespace
 
 Agent::Agent(const core::Vec3& target_size, const model::TransitionModel& model,
@@ -67,7 +71,7 @@ void Agent::Observe(const cell::RgbdImage& image) {
   // lifts it, whatever the particles say.
   if ((!seen_.target_grasp ||
        seen_.observation.target_graspability < config_.min_image_grasp_score) &&
-      config_.method != planner::Method::kSimple) {
+      !IsSimple(config_.method)) {
     excluded_.push_back(core::Grasp{});
   }
   for (size_t i = 0; i < colors_.size(); ++i) {
@@ -86,8 +90,9 @@ Command Agent::Decide(bool last_chance) {
   } else if ((target_graspable() || last_chance) && refusals_ == 0) {
     // The paper's rule (section III-D), taken in the real loop too: grasp as soon as the target
     // is graspable. On the last action allowed, nothing else can succeed at all.
-  } else if (config_.method == planner::Method::kSimple) {
-    command.decision = planner::PlanSimple(particles_.front(), target_graspable(), excluded_);
+  } else if (IsSimple(config_.method)) {
+    command.decision = planner::PlanSimple(config_.method, particles_.front(), target_graspable(),
+                                           clutter_, excluded_);
   } else {
     command.decision = Search();
   }

@@ -11,6 +11,10 @@ double PadDepth(const GripperConfig& gripper, double box_height_m) {
   return std::min(gripper.insertion_depth_m, 0.8 * box_height_m);
 }
 
+bool FitsJaws(const core::ObjectState& box, const GripperConfig& gripper) {
+  return std::min(box.size.x(), box.size.y()) < gripper.max_opening_m;
+}
+
 std::optional<GraspPose> NominalGraspPoseOf(const core::ObjectState& box, const GripperConfig& g) {
   // Close across the narrower side when it fits, else across the wider one.
   const bool x_narrower = box.size.x() <= box.size.y();

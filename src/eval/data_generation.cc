@@ -8,7 +8,9 @@
 #include <fmt/format.h>
 #include <Eigen/Geometry>
 
+#include "clutterpick/cell/rules.h"
 #include "clutterpick/core/error.h"
+#include "clutterpick/eval/slide_scenes.h"
 #include "clutterpick/model/transition_model.h"
 #include "clutterpick/perception/belief.h"
 #include "clutterpick/perception/perception.h"
@@ -65,9 +67,12 @@ std::map<std::string, std::string> GenerationConfig::Attributes() const {
       {"pile_max_layers", std::to_string(pile.max_layers)},
       {"directions", kind == "sim" ? "12" : "16"},
       {"generator", kind == "sim" ? "random pile; one box slid, another held; simulator state"
-                                  : "evaluation world; target slid; states measured by "
-                                    "perception; augmented by whole-scene rotation and "
-                                    "translation"}};
+                    : kind == "slide"
+                        ? "slide-suite piles (board, edge, stack in turn); the target slid, a "
+                          "box over it held (or another, or none); simulator state"
+                        : "evaluation world; target slid; states measured by "
+                          "perception; augmented by whole-scene rotation and "
+                          "translation"}};
   if (kind == "real") {
     a["real_piles"] = std::to_string(real_piles);
     a["friction"] = fmt::format("{}-{}", friction_lo, friction_hi);
@@ -97,6 +102,38 @@ std::optional<Sample> SimSample(const GenerationConfig& config, long index) {
     return Sample{ToSlots(before, order),
                   ToSlots(world.TrueState(), order),
                   {angle, config.distance_m, support != core::kNoSupport}};
+  }
+  return std::nullopt;
+}
+
+std::optional<Sample> SlideSuiteSample(const GenerationConfig& config, long index) {
+  core::Rng rng = core::Rng(config.seed).Fork(static_cast<uint64_t>(index));
+  const SlideFamily family = kSlideFamilies[index % std::size(kSlideFamilies)];
+  for (int attempt = 0; attempt < kAttempts; ++attempt) {
+    const core::Scene scene = SlidePile(family, PileConfig{}, rng, "sample");
+    world::World world(scene);
+    if (world.Settle().fault) continue;
+    const core::State before = world.TrueState();
+    // Hold a box lying over the target, another box, or none.
+    std::vector<int> over;
+    for (int k = 1; k < before.size(); ++k) {
+      if (cell::LiesAboveTarget(before, k)) over.push_back(k);
+    }
+    int support = core::kNoSupport;
+    const double draw = rng.Uniform(0.0, 1.0);
+    if (draw < config.support_probability * 0.8 && !over.empty()) {
+      support = over[rng.UniformInt(static_cast<int>(over.size()))];
+    } else if (draw < config.support_probability) {
+      support = 1 + rng.UniformInt(before.size() - 1);
+    }
+    const core::Slide slide{rng.UniformInt(16), config.distance_m, support};
+    const world::ActionResult result = world.Slide(slide);
+    if (!result.ok || result.fault) continue;
+    const std::vector<int> order = SlotOrder(before, 0, support);
+    return Sample{ToSlots(before, order),
+                  ToSlots(world.TrueState(), order),
+                  {core::SlideDirectionAngle(slide.direction), config.distance_m,
+                   support != core::kNoSupport}};
   }
   return std::nullopt;
 }
@@ -186,8 +223,9 @@ bool InsideTable(const Sample& sample, const Vec2& table_size) {
 
 void GenerateDataset(const GenerationConfig& config, const std::filesystem::path& path,
                      const std::function<void(long, long)>& progress) {
-  if (config.kind != "sim" && config.kind != "real") {
-    throw core::InputError("--kind", "", fmt::format("\"{}\" is not sim or real", config.kind));
+  if (config.kind != "sim" && config.kind != "real" && config.kind != "slide") {
+    throw core::InputError("--kind", "",
+                           fmt::format("\"{}\" is not sim, real or slide", config.kind));
   }
   if (config.samples <= 0) throw core::InputError("--samples", "", "must be positive");
   const bool real = config.kind == "real";
@@ -210,7 +248,9 @@ void GenerateDataset(const GenerationConfig& config, const std::filesystem::path
       if (pile * per_pile >= config.samples) break;
       workers.emplace_back([&, t, pile] {
         try {
-          base[t] = real ? RealSample(config, pile) : SimSample(config, pile);
+          base[t] = real                     ? RealSample(config, pile)
+                    : config.kind == "slide" ? SlideSuiteSample(config, pile)
+                                             : SimSample(config, pile);
         } catch (...) {
           const std::lock_guard<std::mutex> lock(failure_mutex);
           failure = std::current_exception();

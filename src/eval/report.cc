@@ -84,8 +84,9 @@ std::string ImageTag(const std::string& png, const std::string& alt) {
   return fmt::format("<img alt=\"{}\" src=\"data:image/png;base64,{}\">", Escape(alt), Base64(png));
 }
 
-const std::vector<std::string> kSuiteOrder = {"patterns", "Scene A", "Scene B", "random piles"};
-const std::vector<std::string> kMethodOrder = {"proposed", "single-arm", "simple"};
+const std::vector<std::string> kSuiteOrder = {"patterns", "Scene A", "Scene B", "slide suite",
+                                              "random piles"};
+const std::vector<std::string> kMethodOrder = {"proposed", "single-arm", "simple", "simple-target"};
 
 int OrderOf(const std::vector<std::string>& order, const std::string& name) {
   const auto it = std::find(order.begin(), order.end(), name);
@@ -132,6 +133,7 @@ ordered_json EpisodeJson(const EpisodeResult& episode, bool with_timing) {
   out["stable"] = episode.stable;
   if (!episode.stable) out["instability"] = episode.instability;
   out["success"] = episode.success;
+  out["clean"] = CleanSuccess(episode);
   out["failure"] = episode.failure.empty() ? ordered_json(nullptr) : ordered_json(episode.failure);
   out["steps"] = steps;
   out["action_steps"] = episode.action_steps;
@@ -143,7 +145,20 @@ std::string SuiteOf(const std::string& scene_name) {
   if (scene_name.rfind("pattern", 0) == 0) return "patterns";
   if (scene_name.rfind("sceneA", 0) == 0) return "Scene A";
   if (scene_name.rfind("sceneB", 0) == 0) return "Scene B";
+  if (scene_name.rfind("slide", 0) == 0) return "slide suite";
   return "random piles";
+}
+
+bool CleanSuccess(const EpisodeResult& episode) {
+  return episode.success && std::none_of(episode.steps.begin(), episode.steps.end(),
+                                         [](const EpisodeStep& s) { return s.collapse; });
+}
+
+bool HeldASlide(const EpisodeResult& episode) {
+  return std::any_of(episode.steps.begin(), episode.steps.end(), [](const EpisodeStep& s) {
+    const auto* slide = std::get_if<core::Slide>(&s.world_action);
+    return s.ok && slide && slide->support != core::kNoSupport;
+  });
 }
 
 std::vector<MethodSummary> Summarise(const std::vector<EpisodeResult>& episodes) {
@@ -159,6 +174,8 @@ std::vector<MethodSummary> Summarise(const std::vector<EpisodeResult>& episodes)
       ++s.episodes;
       if (e->success) {
         ++s.successes;
+        s.clean += CleanSuccess(*e);
+        s.held_slide += HeldASlide(*e);
         steps.push_back(e->action_steps);
         moving.push_back(e->moving_amount_mm);
       }
@@ -186,37 +203,40 @@ std::string TablesMarkdown(const std::vector<MethodSummary>& summary) {
   for (const MethodSummary& s : summary) {
     if (s.suite != suite) {
       suite = s.suite;
-      const std::string title = suite == "patterns" ? "Table I: the ten patterns"
+      const std::string title = suite == "patterns"      ? "Table I: the ten patterns"
+                                : suite == "slide suite" ? "Table I layout: the slide suite"
                                 : suite == "Scene A" || suite == "Scene B"
                                     ? "Table II: " + suite
                                     : "Large study: " + suite;
       out += fmt::format(
-          "\n## {}\n\n| method | success | 95% interval | action steps | moving amount (mm) | "
-          "collapse | grasp failed | step limit | fault |\n|---|---:|---|---:|---:|---:|---:|---:|"
-          "---:|\n",
+          "\n## {}\n\n| method | success | 95% interval | clean | action steps | "
+          "moving amount (mm) | held slide | collapse | grasp failed | step limit | fault |\n"
+          "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
           title);
     }
-    out += fmt::format("| {} | {}/{} | {:.0f}–{:.0f}% | {} | {} | {} | {} | {} | {} |\n", s.method,
-                       s.successes, s.episodes, 100 * s.success_low, 100 * s.success_high,
-                       MeanText(s, s.steps_mean, s.steps_ci, 2),
-                       MeanText(s, s.moving_mean_mm, s.moving_ci_mm, 1), s.collapse, s.grasp_failed,
-                       s.step_limit, s.sim_fault);
+    out += fmt::format("| {} | {}/{} | {:.0f}–{:.0f}% | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                       s.method, s.successes, s.episodes, 100 * s.success_low, 100 * s.success_high,
+                       s.clean, MeanText(s, s.steps_mean, s.steps_ci, 2),
+                       MeanText(s, s.moving_mean_mm, s.moving_ci_mm, 1), s.held_slide, s.collapse,
+                       s.grasp_failed, s.step_limit, s.sim_fault);
   }
   return "# clutterpick results\n\nAction steps and moving amount are means over the successful "
          "episodes, ± the half-width of their 95% interval; the success interval is "
-         "Wilson's.\n" +
+         "Wilson's. Clean: successes where nothing collapsed at any step, the grasp's included. "
+         "Held slide: successes with a slide that held a box.\n" +
          out;
 }
 
 std::string TablesCsv(const std::vector<MethodSummary>& summary) {
   std::string out =
       "suite,method,episodes,successes,success_low,success_high,steps_mean,steps_ci95,"
-      "moving_mean_mm,moving_ci95_mm,collapse,grasp_failed,step_limit,sim_fault\n";
+      "moving_mean_mm,moving_ci95_mm,collapse,grasp_failed,step_limit,sim_fault,clean,"
+      "held_slide\n";
   for (const MethodSummary& s : summary) {
-    out += fmt::format("{},{},{},{},{:.4f},{:.4f},{:.3f},{:.3f},{:.2f},{:.2f},{},{},{},{}\n",
+    out += fmt::format("{},{},{},{},{:.4f},{:.4f},{:.3f},{:.3f},{:.2f},{:.2f},{},{},{},{},{},{}\n",
                        s.suite, s.method, s.episodes, s.successes, s.success_low, s.success_high,
                        s.steps_mean, s.steps_ci, s.moving_mean_mm, s.moving_ci_mm, s.collapse,
-                       s.grasp_failed, s.step_limit, s.sim_fault);
+                       s.grasp_failed, s.step_limit, s.sim_fault, s.clean, s.held_slide);
   }
   return out;
 }
@@ -242,19 +262,20 @@ std::string ReportHtml(const std::vector<EpisodeResult>& episodes,
       suite = s.suite;
       html += fmt::format(
           "<h2>{}</h2>\n<table><tr><th>method</th><th>success</th><th>95% interval</th>"
-          "<th>chart</th><th>action steps</th><th>moving amount (mm)</th><th>collapse</th>"
-          "<th>grasp failed</th><th>step limit</th><th>fault</th></tr>\n",
+          "<th>chart</th><th>clean</th><th>action steps</th><th>moving amount (mm)</th>"
+          "<th>held slide</th><th>collapse</th><th>grasp failed</th><th>step limit</th>"
+          "<th>fault</th></tr>\n",
           Escape(suite));
     }
     const double rate = s.episodes ? static_cast<double>(s.successes) / s.episodes : 0.0;
     html += fmt::format(
         "<tr><td>{}</td><td>{}/{}</td><td>{:.0f}–{:.0f}%</td><td style=\"width:160px\"><div "
         "class=\"bar\" style=\"width:{:.0f}%\"></div></td><td>{}</td><td>{}</td><td>{}</td><td>{}"
-        "</td><td>{}</td><td>{}</td></tr>\n",
+        "</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
         Escape(s.method), s.successes, s.episodes, 100 * s.success_low, 100 * s.success_high,
-        100 * rate, MeanText(s, s.steps_mean, s.steps_ci, 2),
-        MeanText(s, s.moving_mean_mm, s.moving_ci_mm, 1), s.collapse, s.grasp_failed, s.step_limit,
-        s.sim_fault);
+        100 * rate, s.clean, MeanText(s, s.steps_mean, s.steps_ci, 2),
+        MeanText(s, s.moving_mean_mm, s.moving_ci_mm, 1), s.held_slide, s.collapse, s.grasp_failed,
+        s.step_limit, s.sim_fault);
   }
   if (!suite.empty()) html += "</table>\n";
 

@@ -79,7 +79,7 @@ std::vector<MethodSummary> WriteResults(const std::vector<EpisodeResult>& episod
     ordered_json steps = ordered_json::array();
     for (const EpisodeStep& s : e.steps) {
       steps.push_back(RoundDecimals(s.plan_ms, 1));
-      if (e.method != "simple") {
+      if (e.method != "simple" && e.method != "simple-target") {
         plan_ms.push_back(s.plan_ms);
         model_calls.push_back(static_cast<double>(s.model_calls));
       }

@@ -14,7 +14,7 @@ namespace clutterpick::model {
 ModelErrors EvaluateModel(const TransitionModel& model, const std::vector<Sample>& samples,
                           int batch_size) {
   ModelErrors errors;
-  double pos_sum = 0.0, others_sum = 0.0, target_sum = 0.0, yaw_sum = 0.0;
+  double pos_sum = 0.0, others_sum = 0.0, target_sum = 0.0, yaw_sum = 0.0, held_sum = 0.0;
   long pos_count = 0, others_count = 0, target_count = 0, far = 0;
   std::vector<double> others_errors;
   const auto start = std::chrono::steady_clock::now();
@@ -37,6 +37,10 @@ ModelErrors EvaluateModel(const TransitionModel& model, const std::vector<Sample
         pos_sum += error_mm;
         ++pos_count;
         (k == 0 ? target_sum : others_sum) += error_mm;
+        if (k == 1 && samples[i].action.supported) {
+          held_sum += error_mm;
+          ++errors.held_boxes;
+        }
         if (k > 0) {
           others_errors.push_back(error_mm);
           others_error_sum += error_mm;
@@ -54,6 +58,7 @@ ModelErrors EvaluateModel(const TransitionModel& model, const std::vector<Sample
   errors.others_pos_mae_mm = others_count ? others_sum / others_count : 0.0;
   errors.target_pos_mae_mm = target_count ? target_sum / target_count : 0.0;
   errors.yaw_mae_deg = pos_count ? yaw_sum / pos_count : 0.0;
+  errors.held_pos_mae_mm = errors.held_boxes ? held_sum / errors.held_boxes : 0.0;
   if (!others_errors.empty()) {
     std::nth_element(others_errors.begin(), others_errors.begin() + others_errors.size() / 2,
                      others_errors.end());

@@ -368,6 +368,16 @@ void TransitionModel::PredictSlotsInto(const std::vector<core::State>& slots,
   *out = PredictSlots(slots, actions, noise);
 }
 
+namespace {
+
+// How many equal steps a slide of `distance_m` takes for a model covering at most `max_step_m`.
+int StepsFor(double distance_m, double max_step_m) {
+  if (!(distance_m > max_step_m * (1.0 + 1e-9))) return 1;
+  return static_cast<int>(std::ceil(distance_m / max_step_m - 1e-9));
+}
+
+}  // namespace
+
 void TransitionModel::PredictInto(const core::State& state, const core::Slide& slide,
                                   core::Rng* noise, core::State* out) const {
   struct Workspace {
@@ -375,15 +385,22 @@ void TransitionModel::PredictInto(const core::State& state, const core::Slide& s
     std::vector<core::State> slots = std::vector<core::State>(1);
     std::vector<SlideAction> actions = std::vector<SlideAction>(1);
     std::vector<core::State> predicted;
+    core::State between;
   };
   thread_local Workspace w;
-  SlotOrderInto(state, 0, slide.support, &w.order, &w.others);
-  ToSlotsInto(state, w.order, &w.slots[0]);
-  w.actions[0] = {core::SlideDirectionAngle(slide.direction), slide.distance_m,
-                  slide.support != core::kNoSupport};
-  PredictSlotsInto(w.slots, w.actions, noise, &w.predicted);
+  const int steps = StepsFor(slide.distance_m, max_step_m());
   *out = state;
-  for (size_t k = 0; k < w.order.size(); ++k) out->objects[w.order[k]] = w.predicted[0].objects[k];
+  for (int step = 0; step < steps; ++step) {
+    w.between = *out;
+    SlotOrderInto(w.between, 0, slide.support, &w.order, &w.others);
+    ToSlotsInto(w.between, w.order, &w.slots[0]);
+    w.actions[0] = {core::SlideDirectionAngle(slide.direction), slide.distance_m / steps,
+                    slide.support != core::kNoSupport};
+    PredictSlotsInto(w.slots, w.actions, noise, &w.predicted);
+    for (size_t k = 0; k < w.order.size(); ++k) {
+      out->objects[w.order[k]] = w.predicted[0].objects[k];
+    }
+  }
 }
 
 core::State TransitionModel::Predict(const core::State& state, const core::Slide& slide,
@@ -396,22 +413,32 @@ core::State TransitionModel::Predict(const core::State& state, const core::Slide
 std::vector<core::State> TransitionModel::PredictBatch(const std::vector<core::State>& states,
                                                        const std::vector<core::Slide>& slides,
                                                        core::Rng* noise) const {
-  std::vector<core::State> slots;
-  std::vector<SlideAction> actions;
-  std::vector<std::vector<int>> orders;
-  slots.reserve(states.size());
-  for (size_t i = 0; i < states.size(); ++i) {
-    const core::Slide& slide = slides[i];
-    orders.push_back(SlotOrder(states[i], 0, slide.support));
-    slots.push_back(ToSlots(states[i], orders.back()));
-    actions.push_back({core::SlideDirectionAngle(slide.direction), slide.distance_m,
-                       slide.support != core::kNoSupport});
-  }
-  const std::vector<core::State> predicted = PredictSlots(slots, actions, noise);
   std::vector<core::State> out = states;
-  for (size_t i = 0; i < states.size(); ++i) {
-    for (size_t k = 0; k < orders[i].size(); ++k) {
-      out[i].objects[orders[i][k]] = predicted[i].objects[k];
+  int most_steps = 1;
+  for (const core::Slide& slide : slides) {
+    most_steps = std::max(most_steps, StepsFor(slide.distance_m, max_step_m()));
+  }
+  // Step by step, each call batching the slides that still have a step to go.
+  for (int step = 0; step < most_steps; ++step) {
+    std::vector<size_t> moving;
+    std::vector<core::State> slots;
+    std::vector<SlideAction> actions;
+    std::vector<std::vector<int>> orders;
+    for (size_t i = 0; i < states.size(); ++i) {
+      const core::Slide& slide = slides[i];
+      const int steps = StepsFor(slide.distance_m, max_step_m());
+      if (step >= steps) continue;
+      moving.push_back(i);
+      orders.push_back(SlotOrder(out[i], 0, slide.support));
+      slots.push_back(ToSlots(out[i], orders.back()));
+      actions.push_back({core::SlideDirectionAngle(slide.direction), slide.distance_m / steps,
+                         slide.support != core::kNoSupport});
+    }
+    const std::vector<core::State> predicted = PredictSlots(slots, actions, noise);
+    for (size_t m = 0; m < moving.size(); ++m) {
+      for (size_t k = 0; k < orders[m].size(); ++k) {
+        out[moving[m]].objects[orders[m][k]] = predicted[m].objects[k];
+      }
     }
   }
   return out;

@@ -53,6 +53,15 @@ perception::GraspabilityConfig GraspabilityOf(const ClutterConfig& config) {
 
 }  // namespace
 
+int HighestBox(const core::State& state, const std::function<bool(int)>& allowed) {
+  int chosen = -1;
+  for (int k = 1; k < state.size(); ++k) {
+    if (!state.objects[k].present || !allowed(k)) continue;
+    if (chosen < 0 || state.objects[k].Top() > state.objects[chosen].Top()) chosen = k;
+  }
+  return chosen;
+}
+
 int HighestBoxOverTarget(const core::State& state, const std::function<bool(int)>& allowed) {
   int chosen = -1;
   for (int k = 1; k < state.size(); ++k) {
@@ -62,29 +71,39 @@ int HighestBoxOverTarget(const core::State& state, const std::function<bool(int)
   return chosen;
 }
 
-ActionSpace::ActionSpace(int objects, double slide_distance_m)
-    : objects_(objects), slide_distance_m_(slide_distance_m) {
+ActionSpace::ActionSpace(int objects, std::vector<double> slide_distances_m)
+    : objects_(objects), distances_m_(std::move(slide_distances_m)) {
   if (objects < 1) throw core::InputError("planner", "objects", "a state has at least the target");
+  if (distances_m_.empty()) throw core::InputError("planner", "slide_distances_m", "is empty");
+  for (const double d : distances_m_) {
+    if (!(d > 0.0)) throw core::InputError("planner", "slide_distances_m", "must be positive");
+  }
 }
 
 int ActionSpace::Encode(const core::Action& action) const {
   if (const auto* slide = std::get_if<core::Slide>(&action)) {
-    return slide->direction +
-           kDirections * (slide->support == core::kNoSupport ? 0 : slide->support);
+    int length = -1;
+    for (size_t i = 0; i < distances_m_.size(); ++i) {
+      if (std::abs(distances_m_[i] - slide->distance_m) < 1e-9) length = static_cast<int>(i);
+    }
+    if (length < 0) {
+      throw core::InputError("planner", "slide", "a slide length the planner does not offer");
+    }
+    const int block = slide->support == core::kNoSupport ? 0 : slide->support;
+    return slide->direction + kDirections * (block + objects_ * length);
   }
-  if (const auto* remove = std::get_if<core::Remove>(&action)) {
-    return kDirections * objects_ + remove->object;
-  }
-  return 17 * objects_;
+  if (const auto* remove = std::get_if<core::Remove>(&action)) return slides() + remove->object;
+  return slides() + objects_;
 }
 
 core::Action ActionSpace::Decode(int index) const {
   if (IsSlide(index)) {
-    const int block = index / kDirections;
-    return core::Slide{index % kDirections, slide_distance_m_,
+    const int block = (index / kDirections) % objects_;
+    const int length = index / (kDirections * objects_);
+    return core::Slide{index % kDirections, distances_m_[length],
                        block == 0 ? core::kNoSupport : block};
   }
-  if (IsRemove(index)) return core::Remove{index - kDirections * objects_};
+  if (IsRemove(index)) return core::Remove{index - slides()};
   return core::Grasp{};
 }
 
@@ -109,7 +128,7 @@ ClutterProblem::ClutterProblem(std::vector<core::State> particles,
       model_(model),
       config_(config),
       removing_(removing),
-      actions_(particles_.empty() ? 1 : particles_.front().size(), config.slide_distance_m),
+      actions_(particles_.empty() ? 1 : particles_.front().size(), config.slide_distances_m),
       camera_(cell::CameraIntrinsics::FromConfig(config.cell.camera)),
       grasp_(GraspabilityOf(config)) {
   if (particles_.empty()) throw core::InputError("planner", "belief", "has no particles");
@@ -174,9 +193,14 @@ bool ClutterProblem::SlideFeasible(const core::State& state, const core::Slide& 
       .has_value();
 }
 
+bool Grippable(const core::State& state, int k, const cell::GripperConfig& gripper,
+               double max_occlusion) {
+  return state.objects[k].present && cell::FitsJaws(state.objects[k], gripper) &&
+         core::OcclusionRatio(state, k) <= max_occlusion;
+}
+
 bool ClutterProblem::Removable(const core::State& state, int k) const {
-  return state.objects[k].present &&
-         core::OcclusionRatio(state, k) <= config_.removable_max_occlusion;
+  return Grippable(state, k, config_.cell.hands.gripper, config_.removable_max_occlusion);
 }
 
 bool ClutterProblem::FeasibleOnBelief(const core::Slide& slide) const {
@@ -228,7 +252,7 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
     return result;
   }
   if (actions_.IsRemove(action)) {
-    const int object = action - kDirections * actions_.objects();
+    const int object = std::get<core::Remove>(actions_.Decode(action)).object;
     // Graded as the grasp is, but sampled: a failed remove leaves the box where it was, and the
     // search branches on which happened.
     const double success = GraspSuccess(state, object);
@@ -274,7 +298,7 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
   const double occlusion_reward = std::clamp(
       (occlusion_before - occlusion_after) / std::max(occlusion_before, 0.01) - 1.0, -1.0, 0.0);
   const double moving_reward = -std::min(1.0, moved / config_.moving_scale_m);
-  result.reward = occlusion_reward + moving_reward;
+  result.reward = config_.occlusion_weight * occlusion_reward + moving_reward;
   if (collapse && config_.collapse_penalty > 0.0) {
     result.reward -= config_.collapse_penalty;
     result.terminal = true;
@@ -289,6 +313,12 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
   const int n = state.size();
   if (!state.objects[0].present) return;
   const bool at_root = history.size() == root_steps_;
+  // Below the root the paper's rule holds in the tree as in the real loop: a graspable target
+  // is grasped (the agent grasps without searching), so nothing else is worth a visit there.
+  if (!at_root && Graspable(state, 0)) {
+    actions->push_back(actions_.Encode(core::Grasp{}));
+    return;
+  }
   // Below the root only the actions that can matter (a search of 1000 simulations tries every
   // action of a node once before it repeats any, so 17 n + 1 of them would leave the tree one
   // level deep): slides that uncover the target, holding nothing or a box lying on it, and
@@ -296,7 +326,21 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
   const core::OrientedRect target = state.objects[0].Geometry().Footprint();
   core::OrientedRect around = target;
   around.half_extent += core::Vec2::Constant(config_.nearby_m);
-  auto relevant_support = [&](int k) { return at_root || cell::LiesAboveTarget(state, k); };
+  // Holding matters only for a box the slide can move: at the root one lying over the target,
+  // riding on such a box, or within nearby_m of the target (it may be pushed); below it, one
+  // lying over the target.
+  auto relevant_support = [&](int k) {
+    if (cell::LiesAboveTarget(state, k)) return true;
+    if (!at_root) return false;
+    if (core::RectOverlapArea(state.objects[k].Geometry().Footprint(), around) > 0.0) return true;
+    for (int j = 1; j < n; ++j) {
+      if (j != k && cell::LiesAboveTarget(state, j) &&
+          cell::RestsOn(state, k, j, config_.cell.support)) {
+        return true;
+      }
+    }
+    return false;
+  };
   auto relevant_remove = [&](int k) {
     return at_root || core::RectOverlapArea(state.objects[k].Geometry().Footprint(), around) > 0.0;
   };
@@ -307,27 +351,31 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
   if (occlusion < 0.999 && !removing) {
     // The root offers every direction; below it, only those that uncover the target (all of
     // them when none does).
-    bool uncovering[kDirections];
-    const int uncovering_count =
-        at_root ? 0 : UncoveringDirections(state, occlusion, config_.slide_distance_m, uncovering);
-    for (int support = -1; support < n; ++support) {
-      if (support == 0) continue;
-      if (support > 0 && (!config_.allow_support || !state.objects[support].present ||
-                          !relevant_support(support))) {
-        continue;
-      }
-      for (int direction = 0; direction < kDirections; ++direction) {
-        // Nothing covers the target: any direction may free it from its neighbours.
-        if (uncovering_count > 0 && !uncovering[direction]) continue;
-        const core::Slide slide{direction, config_.slide_distance_m, support};
-        if (at_root && !FeasibleOnBelief(slide)) continue;
-        actions->push_back(actions_.Encode(slide));
+    for (const double distance : config_.slide_distances_m) {
+      bool uncovering[kDirections];
+      const int uncovering_count =
+          at_root ? 0 : UncoveringDirections(state, occlusion, distance, uncovering);
+      for (int support = -1; support < n; ++support) {
+        if (support == 0) continue;
+        if (support > 0 && (!config_.allow_support || !state.objects[support].present ||
+                            !relevant_support(support))) {
+          continue;
+        }
+        for (int direction = 0; direction < kDirections; ++direction) {
+          // Nothing covers the target: any direction may free it from its neighbours.
+          if (uncovering_count > 0 && !uncovering[direction]) continue;
+          const core::Slide slide{direction, distance, support};
+          if (at_root && !FeasibleOnBelief(slide)) continue;
+          actions->push_back(actions_.Encode(slide));
+        }
       }
     }
   }
   if (config_.allow_remove) {
     for (int k = 1; k < n; ++k) {
-      if (state.objects[k].present && relevant_remove(k) && Removable(state, k)) {
+      // At the root, also only boxes some grasp fits (the fingers find room beside them).
+      if (state.objects[k].present && relevant_remove(k) && Removable(state, k) &&
+          (!at_root || GraspSuccess(state, k) > 0.0)) {
         actions->push_back(actions_.Encode(core::Remove{k}));
       }
     }
@@ -369,7 +417,8 @@ int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History
   if (occlusion >= 0.999) return grasp;
   // A direction that uncovers some of the target, uniformly among them.
   bool uncovering[kDirections];
-  UncoveringDirections(state, occlusion, config_.slide_distance_m, uncovering);
+  const double distance = config_.slide_distances_m.front();
+  UncoveringDirections(state, occlusion, distance, uncovering);
   int direction = -1, candidates = 0;
   for (int d = 0; d < kDirections; ++d) {
     if (uncovering[d] && rng.UniformInt(++candidates) == 0) direction = d;
@@ -390,7 +439,7 @@ int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History
       }
     }
   }
-  return actions_.Encode(core::Slide{direction, config_.slide_distance_m, support});
+  return actions_.Encode(core::Slide{direction, distance, support});
 }
 
 }  // namespace clutterpick::planner

@@ -19,6 +19,8 @@ std::string MethodName(Method method) {
       return "single-arm";
     case Method::kSimple:
       return "simple";
+    case Method::kSimpleTarget:
+      return "simple-target";
   }
   return "?";
 }
@@ -27,7 +29,9 @@ Method ParseMethod(const std::string& text, const std::string& source) {
   if (text == "proposed") return Method::kProposed;
   if (text == "single-arm") return Method::kSingleArm;
   if (text == "simple") return Method::kSimple;
-  throw core::InputError(source, text, "is not a method: proposed, single-arm or simple");
+  if (text == "simple-target") return Method::kSimpleTarget;
+  throw core::InputError(source, text,
+                         "is not a method: proposed, single-arm, simple or simple-target");
 }
 
 ClutterConfig ConfigFor(Method method, const ClutterConfig& base) {
@@ -59,24 +63,29 @@ pomdp::PomcpConfig SearchConfigFor(const ClutterConfig& config, uint64_t seed) {
 Decision ChooseAtRoot(const std::vector<pomdp::ActionStats>& root_stats, const ActionSpace& actions,
                       const std::vector<core::Action>& excluded) {
   Decision decision;
+  // The simulations' own visits and returns: a preferred action's prior steers the search
+  // towards it, but is no evidence for it.
   std::vector<pomdp::ActionStats> stats = root_stats;
   decision.legal_actions = static_cast<int>(stats.size());
-  std::stable_sort(stats.begin(), stats.end(),
-                   [](const auto& a, const auto& b) { return a.visits > b.visits; });
+  std::stable_sort(stats.begin(), stats.end(), [](const auto& a, const auto& b) {
+    return a.sampled_visits > b.sampled_visits;
+  });
   long most = 0;
   for (const auto& s : stats) {
-    if (!Contains(excluded, actions.Decode(s.action))) most = std::max(most, s.visits);
+    if (!Contains(excluded, actions.Decode(s.action))) most = std::max(most, s.sampled_visits);
   }
   double best = -std::numeric_limits<double>::infinity();
   bool chosen = false;
   for (const auto& s : stats) {
     const core::Action action = actions.Decode(s.action);
-    decision.root.push_back({action, s.visits, s.value});
-    if (Contains(excluded, action) || s.visits == 0 || 10 * s.visits < most) continue;
-    if (s.value > best) {
-      best = s.value;
+    decision.root.push_back({action, s.sampled_visits, s.sampled_value});
+    if (Contains(excluded, action) || s.sampled_visits == 0 || 10 * s.sampled_visits < most) {
+      continue;
+    }
+    if (s.sampled_value > best) {
+      best = s.sampled_value;
       decision.action = action;
-      decision.value = s.value;
+      decision.value = s.sampled_value;
       chosen = true;
     }
   }
@@ -101,14 +110,18 @@ Decision PlanWithPomcp(const std::vector<core::State>& particles,
   return decision;
 }
 
-Decision PlanSimple(const core::State& estimate, bool target_graspable,
-                    const std::vector<core::Action>& excluded) {
+Decision PlanSimple(Method method, const core::State& estimate, bool target_graspable,
+                    const ClutterConfig& config, const std::vector<core::Action>& excluded) {
   const auto start = std::chrono::steady_clock::now();
   Decision decision;
   decision.action = core::Grasp{};
   if (!target_graspable) {
-    const int highest = HighestBoxOverTarget(
-        estimate, [&](int k) { return !Contains(excluded, core::Action{core::Remove{k}}); });
+    auto allowed = [&](int k) {
+      return Grippable(estimate, k, config.cell.hands.gripper, config.removable_max_occlusion) &&
+             !Contains(excluded, core::Action{core::Remove{k}});
+    };
+    const int highest = method == Method::kSimpleTarget ? HighestBoxOverTarget(estimate, allowed)
+                                                        : HighestBox(estimate, allowed);
     if (highest > 0) decision.action = core::Remove{highest};
   }
   decision.plan_ms =

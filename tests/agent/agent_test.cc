@@ -40,8 +40,8 @@ TEST(AgentTest, APileOutOfTheCamerasViewIsTargetNotSeen) {
   // (the world's own idea of where the target is never reaches the gripper).
   const core::Scene scene = PileAt(1.0);
   const model::StaticModel model;
-  for (planner::Method method :
-       {planner::Method::kProposed, planner::Method::kSingleArm, planner::Method::kSimple}) {
+  for (planner::Method method : {planner::Method::kProposed, planner::Method::kSingleArm,
+                                 planner::Method::kSimple, planner::Method::kSimpleTarget}) {
     eval::EpisodeConfig config;
     config.agent.method = method;
     config.agent.planner.simulations = 100;

@@ -1,6 +1,7 @@
 // The planner's hot loop allocates nothing: a slide simulated in the clutter POMDP, once its
 // buffers have grown, under a counting global operator new (this program's own).
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <new>
@@ -93,8 +94,13 @@ TEST(AllocationTest, WithTheNetworkOnlyLibTorchAllocates) {
   std::vector<core::State> out;
   core::Rng rng(7);
   network.PredictSlotsInto(slots, actions, &rng, &out);
+  // A slide longer than the network's step is that many calls.
   long calls = 0;
-  for (int a = 0; a < problem.NumActions(); ++a) calls += problem.actions().IsSlide(a);
+  for (int a = 0; a < problem.NumActions(); ++a) {
+    if (!problem.actions().IsSlide(a)) continue;
+    const core::Slide slide = std::get<core::Slide>(problem.actions().Decode(a));
+    calls += std::lround(slide.distance_m / network.max_step_m());
+  }
   g_allocations = 0;
   g_counting = true;
   for (long c = 0; c < calls; ++c) network.PredictSlotsInto(slots, actions, &rng, &out);
@@ -103,7 +109,7 @@ TEST(AllocationTest, WithTheNetworkOnlyLibTorchAllocates) {
   EXPECT_GT(bare, 0);  // LibTorch's own, which this test cannot remove
   // The network's noise makes every pass's predicted states new, so a buffer may still grow
   // once in a while (the static model's test counts exactly); an allocation per step would be
-  // one per network call, here 96.
+  // one per network call, some two hundred here.
   EXPECT_LE(step, bare + 2);
 }
 

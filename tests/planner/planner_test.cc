@@ -9,9 +9,11 @@
 
 #include "clutterpick/core/scene.h"
 #include "clutterpick/eval/episode.h"
+#include "clutterpick/eval/report.h"
 #include "clutterpick/model/mlp_model.h"
 #include "clutterpick/planner/clutter_problem.h"
 #include "clutterpick/planner/planner.h"
+#include "clutterpick/world/world.h"
 
 namespace clutterpick::planner {
 namespace {
@@ -327,14 +329,83 @@ TEST(PlannerTest, AKeptTreesNewRootOffersWhatAFreshRootOffers) {
   EXPECT_TRUE(kept.Removing(below));
 }
 
-TEST(PlannerTest, SimpleRemovesTheHighestBoxOverTheTargetThenGrasps) {
+TEST(PlannerTest, SimpleTargetRemovesTheHighestBoxOverTheTargetThenGrasps) {
+  // Boxes 1 and 2 each lie over one end of the target, box 2's top 1 cm higher; box 3 is
+  // taller still but beside the target.
+  const core::State pile{
+      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(-0.035, 0.0, 0.06, 0.05, 0.05, 0.04),
+       Box(0.035, 0.0, 0.065, 0.05, 0.05, 0.05), Box(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
+  const ClutterConfig config;
+  const Method method = Method::kSimpleTarget;
+  EXPECT_EQ(PlanSimple(method, pile, false, config).action, core::Action(core::Remove{2}));
+  EXPECT_EQ(PlanSimple(method, pile, false, config, {core::Remove{2}}).action,
+            core::Action(core::Remove{1}));
+  EXPECT_EQ(PlanSimple(method, pile, false, config, {core::Remove{1}, core::Remove{2}}).action,
+            core::Action(core::Grasp{}));
+  EXPECT_EQ(PlanSimple(method, pile, true, config).action, core::Action(core::Grasp{}));
+}
+
+TEST(PlannerTest, ThePapersSimpleTakesTheClutterHighestBoxFirst) {
+  // The same pile: the paper's simple lifts the tall box beside the target first, though it
+  // lies over nothing, then the boxes over the target from the top.
+  core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(-0.035, 0.0, 0.06, 0.05, 0.05, 0.04),
+                    Box(0.035, 0.0, 0.065, 0.05, 0.05, 0.05),
+                    Box(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
+  const ClutterConfig config;
+  EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config).action, core::Action(core::Remove{3}));
+  pile.objects[3].present = false;
+  EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config).action, core::Action(core::Remove{2}));
+  // A board too wide for the jaws either way (16 x 15 cm) is the highest: the next highest box
+  // the gripper can take goes first.
+  pile.objects[3] = Box(-0.20, 0.0, 0.20, 0.16, 0.15, 0.02);
+  ASSERT_FALSE(cell::FitsJaws(pile.objects[3], config.cell.hands.gripper));
+  EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config).action, core::Action(core::Remove{2}));
+  // A box 13.9 cm across fits the 14 cm jaws.
+  pile.objects[3].size.x() = 0.139;
+  EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config).action, core::Action(core::Remove{3}));
+}
+
+TEST(PlannerTest, TheSearchNeverOffersTheRemoveOfABoxTooWideForTheJaws) {
+  // A board 16 x 15 cm over half the target, beside a small box over its other half.
   const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
-                          Box(0.03, 0.0, 0.06, 0.05, 0.05, 0.04),
-                          Box(0.03, 0.0, 0.10, 0.05, 0.05, 0.04),
-                          Box(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};  // tall, but not over it
-  EXPECT_EQ(PlanSimple(pile, false).action, core::Action(core::Remove{2}));
-  EXPECT_EQ(PlanSimple(pile, false, {core::Remove{2}}).action, core::Action(core::Remove{1}));
-  EXPECT_EQ(PlanSimple(pile, true).action, core::Action(core::Grasp{}));
+                          Box(0.0, 0.10, 0.05, 0.16, 0.15, 0.02),
+                          Box(-0.03, -0.02, 0.06, 0.05, 0.04, 0.04)}};
+  const model::StaticModel model;
+  const ClutterProblem problem({pile}, model, ClutterConfig{});
+  EXPECT_FALSE(problem.Removable(pile, 1));
+  EXPECT_TRUE(problem.Removable(pile, 2));
+  for (const pomdp::History& history : {pomdp::History{}, pomdp::History{{0, 1}}}) {
+    std::vector<int> legal;
+    problem.LegalActions(pile, history, &legal);
+    EXPECT_EQ(std::count(legal.begin(), legal.end(), problem.actions().Encode(core::Remove{1})), 0);
+    EXPECT_EQ(std::count(legal.begin(), legal.end(), problem.actions().Encode(core::Remove{2})), 1);
+  }
+  for (uint64_t seed : {1u, 2u}) {
+    const Decision decision = PlanWithPomcp({pile}, model, ClutterConfig{}, 300, seed);
+    for (const RootAction& a : decision.root) EXPECT_NE(a.action, core::Action(core::Remove{1}));
+  }
+}
+
+TEST(PlannerTest, TheRootHoldsOnlyBoxesTheSlideCanMove) {
+  // Box 1 lies over the target's +x end; box 2 stands 20 cm away, touching nothing; box 3
+  // stands 2 cm beside the target's -y side, where a slide can push it.
+  const core::State pile{
+      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
+       Box(0.0, 0.22, 0.03, 0.06, 0.06, 0.06), Box(0.0, -0.08, 0.02, 0.06, 0.04, 0.04)}};
+  const model::StaticModel model;
+  const ClutterProblem problem({pile}, model, ClutterConfig{});
+  std::vector<int> legal;
+  problem.LegalActions(pile, {}, &legal);
+  std::array<int, 4> held{};
+  for (int a : legal) {
+    const core::Action action = problem.actions().Decode(a);
+    if (const auto* slide = std::get_if<core::Slide>(&action)) {
+      if (slide->support != core::kNoSupport) ++held[slide->support];
+    }
+  }
+  EXPECT_GT(held[1], 0);
+  EXPECT_EQ(held[2], 0);
+  EXPECT_GT(held[3], 0);
 }
 
 TEST(PlannerTest, TheSearchPrefersSimplesRemoveOrTheGrasp) {
@@ -452,6 +523,61 @@ TEST_F(EpisodeTest, AColumnOverTheTargetIsTakenDownFromTheTop) {
   EXPECT_TRUE(episode.success) << episode.failure;
   ASSERT_FALSE(episode.steps.empty());
   EXPECT_EQ(episode.steps.front().action, "remove b3");
+}
+
+TEST_F(EpisodeTest, OneSlideReplacesTheRemovesOfThreeBoxesAcrossTheTargetsEdge) {
+  // Three boxes lie side by side across the target's edge and the neighbour, each with its
+  // centre over the neighbour; any two of them still cover 12% of the target. Simple-target
+  // lifts them one by one; the planner slides the target out from under all three at once.
+  const core::Scene scene =
+      core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / "slide_edge_001.json");
+  ASSERT_EQ(scene.objects.size(), 7u);
+  eval::EpisodeConfig config;
+  config.agent.method = Method::kSimpleTarget;
+  const eval::EpisodeResult removing = eval::RunEpisode(scene, *model_, config);
+  EXPECT_GE(removing.action_steps, 3);
+  config.agent.method = Method::kProposed;
+  for (uint64_t seed : {0u, 1u}) {
+    config.agent.seed = seed;
+    const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
+    EXPECT_TRUE(eval::CleanSuccess(episode)) << "seed " << seed << " " << episode.failure;
+    ASSERT_FALSE(episode.steps.empty());
+    EXPECT_TRUE(std::holds_alternative<core::Slide>(episode.steps.front().world_action))
+        << "seed " << seed << ": " << episode.steps.front().action;
+    EXPECT_EQ(episode.action_steps, 2) << "seed " << seed;
+  }
+}
+
+TEST_F(EpisodeTest, UnderABoardTheFirstActionIsASlideHoldingTheBoard) {
+  // A board too wide for the jaws lies across the target and the neighbour, its centre 1 to
+  // 2 cm inside the neighbour. In the world, the same slide unheld drags it along while held it
+  // stays; the planner slides first, holding the board.
+  const core::Scene scene =
+      core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / "slide_board_001.json");
+  eval::EpisodeConfig config;
+  config.decide_only = true;
+  for (uint64_t seed : {0u, 1u}) {
+    config.agent.seed = seed;
+    const eval::EpisodeResult decided = eval::RunEpisode(scene, *model_, config);
+    ASSERT_EQ(decided.steps.size(), 1u);
+    const auto* slide = std::get_if<core::Slide>(&decided.steps.front().world_action);
+    ASSERT_NE(slide, nullptr) << "seed " << seed << ": " << decided.steps.front().action;
+    ASSERT_NE(slide->support, core::kNoSupport) << "seed " << seed;
+    EXPECT_EQ(decided.ids[slide->support], "b") << "seed " << seed;
+
+    core::Slide unheld = *slide;
+    unheld.support = core::kNoSupport;
+    double board_moved_m[2];
+    for (const core::Slide& s : {*slide, unheld}) {
+      world::World world(scene);
+      ASSERT_TRUE(world.Settle().stable);
+      const world::ActionResult result = world.Slide(s);
+      ASSERT_TRUE(result.ok) << result.reason;
+      board_moved_m[s.support == core::kNoSupport] = result.translation_m[slide->support];
+    }
+    EXPECT_LT(board_moved_m[0], 0.002) << "held";
+    EXPECT_GT(board_moved_m[1], 2.0 * board_moved_m[0] + 0.002) << "unheld";
+  }
 }
 
 TEST_F(EpisodeTest, ABoxThatComesIntoViewIsAddedToTheBelief) {

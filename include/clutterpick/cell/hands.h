@@ -41,6 +41,11 @@ struct GraspPose {
 // its quarter (m).
 double PadDepth(const GripperConfig& gripper, double box_height_m);
 
+// Whether the open jaws pass outside `box` across some closing direction: its narrower side is
+// less than the largest opening (a box's width across any direction is at least that side). A
+// box that fails cannot be removed or grasped, whatever room its neighbours leave.
+bool FitsJaws(const core::ObjectState& box, const GripperConfig& gripper);
+
 // A jaw pose across the narrower side of `box` (else the wider) that fits the gripper: centred,
 // opening the width plus the clearance on each side. None when neither side fits.
 std::optional<GraspPose> NominalGraspPoseOf(const core::ObjectState& box,

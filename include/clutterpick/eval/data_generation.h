@@ -15,7 +15,7 @@ using model::Sample;
 
 // How the two datasets of DESIGN.md section 4.4 are made.
 struct GenerationConfig {
-  std::string kind = "sim";  // sim | real
+  std::string kind = "sim";  // sim | real | slide
   long samples = 3000;       // rows in the file (real: after augmentation)
   unsigned long seed = 0;
   int threads = 2;
@@ -45,6 +45,10 @@ struct GenerationConfig {
 // sim: a random pile, one box moved 3 cm in one of 12 directions while another is held (or
 // not), states read from the simulator. Deterministic in (seed, index).
 std::optional<Sample> SimSample(const GenerationConfig& config, long index);
+// slide: a slide-suite pile (eval::SlidePile, the families in turn), the target moved 3 cm in
+// one of the planner's 16 directions while a box over it is held (in four fifths of the held
+// share), another box is held, or none; states read from the simulator.
+std::optional<Sample> SlideSuiteSample(const GenerationConfig& config, long index);
 
 // real: a random pile in the evaluation world (randomised friction and mass), a slide of the
 // target in one of the planner's 16 directions with a visible box held (or not), both states

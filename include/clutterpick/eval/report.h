@@ -32,7 +32,15 @@ struct MethodSummary {
   double steps_mean = 0.0, steps_ci = 0.0;          // of successful episodes
   double moving_mean_mm = 0.0, moving_ci_mm = 0.0;  // of successful episodes
   int collapse = 0, grasp_failed = 0, step_limit = 0, sim_fault = 0;
+  // Successes where nothing collapsed at any step, the grasp's included (the paper's success
+  // forgives a collapse at the final grasp).
+  int clean = 0;
+  int held_slide = 0;  // successes with at least one slide holding a box
 };
+// Whether an episode succeeded with nothing collapsing at any step.
+bool CleanSuccess(const EpisodeResult& episode);
+// Whether an episode carried out a slide that held a box.
+bool HeldASlide(const EpisodeResult& episode);
 std::vector<MethodSummary> Summarise(const std::vector<EpisodeResult>& episodes);
 
 std::string TablesMarkdown(const std::vector<MethodSummary>& summary);

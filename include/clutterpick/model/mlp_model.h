@@ -60,6 +60,8 @@ class MlpModel final : public TransitionModel {
   void Save(const std::filesystem::path& path) const;
 
   std::string name() const override { return "mlp"; }
+  // Trained on slides of this length only: longer ones are predicted step by step.
+  double max_step_m() const override { return core::kDefaultSlideDistanceM; }
   std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
                                         const std::vector<SlideAction>& actions,
                                         core::Rng* noise) const override;

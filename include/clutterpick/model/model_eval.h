@@ -18,6 +18,10 @@ struct ModelErrors {
   // Share of the other boxes that truly moved more than 6 cm (fell or were pushed far): the
   // events that dominate the mean errors.
   double others_far_share = 0.0;
+  // The held box (slot 1 of a held slide): the supporter keeps it still, unless the slid box's
+  // drag turns it about the fingertip.
+  double held_pos_mae_mm = 0.0;
+  long held_boxes = 0;
   double seconds_per_sample = 0.0;
   // Per sample, in the samples' order: the sum of the others' errors (mm), for intervals over
   // samples.

@@ -107,6 +107,10 @@ class TransitionModel {
                                 const std::vector<SlideAction>& actions, core::Rng* noise,
                                 std::vector<core::State>* out) const;
 
+  // The longest slide one prediction covers; a longer one is predicted as equal steps no longer
+  // than this, one after another. Default: any length at once.
+  virtual double max_step_m() const { return std::numeric_limits<double>::infinity(); }
+
   // The state (State order, target first) after `slide` of the target.
   core::State Predict(const core::State& state, const core::Slide& slide, core::Rng* noise) const;
   // The same into `out`: nothing allocated here once warm, nor by a model whose

@@ -22,8 +22,15 @@ struct ClutterConfig {
   int max_depth = 6;  // simulated steps below the root
   // UCT's exploration constant; unset: the reward range (POMCP's choice).
   std::optional<double> exploration = 5.0;
-  double slide_distance_m = core::kDefaultSlideDistanceM;
+  // The slide lengths offered: the paper's 3 cm and a long slide of twice that, which takes a
+  // target from under a board in one action where short ones take two or three
+  // (docs/decisions.md, "Long slides").
+  std::vector<double> slide_distances_m = {core::kDefaultSlideDistanceM,
+                                           2.0 * core::kDefaultSlideDistanceM};
   double moving_scale_m = 0.05;  // R_t = -min(1, the other boxes' summed translation / this)
+  // The weight of the paper's occlusion term in a slide's reward, -1 to 0 by how much of the
+  // target's cover the slide takes away (1: the paper's).
+  double occlusion_weight = 1.0;
   double grasp_reward = 10.0;
   double failure_penalty = 10.0;  // a remove or grasp that fails
   // Graded grasp: an uncovered target scoring below the grasp rule's threshold is lifted with a
@@ -52,26 +59,37 @@ struct ClutterConfig {
 };
 
 // The highest box lying above the target among those `allowed` accepts; -1 when none: the
-// simple baseline's remove, and the rollout's after a remove.
+// target-only simple baseline's remove, and the rollout's after a remove.
 int HighestBoxOverTarget(const core::State& state, const std::function<bool(int)>& allowed);
+// The highest box other than the target, anywhere in the clutter, among those `allowed`
+// accepts; -1 when none: the paper's simple baseline's remove.
+int HighestBox(const core::State& state, const std::function<bool(int)>& allowed);
+// Whether the gripper can take box k: present, the jaws fit across it (cell::FitsJaws) and at
+// most `max_occlusion` of its top covered.
+bool Grippable(const core::State& state, int k, const cell::GripperConfig& gripper,
+               double max_occlusion);
 // Action indices for a state of `objects` objects (target 0): slides first, index
-// direction + 16 * block, block 0 for no support and block k for holding object k (the target
-// is never held, so its block is free for "none"); then one remove per object (object 0's
-// never legal); then grasp.
+// direction + 16 * (block + objects * length), block 0 for no support and block k for holding
+// object k (the target is never held, so its block is free for "none"), length the index into
+// the slide lengths; then one remove per object (object 0's never legal); then grasp.
 class ActionSpace {
  public:
-  explicit ActionSpace(int objects, double slide_distance_m = core::kDefaultSlideDistanceM);
-  int size() const { return 17 * objects_ + 1; }
+  explicit ActionSpace(int objects,
+                       std::vector<double> slide_distances_m = {core::kDefaultSlideDistanceM});
+  int size() const { return slides() + objects_ + 1; }
   int objects() const { return objects_; }
+  const std::vector<double>& slide_distances_m() const { return distances_m_; }
+  // Throws core::InputError for a slide of a length not offered.
   int Encode(const core::Action& action) const;
   core::Action Decode(int index) const;
-  bool IsSlide(int index) const { return index < 16 * objects_; }
-  bool IsRemove(int index) const { return index >= 16 * objects_ && index < 17 * objects_; }
-  bool IsGrasp(int index) const { return index == 17 * objects_; }
+  bool IsSlide(int index) const { return index < slides(); }
+  bool IsRemove(int index) const { return index >= slides() && index < slides() + objects_; }
+  bool IsGrasp(int index) const { return index == slides() + objects_; }
 
  private:
+  int slides() const { return 16 * objects_ * static_cast<int>(distances_m_.size()); }
   int objects_;
-  double slide_distance_m_;
+  std::vector<double> distances_m_;
 };
 
 // Counts the calls to a transition model (the planner's cost, reported per decision).
@@ -79,6 +97,7 @@ class CountingModel final : public model::TransitionModel {
  public:
   explicit CountingModel(const model::TransitionModel& inner) : inner_(inner) {}
   std::string name() const override { return inner_.name(); }
+  double max_step_m() const override { return inner_.max_step_m(); }
   std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
                                         const std::vector<model::SlideAction>& actions,
                                         core::Rng* noise) const override;
@@ -109,10 +128,13 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   core::State SampleStartState(core::Rng& rng) const override;
   pomdp::StepResult Step(core::State& state, int action, core::Rng& rng) const override;
   // At the root (empty history) a slide must be one the hands can carry out on the belief: a
-  // free press point and, when held, a free side face (cell::PressContact, SupportContact).
-  // Deeper, only the actions that can matter: slides that uncover the target (any direction
-  // when nothing covers it), holding nothing or a box lying on it; removes of boxes within
-  // nearby_m of it; grasp.
+  // free press point and, when held, a free side face (cell::PressContact, SupportContact);
+  // it holds nothing or a box the slide can move (lying over the target, riding on such a box,
+  // or within nearby_m of it); a remove is of a box some grasp fits. Deeper, only the actions
+  // that can matter: the grasp alone when the target is graspable; else slides that uncover
+  // the target (any direction when nothing covers it), holding nothing or a box lying on it;
+  // removes of boxes within nearby_m of it; grasp. A box too wide for the jaws is never
+  // removed.
   void LegalActions(const core::State& state, const pomdp::History& history,
                     std::vector<int>* actions) const override;
   // POMCP's preferred actions (prior visits and an optimistic value): the grasp when the target
@@ -152,8 +174,7 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   bool SlideFeasible(const core::State& state, const core::Slide& slide) const;
   // The same on particles spread over the root belief (ClutterConfig::feasibility_particles).
   bool FeasibleOnBelief(const core::Slide& slide) const;
-  // Whether box k may be lifted away: present, with at most removable_max_occlusion of its top
-  // covered.
+  // Whether box k may be lifted away: Grippable with removable_max_occlusion.
   bool Removable(const core::State& state, int k) const;
 
  private:

@@ -14,11 +14,15 @@
 
 namespace clutterpick::planner {
 
-// The three methods of the paper's Table I (DESIGN.md section 4.6).
+// The three methods of the paper's Table I (DESIGN.md section 4.6), and a stronger variant of
+// its simple baseline.
 enum class Method {
   kProposed,   // POMCP with slide, slide-support, remove and grasp
   kSingleArm,  // the same planner with support disabled and no remove
-  kSimple,     // remove the highest box over the target until it is graspable, then grasp
+  // The paper's: remove the highest box of the whole clutter until the target is graspable,
+  // then grasp.
+  kSimple,
+  kSimpleTarget,  // the same, taking only boxes that lie over the target
 };
 std::string MethodName(Method method);
 // Throws core::InputError(source, text, ...) for another name.
@@ -69,10 +73,13 @@ Decision PlanWithPomcp(const std::vector<core::State>& particles,
                        long simulations, uint64_t seed,
                        const std::vector<core::Action>& excluded = {}, bool removing = false);
 
-// The simple baseline on a state estimate: grasp when `target_graspable` (perception's verdict
-// on the image), else remove the highest box lying over the target; grasp when there is none.
-Decision PlanSimple(const core::State& estimate, bool target_graspable,
-                    const std::vector<core::Action>& excluded = {});
+// A simple baseline on a state estimate: grasp when `target_graspable` (perception's verdict
+// on the image), else remove the highest box the gripper can take (Grippable with the config's
+// removable_max_occlusion; a board too wide for the jaws is passed over for the next highest):
+// of the whole clutter (kSimple) or of the boxes over the target (kSimpleTarget); grasp when
+// there is none.
+Decision PlanSimple(Method method, const core::State& estimate, bool target_graspable,
+                    const ClutterConfig& config, const std::vector<core::Action>& excluded = {});
 
 // The belief update (DESIGN.md section 4.6): every particle moved by the real action (a slide
 // through the model with its noise, a remove takes the box away), then kept only if its

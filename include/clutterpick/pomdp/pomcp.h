@@ -52,6 +52,9 @@ struct ActionStats {
   int action = 0;
   long visits = 0;  // including prior visits of a preferred action
   double value = 0.0;
+  // The same without a preferred action's prior: the simulations' own visits and mean return.
+  long sampled_visits = 0;
+  double sampled_value = 0.0;
 };
 
 struct SearchReport {
@@ -117,6 +120,7 @@ class Pomcp {
     int32_t action = 0;
     int32_t visits = 0;
     int32_t first_child = -1;  // its observation nodes, linked by next_sibling
+    int32_t prior = 0;         // of `visits`, the prior visits of a preferred action
   };
   static_assert(sizeof(ObservationNode) == kBytesPerObservationNode);
   static_assert(sizeof(ActionNode) == kBytesPerActionNode);
@@ -230,6 +234,7 @@ int Pomcp<State>::NewObservationNode(uint64_t observation, const State& state) {
     if (std::find(scratch_preferred_.begin(), scratch_preferred_.end(), a) !=
         scratch_preferred_.end()) {
       action.visits = config_.preferred_prior_visits;
+      action.prior = config_.preferred_prior_visits;
       action.value = prior_value_;
     }
     action_nodes_.push_back(action);
@@ -355,7 +360,12 @@ std::vector<ActionStats> Pomcp<State>::RootStats() const {
   if (root_ < 0) return stats;
   const ObservationNode& v = observation_nodes_[root_];
   for (int i = v.first_action; i < v.first_action + v.num_actions; ++i) {
-    stats.push_back({action_nodes_[i].action, action_nodes_[i].visits, action_nodes_[i].value});
+    const ActionNode& q = action_nodes_[i];
+    const long sampled = q.visits - q.prior;
+    const double sampled_value =
+        sampled > 0 ? (q.value * q.visits - q.prior * prior_value_) / static_cast<double>(sampled)
+                    : 0.0;
+    stats.push_back({q.action, q.visits, q.value, sampled, sampled_value});
   }
   return stats;
 }
