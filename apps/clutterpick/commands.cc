@@ -525,6 +525,9 @@ eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOp
   config.agent.planner.simulations = options.simulations;
   config.agent.planner.clutter.collapse_penalty = options.collapse_penalty;
   if (options.exploration >= 0.0) config.agent.planner.clutter.exploration = options.exploration;
+  if (!options.slide_lengths_m.empty()) {
+    config.agent.planner.clutter.slide_distances_m = options.slide_lengths_m;
+  }
   config.agent.seed = options.seed;
   config.agent.reuse_tree = options.reuse_tree;
   config.allow_unstable = options.allow_unstable;

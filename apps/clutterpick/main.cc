@@ -180,6 +180,11 @@ int main(int argc, char** argv) {
     cmd->add_option("--sims", planning.simulations, "POMCP simulations per decision")
         ->default_val(1000)
         ->check(CLI::Range(1L, 100000000L));
+    cmd->add_option("--slide-lengths", planning.slide_lengths_m,
+                    "Slide lengths the planner offers, in metres (default 0.03; e.g. "
+                    "--slide-lengths 0.03 0.06; a length above 0.03 is predicted by the network "
+                    "in 3 cm steps)")
+        ->check(CLI::Range(0.005, 0.2));
     cmd->add_option("--collapse-penalty", planning.collapse_penalty,
                     "Penalty of a predicted collapse (0: the paper's rewards)")
         ->default_val(10.0)

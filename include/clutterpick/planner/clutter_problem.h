@@ -22,11 +22,10 @@ struct ClutterConfig {
   int max_depth = 6;  // simulated steps below the root
   // UCT's exploration constant; unset: the reward range (POMCP's choice).
   std::optional<double> exploration = 5.0;
-  // The slide lengths offered: the paper's 3 cm and a long slide of twice that, which takes a
-  // target from under a board in one action where short ones take two or three
-  // (docs/decisions.md, "Long slides").
-  std::vector<double> slide_distances_m = {core::kDefaultSlideDistanceM,
-                                           2.0 * core::kDefaultSlideDistanceM};
+  // The slide lengths offered (`--slide-lengths`): the paper's 3 cm. Longer ones are predicted
+  // in steps of the model's (TransitionModel::max_step_m); why 6 cm is not offered by default:
+  // docs/decisions.md, "Slides that pay".
+  std::vector<double> slide_distances_m = {core::kDefaultSlideDistanceM};
   double moving_scale_m = 0.05;  // R_t = -min(1, the other boxes' summed translation / this)
   // The weight of the paper's occlusion term in a slide's reward, -1 to 0 by how much of the
   // target's cover the slide takes away (1: the paper's).
