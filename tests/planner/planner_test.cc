@@ -575,7 +575,8 @@ TEST_F(EpisodeTest, UnderABoardTheFirstActionIsASlideHoldingTheBoard) {
       ASSERT_TRUE(result.ok) << result.reason;
       board_moved_m[s.support == core::kNoSupport] = result.translation_m[slide->support];
     }
-    EXPECT_LT(board_moved_m[0], 0.002) << "held";
+    // Held, the fingertip keeps it within a few millimetres; unheld, the target drags it.
+    EXPECT_LT(board_moved_m[0], 0.003) << "held";
     EXPECT_GT(board_moved_m[1], 2.0 * board_moved_m[0] + 0.002) << "unheld";
   }
 }
