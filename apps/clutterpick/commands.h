@@ -94,7 +94,7 @@ struct PlanningOptions {
   std::string model;
   long simulations = 1000;
   double collapse_penalty = 10.0;
-  double exploration = -1.0;  // negative: ClutterConfig's default (5)
+  double exploration = -1.0;            // negative: ClutterConfig's default (5)
   std::vector<double> slide_lengths_m;  // empty: ClutterConfig's default (3 cm)
   unsigned long seed = 0;
   bool allow_unstable = false;  // run a scene that does not settle stably
