@@ -62,6 +62,16 @@ world::SettleReport CheckStability(const core::Scene& scene, const world::WorldC
   return world.Settle(/*stop_when_unstable=*/true);
 }
 
+bool RestsAsWritten(const core::Scene& scene, const PileConfig& config) {
+  if (!Valid(scene)) return false;
+  // Building the world costs more than settling it: size the solver to the pile being checked.
+  const world::WorldConfig world =
+      world::SizedForSettling(config.world, static_cast<int>(scene.objects.size()));
+  const world::SettleReport settle = CheckStability(scene, world);
+  return settle.stable && settle.max_shift_m <= config.rest_shift_m &&
+         settle.max_tilt_deg <= config.rest_tilt_deg;
+}
+
 void DropBoxes(core::Scene& scene, const std::vector<int>& order) {
   std::vector<int> placed;
   for (int i : order) {
@@ -131,15 +141,7 @@ bool TryAdd(core::Scene& scene, core::Box box, const PileConfig& pile) {
   // Boxes that go under a stacked target come before it: check them as a pile of their own.
   core::Scene check = next;
   if (check.TargetIndex() < 0) check.target = check.objects.front().id;
-  // Building the world costs more than settling it: size the solver to the pile being checked.
-  const world::WorldConfig config =
-      world::SizedForSettling(pile.world, static_cast<int>(check.objects.size()));
-  if (!Valid(check)) return false;
-  const world::SettleReport settle = CheckStability(check, config);
-  if (!settle.stable || settle.max_shift_m > pile.rest_shift_m ||
-      settle.max_tilt_deg > pile.rest_tilt_deg) {
-    return false;
-  }
+  if (!RestsAsWritten(check, pile)) return false;
   scene = std::move(next);
   return true;
 }

@@ -7,7 +7,6 @@
 
 #include <fmt/format.h>
 
-#include "clutterpick/core/error.h"
 #include "clutterpick/core/state.h"
 
 namespace clutterpick::eval {
@@ -139,19 +138,6 @@ bool WhollyOnTable(const core::Table& table, const core::Box& box, double margin
     }
   }
   return true;
-}
-
-bool RestsAsWritten(const core::Scene& scene, const PileConfig& config) {
-  try {
-    core::ValidateSceneGeometry(scene, scene.name);
-  } catch (const core::InputError&) {
-    return false;
-  }
-  const world::WorldConfig world =
-      world::SizedForSettling(config.world, static_cast<int>(scene.objects.size()));
-  const world::SettleReport settle = CheckStability(scene, world);
-  return settle.stable && settle.max_shift_m <= config.rest_shift_m &&
-         settle.max_tilt_deg <= config.rest_tilt_deg;
 }
 
 }  // namespace

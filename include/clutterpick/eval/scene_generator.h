@@ -38,6 +38,10 @@ struct PileConfig {
 // moves more than 5 mm nor tilts more than 5 degrees). Stops early once it is not.
 world::SettleReport CheckStability(const core::Scene& scene, const world::WorldConfig& config = {});
 
+// Whether `scene` is valid and rests as written in config.world: while settling no box moves
+// more than config.rest_shift_m nor tilts more than config.rest_tilt_deg.
+bool RestsAsWritten(const core::Scene& scene, const PileConfig& config);
+
 // A random stable pile of boxes: the target on the table (or, sometimes, on other boxes), the
 // rest placed around and on top of it, one at a time, each redrawn until the pile stays stable
 // with it. Throws std::runtime_error when no pile of at least min_boxes is found within the
