@@ -107,6 +107,7 @@ target_link_libraries(clutterpick_perception
 # --- model: transition models, datasets, training (LibTorch, HDF5) ---------------------------
 add_library(clutterpick_model
   src/model/dataset.cc
+  src/model/dense_forward.cc
   src/model/mlp_model.cc
   src/model/model_eval.cc
   src/model/transition_model.cc

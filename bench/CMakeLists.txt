@@ -26,3 +26,8 @@ target_link_libraries(grasp_calibration PRIVATE clutterpick::planner clutterpick
 # Not a Google Benchmark: the world's stillness study behind the table top (docs/decisions.md).
 add_executable(stability_study stability_study.cc)
 target_link_libraries(stability_study PRIVATE clutterpick::eval fmt::fmt clutterpick_warnings)
+
+add_executable(planner_bench planner_bench.cc)
+target_link_libraries(planner_bench PRIVATE clutterpick::agent clutterpick::world
+  benchmark::benchmark clutterpick_warnings)
+target_compile_definitions(planner_bench PRIVATE CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,6 +1,7 @@
-// Transition model speed: the MLP at batch 1 and 256 (with the floating-point rate it reaches),
-// its input features alone, the static baseline, and the physics oracle. Run with OPENBLAS_CORETYPE
-// and OPENBLAS_L2_SIZE unset (see docs/benchmarks.md).
+// Transition model speed: the MLP at batch 1, 16 and 256 (with the floating-point rate it
+// reaches), the network alone (packed, and LibTorch's), its input features alone, the static
+// baseline, and the physics oracle. Run with OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE unset (see
+// docs/benchmarks.md).
 #include <benchmark/benchmark.h>
 
 #include "clutterpick/core/rng.h"
@@ -61,7 +62,28 @@ void BM_MlpBatch(benchmark::State& state) {
       mlp.FlopsPerSample() * static_cast<double>(state.iterations() * state.range(0)) * 1e-9,
       benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_MlpBatch)->Arg(1)->Arg(256)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MlpBatch)->Arg(1)->Arg(16)->Arg(256)->Unit(benchmark::kMicrosecond);
+
+// The network alone on encoded inputs: the packed pass that predictions use, and LibTorch's.
+void RunNetwork(benchmark::State& state, bool libtorch) {
+  const model::MlpModel& mlp = Network();
+  const int batch = static_cast<int>(state.range(0));
+  core::Rng rng(2);
+  std::vector<float> inputs(static_cast<size_t>(batch) * model::kInputSize);
+  const std::vector<core::State> slots = RandomSlots(batch, rng);
+  for (int i = 0; i < batch; ++i) {
+    model::EncodeInput(slots[i], {0.3, 0.03, true}, inputs.data() + i * model::kInputSize);
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(mlp.Outputs(inputs, libtorch));
+  state.SetItemsProcessed(state.iterations() * batch);
+  state.counters["gflops"] = benchmark::Counter(
+      mlp.FlopsPerSample() * static_cast<double>(state.iterations() * batch) * 1e-9,
+      benchmark::Counter::kIsRate);
+}
+void BM_NetworkPacked(benchmark::State& state) { RunNetwork(state, false); }
+void BM_NetworkLibTorch(benchmark::State& state) { RunNetwork(state, true); }
+BENCHMARK(BM_NetworkPacked)->Arg(1)->Arg(16)->Arg(256)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_NetworkLibTorch)->Arg(1)->Arg(16)->Arg(256)->Unit(benchmark::kMicrosecond);
 
 void BM_StaticBatch(benchmark::State& state) {
   RunBatch(state, model::StaticModel(), static_cast<int>(state.range(0)));

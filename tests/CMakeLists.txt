@@ -31,6 +31,7 @@ clutterpick_add_test(cli_test
 add_dependencies(cli_test clutterpick_cli)
 clutterpick_add_test(perception_test
   SOURCES perception/perception_test.cc perception/graspability_test.cc
+    perception/observation_model_test.cc
   LIBS clutterpick::perception clutterpick::eval)
 clutterpick_add_test(model_test
   SOURCES model/model_test.cc

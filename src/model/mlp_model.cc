@@ -12,6 +12,7 @@
 
 #include "clutterpick/core/error.h"
 #include "clutterpick/core/files.h"
+#include "dense_forward.h"
 
 namespace clutterpick::model {
 
@@ -186,6 +187,56 @@ struct MlpModel::Impl {
     MovedFlag(y).sigmoid_();
     return y;
   }
+
+  // Inference without LibTorch: the same network on packed weights (`dense`) and the same
+  // normalisation, so that a call costs arithmetic rather than dispatch and packing.
+  DenseForward dense;
+  std::vector<float> in_mean_f, in_std_f, out_mean_f, out_std_f;
+
+  void Pack() {
+    dense = DenseForward();
+    for (const auto& module : net->children()) {
+      const auto* linear = module->as<torch::nn::Linear>();
+      if (!linear) continue;
+      const torch::Tensor w = linear->weight.detach().contiguous();
+      const torch::Tensor b = linear->bias.detach().contiguous();
+      dense.AddLayer(w.data_ptr<float>(), b.data_ptr<float>(), static_cast<int>(w.size(1)),
+                     static_cast<int>(w.size(0)));
+    }
+    auto values = [](const torch::Tensor& t) {
+      const torch::Tensor c = t.to(torch::kFloat).contiguous();
+      return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+    };
+    in_mean_f = values(in_mean);
+    in_std_f = values(in_std);
+    out_mean_f = values(out_mean);
+    out_std_f = values(out_std);
+  }
+
+  // Rows of raw inputs in `x` (normalised in place) to rows of outputs in `y`, as Forward.
+  void ForwardPacked(std::vector<float>& x, int n, std::vector<float>& y) const {
+    for (int i = 0; i < n; ++i) {
+      float* row = x.data() + static_cast<size_t>(i) * kInputSize;
+      for (int k = 0; k < kSlots; ++k) {
+        const float mask = row[k * kFeaturesPerSlot + kPresenceFeature];
+        for (int j = k * kFeaturesPerSlot; j < (k + 1) * kFeaturesPerSlot; ++j) {
+          row[j] = (row[j] - in_mean_f[j]) / in_std_f[j] * mask;
+        }
+      }
+      for (int j = kSlots * kFeaturesPerSlot; j < kInputSize; ++j) {
+        row[j] = (row[j] - in_mean_f[j]) / in_std_f[j];
+      }
+    }
+    y.resize(static_cast<size_t>(n) * kOutputSize);
+    dense.Forward(x.data(), n, y.data());
+    for (int i = 0; i < n; ++i) {
+      float* row = y.data() + static_cast<size_t>(i) * kOutputSize;
+      for (int j = 0; j < kOutputSize; ++j) {
+        row[j] = row[j] * out_std_f[j] + out_mean_f[j];
+        if (j % kOutputsPerSlot == kMovedOutput) row[j] = 1.0f / (1.0f + std::exp(-row[j]));
+      }
+    }
+  }
 };
 
 MlpModel::MlpModel(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -205,6 +256,18 @@ double MlpModel::FlopsPerSample() const {
     width = h;
   }
   return flops + 2.0 * width * kOutputSize;
+}
+
+std::vector<float> MlpModel::Outputs(const std::vector<float>& inputs, bool libtorch) const {
+  const int64_t n = static_cast<int64_t>(inputs.size()) / kInputSize;
+  if (libtorch) {
+    const torch::Tensor x = torch::from_blob(const_cast<float*>(inputs.data()), {n, kInputSize});
+    const torch::Tensor y = impl_->Forward(x).contiguous();
+    return std::vector<float>(y.data_ptr<float>(), y.data_ptr<float>() + y.numel());
+  }
+  std::vector<float> x = inputs, y;
+  impl_->ForwardPacked(x, static_cast<int>(n), y);
+  return y;
 }
 
 MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& config,
@@ -318,6 +381,7 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
     impl->sigma_target = count[0] > 0 ? std::sqrt(sum[0] / count[0]) : 0.0;
     impl->sigma_others = count[1] > 0 ? std::sqrt(sum[1] / count[1]) : 0.0;
   }
+  impl->Pack();
   return MlpModel(std::move(impl));
 }
 
@@ -335,14 +399,14 @@ void MlpModel::PredictSlotsInto(const std::vector<core::State>& slots,
   const int64_t n = static_cast<int64_t>(slots.size());
   out->resize(slots.size());
   if (n == 0) return;
-  torch::Tensor x = torch::empty({n, kInputSize});
-  float* data = x.data_ptr<float>();
+  thread_local std::vector<float> x, y;
+  x.resize(static_cast<size_t>(n) * kInputSize);
   for (int64_t i = 0; i < n; ++i) {
-    EncodeInput(slots[i], actions[i], data + i * kInputSize, impl_->features);
+    EncodeInput(slots[i], actions[i], x.data() + i * kInputSize, impl_->features);
   }
-  const torch::Tensor y = impl_->Forward(x).contiguous();
+  impl_->ForwardPacked(x, static_cast<int>(n), y);
   thread_local std::vector<float> row(kOutputSize);
-  const float* predicted = y.data_ptr<float>();
+  const float* predicted = y.data();
   for (int64_t i = 0; i < n; ++i) {
     std::copy(predicted + i * kOutputSize, predicted + (i + 1) * kOutputSize, row.begin());
     if (noise) {
@@ -466,6 +530,7 @@ MlpModel MlpModel::Load(const std::filesystem::path& path, const FeatureConfig& 
                            "weights do not fit the layers the file declares (a damaged file?)");
   }
   impl->net->eval();
+  impl->Pack();
   return MlpModel(std::move(impl));
 }
 

@@ -380,9 +380,16 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
     const int j0 = std::max(0, static_cast<int>(std::floor((lo[1] - origin.y()) / cell)));
     const int j1 = std::min(n_base - 1, static_cast<int>(std::ceil((hi[1] - origin.y()) / cell)));
     const float top = static_cast<float>(other.Top());
+    // OrientedRect::Contains with the axes computed once.
+    const Vec2 ax = rect.AxisX(), ay = rect.AxisY();
+    auto inside = [&](const Vec2& point) {
+      const Vec2 d = point - rect.center;
+      return std::abs(d.dot(ax)) <= rect.half_extent.x() &&
+             std::abs(d.dot(ay)) <= rect.half_extent.y();
+    };
     for (int j = j0; j <= j1; ++j) {
       for (int k = i0; k <= i1; ++k) {
-        if (rect.Contains(origin + cell * Vec2(k, j))) {
+        if (inside(origin + cell * Vec2(k, j))) {
           height_[j * n_base + k] = top;
           top_box_[j * n_base + k] = i;
         }

@@ -11,6 +11,17 @@ using core::Vec3;
 
 namespace {
 
+// Visible cells [i0, i1] of grid row j.
+struct Run {
+  int j, i0, i1;
+};
+
+// A connected visible piece: its cells and their index bounds.
+struct Piece {
+  long cells = 0;
+  int i_lo, i_hi, j_lo, j_hi;
+};
+
 // The buffers of one prediction, kept per thread so that repeated predictions do not allocate.
 struct Workspace {
   std::vector<Vec2> footprint;
@@ -19,9 +30,10 @@ struct Workspace {
   std::vector<Vec2> scratch;
   std::vector<std::vector<Vec2>> hulls;  // the first `hull_count` are in use
   size_t hull_count = 0;
-  std::vector<int> label;
-  std::vector<int> stack;
-  std::vector<int> piece;
+  std::vector<std::pair<int, int>> hidden;  // one row's hidden cell ranges
+  std::vector<Run> runs;
+  std::vector<int> parent;
+  std::vector<Piece> pieces;
 };
 
 // The silhouette of the part of `box` above `plane_z`, projected through the camera centre
@@ -38,13 +50,38 @@ void Silhouette(const core::ObjectState& box, double plane_z, double camera_z,
   core::ConvexHullInto(points, hull);
 }
 
-bool InsideAny(const std::vector<std::vector<Vec2>>& polygons, size_t count, const Vec2& p,
-               size_t skip_a, size_t skip_b) {
-  for (size_t i = 0; i < count; ++i) {
-    if (i == skip_a || i == skip_b) continue;
-    if (core::ConvexContains(polygons[i], p, 1e-9)) return true;
+// The cells i of a row whose centres q + i d lie inside `polygon` by at least `margin_m` (as
+// core::ConvexContains decides each): an interval, as the polygon is convex; false if none.
+bool RowInterval(const std::vector<Vec2>& polygon, const Vec2& q, const Vec2& d, int nx,
+                 double margin_m, int* i0, int* i1) {
+  if (polygon.size() < 3) return false;
+  double lo = 0.0, hi = nx - 1;
+  for (size_t e = 0; e < polygon.size(); ++e) {
+    const Vec2& a = polygon[e];
+    const Vec2& b = polygon[(e + 1) % polygon.size()];
+    const Vec2 edge = b - a;
+    const double length = edge.norm();
+    if (length == 0.0) continue;
+    // Signed distance of q + t d to the inner side: alpha + beta t.
+    const double alpha = (edge.x() * (q.y() - a.y()) - edge.y() * (q.x() - a.x())) / length;
+    const double beta = (edge.x() * d.y() - edge.y() * d.x()) / length;
+    if (beta > 0.0) {
+      lo = std::max(lo, (margin_m - alpha) / beta);
+    } else if (beta < 0.0) {
+      hi = std::min(hi, (margin_m - alpha) / beta);
+    } else if (alpha < margin_m) {
+      return false;
+    }
+    if (lo > hi) return false;
   }
-  return false;
+  *i0 = static_cast<int>(std::ceil(lo));
+  *i1 = static_cast<int>(std::floor(hi));
+  return *i0 <= *i1;
+}
+
+int Root(std::vector<int>& parent, int r) {
+  while (parent[r] != r) r = parent[r] = parent[parent[r]];
+  return r;
 }
 
 }  // namespace
@@ -62,7 +99,6 @@ void PredictObservationInto(const core::State& state, const cell::CameraIntrinsi
   thread_local Workspace w;
   std::vector<PredictedBox>& predicted = *predicted_out;
   const double camera_z = camera.camera_height_m;
-  const size_t none = std::numeric_limits<size_t>::max();
   predicted.assign(state.objects.size(), PredictedBox{});
   for (int i = 0; i < state.size(); ++i) {
     const core::ObjectState& box = state.objects[i];
@@ -108,46 +144,57 @@ void PredictObservationInto(const core::State& state, const cell::CameraIntrinsi
     const double cy = size.y() / ny;
     const Vec2 ax = rect.AxisX();
     const Vec2 ay = rect.AxisY();
-    std::vector<int>& label = w.label;
-    label.assign(static_cast<size_t>(nx) * ny, -2);  // -2 hidden, -1 visible
+    // Per row of cell centres, the cells no silhouette hides, as runs; then the runs joined
+    // into pieces where they share a column with a run of the row before.
+    const Vec2 step = cx * ax;
+    w.runs.clear();
     for (int j = 0; j < ny; ++j) {
-      for (int i = 0; i < nx; ++i) {
-        const Vec2 p = rect.center + (-0.5 * size.x() + (i + 0.5) * cx) * ax +
-                       (-0.5 * size.y() + (j + 0.5) * cy) * ay;
-        if (!InsideAny(hulls, w.hull_count, p, none, none)) label[j * nx + i] = -1;
+      const Vec2 q =
+          rect.center - 0.5 * size.x() * ax + (-0.5 * size.y() + (j + 0.5) * cy) * ay + 0.5 * step;
+      w.hidden.clear();
+      for (size_t h = 0; h < w.hull_count; ++h) {
+        int i0, i1;
+        if (RowInterval(hulls[h], q, step, nx, 1e-9, &i0, &i1)) w.hidden.emplace_back(i0, i1);
       }
+      std::sort(w.hidden.begin(), w.hidden.end());
+      int next = 0;  // the first cell not yet covered or passed
+      for (const auto& [i0, i1] : w.hidden) {
+        if (i0 > next) w.runs.push_back({j, next, i0 - 1});
+        next = std::max(next, i1 + 1);
+      }
+      if (next < nx) w.runs.push_back({j, next, nx - 1});
     }
-    double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
-    int kept_cells = 0;
-    std::vector<int>& stack = w.stack;
-    std::vector<int>& piece = w.piece;
-    for (int start = 0; start < nx * ny; ++start) {
-      if (label[start] != -1) continue;
-      piece.clear();
-      stack.assign(1, start);
-      label[start] = start;
-      while (!stack.empty()) {
-        const int c = stack.back();
-        stack.pop_back();
-        piece.push_back(c);
-        const int i = c % nx;
-        const int j = c / nx;
-        const int next[4][2] = {{i - 1, j}, {i + 1, j}, {i, j - 1}, {i, j + 1}};
-        for (const auto& [ni, nj] : next) {
-          if (ni < 0 || nj < 0 || ni >= nx || nj >= ny || label[nj * nx + ni] != -1) continue;
-          label[nj * nx + ni] = start;
-          stack.push_back(nj * nx + ni);
+    std::vector<int>& parent = w.parent;
+    parent.resize(w.runs.size());
+    for (size_t r = 0; r < w.runs.size(); ++r) parent[r] = static_cast<int>(r);
+    for (size_t r = 0, above = 0; r < w.runs.size(); ++r) {
+      const Run& run = w.runs[r];
+      while (above < r && w.runs[above].j < run.j - 1) ++above;
+      for (size_t o = above; o < r && w.runs[o].j == run.j - 1; ++o) {
+        if (w.runs[o].i0 <= run.i1 && run.i0 <= w.runs[o].i1) {
+          parent[Root(parent, static_cast<int>(o))] = Root(parent, static_cast<int>(r));
         }
       }
-      if (piece.size() * cx * cy < min_visible_area_m2) continue;
-      kept_cells += static_cast<int>(piece.size());
-      for (int c : piece) {
-        const double u[2] = {-0.5 * size.x() + (c % nx) * cx, -0.5 * size.y() + (c / nx) * cy};
-        lo[0] = std::min(lo[0], u[0]);
-        hi[0] = std::max(hi[0], u[0] + cx);
-        lo[1] = std::min(lo[1], u[1]);
-        hi[1] = std::max(hi[1], u[1] + cy);
-      }
+    }
+    w.pieces.assign(w.runs.size(), Piece{0, nx, -1, ny, -1});
+    for (size_t r = 0; r < w.runs.size(); ++r) {
+      const Run& run = w.runs[r];
+      Piece& piece = w.pieces[Root(parent, static_cast<int>(r))];
+      piece.cells += run.i1 - run.i0 + 1;
+      piece.i_lo = std::min(piece.i_lo, run.i0);
+      piece.i_hi = std::max(piece.i_hi, run.i1);
+      piece.j_lo = std::min(piece.j_lo, run.j);
+      piece.j_hi = std::max(piece.j_hi, run.j);
+    }
+    double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
+    long kept_cells = 0;
+    for (const Piece& piece : w.pieces) {
+      if (piece.cells == 0 || piece.cells * cx * cy < min_visible_area_m2) continue;
+      kept_cells += piece.cells;
+      lo[0] = std::min(lo[0], -0.5 * size.x() + piece.i_lo * cx);
+      hi[0] = std::max(hi[0], -0.5 * size.x() + piece.i_hi * cx + cx);
+      lo[1] = std::min(lo[1], -0.5 * size.y() + piece.j_lo * cy);
+      hi[1] = std::max(hi[1], -0.5 * size.y() + piece.j_hi * cy + cy);
     }
     out.visible_area_m2 = kept_cells * cx * cy;
     out.visible_fraction = out.visible_area_m2 / area;

@@ -1,6 +1,7 @@
 #include "clutterpick/planner/clutter_problem.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -41,6 +42,26 @@ int UncoveringDirections(const core::State& state, double occlusion, double dist
     count += uncovering[d];
   }
   return count;
+}
+
+// A hash of every object's pose, size and presence, and of `object` (a cache's index).
+uint64_t StateHash(const core::State& state, int object) {
+  uint64_t hash = 0x9e3779b97f4a7c15ull ^ static_cast<uint64_t>(object);
+  auto mix = [&hash](double value) {
+    hash = (hash ^ std::bit_cast<uint64_t>(value)) * 0xff51afd7ed558ccdull;
+    hash ^= hash >> 32;
+  };
+  for (const core::ObjectState& o : state.objects) {
+    mix(o.present ? 1.0 : 0.0);
+    mix(o.pos.x());
+    mix(o.pos.y());
+    mix(o.pos.z());
+    mix(o.yaw);
+    mix(o.size.x());
+    mix(o.size.y());
+    mix(o.size.z());
+  }
+  return hash;
 }
 
 // The state graspability's search, with the cell's gripper and grasp rule.
@@ -159,12 +180,15 @@ bool ClutterProblem::Removing(const pomdp::History& history) const {
 
 const perception::GraspEvaluation& ClutterProblem::EvaluateGrasp(const core::State& state,
                                                                  int object) const {
-  if (last_grasp_.object != object || !(last_grasp_.state == state)) {
-    last_grasp_.evaluation = grasp_.EvaluateOnState(state, object, /*decide_only=*/true);
-    last_grasp_.object = object;
-    last_grasp_.state = state;
+  constexpr size_t kCacheSlots = 4096;
+  if (grasp_cache_.empty()) grasp_cache_.resize(kCacheSlots);
+  CachedGrasp& slot = grasp_cache_[StateHash(state, object) % kCacheSlots];
+  if (slot.object != object || !(slot.state == state)) {
+    slot.evaluation = grasp_.EvaluateOnState(state, object, /*decide_only=*/true);
+    slot.object = object;
+    slot.state = state;
   }
-  return last_grasp_.evaluation;
+  return slot.evaluation;
 }
 
 bool ClutterProblem::Graspable(const core::State& state, int object) const {

@@ -467,6 +467,42 @@ TEST(TransitionModelTest, BatchedAndSinglePredictionsAgree) {
   }
 }
 
+TEST(TransitionModelTest, ThePackedPassComputesWhatLibTorchComputes) {
+  // The shipped network, on the encoded inputs of recorded samples and of the same piles turned
+  // to every slide direction, held and not.
+  const MlpModel mlp = MlpModel::Load(fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt");
+  std::vector<float> inputs;
+  for (const Sample& s : SimSamples()) {
+    for (int d = 0; d < 16; ++d) {
+      for (const bool held : {false, true}) {
+        const SlideAction action{2.0 * std::numbers::pi * d / 16.0, 0.03, held};
+        std::vector<float> row(kInputSize);
+        EncodeInput(s.before, action, row.data());
+        inputs.insert(inputs.end(), row.begin(), row.end());
+      }
+    }
+  }
+  const std::vector<float> packed = mlp.Outputs(inputs, false);
+  const std::vector<float> reference = mlp.Outputs(inputs, true);
+  ASSERT_EQ(packed.size(), reference.size());
+  double worst = 0.0;
+  for (size_t j = 0; j < packed.size(); ++j) {
+    worst = std::max(worst, static_cast<double>(std::abs(packed[j] - reference[j])));
+  }
+  // Only the order of float sums differs: micrometres of motion, a millionth of probability.
+  EXPECT_LT(worst, 2e-6);
+  // A row's outputs do not depend on the batch around it, bit for bit.
+  const size_t rows = inputs.size() / kInputSize;
+  for (const size_t r : {size_t{0}, rows / 2, rows - 1}) {
+    const std::vector<float> one(inputs.begin() + r * kInputSize,
+                                 inputs.begin() + (r + 1) * kInputSize);
+    const std::vector<float> alone = mlp.Outputs(one, false);
+    for (int j = 0; j < kOutputSize; ++j) {
+      EXPECT_EQ(alone[j], packed[r * kOutputSize + j]) << "row " << r << " output " << j;
+    }
+  }
+}
+
 TEST(TransitionModelTest, BadModelFilesAreOneClearError) {
   // Not there, not a model, truncated.
   EXPECT_THROW(MlpModel::Load(TempFile("nothing.pt")), core::InputError);

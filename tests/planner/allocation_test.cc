@@ -79,38 +79,28 @@ TEST(AllocationTest, ASlideStepAllocatesNothingOnceWarm) {
   EXPECT_EQ(SlideStepAllocations(problem, pile, 3), 0);
 }
 
-TEST(AllocationTest, WithTheNetworkOnlyLibTorchAllocates) {
-  // The shipped network: LibTorch allocates its tensors on every call; the planner's part (the
-  // input encoding, applying the outputs and the rest of the step) adds nothing. Measured as
-  // the step's allocations against those of the bare network calls it makes.
+TEST(AllocationTest, WithTheNetworkASlideStepAllocatesNothingOnceWarm) {
+  // The shipped network runs on packed weights and per-thread buffers: once warm, neither the
+  // network's calls nor the planner's part (the input encoding, applying the outputs and the
+  // rest of the step) allocate.
   const auto network = model::MlpModel::Load(std::filesystem::path(CLUTTERPICK_SOURCE_DIR) /
                                              "models" / "default.pt");
   const core::State pile = Pile();
   const ClutterProblem problem({pile}, network, ClutterConfig{});
-  const long step = SlideStepAllocations(problem, pile, 1);
-  // The same number of network calls, each on one state, outside the planner.
   std::vector<core::State> slots(1, model::ToSlots(pile, model::SlotOrder(pile, 0, 1)));
   std::vector<model::SlideAction> actions{{0.0, 0.03, true}};
   std::vector<core::State> out;
   core::Rng rng(7);
   network.PredictSlotsInto(slots, actions, &rng, &out);
-  // A slide longer than the network's step is that many calls.
-  long calls = 0;
-  for (int a = 0; a < problem.NumActions(); ++a) {
-    if (!problem.actions().IsSlide(a)) continue;
-    const core::Slide slide = std::get<core::Slide>(problem.actions().Decode(a));
-    calls += std::lround(slide.distance_m / network.max_step_m());
-  }
   g_allocations = 0;
   g_counting = true;
-  for (long c = 0; c < calls; ++c) network.PredictSlotsInto(slots, actions, &rng, &out);
+  for (int c = 0; c < 100; ++c) network.PredictSlotsInto(slots, actions, &rng, &out);
   g_counting = false;
-  const long bare = g_allocations.load();
-  EXPECT_GT(bare, 0);  // LibTorch's own, which this test cannot remove
+  EXPECT_EQ(g_allocations.load(), 0);
   // The network's noise makes every pass's predicted states new, so a buffer may still grow
   // once in a while (the static model's test counts exactly); an allocation per step would be
   // one per network call, some two hundred here.
-  EXPECT_LE(step, bare + 2);
+  EXPECT_LE(SlideStepAllocations(problem, pile, 1), 2);
 }
 
 TEST(AllocationTest, TheNetworksInputEncodingAllocatesNothingOnceWarm) {

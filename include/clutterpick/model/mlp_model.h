@@ -76,6 +76,10 @@ class MlpModel final : public TransitionModel {
   const std::vector<int>& hidden() const;
   // Floating-point operations of one forward pass (multiply-adds count two).
   double FlopsPerSample() const;
+  // The network's outputs (motion, moved probability) for rows of encoded inputs, by the packed
+  // pass that predictions use, or by LibTorch (`libtorch`), against which the packed pass is
+  // checked.
+  std::vector<float> Outputs(const std::vector<float>& inputs, bool libtorch) const;
 
  private:
   struct Impl;

@@ -185,16 +185,18 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   ActionSpace actions_;
   cell::CameraIntrinsics camera_;
   mutable perception::GraspabilityEvaluator grasp_;
-  // The last grasp evaluation (EvaluateGrasp) and what it was of.
-  struct LastGrasp {
+  // Grasp evaluations (EvaluateGrasp) by the state and object they are of, direct-mapped on a
+  // hash of both: the belief holds few distinct particles, and removes add no noise, so the
+  // same states recur from one simulation to the next.
+  struct CachedGrasp {
     int object = -1;
     core::State state;
     perception::GraspEvaluation evaluation;
   };
-  mutable LastGrasp last_grasp_;
-  // The grasp evaluation of `object` in `state` (decide only), the search's costliest call. A
+  mutable std::vector<CachedGrasp> grasp_cache_;
+  // The grasp evaluation of `object` in `state` (decide only), the search's costliest call: a
   // new node's preferred actions, the rollout's first action and a grasp's reward ask for it on
-  // the same state one after another, so the last one is kept.
+  // the same state one after another, and other simulations on the same states again.
   const perception::GraspEvaluation& EvaluateGrasp(const core::State& state, int object) const;
 };
 

@@ -1,0 +1,235 @@
+#include "dense_forward.h"
+
+#include <immintrin.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace clutterpick::model {
+
+namespace {
+
+constexpr int kPanel = 16;
+
+// Eight outputs: the sum plus the bias, through the ReLU where `relu`.
+__attribute__((target("avx2,fma"), always_inline)) inline void Store(__m256 sum, const float* bias,
+                                                                     bool relu, float* y) {
+  __m256 v = _mm256_add_ps(sum, _mm256_loadu_ps(bias));
+  if (relu) v = _mm256_max_ps(v, _mm256_setzero_ps());
+  _mm256_storeu_ps(y, v);
+}
+
+// y = relu?(x W + b) for S samples (up to 6) and one panel of 16 outputs, each output summed
+// over k in order with fused multiply-adds. The accumulators are named variables: GCC keeps an
+// array of them in memory, storing every one at every step.
+template <int S>
+__attribute__((target("avx2,fma"))) void KernelRows(const float* __restrict x, int x_stride, int in,
+                                                    const float* __restrict panel,
+                                                    const float* bias, bool relu, float* y,
+                                                    int y_stride) {
+  __m256 a0 = _mm256_setzero_ps(), b0 = a0, a1 = a0, b1 = a0, a2 = a0, b2 = a0, a3 = a0, b3 = a0,
+         a4 = a0, b4 = a0, a5 = a0, b5 = a0;
+  const float* x1 = x + x_stride;
+  const float* x2 = x1 + x_stride;
+  const float* x3 = x2 + x_stride;
+  const float* x4 = x3 + x_stride;
+  const float* x5 = x4 + x_stride;
+  for (int k = 0; k < in; ++k) {
+    const __m256 w0 = _mm256_loadu_ps(panel + kPanel * k);
+    const __m256 w1 = _mm256_loadu_ps(panel + kPanel * k + 8);
+    __m256 v = _mm256_broadcast_ss(x + k);
+    a0 = _mm256_fmadd_ps(v, w0, a0);
+    b0 = _mm256_fmadd_ps(v, w1, b0);
+    if constexpr (S > 1) {
+      v = _mm256_broadcast_ss(x1 + k);
+      a1 = _mm256_fmadd_ps(v, w0, a1);
+      b1 = _mm256_fmadd_ps(v, w1, b1);
+    }
+    if constexpr (S > 2) {
+      v = _mm256_broadcast_ss(x2 + k);
+      a2 = _mm256_fmadd_ps(v, w0, a2);
+      b2 = _mm256_fmadd_ps(v, w1, b2);
+    }
+    if constexpr (S > 3) {
+      v = _mm256_broadcast_ss(x3 + k);
+      a3 = _mm256_fmadd_ps(v, w0, a3);
+      b3 = _mm256_fmadd_ps(v, w1, b3);
+    }
+    if constexpr (S > 4) {
+      v = _mm256_broadcast_ss(x4 + k);
+      a4 = _mm256_fmadd_ps(v, w0, a4);
+      b4 = _mm256_fmadd_ps(v, w1, b4);
+    }
+    if constexpr (S > 5) {
+      v = _mm256_broadcast_ss(x5 + k);
+      a5 = _mm256_fmadd_ps(v, w0, a5);
+      b5 = _mm256_fmadd_ps(v, w1, b5);
+    }
+  }
+  Store(a0, bias, relu, y);
+  Store(b0, bias + 8, relu, y + 8);
+  if constexpr (S > 1)
+    Store(a1, bias, relu, y + y_stride), Store(b1, bias + 8, relu, y + y_stride + 8);
+  if constexpr (S > 2)
+    Store(a2, bias, relu, y + 2 * y_stride), Store(b2, bias + 8, relu, y + 2 * y_stride + 8);
+  if constexpr (S > 3)
+    Store(a3, bias, relu, y + 3 * y_stride), Store(b3, bias + 8, relu, y + 3 * y_stride + 8);
+  if constexpr (S > 4)
+    Store(a4, bias, relu, y + 4 * y_stride), Store(b4, bias + 8, relu, y + 4 * y_stride + 8);
+  if constexpr (S > 5)
+    Store(a5, bias, relu, y + 5 * y_stride), Store(b5, bias + 8, relu, y + 5 * y_stride + 8);
+}
+
+// One sample and four panels (64 outputs): eight independent sums, enough to hide the fused
+// multiply-add's latency when no other sample shares the weights.
+__attribute__((target("avx2,fma"))) void KernelOneRowFourPanels(const float* __restrict x, int in,
+                                                                const float* __restrict panel,
+                                                                const float* bias, bool relu,
+                                                                float* y) {
+  __m256 a0 = _mm256_setzero_ps(), b0 = a0, a1 = a0, b1 = a0, a2 = a0, b2 = a0, a3 = a0, b3 = a0;
+  const size_t stride = static_cast<size_t>(in) * kPanel;
+  const float* p0 = panel;
+  const float* p1 = p0 + stride;
+  const float* p2 = p1 + stride;
+  const float* p3 = p2 + stride;
+  for (int k = 0; k < in; ++k) {
+    const __m256 v = _mm256_broadcast_ss(x + k);
+    a0 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p0 + kPanel * k), a0);
+    b0 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p0 + kPanel * k + 8), b0);
+    a1 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p1 + kPanel * k), a1);
+    b1 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p1 + kPanel * k + 8), b1);
+    a2 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p2 + kPanel * k), a2);
+    b2 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p2 + kPanel * k + 8), b2);
+    a3 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p3 + kPanel * k), a3);
+    b3 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p3 + kPanel * k + 8), b3);
+  }
+  Store(a0, bias, relu, y);
+  Store(b0, bias + 8, relu, y + 8);
+  Store(a1, bias + 16, relu, y + 16);
+  Store(b1, bias + 24, relu, y + 24);
+  Store(a2, bias + 32, relu, y + 32);
+  Store(b2, bias + 40, relu, y + 40);
+  Store(a3, bias + 48, relu, y + 48);
+  Store(b3, bias + 56, relu, y + 56);
+}
+
+// The same arithmetic, one lane at a time.
+void KernelPortable(int samples, const float* x, int x_stride, int in, const float* packed,
+                    const float* bias, bool relu, float* y, int y_stride) {
+  for (int s = 0; s < samples; ++s) {
+    float acc[kPanel] = {};
+    for (int k = 0; k < in; ++k) {
+      const float xs = x[s * x_stride + k];
+      for (int c = 0; c < kPanel; ++c) acc[c] = std::fma(xs, packed[kPanel * k + c], acc[c]);
+    }
+    for (int c = 0; c < kPanel; ++c) {
+      const float v = acc[c] + bias[c];
+      y[s * y_stride + c] = relu ? std::max(v, 0.0f) : v;
+    }
+  }
+}
+
+// Samples in blocks of up to 6 (12 accumulators) over panels [panel_begin, panel_end).
+void Rows(int rows, const float* x, int x_stride, int in, const float* packed, const float* bias,
+          int panel_begin, int panel_end, bool relu, float* y, int y_stride) {
+  const size_t panel_stride = static_cast<size_t>(in) * kPanel;
+  int p = panel_begin;
+  if (rows == 1) {
+    for (; p + 4 <= panel_end; p += 4) {
+      KernelOneRowFourPanels(x, in, packed + p * panel_stride, bias + p * kPanel, relu,
+                             y + p * kPanel);
+    }
+  }
+  for (; p < panel_end; ++p) {
+    const float* panel = packed + p * panel_stride;
+    float* out = y + p * kPanel;
+    const float* b = bias + p * kPanel;
+    switch (rows) {
+      case 6:
+        KernelRows<6>(x, x_stride, in, panel, b, relu, out, y_stride);
+        break;
+      case 5:
+        KernelRows<5>(x, x_stride, in, panel, b, relu, out, y_stride);
+        break;
+      case 4:
+        KernelRows<4>(x, x_stride, in, panel, b, relu, out, y_stride);
+        break;
+      case 3:
+        KernelRows<3>(x, x_stride, in, panel, b, relu, out, y_stride);
+        break;
+      case 2:
+        KernelRows<2>(x, x_stride, in, panel, b, relu, out, y_stride);
+        break;
+      default:
+        KernelRows<1>(x, x_stride, in, panel, b, relu, out, y_stride);
+        break;
+    }
+  }
+}
+
+bool HasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has;
+}
+
+}  // namespace
+
+void DenseForward::AddLayer(const float* weight, const float* bias, int in, int out) {
+  Layer layer;
+  layer.in = in;
+  layer.out = out;
+  layer.panels = (out + kPanel - 1) / kPanel;
+  layer.packed.assign(static_cast<size_t>(layer.panels) * in * kPanel, 0.0f);
+  layer.bias.assign(static_cast<size_t>(layer.panels) * kPanel, 0.0f);
+  for (int o = 0; o < out; ++o) {
+    const int panel = o / kPanel, lane = o % kPanel;
+    for (int k = 0; k < in; ++k) {
+      layer.packed[(static_cast<size_t>(panel) * in + k) * kPanel + lane] = weight[o * in + k];
+    }
+    layer.bias[o] = bias[o];
+  }
+  layers_.push_back(std::move(layer));
+}
+
+void DenseForward::Forward(const float* x, int n, float* y) const {
+  if (layers_.empty() || n <= 0) return;
+  thread_local std::vector<float> buffers[2];
+  const bool avx2 = HasAvx2();
+  const float* in_rows = x;
+  int in_stride = layers_.front().in;
+  for (size_t l = 0; l < layers_.size(); ++l) {
+    const Layer& layer = layers_[l];
+    const bool relu = l + 1 < layers_.size();
+    const int out_stride = layer.panels * kPanel;
+    std::vector<float>& out = buffers[l % 2];
+    if (out.size() < static_cast<size_t>(n) * out_stride)
+      out.resize(static_cast<size_t>(n) * out_stride);
+    if (avx2) {
+      // Four panels of weights (up to 52 kB of the first layer) per pass over the samples.
+      for (int p = 0; p < layer.panels; p += 4) {
+        const int p_end = std::min(layer.panels, p + 4);
+        for (int s = 0; s < n; s += 6) {
+          Rows(std::min(6, n - s), in_rows + static_cast<size_t>(s) * in_stride, in_stride,
+               layer.in, layer.packed.data(), layer.bias.data(), p, p_end, relu,
+               out.data() + static_cast<size_t>(s) * out_stride, out_stride);
+        }
+      }
+    } else {
+      for (int p = 0; p < layer.panels; ++p) {
+        KernelPortable(n, in_rows, in_stride, layer.in,
+                       layer.packed.data() + static_cast<size_t>(p) * layer.in * kPanel,
+                       layer.bias.data() + p * kPanel, relu, out.data() + p * kPanel, out_stride);
+      }
+    }
+    in_rows = out.data();
+    in_stride = out_stride;
+  }
+  const int outputs = layers_.back().out;
+  for (int s = 0; s < n; ++s) {
+    std::copy(in_rows + static_cast<size_t>(s) * in_stride,
+              in_rows + static_cast<size_t>(s) * in_stride + outputs,
+              y + static_cast<size_t>(s) * outputs);
+  }
+}
+
+}  // namespace clutterpick::model

@@ -1,0 +1,33 @@
+#pragma once
+
+#include <vector>
+
+namespace clutterpick::model {
+
+// The inference pass of a small multilayer perceptron on weights packed for the CPU: per layer,
+// panels of 16 outputs whose weights lie in the order the inner loop reads them. Every output
+// sums its inputs in index order with fused multiply-adds, whatever the batch size, so a sample's
+// result does not depend on the batch it is in. AVX2 and FMA where the CPU has them (checked at
+// run time), else the same arithmetic one lane at a time.
+class DenseForward {
+ public:
+  // `weight` is the layer's [out][in] matrix, row-major (LibTorch's Linear); ReLU follows every
+  // layer but the last.
+  void AddLayer(const float* weight, const float* bias, int in, int out);
+
+  int inputs() const { return layers_.empty() ? 0 : layers_.front().in; }
+  int outputs() const { return layers_.empty() ? 0 : layers_.back().out; }
+
+  // y[n][outputs()] from x[n][inputs()] (row-major). Buffers are kept per thread.
+  void Forward(const float* x, int n, float* y) const;
+
+ private:
+  struct Layer {
+    int in = 0, out = 0, panels = 0;
+    std::vector<float> packed;  // [panel][in][16]
+    std::vector<float> bias;    // [panels * 16], zero past `out`
+  };
+  std::vector<Layer> layers_;
+};
+
+}  // namespace clutterpick::model
