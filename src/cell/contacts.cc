@@ -90,7 +90,7 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
   constexpr double kMargin = 0.003;
   // Only boxes higher than the top face can cover it or stand in the sweep's way.
   struct Obstacle {
-    core::OrientedRect footprint;
+    core::RectFrame footprint;
     bool in_sweep;  // its bottom is below the fingertip's height
   };
   thread_local std::vector<Obstacle> obstacles;  // reused: the planner calls this per slide
@@ -99,7 +99,8 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
     if (j == s || !state.objects[j].present) continue;
     const core::YawBox other = state.objects[j].Geometry();
     if (other.Top() <= top + core::kAboveToleranceM) continue;
-    obstacles.push_back({other.Footprint(), other.Bottom() < top + 2 * r + kMargin});
+    obstacles.push_back(
+        {core::RectFrame(other.Footprint()), other.Bottom() < top + 2 * r + kMargin});
   }
   const bool supporter_in_sweep =
       supporter && std::abs(supporter->z() - (top + r)) < 2 * r + kMargin;
@@ -108,7 +109,7 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
       // Covered from above, so the fingertip cannot come down here.
       if (o.footprint.Contains(p, r + kMargin)) return false;
       // In the way of the sweep at the fingertip's height.
-      if (o.in_sweep && core::SegmentIntersectsRect(p, end, o.footprint, r + kMargin)) return false;
+      if (o.in_sweep && o.footprint.SegmentIntersects(p, end, r + kMargin)) return false;
     }
     return !(supporter_in_sweep &&
              core::PointSegmentDistance(supporter->head<2>(), p, end) < 2 * r + kMargin);
@@ -119,10 +120,11 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
   // the tolerance keeps 0.14 / 0.005 from rounding up to 29).
   const int nx = 2 * static_cast<int>(std::ceil(ax / kStep - 1e-9));
   const int ny = 2 * static_cast<int>(std::ceil(ay / kStep - 1e-9));
+  const Vec2 axis_x = rect.AxisX(), axis_y = rect.AxisY();
   auto grid_point = [&](int ix, int iy) {
     const double a = nx > 0 ? -ax + 2.0 * ax * ix / nx : 0.0;
     const double b = ny > 0 ? -ay + 2.0 * ay * iy / ny : 0.0;
-    return Vec2(rect.center + a * rect.AxisX() + b * rect.AxisY());
+    return Vec2(rect.center + a * axis_x + b * axis_y);
   };
   // The centre is the only point of score 0, and most presses find it clear.
   const Vec2 centre = grid_point(nx / 2, ny / 2);

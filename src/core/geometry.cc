@@ -17,15 +17,10 @@ std::array<Vec2, 4> OrientedRect::Corners() const {
   return {center - ex - ey, center + ex - ey, center + ex + ey, center - ex + ey};
 }
 
-Vec2 OrientedRect::ToLocal(const Vec2& point) const {
-  const Vec2 d = point - center;
-  return {d.dot(AxisX()), d.dot(AxisY())};
-}
+Vec2 OrientedRect::ToLocal(const Vec2& point) const { return RectFrame(*this).ToLocal(point); }
 
 bool OrientedRect::Contains(const Vec2& point, double margin_m) const {
-  const Vec2 local = ToLocal(point);
-  return std::abs(local.x()) <= half_extent.x() + margin_m &&
-         std::abs(local.y()) <= half_extent.y() + margin_m;
+  return RectFrame(*this).Contains(point, margin_m);
 }
 
 OrientedRect YawBox::Footprint() const { return {center.head<2>(), yaw, 0.5 * size.head<2>()}; }
@@ -254,10 +249,14 @@ bool SegmentIntersection(const Vec2& p0, const Vec2& p1, const Vec2& q0, const V
 
 bool SegmentIntersectsRect(const Vec2& a, const Vec2& b, const OrientedRect& rect,
                            double margin_m) {
+  return RectFrame(rect).SegmentIntersects(a, b, margin_m);
+}
+
+bool RectFrame::SegmentIntersects(const Vec2& a, const Vec2& b, double margin_m) const {
   // Liang-Barsky clipping of the segment against the grown rectangle in its own frame.
-  const Vec2 p = rect.ToLocal(a);
-  const Vec2 d = rect.ToLocal(b) - p;
-  const Vec2 h = rect.half_extent + Vec2::Constant(margin_m);
+  const Vec2 p = ToLocal(a);
+  const Vec2 d = ToLocal(b) - p;
+  const Vec2 h = half_extent + Vec2::Constant(margin_m);
   double t0 = 0.0;
   double t1 = 1.0;
   for (int axis = 0; axis < 2; ++axis) {

@@ -20,8 +20,19 @@ constexpr double kSlantCostPerDeg = 0.01;
 // Closing directions closer than this are one (half a degree).
 constexpr double kSameDirectionRad = 0.5 * std::numbers::pi / 180.0;
 
+// std::lround for the map's cell offsets (|v| far below 2^31), without the library call: the
+// truncation and the fraction left are exact.
+inline int RoundHalfAway(double v) {
+  int t = static_cast<int>(v);
+  const double fraction = v - t;
+  if (fraction >= 0.5) ++t;
+  if (fraction <= -0.5) --t;
+  return t;
+}
+
 // Sum of an integral image over the inclusive cell rectangle [i0, i1] x [j0, j1], clipped.
-int BoxSum(const std::vector<int>& sum, int n, int i0, int i1, int j0, int j1) {
+__attribute__((always_inline)) inline int BoxSum(const std::vector<int>& sum, int n, int i0, int i1,
+                                                 int j0, int j1) {
   i0 = std::max(i0, 0);
   j0 = std::max(j0, 0);
   i1 = std::min(i1, n - 1);
@@ -32,15 +43,30 @@ int BoxSum(const std::vector<int>& sum, int n, int i0, int i1, int j0, int j1) {
          sum[(j1 + 1) * stride + i0] + sum[j0 * stride + i0];
 }
 
-void Integrate(const std::vector<uint8_t>& map, int n, uint8_t bit, std::vector<int>& sum) {
+// Integral images of two bits of `map` at once, over rows [row_lo, row_hi] (the map is empty
+// elsewhere): rows before the band stay zero, rows after it repeat its last.
+void Integrate(const std::vector<uint8_t>& map, int n, int row_lo, int row_hi, uint8_t bit_a,
+               std::vector<int>& sum_a, uint8_t bit_b, std::vector<int>& sum_b) {
   const int stride = n + 1;
-  sum.assign(static_cast<size_t>(stride) * stride, 0);
-  for (int j = 0; j < n; ++j) {
-    int row = 0;
+  sum_a.assign(static_cast<size_t>(stride) * stride, 0);
+  sum_b.assign(static_cast<size_t>(stride) * stride, 0);
+  for (int j = row_lo; j <= row_hi; ++j) {
+    int row_a = 0, row_b = 0;
+    const uint8_t* cells = map.data() + j * n;
+    const int* above_a = sum_a.data() + j * stride;
+    const int* above_b = sum_b.data() + j * stride;
+    int* out_a = sum_a.data() + (j + 1) * stride;
+    int* out_b = sum_b.data() + (j + 1) * stride;
     for (int i = 0; i < n; ++i) {
-      row += (map[j * n + i] & bit) ? 1 : 0;
-      sum[(j + 1) * stride + (i + 1)] = sum[j * stride + (i + 1)] + row;
+      row_a += (cells[i] & bit_a) ? 1 : 0;
+      row_b += (cells[i] & bit_b) ? 1 : 0;
+      out_a[i + 1] = above_a[i + 1] + row_a;
+      out_b[i + 1] = above_b[i + 1] + row_b;
     }
+  }
+  for (int j = row_hi + 1; j < n; ++j) {
+    std::copy_n(sum_a.data() + (j)*stride, stride, sum_a.data() + (j + 1) * stride);
+    std::copy_n(sum_b.data() + (j)*stride, stride, sum_b.data() + (j + 1) * stride);
   }
 }
 
@@ -184,8 +210,8 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
     for (int j = row_lo; j <= row_hi; ++j) {
       for (int i = 0; i < n; ++i) {
         const Vec2 offset = cell_m * ((i - half_rotated) * ax + (j - half_rotated) * ay);
-        const int bi = half_base + static_cast<int>(std::lround(offset.x() / cell_m));
-        const int bj = half_base + static_cast<int>(std::lround(offset.y() / cell_m));
+        const int bi = half_base + RoundHalfAway(offset.x() / cell_m);
+        const int bj = half_base + RoundHalfAway(offset.y() / cell_m);
         if (bi < 0 || bj < 0 || bi >= n_base || bj >= n_base) continue;
         const uint8_t cell = base_[bj * n_base + bi];
         rotated_[j * n + i] = cell;
@@ -198,8 +224,8 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
       }
     }
     if (i_hi < 0) return best;  // no visible top at all
-    Integrate(rotated_, n, kCellObject, object_sum_);
-    Integrate(rotated_, n, kCellCollision, collision_sum_);
+    Integrate(rotated_, n, row_lo, row_hi, kCellObject, object_sum_, kCellCollision,
+              collision_sum_);
     // The object's own top in the gripper's frame, and per row of jaw centres the span of it
     // between the pads' edges: the fingers come down outside that span, exactly (a box that
     // only just fits the open gripper has 1 to 2 mm a side, under a cell of the planner's map).
@@ -339,11 +365,12 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
 }
 
 GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state, int object,
-                                                       bool decide_only) {
+                                                       bool decide_only,
+                                                       std::optional<double> occlusion) {
   const core::ObjectState& box = state.objects[object];
   if (!box.present) return {};
   GraspEvaluation result;
-  result.occlusion = core::OcclusionRatio(state, object);
+  result.occlusion = occlusion ? *occlusion : core::OcclusionRatio(state, object);
   // The occlusion rule is cheap and decides most states of a pile alone.
   if (decide_only && result.occlusion >= config_.rule.max_occlusion) return result;
 
@@ -380,16 +407,10 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
     const int j0 = std::max(0, static_cast<int>(std::floor((lo[1] - origin.y()) / cell)));
     const int j1 = std::min(n_base - 1, static_cast<int>(std::ceil((hi[1] - origin.y()) / cell)));
     const float top = static_cast<float>(other.Top());
-    // OrientedRect::Contains with the axes computed once.
-    const Vec2 ax = rect.AxisX(), ay = rect.AxisY();
-    auto inside = [&](const Vec2& point) {
-      const Vec2 d = point - rect.center;
-      return std::abs(d.dot(ax)) <= rect.half_extent.x() &&
-             std::abs(d.dot(ay)) <= rect.half_extent.y();
-    };
+    const core::RectFrame frame(rect);
     for (int j = j0; j <= j1; ++j) {
       for (int k = i0; k <= i1; ++k) {
-        if (inside(origin + cell * Vec2(k, j))) {
+        if (frame.Contains(origin + cell * Vec2(k, j))) {
           height_[j * n_base + k] = top;
           top_box_[j * n_base + k] = i;
         }

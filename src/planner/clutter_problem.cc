@@ -184,11 +184,21 @@ const perception::GraspEvaluation& ClutterProblem::EvaluateGrasp(const core::Sta
   if (grasp_cache_.empty()) grasp_cache_.resize(kCacheSlots);
   CachedGrasp& slot = grasp_cache_[StateHash(state, object) % kCacheSlots];
   if (slot.object != object || !(slot.state == state)) {
-    slot.evaluation = grasp_.EvaluateOnState(state, object, /*decide_only=*/true);
+    slot.evaluation =
+        grasp_.EvaluateOnState(state, object, /*decide_only=*/true,
+                               object == 0 ? std::optional(TargetOcclusion(state)) : std::nullopt);
     slot.object = object;
     slot.state = state;
   }
   return slot.evaluation;
+}
+
+double ClutterProblem::TargetOcclusion(const core::State& state) const {
+  if (!(occlusion_memo_.state == state)) {
+    occlusion_memo_.state = state;
+    occlusion_memo_.occlusion = core::OcclusionRatio(state);
+  }
+  return occlusion_memo_.occlusion;
 }
 
 bool ClutterProblem::Graspable(const core::State& state, int object) const {
@@ -296,7 +306,7 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
     return result;
   }
   const core::Slide slide = std::get<core::Slide>(actions_.Decode(action));
-  const double occlusion_before = core::OcclusionRatio(state);
+  const double occlusion_before = TargetOcclusion(state);
   // Per thread, so that the state's buffers are reused (the engine's hot loop allocates nothing).
   thread_local core::State next;
   model_.PredictInto(state, slide, &rng, &next);
@@ -318,7 +328,7 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
       collapse = cell::BroughtPastTippingLine(state, next, k, 0.0, config_.cell.support);
     }
   }
-  const double occlusion_after = core::OcclusionRatio(next);
+  const double occlusion_after = TargetOcclusion(next);
   const double occlusion_reward = std::clamp(
       (occlusion_before - occlusion_after) / std::max(occlusion_before, 0.01) - 1.0, -1.0, 0.0);
   const double moving_reward = -std::min(1.0, moved / config_.moving_scale_m);
@@ -371,7 +381,7 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
   // After a remove, only removes or the grasp (the paper's rule, in the tree as in rollouts).
   const bool removing = Removing(history);
   // The pusher presses on the target's visible top.
-  const double occlusion = core::OcclusionRatio(state);
+  const double occlusion = TargetOcclusion(state);
   if (occlusion < 0.999 && !removing) {
     // The root offers every direction; below it, only those that uncover the target (all of
     // them when none does).
@@ -437,7 +447,7 @@ int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History
     const int chosen = HighestBoxOverTarget(state, [&](int k) { return Removable(state, k); });
     return chosen > 0 ? actions_.Encode(core::Remove{chosen}) : grasp;
   }
-  const double occlusion = core::OcclusionRatio(state);
+  const double occlusion = TargetOcclusion(state);
   if (occlusion >= 0.999) return grasp;
   // A direction that uncovers some of the target, uniformly among them.
   bool uncovering[kDirections];

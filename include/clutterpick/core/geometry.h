@@ -1,6 +1,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include <Eigen/Core>
@@ -26,6 +27,33 @@ struct OrientedRect {
   bool Contains(const Vec2& point, double margin_m = 0.0) const;
   // The point expressed in the rectangle's own frame.
   Vec2 ToLocal(const Vec2& point) const;
+};
+
+// An OrientedRect with its axes computed once, for the tests repeated on one rectangle in hot
+// loops; the same arithmetic as OrientedRect's, so the same answers bit for bit.
+struct RectFrame {
+  Vec2 center = Vec2::Zero();
+  Vec2 axis_x = Vec2::UnitX();
+  Vec2 axis_y = Vec2::UnitY();
+  Vec2 half_extent = Vec2::Zero();
+
+  RectFrame() = default;
+  explicit RectFrame(const OrientedRect& rect)
+      : center(rect.center),
+        axis_x(rect.AxisX()),
+        axis_y(rect.AxisY()),
+        half_extent(rect.half_extent) {}
+  Vec2 ToLocal(const Vec2& point) const {
+    const Vec2 d = point - center;
+    return {d.dot(axis_x), d.dot(axis_y)};
+  }
+  bool Contains(const Vec2& point, double margin_m = 0.0) const {
+    const Vec2 local = ToLocal(point);
+    return std::abs(local.x()) <= half_extent.x() + margin_m &&
+           std::abs(local.y()) <= half_extent.y() + margin_m;
+  }
+  // Whether segment ab passes within `margin_m` of the rectangle (core::SegmentIntersectsRect).
+  bool SegmentIntersects(const Vec2& a, const Vec2& b, double margin_m) const;
 };
 
 // A box resting face-down: centre (m), rotation about z (rad), full edge lengths (m).

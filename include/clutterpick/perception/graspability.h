@@ -75,7 +75,9 @@ class GraspabilityEvaluator {
   // With `decide_only` it answers just "graspable?" as fast as it can: the occlusion rule
   // first, and the search stops at the first grasp above the threshold (score and pose are
   // then that grasp's, not the best one's).
-  GraspEvaluation EvaluateOnState(const core::State& state, int object, bool decide_only = false);
+  // `occlusion`, when given, is core::OcclusionRatio(state, object), already known to the caller.
+  GraspEvaluation EvaluateOnState(const core::State& state, int object, bool decide_only = false,
+                                  std::optional<double> occlusion = std::nullopt);
 
   const GraspabilityConfig& config() const { return config_; }
 

@@ -194,6 +194,14 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
     perception::GraspEvaluation evaluation;
   };
   mutable std::vector<CachedGrasp> grasp_cache_;
+  // The target's occlusion of the last state asked about: a slide's reward, the next node's
+  // actions, the rollout and the grasp evaluation all ask about the same state in turn.
+  struct OcclusionMemo {
+    core::State state;
+    double occlusion = 0.0;
+  };
+  mutable OcclusionMemo occlusion_memo_;
+  double TargetOcclusion(const core::State& state) const;
   // The grasp evaluation of `object` in `state` (decide only), the search's costliest call: a
   // new node's preferred actions, the rollout's first action and a grasp's reward ask for it on
   // the same state one after another, and other simulations on the same states again.
