@@ -94,6 +94,16 @@ bool RangeInBand(const std::array<Vec2, 4>& corners, double lo_v, double hi_v, d
 
 }  // namespace
 
+int GraspabilityEvaluator::BandHalfRows(double cell_m) const {
+  const cell::GripperConfig& g = config_.gripper;
+  const int blur_half = static_cast<int>(std::ceil(3.0 * config_.blur_sigma_m / cell_m));
+  const int center_reach =
+      static_cast<int>(std::ceil(config_.max_center_offset_m / cell_m)) + blur_half;
+  const int finger_pad_half =
+      static_cast<int>(std::ceil((0.5 * g.pad_width_m + config_.finger_margin_m) / cell_m));
+  return center_reach + finger_pad_half;
+}
+
 GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& center, double radius_m,
                                                                 double cell_m) const {
   const cell::GripperConfig& g = config_.gripper;
@@ -105,7 +115,13 @@ GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& cent
   layout.center = center;
   layout.cell_m = cell_m;
   layout.half_rotated = static_cast<int>(std::ceil(reach_m / cell_m));
-  layout.half_base = static_cast<int>(std::ceil(reach_m * std::numbers::sqrt2 / cell_m)) + 1;
+  // The search reads only the band of rows its masks reach from the window of centres: a cell
+  // of the band lies within hypot(half_rotated, band) cells of the centre at any orientation,
+  // and one more for the rounding.
+  const int band = BandHalfRows(cell_m);
+  layout.half_base =
+      std::min(static_cast<int>(std::ceil(reach_m * std::numbers::sqrt2 / cell_m)) + 1,
+               static_cast<int>(std::ceil(std::hypot(layout.half_rotated, band))) + 1);
   return layout;
 }
 
@@ -205,8 +221,8 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
     rotated_.assign(static_cast<size_t>(n) * n, 0);
     int i_lo = n, i_hi = -1, j_lo = n, j_hi = -1;  // cells of the object
     // Only the band of rows the masks can reach from the window of centres is needed.
-    const int row_lo = std::max(0, half_rotated - center_reach - finger_pad_half);
-    const int row_hi = std::min(n - 1, half_rotated + center_reach + finger_pad_half);
+    const int row_lo = std::max(0, half_rotated - BandHalfRows(cell_m));
+    const int row_hi = std::min(n - 1, half_rotated + BandHalfRows(cell_m));
     for (int j = row_lo; j <= row_hi; ++j) {
       for (int i = 0; i < n; ++i) {
         const Vec2 offset = cell_m * ((i - half_rotated) * ax + (j - half_rotated) * ay);
