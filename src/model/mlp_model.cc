@@ -405,23 +405,21 @@ void MlpModel::PredictSlotsInto(const std::vector<core::State>& slots,
     EncodeInput(slots[i], actions[i], x.data() + i * kInputSize, impl_->features);
   }
   impl_->ForwardPacked(x, static_cast<int>(n), y);
-  thread_local std::vector<float> row(kOutputSize);
-  const float* predicted = y.data();
   for (int64_t i = 0; i < n; ++i) {
-    std::copy(predicted + i * kOutputSize, predicted + (i + 1) * kOutputSize, row.begin());
+    float* row = y.data() + i * kOutputSize;  // this thread's own buffer: sampled in place
     if (noise) {
       // A sampled outcome: each box moves with its predicted probability, by the predicted
       // motion plus the residual noise.
       for (int k = 0; k < kSlots; ++k) {
         if (!slots[i].objects[k].present) continue;
-        float* slot = row.data() + k * kOutputsPerSlot;
+        float* slot = row + k * kOutputsPerSlot;
         slot[kMovedOutput] = noise->Bernoulli(slot[kMovedOutput]) ? 1.0f : 0.0f;
         const double sigma = k == 0 ? impl_->sigma_target : impl_->sigma_others;
         slot[0] += static_cast<float>(noise->Normal(0.0, sigma));
         slot[1] += static_cast<float>(noise->Normal(0.0, sigma));
       }
     }
-    ApplyOutputInto(slots[i], actions[i], row.data(), &(*out)[i]);
+    ApplyOutputInto(slots[i], actions[i], row, &(*out)[i]);
   }
 }
 

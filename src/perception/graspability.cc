@@ -44,7 +44,7 @@ __attribute__((always_inline)) inline int BoxSum(const std::vector<int>& sum, in
 }
 
 // Integral images of two bits of `map` at once, over rows [row_lo, row_hi] (the map is empty
-// elsewhere): rows before the band stay zero, rows after it repeat its last.
+// elsewhere): rows before the band stay zero. The masks read no row past the band's.
 void Integrate(const std::vector<uint8_t>& map, int n, int row_lo, int row_hi, uint8_t bit_a,
                std::vector<int>& sum_a, uint8_t bit_b, std::vector<int>& sum_b) {
   const int stride = n + 1;
@@ -63,10 +63,6 @@ void Integrate(const std::vector<uint8_t>& map, int n, int row_lo, int row_hi, u
       out_a[i + 1] = above_a[i + 1] + row_a;
       out_b[i + 1] = above_b[i + 1] + row_b;
     }
-  }
-  for (int j = row_hi + 1; j < n; ++j) {
-    std::copy_n(sum_a.data() + (j)*stride, stride, sum_a.data() + (j + 1) * stride);
-    std::copy_n(sum_b.data() + (j)*stride, stride, sum_b.data() + (j + 1) * stride);
   }
 }
 
@@ -94,14 +90,14 @@ bool RangeInBand(const std::array<Vec2, 4>& corners, double lo_v, double hi_v, d
 
 }  // namespace
 
-int GraspabilityEvaluator::BandHalfRows(double cell_m) const {
-  const cell::GripperConfig& g = config_.gripper;
-  const int blur_half = static_cast<int>(std::ceil(3.0 * config_.blur_sigma_m / cell_m));
-  const int center_reach =
-      static_cast<int>(std::ceil(config_.max_center_offset_m / cell_m)) + blur_half;
-  const int finger_pad_half =
-      static_cast<int>(std::ceil((0.5 * g.pad_width_m + config_.finger_margin_m) / cell_m));
-  return center_reach + finger_pad_half;
+GraspabilityEvaluator::Reach GraspabilityEvaluator::ReachCells(double cell_m) const {
+  Reach reach;
+  reach.blur_half = static_cast<int>(std::ceil(3.0 * config_.blur_sigma_m / cell_m));
+  reach.center_reach =
+      static_cast<int>(std::ceil(config_.max_center_offset_m / cell_m)) + reach.blur_half;
+  reach.finger_pad_half = static_cast<int>(
+      std::ceil((0.5 * config_.gripper.pad_width_m + config_.finger_margin_m) / cell_m));
+  return reach;
 }
 
 GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& center, double radius_m,
@@ -118,7 +114,7 @@ GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& cent
   // The search reads only the band of rows its masks reach from the window of centres: a cell
   // of the band lies within hypot(half_rotated, band) cells of the centre at any orientation,
   // and one more for the rounding.
-  const int band = BandHalfRows(cell_m);
+  const int band = ReachCells(cell_m).band();
   layout.half_base =
       std::min(static_cast<int>(std::ceil(reach_m * std::numbers::sqrt2 / cell_m)) + 1,
                static_cast<int>(std::ceil(std::hypot(layout.half_rotated, band))) + 1);
@@ -151,18 +147,17 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
   const int n_base = layout.n_base();
   const int half_rotated = layout.half_rotated;
   const int n = layout.n();
-  const double blur_radius_m = 3.0 * config_.blur_sigma_m;
+  const Reach reach = ReachCells(cell_m);
 
   // Mask extents in cells, measured from the gripper's centre along its closing axis (x') and
   // across it (y'). A cell belongs to a mask when its centre lies inside.
   const int pad_half = static_cast<int>(std::floor(0.5 * g.pad_width_m / cell_m));
-  const int finger_pad_half =
-      static_cast<int>(std::ceil((0.5 * g.pad_width_m + config_.finger_margin_m) / cell_m));
+  const int finger_pad_half = reach.finger_pad_half;
   const int pad_cells = 2 * pad_half + 1;
   const int min_contact_cells =
       pad_cells * std::max(1, static_cast<int>(std::lround(config_.min_contact_m / cell_m)));
 
-  const int blur_half = static_cast<int>(std::ceil(blur_radius_m / cell_m));
+  const int blur_half = reach.blur_half;
   kernel_.resize(2 * blur_half + 1);
   double kernel_total = 0.0;
   for (int k = -blur_half; k <= blur_half; ++k) {
@@ -173,9 +168,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
   for (float& k : kernel_) k = static_cast<float>(k / kernel_total);
 
   const double center_limit_sq = config_.max_center_offset_m * config_.max_center_offset_m;
-  // Cells from the map's centre to the farthest gripper centre considered, plus the blur.
-  const int center_reach =
-      static_cast<int>(std::ceil(config_.max_center_offset_m / cell_m)) + blur_half;
+  const int center_reach = reach.center_reach;
   // Closing directions over [0, pi): across the object's own sides and slightly slanted from
   // them, square first (a decision can stop there); then the fixed fan, without a direction
   // already there. Each direction's slant is its angle from the nearest of the object's sides
@@ -221,8 +214,8 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
     rotated_.assign(static_cast<size_t>(n) * n, 0);
     int i_lo = n, i_hi = -1, j_lo = n, j_hi = -1;  // cells of the object
     // Only the band of rows the masks can reach from the window of centres is needed.
-    const int row_lo = std::max(0, half_rotated - BandHalfRows(cell_m));
-    const int row_hi = std::min(n - 1, half_rotated + BandHalfRows(cell_m));
+    const int row_lo = std::max(0, half_rotated - reach.band());
+    const int row_hi = std::min(n - 1, half_rotated + reach.band());
     for (int j = row_lo; j <= row_hi; ++j) {
       for (int i = 0; i < n; ++i) {
         const Vec2 offset = cell_m * ((i - half_rotated) * ax + (j - half_rotated) * ay);

@@ -93,9 +93,16 @@ class GraspabilityEvaluator {
     int n() const { return 2 * half_rotated + 1; }
   };
   Layout MakeLayout(const core::Vec2& center, double radius_m, double cell_m) const;
-  // Rows above and below the map's centre row that the masks reach from the window of gripper
-  // centres (the window's reach, the blur and half a finger's width).
-  int BandHalfRows(double cell_m) const;
+  // How far the search reaches, in cells of `cell_m`: the blur's half-width, the window of
+  // gripper centres around the map's centre (with the blur), half a finger's width (with its
+  // margin), and so the band of rows above and below the centre row that the masks read.
+  struct Reach {
+    int blur_half = 0;
+    int center_reach = 0;
+    int finger_pad_half = 0;
+    int band() const { return center_reach + finger_pad_half; }
+  };
+  Reach ReachCells(double cell_m) const;
   // Slides the masks over base_ at every orientation (around the object's own axes first, when
   // given, then the fixed fan) and opening; returns as soon as a score exceeds `stop_above`.
   GraspEvaluation Search(const Layout& layout, const core::OrientedRect& own_top, double stop_above,
