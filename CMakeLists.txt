@@ -54,6 +54,7 @@ add_library(clutterpick_core
   src/core/geometry.cc
   src/core/observation.cc
   src/core/rng.cc
+  src/core/sha256.cc
   src/core/scene.cc
   src/core/state.cc
 )
@@ -69,6 +70,7 @@ add_library(clutterpick_cell
   src/cell/contacts.cc
   src/cell/hands.cc
   src/cell/rules.cc
+  src/cell/scripted_action.cc
 )
 add_library(clutterpick::cell ALIAS clutterpick_cell)
 target_link_libraries(clutterpick_cell
@@ -191,12 +193,21 @@ target_link_libraries(clutterpick INTERFACE clutterpick_core clutterpick_cell cl
 # --- the command-line program ------------------------------------------------------------------
 add_executable(clutterpick_cli
   apps/clutterpick/main.cc
+  apps/clutterpick/cli_text.cc
   apps/clutterpick/commands.cc
+  apps/clutterpick/paths.cc
+  apps/clutterpick/progress.cc
 )
 set_target_properties(clutterpick_cli PROPERTIES OUTPUT_NAME clutterpick
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-target_compile_definitions(clutterpick_cli PRIVATE
-  CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(clutterpick_cli PRIVATE CLUTTERPICK_VERSION="${PROJECT_VERSION}")
+# The build tree's program finds the shipped model and scenes as an installed one does, beside
+# itself in share/clutterpick (app/paths.h).
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/share/clutterpick)
+foreach(data IN ITEMS models scenes)
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${data} ${PROJECT_BINARY_DIR}/share/clutterpick/${data}
+    SYMBOLIC)
+endforeach()
 target_link_libraries(clutterpick_cli PRIVATE clutterpick::clutterpick CLI11::CLI11
   clutterpick_warnings)
 

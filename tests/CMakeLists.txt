@@ -14,6 +14,7 @@ endfunction()
 
 clutterpick_add_test(core_test
   SOURCES core/action_test.cc core/geometry_test.cc core/rng_test.cc core/scene_test.cc
+    core/sha256_test.cc
   LIBS clutterpick::core)
 clutterpick_add_test(cell_test
   SOURCES cell/cell_test.cc
@@ -23,10 +24,10 @@ clutterpick_add_test(world_test
   LIBS clutterpick::world)
 clutterpick_add_test(eval_test
   SOURCES eval/scene_generator_test.cc eval/benchmark_scenes_test.cc eval/stability_test.cc
-    eval/slide_scenes_test.cc
+    eval/slide_scenes_test.cc eval/replay_test.cc
   LIBS clutterpick::eval)
 clutterpick_add_test(cli_test
-  SOURCES apps/cli_test.cc
+  SOURCES apps/cli_test.cc apps/cli_mistakes_test.cc
   LIBS clutterpick::core)
 add_dependencies(cli_test clutterpick_cli)
 clutterpick_add_test(perception_test

@@ -17,6 +17,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "clutterpick/cell/scripted_action.h"
 #include "clutterpick/core/action.h"
 #include "clutterpick/core/error.h"
 #include "clutterpick/core/files.h"
@@ -41,6 +42,8 @@
 #include "clutterpick/pomdp/rocksample.h"
 #include "clutterpick/pomdp/tiger.h"
 #include "clutterpick/world/world.h"
+#include "paths.h"
+#include "progress.h"
 
 namespace clutterpick::app {
 namespace {
@@ -48,12 +51,25 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::ordered_json;
 
-bool StderrIsTerminal() { return isatty(fileno(stderr)) != 0; }
-
 double Round(double x, int decimals) { return eval::RoundDecimals(x, decimals); }
 
 ordered_json Position(const core::Vec3& p) {
   return ordered_json::array({Round(p.x(), 4), Round(p.y(), 4), Round(p.z(), 4)});
+}
+
+// One object's pose in simulate's document, metres and radians; a box taken out of the
+// workspace is marked removed and has no pose.
+ordered_json ObjectJson(const std::string& id, const world::ObjectReport& o, bool with_tilt) {
+  ordered_json object;
+  object["id"] = id;
+  object["removed"] = o.lifted;
+  object["pos_m"] = o.lifted ? ordered_json(nullptr) : Position(o.pos);
+  object["yaw_rad"] = o.lifted ? ordered_json(nullptr) : ordered_json(Round(o.yaw, 4));
+  if (with_tilt) {
+    object["tilt_rad"] =
+        o.lifted ? ordered_json(nullptr) : ordered_json(Round(o.tilt_deg * M_PI / 180.0, 4));
+  }
+  return object;
 }
 
 ordered_json StepJson(const std::string& text, const world::ActionResult& result,
@@ -67,20 +83,13 @@ ordered_json StepJson(const std::string& text, const world::ActionResult& result
   ordered_json collapsed = ordered_json::array();
   for (int i : result.collapsed) collapsed.push_back(ids[i]);
   step["collapsed"] = collapsed;
-  step["moving_amount_mm"] = Round(result.moving_amount_m * 1e3, 1);
+  step["moving_amount_m"] = Round(result.moving_amount_m, 5);
   ordered_json translation = ordered_json::object();
-  for (size_t i = 0; i < ids.size(); ++i)
-    translation[ids[i]] = Round(result.translation_m[i] * 1e3, 1);
-  step["translation_mm"] = translation;
+  for (size_t i = 0; i < ids.size(); ++i) translation[ids[i]] = Round(result.translation_m[i], 5);
+  step["translation_m"] = translation;
   ordered_json objects = ordered_json::array();
-  for (size_t i = 0; i < ids.size(); ++i) {
-    const world::ObjectReport& o = result.objects[i];
-    objects.push_back({{"id", ids[i]},
-                       {"pos", Position(o.pos)},
-                       {"yaw", Round(o.yaw, 4)},
-                       {"tilt_deg", Round(o.tilt_deg, 2)},
-                       {"lifted", o.lifted}});
-  }
+  for (size_t i = 0; i < ids.size(); ++i)
+    objects.push_back(ObjectJson(ids[i], result.objects[i], true));
   step["objects"] = objects;
   return step;
 }
@@ -103,6 +112,23 @@ std::vector<fs::path> SceneFiles(const fs::path& dir, const std::string& prefix)
   }
   std::sort(files.begin(), files.end());
   return files;
+}
+
+// An output directory a user named (made later, when there is something to write): refused
+// at once when a file is in its way, before any work is done.
+void CheckOutputDirectory(const std::string& dir, const std::string& flag) {
+  if (fs::exists(dir) && !fs::is_directory(dir)) {
+    throw core::InputError(flag, dir, "a file of that name is in the way of the output directory");
+  }
+}
+
+// An output file a user named: refused when it names a directory; its folder is made.
+void PrepareOutputFile(const std::string& file, const std::string& flag) {
+  if (fs::is_directory(file)) {
+    throw core::InputError(flag, file, "is a directory; give a file name");
+  }
+  const fs::path parent = fs::path(file).parent_path();
+  if (!parent.empty()) fs::create_directories(parent);
 }
 
 class Stopwatch {
@@ -153,9 +179,9 @@ int Simulate(const SimulateOptions& options) {
   const core::Scene scene = core::LoadScene(options.scene);
   world::World world(scene);
   // Parse every action before anything runs, so bad input costs no simulation and prints nothing.
-  std::vector<core::Action> actions;
+  std::vector<cell::ScriptedAction> actions;
   for (const std::string& text : options.actions)
-    actions.push_back(core::ParseAction(text, world.ids(), "--do"));
+    actions.push_back(cell::ParseScriptedAction(text, world.ids(), "--do"));
 
   const world::SettleReport settle = world.Settle();
   WarnUnstable(options.scene, settle, world.ids());
@@ -164,16 +190,13 @@ int Simulate(const SimulateOptions& options) {
   document["stable"] = settle.stable;
   ordered_json settled = ordered_json::array();
   for (size_t i = 0; i < world.ids().size(); ++i) {
-    const world::ObjectReport o = world.Report(static_cast<int>(i));
-    settled.push_back({{"id", world.ids()[i]}, {"pos", Position(o.pos)}, {"yaw", Round(o.yaw, 4)}});
+    settled.push_back(ObjectJson(world.ids()[i], world.Report(static_cast<int>(i)), false));
   }
   document["settled"] = settled;
   document["steps"] = ordered_json::array();
   std::string text;
   for (size_t k = 0; k < actions.size(); ++k) {
-    if (StderrIsTerminal())
-      std::fprintf(stderr, "\r[%zu/%zu] %s", k + 1, actions.size(), options.actions[k].c_str());
-    const world::ActionResult result = world.Execute(actions[k]);
+    const world::ActionResult result = world.Execute(actions[k].action, actions[k].pose);
     document["steps"].push_back(StepJson(options.actions[k], result, world.ids()));
     if (!options.json) {
       text += fmt::format("{}: {}{}, moving amount {:.1f} mm{}\n", options.actions[k],
@@ -183,7 +206,6 @@ int Simulate(const SimulateOptions& options) {
     }
     if (result.fault) break;
   }
-  if (StderrIsTerminal() && !actions.empty()) std::fprintf(stderr, "\n");
   if (options.json) {
     std::cout << document.dump(2) << "\n";
   } else {
@@ -197,10 +219,20 @@ int Simulate(const SimulateOptions& options) {
 int Generate(const GenerateOptions& options) {
   core::Rng rng(options.seed);
   const fs::path out(options.out_dir);
+  CheckOutputDirectory(options.out_dir, "--out");
   std::optional<core::Scene> base;
   if (options.kind == "perturb") {
     if (options.base.empty()) throw core::InputError("--base", "", "perturb needs a base scene");
     base = core::LoadScene(options.base);
+  } else if (!options.base.empty()) {
+    throw core::InputError("--base", options.base,
+                           "only \"generate perturb\" takes a base scene; " + options.kind +
+                               " piles are made from nothing");
+  }
+  const GenerateOptions defaults;
+  if (!base && (options.shift_m != defaults.shift_m || options.turn_deg != defaults.turn_deg)) {
+    throw core::InputError(options.shift_m != defaults.shift_m ? "--shift" : "--turn", "",
+                           "only \"generate perturb\" moves the boxes of a base scene");
   }
   // The slide suite's families: one, or all three in turn.
   std::vector<eval::SlideFamily> families;
@@ -214,6 +246,7 @@ int Generate(const GenerateOptions& options) {
                                                      : "slide";
   // Generate everything first: a failure leaves no partial output.
   std::vector<core::Scene> scenes;
+  Progress progress("generate", "scenes", options.count, options.quiet);
   for (int k = 0; k < options.count; ++k) {
     core::Rng scene_rng = rng.Fork(static_cast<uint64_t>(k));
     std::string name = fmt::format("{}_{:03d}", prefix, k + 1);
@@ -222,8 +255,6 @@ int Generate(const GenerateOptions& options) {
       name = fmt::format("{}_{}_{:03d}", prefix, eval::SlideFamilyName(family),
                          k / families.size() + 1);
     }
-    if (StderrIsTerminal())
-      std::fprintf(stderr, "\r%s (%d/%d)", name.c_str(), k + 1, options.count);
     if (base) {
       scenes.push_back(eval::PerturbScene(*base, options.shift_m, options.turn_deg * M_PI / 180.0,
                                           scene_rng, name));
@@ -233,8 +264,8 @@ int Generate(const GenerateOptions& options) {
     } else {
       scenes.push_back(eval::RandomPile(eval::PileConfig{}, scene_rng, name));
     }
+    progress.Update(k + 1, name);
   }
-  if (StderrIsTerminal()) std::fprintf(stderr, "\n");
   fs::create_directories(out);
   for (const core::Scene& scene : scenes) {
     const fs::path file = out / (scene.name + ".json");
@@ -249,6 +280,7 @@ int Generate(const GenerateOptions& options) {
 namespace clutterpick::app {
 
 int Observe(const ObserveOptions& options) {
+  CheckOutputDirectory(options.out_dir, "--out");
   const core::Scene scene = core::LoadScene(options.scene);  // bad input: nothing written
   world::World world(scene);
   const world::SettleReport settle = world.Settle();
@@ -273,6 +305,7 @@ int Observe(const ObserveOptions& options) {
   const fs::path out(options.out_dir);
   fs::create_directories(out);
   perception::WriteDepthPng(image, out / "depth.png");
+  core::WriteTextAtomically(out / "depth_preview.png", eval::DepthPreviewPngBytes(image, 1));
   perception::WriteSegmentsPng(seen.segmentation, image.width(), image.height(),
                                out / "segments.png");
   eval::TopDownPicture picture = eval::PictureOfState(world.TrueState(), world.ids(), scene.table);
@@ -284,8 +317,9 @@ int Observe(const ObserveOptions& options) {
       scene.name, o.boxes.size(), o.target_occlusion, o.target_graspability);
   eval::WriteTopDownPng(picture, out / "scene.png");
   core::WriteTextAtomically(out / "observation.json",
-                            perception::ObservationToJson(o).dump(2) + "\n");
-  core::WriteTextAtomically(out / "belief.json", perception::BeliefToJson(belief).dump(1) + "\n");
+                            perception::ObservationToJson(o, world.ids()).dump(2) + "\n");
+  core::WriteTextAtomically(out / "belief.json",
+                            perception::BeliefToJson(belief, world.ids()).dump(1) + "\n");
 
   std::cout << fmt::format(
       "{}: {} boxes seen; target {}, occlusion {:.3f} (exact {:.3f}), graspability {:.2f}\n"
@@ -309,12 +343,13 @@ int Dataset(const DatasetOptions& options) {
   config.samples = options.samples;
   config.seed = options.seed;
   config.threads = options.threads;
+  PrepareOutputFile(options.out, "--out");
   Stopwatch clock;
-  eval::GenerateDataset(config, options.out, [&](long rows, long total) {
-    if (StderrIsTerminal())
-      std::fprintf(stderr, "\r%s: %ld/%ld samples", options.out.c_str(), rows, total);
-  });
-  if (StderrIsTerminal()) std::fprintf(stderr, "\n");
+  {
+    Progress progress("dataset " + options.out, "samples", options.samples, options.quiet);
+    eval::GenerateDataset(config, options.out,
+                          [&](long rows, long /*total*/) { progress.Update(rows); });
+  }
   const double seconds = clock.Lap() / 1e3;
   std::printf("%s: %ld %s samples (seed %lu) in %.1f s\n", options.out.c_str(), options.samples,
               options.kind.c_str(), options.seed, seconds);
@@ -332,19 +367,19 @@ int Train(const TrainOptions& options) {
   config.seed = options.seed;
   config.loss = options.loss;
   std::vector<model::EpochLoss> history;
+  PrepareOutputFile(options.out, "--out");
   Stopwatch clock;
-  const model::MlpModel trained =
-      model::MlpModel::Train(samples, config, &history, [&](const model::EpochLoss& e) {
-        if (StderrIsTerminal()) {
-          std::fprintf(stderr, "\repoch %d/%d  train %.4f  validation %.4f", e.epoch, config.epochs,
-                       e.train, e.validation);
-        }
-      });
-  if (StderrIsTerminal()) std::fprintf(stderr, "\n");
+  std::optional<model::MlpModel> trained;
+  {
+    Progress progress("train " + options.out, "epochs", config.epochs, options.quiet);
+    trained = model::MlpModel::Train(samples, config, &history, [&](const model::EpochLoss& e) {
+      progress.Update(e.epoch,
+                      fmt::format("loss train {:.4f}, validation {:.4f}", e.train, e.validation));
+    });
+  }
   const double seconds = clock.Lap() / 1e3;
   const fs::path out(options.out);
-  if (out.has_parent_path()) fs::create_directories(out.parent_path());
-  trained.Save(out);
+  trained->Save(out);
   std::string csv = "epoch,train_loss,validation_loss\n";
   std::vector<double> epochs, train_loss, validation_loss;
   for (const model::EpochLoss& e : history) {
@@ -367,7 +402,7 @@ int Train(const TrainOptions& options) {
       "%s: %zu samples, %d epochs in %.1f s; kept epoch %d: loss train %.4f, validation %.4f; "
       "translation noise sigma %.2f mm (target), %.2f mm (others)\n",
       out.c_str(), samples.size(), config.epochs, seconds, kept.epoch, kept.train, kept.validation,
-      1e3 * trained.target_sigma_m(), 1e3 * trained.others_sigma_m());
+      1e3 * trained->target_sigma_m(), 1e3 * trained->others_sigma_m());
   return 0;
 }
 
@@ -513,8 +548,7 @@ namespace {
 std::unique_ptr<model::TransitionModel> LoadPlannerModel(const std::string& spec) {
   if (spec == "static") return std::make_unique<model::StaticModel>();
   if (spec == "physics") return std::make_unique<physics::PhysicsModel>();
-  const fs::path path =
-      spec.empty() ? fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt" : fs::path(spec);
+  const fs::path path = spec.empty() ? DefaultModelPath() : fs::path(spec);
   return std::make_unique<model::MlpModel>(model::MlpModel::Load(path));
 }
 
@@ -534,16 +568,27 @@ eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOp
   return config;
 }
 
+struct SceneInput {
+  fs::path file;
+  std::string set_name;  // the folder it came from, else its file's name: the table it is in
+};
+
+// The name a folder goes by ("my-piles" for "data/my-piles/").
+std::string FolderName(const fs::path& dir) {
+  const fs::path absolute = fs::weakly_canonical(fs::absolute(dir));
+  return absolute.filename().string();
+}
+
 // Scene files: each directory's *.json (sorted), each file as given.
-std::vector<fs::path> CollectScenes(const std::vector<std::string>& inputs) {
-  std::vector<fs::path> files;
+std::vector<SceneInput> CollectScenes(const std::vector<std::string>& inputs) {
+  std::vector<SceneInput> files;
   for (const std::string& input : inputs) {
     if (fs::is_directory(input)) {
       const std::vector<fs::path> found = SceneFiles(input, "");
       if (found.empty()) throw core::InputError(input, "", "no *.json scenes in this directory");
-      files.insert(files.end(), found.begin(), found.end());
+      for (const fs::path& file : found) files.push_back({file, FolderName(input)});
     } else if (fs::exists(input)) {
-      files.emplace_back(input);
+      files.push_back({input, fs::path(input).stem().string()});
     } else {
       throw core::InputError(input, "", "no such scene file or directory");
     }
@@ -568,11 +613,17 @@ std::vector<std::string> SplitMethods(const std::string& text) {
 // episodes in the same order however they are scheduled (each has its own seed).
 std::vector<eval::EpisodeResult> RunEpisodes(const std::vector<std::string>& files,
                                              const std::vector<core::Scene>& scenes,
+                                             const std::vector<std::string>& set_names,
                                              const std::vector<std::string>& methods, int repeats,
                                              const PlanningOptions& planning,
                                              const model::TransitionModel& model, int threads,
-                                             const std::string& pictures) {
+                                             const std::string& pictures, bool quiet) {
+  std::vector<std::string> suites;
+  for (size_t s = 0; s < scenes.size(); ++s) {
+    suites.push_back(eval::SuiteOf(scenes[s].name, set_names.empty() ? "" : set_names[s]));
+  }
   std::vector<eval::StudyJob> jobs;
+  std::vector<std::string> job_suites;
   const core::Rng root(planning.seed);
   for (size_t s = 0; s < scenes.size(); ++s) {
     for (int r = 0; r < repeats; ++r) {
@@ -582,17 +633,30 @@ std::vector<eval::EpisodeResult> RunEpisodes(const std::vector<std::string>& fil
       for (const std::string& method : methods) {
         eval::EpisodeConfig config = EpisodeConfigFor(method, planning, "--methods");
         config.agent.seed = seed;
-        config.keep_images = pictures == "all" || (pictures == "auto" &&
-                                                   eval::SuiteOf(scenes[s].name) != "random piles");
+        config.keep_images =
+            pictures == "all" || (pictures == "auto" && suites[s] != "random piles");
         jobs.push_back({files[s], &scenes[s], config});
+        job_suites.push_back(suites[s]);
       }
     }
   }
-  auto progress = [](size_t done, size_t total) {
-    if (StderrIsTerminal()) std::fprintf(stderr, "\repisode %zu/%zu", done, total);
+  // The running success of each method, in the order given.
+  std::vector<int> successes(methods.size(), 0), finished(methods.size(), 0);
+  Progress progress("episodes", "done", static_cast<long>(jobs.size()), quiet);
+  auto report = [&](size_t done, size_t /*total*/, const eval::EpisodeResult& episode) {
+    std::string detail;
+    for (size_t m = 0; m < methods.size(); ++m) {
+      if (episode.method == methods[m]) {
+        ++finished[m];
+        successes[m] += episode.success;
+      }
+      detail +=
+          fmt::format("{}{} {}/{}", m ? ", " : "success ", methods[m], successes[m], finished[m]);
+    }
+    progress.Update(static_cast<long>(done), detail);
   };
-  std::vector<eval::EpisodeResult> results = eval::RunStudy(jobs, model, threads, progress);
-  if (StderrIsTerminal()) std::fprintf(stderr, "\n");
+  std::vector<eval::EpisodeResult> results = eval::RunStudy(jobs, model, threads, report);
+  for (size_t i = 0; i < results.size(); ++i) results[i].suite = job_suites[i];
   return results;
 }
 
@@ -651,6 +715,7 @@ int Plan(const PlanOptions& options) {
 }
 
 int Run(const RunOptions& options) {
+  if (!options.report_dir.empty()) CheckOutputDirectory(options.report_dir, "--report");
   const core::Scene scene = core::LoadScene(options.scene);
   const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
   eval::EpisodeConfig config = EpisodeConfigFor(options.method, options.planning, "--method");
@@ -680,17 +745,19 @@ int Run(const RunOptions& options) {
 }
 
 int Evaluate(const EvaluateOptions& options) {
+  CheckOutputDirectory(options.out_dir, "--out");
   const std::vector<std::string> methods = SplitMethods(options.methods);
-  std::vector<std::string> files;
+  std::vector<std::string> files, set_names;
   std::vector<core::Scene> scenes;
-  for (const fs::path& file : CollectScenes(options.scenes)) {
-    files.push_back(file.string());
-    scenes.push_back(core::LoadScene(file));
+  for (const SceneInput& input : CollectScenes(options.scenes)) {
+    files.push_back(input.file.string());
+    set_names.push_back(input.set_name);
+    scenes.push_back(core::LoadScene(input.file));
   }
   const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
   const std::vector<eval::EpisodeResult> episodes =
-      RunEpisodes(files, scenes, methods, options.repeats, options.planning, *model,
-                  options.threads, options.pictures);
+      RunEpisodes(files, scenes, set_names, methods, options.repeats, options.planning, *model,
+                  options.threads, options.pictures, options.quiet);
   eval::WriteResults(episodes, options.out_dir, "clutterpick evaluation", model->name());
   std::cout << eval::TablesMarkdown(eval::Summarise(episodes));
   std::cout << fmt::format("\nwrote {}\n", (fs::path(options.out_dir) / "report.html").string());
@@ -698,9 +765,9 @@ int Evaluate(const EvaluateOptions& options) {
 }
 
 int Demo(const DemoOptions& options) {
-  const fs::path scenes_dir = options.scenes_dir.empty()
-                                  ? fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes"
-                                  : fs::path(options.scenes_dir);
+  CheckOutputDirectory(options.out_dir, "--out");
+  const fs::path scenes_dir =
+      options.scenes_dir.empty() ? DataDirectory() / "scenes" : fs::path(options.scenes_dir);
   std::vector<std::string> files;
   std::vector<core::Scene> scenes;
   for (const std::string prefix : {"pattern", "sceneA", "sceneB", "slide"}) {
@@ -720,8 +787,8 @@ int Demo(const DemoOptions& options) {
       scenes.size(), model->name().c_str(), options.planning.simulations, options.threads);
   Stopwatch clock;
   const std::vector<eval::EpisodeResult> episodes =
-      RunEpisodes(files, scenes, {"proposed", "single-arm", "simple", "simple-target"}, 1,
-                  options.planning, *model, options.threads, "auto");
+      RunEpisodes(files, scenes, {}, {"proposed", "single-arm", "simple", "simple-target"}, 1,
+                  options.planning, *model, options.threads, "auto", options.quiet);
   const std::vector<eval::MethodSummary> summary =
       eval::WriteResults(episodes, options.out_dir, "clutterpick demo", model->name());
   std::cout << eval::TablesMarkdown(summary);

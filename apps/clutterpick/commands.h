@@ -35,6 +35,7 @@ struct GenerateOptions {
   double shift_m = 0.015;
   double turn_deg = 10.0;
   unsigned long seed = 0;
+  bool quiet = false;  // no progress lines
 };
 int Generate(const GenerateOptions& options);
 
@@ -51,6 +52,7 @@ struct DatasetOptions {
   std::string out;
   unsigned long seed = 0;
   int threads = 2;
+  bool quiet = false;  // no progress lines
 };
 int Dataset(const DatasetOptions& options);
 
@@ -60,6 +62,7 @@ struct TrainOptions {
   int epochs = 400;
   std::string loss = "mse";
   unsigned long seed = 0;
+  bool quiet = false;  // no progress lines
 };
 int Train(const TrainOptions& options);
 
@@ -127,6 +130,7 @@ struct EvaluateOptions {
   int threads = 2;
   // Pictures in report.html: "auto" (every scene that is not a random pile), "all", "none".
   std::string pictures = "auto";
+  bool quiet = false;  // no progress lines
 };
 int Evaluate(const EvaluateOptions& options);
 
@@ -135,6 +139,7 @@ struct DemoOptions {
   std::string scenes_dir;
   PlanningOptions planning;
   int threads = 2;
+  bool quiet = false;  // no progress lines
 };
 int Demo(const DemoOptions& options);
 

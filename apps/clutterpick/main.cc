@@ -1,12 +1,18 @@
 // clutterpick: the command-line program. It parses flags and calls the library, nothing more.
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <memory>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
+#include "cli_text.h"
 #include "clutterpick/core/error.h"
+#include "clutterpick/core/sha256.h"
 #include "commands.h"
+#include "paths.h"
 
 namespace {
 
@@ -22,8 +28,23 @@ void AddSeedOption(CLI::App* command, unsigned long* seed, const std::string& he
                    ? std::string()
                    : "expected a whole number from 0 up, got " + text;
       },
-      "UINT");
-  command->add_option("--seed", *seed, help)->default_val(0)->check(unsigned_number);
+      "");
+  command->add_option("--seed", *seed, help)
+      ->default_val(0)
+      ->check(unsigned_number)
+      ->option_text("N");
+}
+
+void AddQuietFlag(CLI::App* command, bool* quiet) {
+  command->add_flag("--quiet", *quiet, "No progress lines on stderr");
+}
+
+// "--version": the program's version and the shipped model it plans with, by its SHA-256.
+std::string VersionText() {
+  const std::filesystem::path model = clutterpick::app::DefaultModelPath();
+  return std::string("clutterpick ") + CLUTTERPICK_VERSION + "\nmodel " + model.string() +
+         " sha256 " + clutterpick::core::Sha256HexOfFile(model) + "\ndata " +
+         model.parent_path().parent_path().string();
 }
 
 }  // namespace
@@ -31,14 +52,21 @@ void AddSeedOption(CLI::App* command, unsigned long* seed, const std::string& he
 int main(int argc, char** argv) {
   using namespace clutterpick;
   CLI::App app{"clutterpick: slide-support manipulation planning in clutter"};
+  app.formatter(std::make_shared<app::HelpFormatter>());  // subcommands inherit it
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Print help for every subcommand");
+  app.set_version_flag("--version", VersionText, "Print the version and the shipped model's hash");
+  app.footer(
+      "\nStart with docs/getting-started.md. Every subcommand has --help with an example.\n"
+      "Exit status: 0 done, 2 a mistake in the input (one line on stderr says which), 1 an\n"
+      "internal failure.");
 
   app::ValidateOptions validate;
   CLI::App* validate_cmd =
       app.add_subcommand("validate", "Check scene files (schema, geometry, stability)");
   validate_cmd->add_option("scenes", validate.scenes, "Scene files (clutterpick.scene/1)")
-      ->required();
+      ->required()
+      ->option_text("FILE ...");
   validate_cmd->add_flag("!--no-settle", validate.settle, "Skip the settling (stability) check");
   CLI::Option* allow_unstable = validate_cmd->add_flag(
       "--allow-unstable", validate.allow_unstable,
@@ -51,10 +79,14 @@ int main(int argc, char** argv) {
   app::SimulateOptions simulate;
   CLI::App* simulate_cmd =
       app.add_subcommand("simulate", "Settle a scene and carry out actions in the world");
-  simulate_cmd->add_option("scene", simulate.scene, "Scene file")->required();
-  simulate_cmd->add_option(
-      "--do", simulate.actions,
-      "An action: \"slide DIR DIST [SUPPORT_ID]\", \"remove ID\" or \"grasp\" (repeatable)");
+  simulate_cmd->add_option("scene", simulate.scene, "Scene file")->required()->option_text("FILE");
+  simulate_cmd
+      ->add_option("--do", simulate.actions,
+                   "An action, repeatable: \"slide DIR DIST [HELD_ID]\" (DIR 0-15 in 22.5 degree "
+                   "steps from +x, DIST in m), \"remove ID [at X Y YAW OPENING]\", \"grasp [at X "
+                   "Y YAW OPENING]\" (the gripper's centre in m, closing direction in rad, "
+                   "opening in m; docs/actions.md)")
+      ->option_text("ACTION");
   simulate_cmd->add_flag("--json", simulate.json, "Print one JSON document");
   AddSeedOption(simulate_cmd, &simulate.seed, "Random seed");
 
@@ -67,11 +99,14 @@ int main(int argc, char** argv) {
                    "board | edge | stack")
       ->required()
       ->check(CLI::IsMember({"random", "perturb", "slide", "board", "edge", "stack"}));
-  generate_cmd->add_option("--base", generate.base, "Scene to perturb (perturb only)");
+  generate_cmd->add_option("--base", generate.base, "Scene to perturb (perturb only)")
+      ->option_text("FILE");
   generate_cmd->add_option("--count", generate.count, "How many scenes")
       ->default_val(10)
       ->check(CLI::Range(1, 100000));
-  generate_cmd->add_option("--out", generate.out_dir, "Output directory")->required();
+  generate_cmd->add_option("--out", generate.out_dir, "Output directory (created)")
+      ->required()
+      ->option_text("DIR");
   generate_cmd->add_option("--prefix", generate.prefix,
                            "File name prefix (default: pile or the base's name)");
   generate_cmd->add_option("--shift", generate.shift_m, "Largest shift of a box (m, perturb)")
@@ -81,16 +116,18 @@ int main(int argc, char** argv) {
       ->default_val(10.0)
       ->check(CLI::Range(0.0, 90.0));
   AddSeedOption(generate_cmd, &generate.seed, "Random seed");
+  AddQuietFlag(generate_cmd, &generate.quiet);
 
   app::ObserveOptions observe;
   CLI::App* observe_cmd = app.add_subcommand(
       "observe", "Settle a scene, take a camera frame and write what perception makes of it");
-  observe_cmd->add_option("scene", observe.scene, "Scene file")->required();
+  observe_cmd->add_option("scene", observe.scene, "Scene file")->required()->option_text("FILE");
   observe_cmd
       ->add_option("--out", observe.out_dir,
-                   "Output directory: depth.png, segments.png, scene.png, "
-                   "observation.json, belief.json")
-      ->required();
+                   "Output directory (created): depth.png, depth_preview.png, segments.png, "
+                   "scene.png, observation.json, belief.json")
+      ->required()
+      ->option_text("DIR");
   AddSeedOption(observe_cmd, &observe.seed, "Random seed (camera noise, belief sampling)");
 
   app::DatasetOptions dataset;
@@ -104,18 +141,26 @@ int main(int argc, char** argv) {
   dataset_cmd->add_option("--samples", dataset.samples, "Rows (real: after augmentation)")
       ->default_val(3000)
       ->check(CLI::Range(1L, 10000000L));
-  dataset_cmd->add_option("--out", dataset.out, "Output file (.h5)")->required();
+  dataset_cmd->add_option("--out", dataset.out, "Output file (.h5; its folder is created)")
+      ->required()
+      ->option_text("FILE");
   AddSeedOption(dataset_cmd, &dataset.seed, "Random seed");
   dataset_cmd->add_option("--threads", dataset.threads, "Worker threads")
       ->default_val(2)
       ->check(CLI::Range(1, 64));
+  AddQuietFlag(dataset_cmd, &dataset.quiet);
 
   app::TrainOptions train;
   CLI::App* train_cmd = app.add_subcommand("train", "Train the transition network");
-  train_cmd->add_option("--data", train.data, "Dataset files (repeatable)")->required();
+  train_cmd->add_option("--data", train.data, "Dataset files (repeatable)")
+      ->required()
+      ->option_text("FILE ...");
   train_cmd
-      ->add_option("--out", train.out, "Model file to write (.pt); also OUT.loss.csv, OUT.loss.png")
-      ->required();
+      ->add_option("--out", train.out,
+                   "Model file to write (.pt; its folder is created); also OUT.loss.csv, "
+                   "OUT.loss.png")
+      ->required()
+      ->option_text("FILE");
   train_cmd->add_option("--epochs", train.epochs, "Epochs")
       ->default_val(400)
       ->check(CLI::Range(1, 100000));
@@ -123,12 +168,17 @@ int main(int argc, char** argv) {
   train_cmd->add_option("--loss", train.loss, "Loss of the motion: mse (the paper's) | huber | l1")
       ->default_val("mse")
       ->check(CLI::IsMember({"mse", "huber", "l1"}));
+  AddQuietFlag(train_cmd, &train.quiet);
 
   app::ModelEvalOptions model_eval;
   CLI::App* model_eval_cmd = app.add_subcommand(
       "model-eval", "Errors of the learned, static (and physics) models on a dataset");
-  model_eval_cmd->add_option("--model", model_eval.model, "Model file")->required();
-  model_eval_cmd->add_option("--data", model_eval.data, "Dataset file")->required();
+  model_eval_cmd->add_option("--model", model_eval.model, "Model file")
+      ->required()
+      ->option_text("FILE");
+  model_eval_cmd->add_option("--data", model_eval.data, "Dataset file")
+      ->required()
+      ->option_text("FILE");
   model_eval_cmd->add_flag("--json", model_eval.json, "Print one JSON document");
   model_eval_cmd->add_flag("--physics", model_eval.physics,
                            "Also run the physics oracle (slow: the first --physics-samples)");
@@ -176,7 +226,8 @@ int main(int argc, char** argv) {
   auto add_planning = [](CLI::App* cmd, app::PlanningOptions& planning) {
     cmd->add_option("--model", planning.model,
                     "Transition model: a model file, \"static\" or \"physics\" (default: the "
-                    "shipped models/default.pt)");
+                    "shipped models/default.pt)")
+        ->option_text("FILE|static|physics");
     cmd->add_option("--sims", planning.simulations, "POMCP simulations per decision")
         ->default_val(1000)
         ->check(CLI::Range(1L, 100000000L));
@@ -184,7 +235,8 @@ int main(int argc, char** argv) {
                     "Slide lengths the planner offers, in metres (default 0.03; e.g. "
                     "--slide-lengths 0.03 0.06; a length above 0.03 is predicted by the network "
                     "in 3 cm steps)")
-        ->check(CLI::Range(0.005, 0.2));
+        ->check(CLI::Range(0.005, 0.2))
+        ->option_text("M ...");
     cmd->add_option("--collapse-penalty", planning.collapse_penalty,
                     "Penalty of a predicted collapse (0: the paper's rewards)")
         ->default_val(10.0)
@@ -206,8 +258,9 @@ int main(int argc, char** argv) {
   app::PlanOptions plan;
   CLI::App* plan_cmd = app.add_subcommand(
       "plan", "Observe a scene and choose one action: the root's action values and visits");
-  plan_cmd->add_option("scene", plan.scene, "Scene file")->required();
+  plan_cmd->add_option("scene", plan.scene, "Scene file")->required()->option_text("FILE");
   plan_cmd->add_option("--method", plan.method, "proposed | single-arm | simple | simple-target")
+      ->option_text("METHOD")
       ->default_val("proposed")
       ->check(methods);
   add_planning(plan_cmd, plan.planning);
@@ -216,52 +269,114 @@ int main(int argc, char** argv) {
   app::RunOptions run;
   CLI::App* run_cmd = app.add_subcommand(
       "run", "One closed-loop episode: observe, update the belief, plan, act, until done");
-  run_cmd->add_option("scene", run.scene, "Scene file")->required();
+  run_cmd->add_option("scene", run.scene, "Scene file")->required()->option_text("FILE");
   run_cmd->add_option("--method", run.method, "proposed | single-arm | simple | simple-target")
+      ->option_text("METHOD")
       ->default_val("proposed")
       ->check(methods);
   add_planning(run_cmd, run.planning);
-  run_cmd->add_option("--report", run.report_dir, "Write report.html (and the tables) here");
-  run_cmd->add_flag("--json", run.json, "Print one JSON document");
+  run_cmd
+      ->add_option("--report", run.report_dir,
+                   "Write report.html, results.json and the tables in this directory (created)")
+      ->option_text("DIR");
+  run_cmd->add_flag("--json", run.json,
+                    "Print one JSON document; each step's \"do\" replays it with simulate --do");
 
   app::EvaluateOptions evaluate;
   CLI::App* evaluate_cmd = app.add_subcommand(
       "evaluate", "Many scenes x methods x repeats on both cores: results, tables, report");
-  evaluate_cmd->add_option("--scenes", evaluate.scenes, "Scene directories or files")->required();
-  evaluate_cmd->add_option("--methods", evaluate.methods, "Comma-separated methods")
+  evaluate_cmd
+      ->add_option("--scenes", evaluate.scenes,
+                   "Scene directories (every *.json) or files; a directory names its scene set "
+                   "in the tables unless the scenes are the shipped ones")
+      ->required()
+      ->option_text("PATH ...");
+  evaluate_cmd
+      ->add_option("--methods", evaluate.methods,
+                   "Comma-separated: proposed, single-arm, simple, simple-target")
+      ->option_text("LIST")
       ->default_val("proposed,single-arm,simple,simple-target");
   evaluate_cmd->add_option("--repeats", evaluate.repeats, "Episodes per scene and method")
       ->default_val(1)
       ->check(CLI::Range(1, 10000));
-  evaluate_cmd->add_option("--out", evaluate.out_dir, "Output directory")->required();
+  evaluate_cmd->add_option("--out", evaluate.out_dir, "Output directory (created)")
+      ->required()
+      ->option_text("DIR");
   evaluate_cmd->add_option("--threads", evaluate.threads, "Episodes run side by side")
       ->default_val(2)
       ->check(CLI::Range(1, 64));
-  evaluate_cmd->add_option("--pictures", evaluate.pictures, "auto | all | none")
+  evaluate_cmd
+      ->add_option("--pictures", evaluate.pictures,
+                   "Pictures of each step in report.html: auto (every scene but random piles, "
+                   "whose hundreds of episodes would make the page heavy) | all | none")
       ->default_val("auto")
       ->check(CLI::IsMember({"auto", "all", "none"}));
   add_planning(evaluate_cmd, evaluate.planning);
+  AddQuietFlag(evaluate_cmd, &evaluate.quiet);
 
   app::DemoOptions demo;
   CLI::App* demo_cmd = app.add_subcommand(
       "demo",
       "The main job: every method on the shipped patterns, Scenes A and B and the slide suite");
-  demo_cmd->add_option("--out", demo.out_dir, "Output directory")->default_val("demo-out");
-  demo_cmd->add_option("--scenes", demo.scenes_dir,
-                       "Scene directory (default: the shipped scenes/)");
+  demo_cmd->add_option("--out", demo.out_dir, "Output directory (created)")
+      ->default_val("demo-out")
+      ->option_text("DIR");
+  demo_cmd
+      ->add_option("--scenes", demo.scenes_dir,
+                   "Scene directory with pattern*, sceneA*, sceneB* and slide* files (default: "
+                   "the shipped scenes)")
+      ->option_text("DIR");
   demo_cmd->add_option("--threads", demo.threads, "Episodes run side by side")
       ->default_val(2)
       ->check(CLI::Range(1, 64));
   add_planning(demo_cmd, demo.planning);
+  AddQuietFlag(demo_cmd, &demo.quiet);
+
+  // One example each, runnable from the repository's root.
+  validate_cmd->footer(
+      "\nExample:\n  clutterpick validate scenes/pattern01.json scenes/sceneA_001.json");
+  simulate_cmd->footer(
+      "\nExample:\n  clutterpick simulate scenes/pattern01.json --do \"slide 4 0.03 b1\" --do "
+      "grasp");
+  generate_cmd->footer(
+      "\nExamples:\n  clutterpick generate random --count 20 --seed 1 --out my-piles\n"
+      "  clutterpick generate perturb --base scenes/pattern01.json --count 5 --out my-patterns");
+  observe_cmd->footer("\nExample:\n  clutterpick observe scenes/pattern01.json --out seen");
+  dataset_cmd->footer(
+      "\nExample:\n  clutterpick dataset --kind sim --samples 200 --out data/sim200.h5");
+  train_cmd->footer(
+      "\nExample:\n  clutterpick train --data data/sim200.h5 --epochs 50 --out models/mine.pt");
+  model_eval_cmd->footer(
+      "\nExample:\n  clutterpick model-eval --model models/mine.pt --data data/sim200.h5");
+  pomdp_bench_cmd->footer(
+      "\nExample:\n  clutterpick pomdp-bench rocksample --size 7 --rocks 8 --sims 1000 --runs 20");
+  plan_cmd->footer("\nExample:\n  clutterpick plan scenes/pattern01.json --sims 300");
+  run_cmd->footer(
+      "\nExample:\n  clutterpick run scenes/pattern01.json --report my-run   (then open "
+      "my-run/report.html)");
+  evaluate_cmd->footer(
+      "\nExample:\n  clutterpick evaluate --scenes my-piles --methods proposed,simple --out "
+      "my-study");
+  demo_cmd->footer("\nExample:\n  clutterpick demo --out demo-out");
 
   try {
+    const std::vector<std::string> words(argv + 1, argv + argc);
+    if (const std::optional<std::string> unknown = app::UnknownWord(app, words)) {
+      std::fprintf(stderr, "clutterpick: %s\n", unknown->c_str());
+      return kExitBadInput;
+    }
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "clutterpick: %s (see --help)\n", e.what());
+    return kExitBadInput;
+  } catch (const core::InputError& e) {  // from --version: no shipped model found
+    std::fprintf(stderr, "clutterpick: %s\n", e.what());
     return kExitBadInput;
   }
 
@@ -280,6 +395,10 @@ int main(int argc, char** argv) {
     if (*demo_cmd) return app::Demo(demo);
   } catch (const core::InputError& e) {
     std::fprintf(stderr, "clutterpick: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the user gave that cannot be made or written (permissions, a file in the way).
+    std::fprintf(stderr, "clutterpick: %s: %s\n", e.path1().c_str(), e.code().message().c_str());
     return kExitBadInput;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "clutterpick: internal error: %s\n", e.what());

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "clutterpick/cell/scripted_action.h"
 #include "clutterpick/eval/top_down_picture.h"
 #include "clutterpick/perception/perception.h"
 #include "clutterpick/world/world.h"
@@ -85,6 +86,8 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
       const core::Action action = ToWorld(command.action, to_world);
       record.action = core::FormatAction(action, episode.ids);
       record.world_action = action;
+      record.pose = command.pose;
+      record.replay = cell::FormatScriptedAction({action, command.pose}, episode.ids);
       if (config.decide_only) break;
       result = world.Execute(action, command.pose);
       if (!result.rejected) break;

@@ -112,6 +112,7 @@ ordered_json EpisodeJson(const EpisodeResult& episode, bool with_timing) {
   for (const EpisodeStep& s : episode.steps) {
     ordered_json step;
     step["action"] = s.action;
+    step["do"] = s.replay;
     step["ok"] = s.ok;
     step["moving_amount_mm"] = Round(s.moving_amount_mm, 1);
     if (with_timing) step["plan_ms"] = Round(s.plan_ms, 1);
@@ -129,6 +130,7 @@ ordered_json EpisodeJson(const EpisodeResult& episode, bool with_timing) {
   }
   ordered_json out;
   out["scene"] = episode.scene;
+  out["suite"] = SuiteOfEpisode(episode);
   out["method"] = episode.method;
   out["stable"] = episode.stable;
   if (!episode.stable) out["instability"] = episode.instability;
@@ -141,12 +143,17 @@ ordered_json EpisodeJson(const EpisodeResult& episode, bool with_timing) {
   return out;
 }
 
-std::string SuiteOf(const std::string& scene_name) {
+std::string SuiteOf(const std::string& scene_name, const std::string& set_name) {
   if (scene_name.rfind("pattern", 0) == 0) return "patterns";
   if (scene_name.rfind("sceneA", 0) == 0) return "Scene A";
   if (scene_name.rfind("sceneB", 0) == 0) return "Scene B";
   if (scene_name.rfind("slide", 0) == 0) return "slide suite";
-  return "random piles";
+  if (scene_name.rfind("pile_", 0) == 0 || set_name.empty()) return "random piles";
+  return set_name;
+}
+
+std::string SuiteOfEpisode(const EpisodeResult& episode) {
+  return episode.suite.empty() ? SuiteOf(episode.scene) : episode.suite;
 }
 
 bool CleanSuccess(const EpisodeResult& episode) {
@@ -163,7 +170,7 @@ bool HeldASlide(const EpisodeResult& episode) {
 
 std::vector<MethodSummary> Summarise(const std::vector<EpisodeResult>& episodes) {
   std::map<std::pair<std::string, std::string>, std::vector<const EpisodeResult*>> groups;
-  for (const EpisodeResult& e : episodes) groups[{SuiteOf(e.scene), e.method}].push_back(&e);
+  for (const EpisodeResult& e : episodes) groups[{SuiteOfEpisode(e), e.method}].push_back(&e);
   std::vector<MethodSummary> out;
   for (const auto& [key, members] : groups) {
     MethodSummary s;
@@ -205,9 +212,9 @@ std::string TablesMarkdown(const std::vector<MethodSummary>& summary) {
       suite = s.suite;
       const std::string title = suite == "patterns"      ? "Table I: the ten patterns"
                                 : suite == "slide suite" ? "Table I layout: the slide suite"
-                                : suite == "Scene A" || suite == "Scene B"
-                                    ? "Table II: " + suite
-                                    : "Large study: " + suite;
+                                : suite == "Scene A" || suite == "Scene B" ? "Table II: " + suite
+                                : suite == "random piles" ? "Large study: random piles"
+                                                          : "Scene set: " + suite;
       out += fmt::format(
           "\n## {}\n\n| method | success | 95% interval | clean | action steps | "
           "moving amount (mm) | held slide | collapse | grasp failed | step limit | fault |\n"

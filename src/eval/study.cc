@@ -29,10 +29,10 @@ EpisodeResult RunSceneEpisode(const std::string& file, const core::Scene& scene,
 
 std::vector<EpisodeResult> RunStudy(const std::vector<StudyJob>& jobs,
                                     const model::TransitionModel& model, int threads,
-                                    const std::function<void(size_t, size_t)>& progress) {
+                                    const StudyProgress& progress) {
   std::vector<EpisodeResult> results(jobs.size());
   std::atomic<size_t> next{0}, done{0};
-  std::mutex error_mutex;
+  std::mutex error_mutex, progress_mutex;
   std::exception_ptr error;
   std::atomic<bool> failed{false};  // the first error stops every worker
   // Episodes side by side take one LibTorch thread each, so that they do not compete.
@@ -46,8 +46,10 @@ std::vector<EpisodeResult> RunStudy(const std::vector<StudyJob>& jobs,
         if (!error) error = std::current_exception();
         failed = true;
       }
-      const size_t finished = ++done;
-      if (progress) progress(finished, jobs.size());
+      if (progress && !failed) {
+        const std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(++done, jobs.size(), results[i]);
+      }
     }
   };
   std::vector<std::thread> workers;

@@ -36,19 +36,34 @@ void Write(const cv::Mat& image, const std::filesystem::path& path) {
 
 }  // namespace
 
-json ObservationToJson(const core::Observation& observation) {
+namespace {
+
+// The scene's id of the box printed in `color`, else a name of its place in `fallback`.
+std::string IdOf(const core::Rgb& color, const std::vector<std::string>& ids,
+                 const std::string& fallback) {
+  for (size_t j = 0; j < ids.size(); ++j) {
+    if (cell::ObjectColor(static_cast<int>(j)) == color) return ids[j];
+  }
+  return fallback;
+}
+
+}  // namespace
+
+json ObservationToJson(const core::Observation& observation, const std::vector<std::string>& ids) {
   json boxes = json::array();
-  for (const core::ObservedBox& b : observation.boxes) {
+  for (size_t k = 0; k < observation.boxes.size(); ++k) {
+    const core::ObservedBox& b = observation.boxes[k];
     json box;
-    box["center"] = {Round(b.center.x(), 1e-4), Round(b.center.y(), 1e-4)};
-    box["yaw"] = Round(b.yaw, 1e-4);
-    box["size"] = {Round(b.size.x(), 1e-4), Round(b.size.y(), 1e-4)};
-    box["top_z"] = Round(b.top_z, 1e-4);
-    box["grid"] = {b.grid[0], b.grid[1]};
-    box["yaw_bin"] = b.yaw_bin;
-    box["visible_area"] = Round(b.visible_area_m2, 1e-7);
+    box["id"] = IdOf(b.color, ids, fmt::format("seen{}", k + 1));
     box["is_target"] = b.is_target;
     box["color"] = Color(b.color);
+    box["center_m"] = {Round(b.center.x(), 1e-4), Round(b.center.y(), 1e-4)};
+    box["yaw_rad"] = Round(b.yaw, 1e-4);
+    box["size_m"] = {Round(b.size.x(), 1e-4), Round(b.size.y(), 1e-4)};
+    box["top_z_m"] = Round(b.top_z, 1e-4);
+    box["visible_area_m2"] = Round(b.visible_area_m2, 1e-7);
+    box["grid"] = {b.grid[0], b.grid[1]};
+    box["yaw_bin"] = b.yaw_bin;
     boxes.push_back(box);
   }
   json document;
@@ -58,15 +73,22 @@ json ObservationToJson(const core::Observation& observation) {
   return document;
 }
 
-json BeliefToJson(const Belief& belief) {
+json BeliefToJson(const Belief& belief, const std::vector<std::string>& ids) {
+  json object_ids = json::array();
+  for (size_t i = 0; i < belief.colors.size(); ++i) {
+    object_ids.push_back(IdOf(belief.colors[i], ids, fmt::format("seen{}", i + 1)));
+  }
   json particles = json::array();
   for (const Particle& p : belief.particles) {
     json objects = json::array();
-    for (const core::ObjectState& o : p.state.objects) {
+    for (size_t i = 0; i < p.state.objects.size(); ++i) {
+      const core::ObjectState& o = p.state.objects[i];
       json object;
-      object["pos"] = {Round(o.pos.x(), 1e-4), Round(o.pos.y(), 1e-4), Round(o.pos.z(), 1e-4)};
-      object["yaw"] = Round(o.yaw, 1e-4);
-      object["size"] = {Round(o.size.x(), 1e-4), Round(o.size.y(), 1e-4), Round(o.size.z(), 1e-4)};
+      object["id"] = object_ids[i];
+      object["pos_m"] = {Round(o.pos.x(), 1e-4), Round(o.pos.y(), 1e-4), Round(o.pos.z(), 1e-4)};
+      object["yaw_rad"] = Round(o.yaw, 1e-4);
+      object["size_m"] = {Round(o.size.x(), 1e-4), Round(o.size.y(), 1e-4),
+                          Round(o.size.z(), 1e-4)};
       objects.push_back(object);
     }
     json particle;
@@ -79,10 +101,11 @@ json BeliefToJson(const Belief& belief) {
   json counts = json::array();
   for (const auto& h : belief.hypotheses) counts.push_back(h.size());
   json document;
-  document["particles"] = particles;
+  document["object_ids"] = object_ids;
   document["object_colors"] = colors;
   document["hypotheses_per_object"] = counts;
   document["combinations"] = belief.combinations;
+  document["particles"] = particles;
   return document;
 }
 

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -174,15 +175,23 @@ TEST(CliTest, SimulatePrintsTheDocumentedJsonByteForByteTheSameEachTime) {
   EXPECT_TRUE(slide["ok"]);
   EXPECT_TRUE(slide["fault"].is_null());
   EXPECT_FALSE(slide["collapse"]);
-  EXPECT_GT(slide["translation_mm"]["t"].get<double>(), 25.0);
-  EXPECT_LT(slide["translation_mm"]["b1"].get<double>(), 5.0);
-  EXPECT_EQ(slide["moving_amount_mm"], slide["translation_mm"]["b1"]);
-  for (const char* key : {"id", "pos", "yaw", "tilt_deg", "lifted"}) {
+  // One unit in the whole document: metres and radians, named in the keys.
+  EXPECT_GT(slide["translation_m"]["t"].get<double>(), 0.025);
+  EXPECT_LT(slide["translation_m"]["b1"].get<double>(), 0.005);
+  EXPECT_EQ(slide["moving_amount_m"], slide["translation_m"]["b1"]);
+  for (const char* key : {"id", "removed", "pos_m", "yaw_rad", "tilt_rad"}) {
     EXPECT_TRUE(slide["objects"][0].contains(key)) << key;
   }
-  EXPECT_TRUE(document["steps"][2]["objects"][1]["lifted"]);
+  EXPECT_FALSE(slide["objects"][0]["removed"]);
+  EXPECT_NEAR(slide["objects"][0]["pos_m"][2].get<double>(), 0.015, 0.002);
+  // A removed box is marked removed and has no pose.
+  const nlohmann::json& removed = document["steps"][2]["objects"][1];
+  EXPECT_TRUE(removed["removed"]);
+  EXPECT_TRUE(removed["pos_m"].is_null());
   EXPECT_TRUE(document["steps"][3]["ok"]);
-  EXPECT_TRUE(document["steps"][3]["objects"][0]["lifted"]);
+  EXPECT_TRUE(document["steps"][3]["objects"][0]["removed"]);
+  const std::string text = first.out;
+  EXPECT_EQ(text.find("_mm\""), std::string::npos) << "millimetres in a metre document";
 }
 
 TEST(CliTest, ValidateAcceptsTheShippedScenesStrictly) {
@@ -251,8 +260,8 @@ TEST(CliTest, ObserveWritesTheFiveFilesOfTheDocumentedFormatsReproducibly) {
   ASSERT_EQ(a.exit_code, 0) << a.err;
   const Outcome b = RunCli("observe " + scene.string() + " --out " + second.string() + " --seed 4");
   ASSERT_EQ(b.exit_code, 0) << b.err;
-  for (const std::string name :
-       {"depth.png", "segments.png", "scene.png", "observation.json", "belief.json"}) {
+  for (const std::string name : {"depth.png", "depth_preview.png", "segments.png", "scene.png",
+                                 "observation.json", "belief.json"}) {
     ASSERT_TRUE(fs::exists(first / name)) << name;
     EXPECT_GT(fs::file_size(first / name), 100u) << name;
     EXPECT_EQ(Slurp(first / name), Slurp(second / name)) << name << " differs between runs";
@@ -263,18 +272,33 @@ TEST(CliTest, ObserveWritesTheFiveFilesOfTheDocumentedFormatsReproducibly) {
   EXPECT_EQ(depth.substr(1, 3), "PNG");
   EXPECT_EQ(static_cast<int>(static_cast<unsigned char>(depth[24])), 16);
   EXPECT_EQ(static_cast<int>(static_cast<unsigned char>(depth[25])), 0);
+  // The preview beside it is 8 bits a channel, for an image viewer.
+  const std::string preview = Slurp(first / "depth_preview.png");
+  ASSERT_GT(preview.size(), 26u);
+  EXPECT_EQ(static_cast<int>(static_cast<unsigned char>(preview[24])), 8);
 
   const auto observation = nlohmann::json::parse(Slurp(first / "observation.json"));
   ASSERT_EQ(observation["boxes"].size(), 2u);  // the target and the small box on it
   int targets = 0;
+  std::set<std::string> ids;
   for (const auto& box : observation["boxes"]) {
-    for (const char* key :
-         {"center", "yaw", "size", "top_z", "grid", "yaw_bin", "visible_area", "is_target"}) {
+    for (const char* key : {"id", "is_target", "color", "center_m", "yaw_rad", "size_m", "top_z_m",
+                            "visible_area_m2", "grid", "yaw_bin"}) {
       EXPECT_TRUE(box.contains(key)) << key;
     }
     targets += box["is_target"].get<bool>();
+    ids.insert(box["id"].get<std::string>());
+    // The scene's ids: the target "t" is the box perception calls the target.
+    EXPECT_EQ(box["is_target"].get<bool>(), box["id"] == "t");
   }
   EXPECT_EQ(targets, 1);
+  EXPECT_EQ(ids, (std::set<std::string>{"t", "b1"}));
+  // b1's top, 4 cm tall on the 3 cm target: 7 cm up.
+  for (const auto& box : observation["boxes"]) {
+    if (box["id"] == "b1") {
+      EXPECT_NEAR(box["top_z_m"].get<double>(), 0.07, 0.005);
+    }
+  }
   // b1 (5 x 5 cm) on a 14 x 10 cm target: 25 / 140 of it hidden.
   EXPECT_NEAR(observation["target"]["occlusion"].get<double>(), 25.0 / 140.0, 0.03);
   EXPECT_TRUE(observation["target"].contains("graspability"));
@@ -287,7 +311,8 @@ TEST(CliTest, ObserveWritesTheFiveFilesOfTheDocumentedFormatsReproducibly) {
     total_weight += particle["weight"].get<double>();
     ASSERT_EQ(particle["objects"].size(), 2u);
     // The target first, with its known size.
-    EXPECT_NEAR(particle["objects"][0]["size"][2].get<double>(), 0.03, 1e-9);
+    EXPECT_EQ(particle["objects"][0]["id"], "t");
+    EXPECT_NEAR(particle["objects"][0]["size_m"][2].get<double>(), 0.03, 1e-9);
   }
   EXPECT_NEAR(total_weight, 1.0, 1e-9);
 }

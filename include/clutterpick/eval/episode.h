@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "clutterpick/agent/agent.h"
+#include "clutterpick/cell/hands.h"
 #include "clutterpick/core/action.h"
 #include "clutterpick/core/geometry.h"
 #include "clutterpick/core/scene.h"
@@ -45,6 +46,11 @@ class UnstableScene : public std::runtime_error {
 struct EpisodeStep {
   std::string action;  // text form with the scene's ids ("slide 3 0.03 b1")
   core::Action world_action;
+  // The gripper's pose of a remove or grasp, as the agent chose it from the image.
+  std::optional<cell::GraspPose> pose;
+  // The action as `simulate --do` takes it, pose included: feeding every step's `replay` to
+  // simulate reproduces the episode's world states exactly.
+  std::string replay;
   bool ok = false;                // the world carried it out as commanded
   std::string reason;             // why not
   double moving_amount_mm = 0.0;  // slides only: the other boxes' summed translation
@@ -67,6 +73,9 @@ struct EpisodeStep {
 
 struct EpisodeResult {
   std::string scene;
+  // The table it is counted in: "patterns", "Scene A", "Scene B", "slide suite", "random
+  // piles", or a user's scene set by its folder's name (SuiteOf).
+  std::string suite;
   std::string method;
   bool stable = true;       // the scene settled without moving
   std::string instability;  // what moved while settling, when it was not stable

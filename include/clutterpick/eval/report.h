@@ -13,13 +13,17 @@ namespace clutterpick::eval {
 // document, so that they are stable and readable.
 double RoundDecimals(double x, int decimals);
 
-// One episode as `run --json` prints it (DESIGN.md section 5). `with_timing` adds the
+// One episode as `run --json` prints it (docs/output-formats.md). `with_timing` adds the
 // wall-clock field plan_ms per step; without it the document depends only on the seed.
 nlohmann::ordered_json EpisodeJson(const EpisodeResult& episode, bool with_timing);
 
 // Which table a scene belongs to, by its name: "patterns" (pattern01-10: the paper's Table I),
-// "Scene A", "Scene B" (Table II), otherwise "random piles" (the large study).
-std::string SuiteOf(const std::string& scene_name);
+// "Scene A", "Scene B" (Table II), "slide suite", "random piles" (pile_*, the generator's
+// names: the large study); any other scene is counted under `set_name`, the folder or name of
+// the set it came in, and under "random piles" when that is empty.
+std::string SuiteOf(const std::string& scene_name, const std::string& set_name = "");
+// An episode's suite: its own label when set, else SuiteOf its scene's name.
+std::string SuiteOfEpisode(const EpisodeResult& episode);
 
 // Per suite and method: episodes, successes with a 95% Wilson interval, mean action steps of
 // the successful episodes and mean moving amount with 95% normal intervals, failure causes.

@@ -27,10 +27,13 @@ EpisodeResult RunSceneEpisode(const std::string& file, const core::Scene& scene,
 
 // Every job on `threads` workers, the results in job order: each episode has its own seed, so
 // the output does not depend on the scheduling. The first error stops the workers and is
-// rethrown. `progress(done, total)`, when set, is called after each episode (from any worker).
+// rethrown. `progress(done, total, episode)`, when set, is called after each episode with the
+// episode just finished, from any worker but never two at a time.
+using StudyProgress =
+    std::function<void(size_t done, size_t total, const EpisodeResult& just_finished)>;
 std::vector<EpisodeResult> RunStudy(const std::vector<StudyJob>& jobs,
                                     const model::TransitionModel& model, int threads,
-                                    const std::function<void(size_t, size_t)>& progress = {});
+                                    const StudyProgress& progress = {});
 
 // The q-quantile (0..1) of `values` by linear interpolation; 0 for none.
 double Percentile(std::vector<double> values, double q);

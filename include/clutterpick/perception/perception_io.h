@@ -1,6 +1,8 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -11,11 +13,12 @@
 
 namespace clutterpick::perception {
 
-// `observation.json` and `belief.json` of DESIGN.md section 5 (each box also carries its
-// colour, and the belief the colour of each of its objects, so that a reader can tell which box
-// is which from one frame to the next).
-nlohmann::ordered_json ObservationToJson(const core::Observation& observation);
-nlohmann::ordered_json BeliefToJson(const Belief& belief);
+// `observation.json` and `belief.json` (docs/output-formats.md), lengths in metres, angles in
+// radians. Each box carries an id: ids[j] for the box printed in cell::ObjectColor(j) (a
+// scene's ids in State order, when the caller knows them), else "seenK" by its place.
+nlohmann::ordered_json ObservationToJson(const core::Observation& observation,
+                                         const std::vector<std::string>& ids = {});
+nlohmann::ordered_json BeliefToJson(const Belief& belief, const std::vector<std::string>& ids = {});
 
 // Depth as a 16-bit PNG in millimetres (0 where nothing was hit). Throws std::runtime_error
 // when the file cannot be written.

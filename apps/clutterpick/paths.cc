@@ -1,0 +1,35 @@
+#include "paths.h"
+
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "clutterpick/core/error.h"
+
+namespace clutterpick::app {
+
+namespace fs = std::filesystem;
+
+fs::path DataDirectory() {
+  if (const char* dir = std::getenv("CLUTTERPICK_DATA_DIR"); dir != nullptr && *dir != '\0') {
+    if (!fs::exists(fs::path(dir) / "models" / "default.pt")) {
+      throw core::InputError("CLUTTERPICK_DATA_DIR", dir, "holds no models/default.pt");
+    }
+    return fs::path(dir);
+  }
+  std::error_code error;
+  const fs::path program = fs::read_symlink("/proc/self/exe", error);
+  const fs::path bin = program.parent_path();
+  const std::vector<fs::path> candidates = {bin.parent_path() / "share" / "clutterpick",
+                                            bin / "share" / "clutterpick"};
+  for (const fs::path& dir : candidates) {
+    if (fs::exists(dir / "models" / "default.pt", error)) return fs::weakly_canonical(dir, error);
+  }
+  throw core::InputError(program.string(), "",
+                         "the shipped models and scenes are not in " + candidates[0].string() +
+                             "; install clutterpick or set CLUTTERPICK_DATA_DIR");
+}
+
+fs::path DefaultModelPath() { return DataDirectory() / "models" / "default.pt"; }
+
+}  // namespace clutterpick::app
