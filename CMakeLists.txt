@@ -59,10 +59,12 @@ add_library(clutterpick_core
   src/core/state.cc
 )
 add_library(clutterpick::core ALIAS clutterpick_core)
-target_include_directories(clutterpick_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_include_directories(clutterpick_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_compile_features(clutterpick_core PUBLIC cxx_std_20)  # for projects that link it
 target_link_libraries(clutterpick_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt
-  PRIVATE clutterpick_warnings)
+  PRIVATE $<BUILD_INTERFACE:clutterpick_warnings>)
 
 # --- cell: the robot cell as every module sees it: hands, camera, the pile's rules -------------
 add_library(clutterpick_cell
@@ -75,7 +77,7 @@ add_library(clutterpick_cell
 add_library(clutterpick::cell ALIAS clutterpick_cell)
 target_link_libraries(clutterpick_cell
   PUBLIC clutterpick_core
-  PRIVATE clutterpick_warnings)
+  PRIVATE $<BUILD_INTERFACE:clutterpick_warnings>)
 
 # --- world: the MuJoCo simulation of the cell --------------------------------------------------
 add_library(clutterpick_world
@@ -88,7 +90,7 @@ add_library(clutterpick_world
 add_library(clutterpick::world ALIAS clutterpick_world)
 target_link_libraries(clutterpick_world
   PUBLIC clutterpick_cell
-  PRIVATE mujoco::mujoco clutterpick_warnings)
+  PRIVATE mujoco::mujoco $<BUILD_INTERFACE:clutterpick_warnings>)
 
 # --- perception: segmentation, boxes, graspability, prior belief ----------------------------
 add_library(clutterpick_perception
@@ -104,7 +106,7 @@ add_library(clutterpick_perception
 add_library(clutterpick::perception ALIAS clutterpick_perception)
 target_link_libraries(clutterpick_perception
   PUBLIC clutterpick_cell
-  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs clutterpick_warnings)
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs $<BUILD_INTERFACE:clutterpick_warnings>)
 
 # --- model: transition models, datasets, training (LibTorch, HDF5) ---------------------------
 add_library(clutterpick_model
@@ -118,7 +120,7 @@ add_library(clutterpick::model ALIAS clutterpick_model)
 target_include_directories(clutterpick_model PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(clutterpick_model
   PUBLIC clutterpick_cell
-  PRIVATE ${TORCH_LIBRARIES} ${HDF5_C_LIBRARIES} Threads::Threads clutterpick_warnings)
+  PRIVATE ${TORCH_LIBRARIES} ${HDF5_C_LIBRARIES} Threads::Threads $<BUILD_INTERFACE:clutterpick_warnings>)
 
 # --- physics: the oracle transition model, MuJoCo worlds built from particles -----------------
 add_library(clutterpick_physics
@@ -127,7 +129,7 @@ add_library(clutterpick_physics
 add_library(clutterpick::physics ALIAS clutterpick_physics)
 target_link_libraries(clutterpick_physics
   PUBLIC clutterpick_model clutterpick_world
-  PRIVATE clutterpick_warnings)
+  PRIVATE $<BUILD_INTERFACE:clutterpick_warnings>)
 
 # --- pomdp: the generic POMCP engine (depends on core only) and its benchmark problems ---------
 add_library(clutterpick_pomdp
@@ -137,7 +139,7 @@ add_library(clutterpick_pomdp
 add_library(clutterpick::pomdp ALIAS clutterpick_pomdp)
 target_link_libraries(clutterpick_pomdp
   PUBLIC clutterpick_core Threads::Threads
-  PRIVATE clutterpick_warnings)
+  PRIVATE $<BUILD_INTERFACE:clutterpick_warnings>)
 
 # --- planner: the clutter POMDP on the engine, and the baselines ------------------------------
 add_library(clutterpick_planner
@@ -147,7 +149,7 @@ add_library(clutterpick_planner
 add_library(clutterpick::planner ALIAS clutterpick_planner)
 target_link_libraries(clutterpick_planner
   PUBLIC clutterpick_model clutterpick_pomdp clutterpick_perception
-  PRIVATE clutterpick_warnings)
+  PRIVATE $<BUILD_INTERFACE:clutterpick_warnings>)
 
 # --- agent: the robot's closed loop (observe, believe, decide, record) ------------------------
 add_library(clutterpick_agent
@@ -156,7 +158,7 @@ add_library(clutterpick_agent
 add_library(clutterpick::agent ALIAS clutterpick_agent)
 target_link_libraries(clutterpick_agent
   PUBLIC clutterpick_planner
-  PRIVATE clutterpick_warnings)
+  PRIVATE $<BUILD_INTERFACE:clutterpick_warnings>)
 
 # The modules that reason about the pile must not link the simulator (its true state): the
 # robot sees the world only through camera frames. Checked at configure time.
@@ -181,7 +183,7 @@ add_library(clutterpick_eval
 add_library(clutterpick::eval ALIAS clutterpick_eval)
 target_link_libraries(clutterpick_eval
   PUBLIC clutterpick_world clutterpick_physics clutterpick_agent
-  PRIVATE PkgConfig::CAIRO clutterpick_warnings)
+  PRIVATE PkgConfig::CAIRO $<BUILD_INTERFACE:clutterpick_warnings>)
 
 # One target for users of the whole library.
 add_library(clutterpick INTERFACE)
@@ -202,7 +204,7 @@ set_target_properties(clutterpick_cli PROPERTIES OUTPUT_NAME clutterpick
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_compile_definitions(clutterpick_cli PRIVATE CLUTTERPICK_VERSION="${PROJECT_VERSION}")
 # The build tree's program finds the shipped model and scenes as an installed one does, beside
-# itself in share/clutterpick (app/paths.h).
+# itself in share/clutterpick (apps/clutterpick/paths.h).
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/share/clutterpick)
 foreach(data IN ITEMS models scenes)
   file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${data} ${PROJECT_BINARY_DIR}/share/clutterpick/${data}
@@ -210,6 +212,8 @@ foreach(data IN ITEMS models scenes)
 endforeach()
 target_link_libraries(clutterpick_cli PRIVATE clutterpick::clutterpick CLI11::CLI11
   clutterpick_warnings)
+
+include(cmake/Install.cmake)
 
 if(CLUTTERPICK_BUILD_TESTS)
   enable_testing()

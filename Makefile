@@ -63,7 +63,7 @@ bench: build
 	$(BUILD_DIR)/bench/pomdp_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 
 # Rebuilds the shipped transition model from nothing (about 35 minutes on 2 cores): the two
-# training sets of DESIGN section 4.4 and the slide-suite set (docs/model.md), the 400-epoch
+# training sets of docs/model.md and the slide-suite set (docs/model.md), the 400-epoch
 # training, and the evaluation on test sets whose seeds no training set uses. `dataset`
 # resumes an interrupted file.
 model: build

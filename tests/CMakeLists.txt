@@ -27,7 +27,7 @@ clutterpick_add_test(eval_test
     eval/slide_scenes_test.cc eval/replay_test.cc
   LIBS clutterpick::eval)
 clutterpick_add_test(cli_test
-  SOURCES apps/cli_test.cc apps/cli_mistakes_test.cc
+  SOURCES apps/cli_test.cc apps/cli_mistakes_test.cc apps/getting_started_test.cc
   LIBS clutterpick::core)
 add_dependencies(cli_test clutterpick_cli)
 clutterpick_add_test(perception_test
@@ -62,3 +62,13 @@ foreach(graph IN ITEMS link_through link_clean)
 endforeach()
 set_tests_properties(ModuleBoundaries.link_through PROPERTIES
   PASS_REGULAR_EXPRESSION "planner links world: the modules that reason about the pile")
+
+# cmake --install to a prefix that is then moved: the program, the package and the data still
+# work from there. Not under the sanitizers: an outside project does not link their runtime.
+if(NOT CLUTTERPICK_SANITIZE)
+  add_test(NAME Install.MovedPrefixRunsTheDemoAndLinksAnOutsideProject
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR}
+            ${CMAKE_CURRENT_BINARY_DIR}/install_work ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Install.MovedPrefixRunsTheDemoAndLinksAnOutsideProject PROPERTIES
+    TIMEOUT 600)
+endif()

@@ -317,6 +317,10 @@ std::string ReportHtml(const std::vector<EpisodeResult>& episodes,
         for (PictureBox& box : picture.boxes) {
           box.supported = slide->support >= 0 && box.label == e.ids[slide->support];
         }
+      } else if (s.pose) {
+        const cell::GripperConfig gripper;
+        picture.gripper = PictureGripper{s.pose->center, s.pose->closing_yaw, s.pose->opening_m,
+                                         gripper.finger_thickness_m, gripper.pad_width_m};
       }
       html += "<div class=\"step\">";
       html += ImageTag(TopDownPngBytes(picture, 550.0), "step " + std::to_string(k + 1));

@@ -188,6 +188,28 @@ std::string TopDownPngBytes(const TopDownPicture& picture, double pixels_per_m) 
     cairo_close_path(cr);
     cairo_fill(cr);
   }
+  if (picture.gripper) {
+    // Each pad a rectangle outside the opening, joined by the line the jaws close along.
+    const PictureGripper& g = *picture.gripper;
+    const Vec2 d(std::cos(g.closing_yaw), std::sin(g.closing_yaw));
+    const Vec2 n(-d.y(), d.x());
+    const double reach = 0.5 * g.opening_m + 0.5 * g.finger_thickness_m;
+    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+    cairo_set_line_width(cr, 2 * px);
+    cairo_move_to(cr, (g.center - reach * d).x(), (g.center - reach * d).y());
+    cairo_line_to(cr, (g.center + reach * d).x(), (g.center + reach * d).y());
+    cairo_stroke(cr);
+    for (const double side : {-1.0, 1.0}) {
+      const Vec2 c = g.center + side * reach * d;
+      const Vec2 a = 0.5 * g.finger_thickness_m * d, b = 0.5 * g.pad_width_m * n;
+      cairo_move_to(cr, (c - a - b).x(), (c - a - b).y());
+      cairo_line_to(cr, (c + a - b).x(), (c + a - b).y());
+      cairo_line_to(cr, (c + a + b).x(), (c + a + b).y());
+      cairo_line_to(cr, (c - a + b).x(), (c - a + b).y());
+      cairo_close_path(cr);
+      cairo_fill(cr);
+    }
+  }
   cairo_restore(cr);
 
   // Labels in pixel coordinates, so that text is upright.

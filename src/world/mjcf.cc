@@ -154,7 +154,8 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
   xml += "  </worldbody>\n";
 
   // A soft "sticky pad" between the pusher and each box, off until a slide presses on it: it
-  // stands for a high-friction fingertip that does not slip (DESIGN.md allows a soft weld).
+  // stands for a high-friction fingertip that does not slip (a soft weld is allowed:
+  // docs/decisions.md).
   xml += "  <equality>\n";
   for (size_t i = 0; i < boxes.size(); ++i) {
     xml += fmt::format(

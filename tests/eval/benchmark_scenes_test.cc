@@ -1,4 +1,4 @@
-// Every shipped benchmark scene is valid and settles stably (DESIGN.md sections 3 and 4.7).
+// Every shipped benchmark scene is valid and settles stably (docs/scene-format.md).
 #include <filesystem>
 
 #include <gtest/gtest.h>

@@ -73,7 +73,7 @@ double CornerDistance(const core::OrientedRect& a, const core::OrientedRect& b) 
   return best;
 }
 
-// Everything the perception checks compare, for one pile.
+// Everything the perception checks compare, for one pile.
 struct PileReport {
   int fully_visible = 0;
   int found = 0;

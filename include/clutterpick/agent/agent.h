@@ -20,7 +20,7 @@
 
 namespace clutterpick::agent {
 
-// The robot's side of an episode (DESIGN.md section 4.7): what it sees, believes and decides.
+// The robot's side of an episode (docs/planner.md): what it sees, believes and decides.
 struct AgentConfig {
   planner::Method method = planner::Method::kProposed;
   planner::PlannerConfig planner;

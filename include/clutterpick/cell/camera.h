@@ -9,7 +9,7 @@
 
 namespace clutterpick::cell {
 
-// A top-down RGB-D camera like the RealSense SR305 (DESIGN.md section 4.2).
+// A top-down RGB-D camera like the RealSense SR305 (docs/architecture.md).
 struct CameraConfig {
   int width = 640;
   int height = 480;

@@ -14,7 +14,7 @@ using Rgb = std::array<uint8_t, 3>;
 // The largest difference of one channel between two colours, in [0, 255].
 int ColorDistance(const Rgb& a, const Rgb& b);
 
-// The discretisation the planner branches on (DESIGN.md section 4.3): centres on a grid of
+// The discretisation the planner branches on (docs/perception.md): centres on a grid of
 // `grid_m` cells centred on the table origin, yaw modulo pi in `yaw_bins` equal bins centred on
 // multiples of pi / yaw_bins (bin 0 holds yaws within 7.5 degrees of the x axis).
 struct ObservationGrid {

@@ -34,7 +34,7 @@ struct Table {
   bool operator==(const Table&) const = default;
 };
 
-// A pile on the table: the `clutterpick.scene/1` file format (DESIGN.md section 3).
+// A pile on the table: the `clutterpick.scene/1` file format (docs/scene-format.md).
 struct Scene {
   std::string name;
   Table table;

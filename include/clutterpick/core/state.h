@@ -21,7 +21,7 @@ struct ObjectState {
   bool operator==(const ObjectState&) const = default;  // exactly equal, member by member
 };
 
-// The state of a pile. Object 0 is always the target (DESIGN.md section 2).
+// The state of a pile. Object 0 is always the target (docs/architecture.md).
 struct State {
   std::vector<ObjectState> objects;
 

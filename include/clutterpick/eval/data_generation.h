@@ -13,7 +13,7 @@ namespace clutterpick::eval {
 
 using model::Sample;
 
-// How the two datasets of DESIGN.md section 4.4 are made.
+// How the two datasets of docs/model.md are made.
 struct GenerationConfig {
   std::string kind = "sim";  // sim | real | slide
   long samples = 3000;       // rows in the file (real: after augmentation)

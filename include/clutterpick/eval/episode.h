@@ -17,7 +17,7 @@
 
 namespace clutterpick::eval {
 
-// One closed-loop episode (DESIGN.md section 4.7): settle, then observe, update the belief,
+// One closed-loop episode (docs/planner.md): settle, then observe, update the belief,
 // plan and act until a grasp, a collapse, a simulation fault or the action limit.
 struct EpisodeConfig {
   agent::AgentConfig agent;  // the method, the planner and the seed

@@ -34,7 +34,7 @@ struct PileConfig {
   double rest_tilt_deg = 1.0;
 };
 
-// Settles `scene` in a world and reports whether it is stable (DESIGN.md section 3: no box
+// Settles `scene` in a world and reports whether it is stable (docs/scene-format.md: no box
 // moves more than 5 mm nor tilts more than 5 degrees). Stops early once it is not.
 world::SettleReport CheckStability(const core::Scene& scene, const world::WorldConfig& config = {});
 

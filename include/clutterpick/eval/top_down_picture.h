@@ -15,7 +15,8 @@ namespace clutterpick::eval {
 
 // A top-down picture of a pile in the style of the paper's figures: the target red, the other
 // boxes grey and darker the higher they are, a supported box blue, ids written on the boxes, a
-// slide drawn as an arrow, and (dashed) what perception made of the image.
+// slide drawn as an arrow, the gripper's pads of a remove or grasp, and (dashed) what perception
+// made of the image.
 struct PictureBox {
   core::OrientedRect footprint;
   core::Vec2 label_at = core::Vec2::Zero();  // where the label goes (on the visible part)
@@ -30,11 +31,22 @@ struct PictureArrow {
   core::Vec2 to = core::Vec2::Zero();
 };
 
+// The gripper of a remove or grasp: its two finger pads, open, either side of `center` along
+// the closing direction.
+struct PictureGripper {
+  core::Vec2 center = core::Vec2::Zero();
+  double closing_yaw = 0.0;          // rad
+  double opening_m = 0.0;            // between the pads
+  double finger_thickness_m = 0.01;  // along the closing direction
+  double pad_width_m = 0.02;         // across it
+};
+
 struct TopDownPicture {
   core::Vec2 table_size{0.60, 0.50};
   std::vector<PictureBox> boxes;
   std::vector<core::OrientedRect> outlines;  // perceived boxes, dashed
   std::optional<PictureArrow> arrow;
+  std::optional<PictureGripper> gripper;
   std::string caption;
 };
 

@@ -10,7 +10,7 @@
 
 namespace clutterpick::model {
 
-// Object slots of a sample and of the network (DESIGN.md section 4.4): slot 0 is the moved box
+// Object slots of a sample and of the network (docs/model.md): slot 0 is the moved box
 // (the target in the planner), slot 1 the supported box when there is one, then the others by
 // distance to slot 0. Slots beyond the objects are absent.
 inline constexpr int kSlots = 10;

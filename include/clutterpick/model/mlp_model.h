@@ -11,7 +11,7 @@
 
 namespace clutterpick::model {
 
-// Training parameters (paper section III-C, DESIGN.md section 4.4).
+// Training parameters (paper section III-C, docs/model.md).
 struct TrainConfig {
   std::vector<int> hidden = {512, 256, 256};
   double learning_rate = 1e-4;

@@ -15,7 +15,7 @@
 
 namespace clutterpick::model {
 
-// --- Slots and features (DESIGN.md section 4.4) ------------------------------------------------
+// --- Slots and features (docs/model.md) ------------------------------------------------
 
 // State indices in slot order for a slide of `moved` with `support` held (core::kNoSupport:
 // none): the moved box, the supported box, then the other present boxes by distance to the moved
@@ -60,7 +60,7 @@ inline constexpr int kInputSize = kSlots * kFeaturesPerSlot + kActionFeatures;
 inline constexpr int kOutputsPerSlot = 5;
 inline constexpr int kMovedOutput = 4;  // index of the moved flag within a slot
 inline constexpr int kOutputSize = kSlots * kOutputsPerSlot;
-// A box moved when it translated or turned more than the stability limits (DESIGN.md section 3).
+// A box moved when it translated or turned more than the stability limits (docs/scene-format.md).
 inline constexpr double kMovedTranslationM = 0.005;
 inline constexpr double kMovedTurnRad = 5.0 * std::numbers::pi / 180.0;
 bool Moved(const core::ObjectState& before, const core::ObjectState& after);
@@ -89,7 +89,7 @@ void ApplyOutputInto(const core::State& slots, const SlideAction& action, const 
 
 // --- Models ----------------------------------------------------------------------------------
 
-// The planner's model of how the pile moves when the target is slid (DESIGN.md section 4.4).
+// The planner's model of how the pile moves when the target is slid (docs/model.md).
 class TransitionModel {
  public:
   virtual ~TransitionModel() = default;

@@ -23,7 +23,7 @@ struct Particle {
   core::State state;  // target first, then the observed boxes in belief order
 };
 
-// The prior belief (paper section III-B, DESIGN.md section 4.3): per-object hypotheses of
+// The prior belief (paper section III-B, docs/perception.md): per-object hypotheses of
 // what the camera cannot see, combined and sampled down to K physically consistent particles.
 struct Belief {
   std::vector<core::Rgb> colors;  // per state object: how the camera recognises it

@@ -11,7 +11,7 @@
 
 namespace clutterpick::perception {
 
-// Fast graspability evaluation after Domae et al. (ICRA 2014), DESIGN.md section 4.3. The
+// Fast graspability evaluation after Domae et al. (ICRA 2014), docs/perception.md. The
 // parallel gripper is a contact mask (the band between the pads, which must hold the object) and
 // two collision masks (the finger footprints, which must be free down to the insertion depth).
 // Both are slid over binarised maps for every orientation and opening; the binary "graspable

@@ -31,7 +31,7 @@ void PredictObservationInto(const core::State& state, const cell::CameraIntrinsi
                             std::vector<PredictedBox>* predicted,
                             double min_visible_area_m2 = 1.0e-4);
 
-// The belief update's test (DESIGN.md section 4.6): the largest distance between a predicted
+// The belief update's test (docs/planner.md): the largest distance between a predicted
 // and an observed centre over the boxes both show, matched by colour (`colors[i]` is object i's);
 // infinity when a box is seen where the prediction hides it or the other way round. Tops too
 // small to be certain of either way (less than `marginal_area_m2` visible) are not compared.

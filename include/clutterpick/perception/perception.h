@@ -12,7 +12,7 @@
 
 namespace clutterpick::perception {
 
-// How the prior belief's hypotheses are searched (DESIGN.md section 4.3, paper section III-B).
+// How the prior belief's hypotheses are searched (docs/perception.md, paper section III-B).
 struct HypothesisConfig {
   double step_m = 0.01;                // hidden extents grow in these steps
   double sample_m = 0.003;             // spacing of the points tested against the image
@@ -91,7 +91,7 @@ struct Perception {
 Perception Perceive(const DepthView& view, const core::Vec3& target_size,
                     const PerceptionConfig& config = {});
 
-// Graspability of observed box `box` on the image itself (DESIGN.md section 4.3), with the
+// Graspability of observed box `box` on the image itself (docs/perception.md), with the
 // occlusion rule (for the target, its estimated occlusion; for others the hidden part of their
 // visible bounding box).
 GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, const DepthView& view,

@@ -8,7 +8,7 @@
 
 namespace clutterpick::perception {
 
-// Region growing over depth and colour (DESIGN.md section 4.3, after PCL's RegionGrowingRGB).
+// Region growing over depth and colour (docs/perception.md, after PCL's RegionGrowingRGB).
 struct SegmentationConfig {
   double table_clearance_m = 0.005;  // points lower than this above the table are the table
   // Neighbouring pixels grow together when their depths differ by less than the larger of

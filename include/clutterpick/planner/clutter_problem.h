@@ -15,7 +15,7 @@
 
 namespace clutterpick::planner {
 
-// The slide-support POMDP (paper section III, DESIGN.md section 4.6). Why each value is what it
+// The slide-support POMDP (paper section III, docs/planner.md). Why each value is what it
 // is: docs/decisions.md, "The planner".
 struct ClutterConfig {
   double discount = 0.95;
@@ -151,8 +151,8 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   const std::vector<core::State>& particles() const { return particles_; }
   long model_calls() const { return model_.calls(); }
 
-  // The discrete observation of a state (DESIGN.md sections 4.3, 4.6): per object whether its
-  // top is seen and, if so, the grid cell of its visible centre and its yaw bin.
+  // The discrete observation of a state (docs/perception.md, docs/planner.md): per object whether
+  // its top is seen and, if so, the grid cell of its visible centre and its yaw bin.
   uint64_t ObservationKey(const core::State& state) const;
   // The same key of a real camera frame's observation, the belief's objects known by `colors`.
   uint64_t ObservationKeyOf(const core::Observation& observation,

@@ -14,7 +14,7 @@
 
 namespace clutterpick::planner {
 
-// The three methods of the paper's Table I (DESIGN.md section 4.6), and a stronger variant of
+// The three methods of the paper's Table I (docs/planner.md), and a stronger variant of
 // its simple baseline.
 enum class Method {
   kProposed,   // POMCP with slide, slide-support, remove and grasp
@@ -81,7 +81,7 @@ Decision PlanWithPomcp(const std::vector<core::State>& particles,
 Decision PlanSimple(Method method, const core::State& estimate, bool target_graspable,
                     const ClutterConfig& config, const std::vector<core::Action>& excluded = {});
 
-// The belief update (DESIGN.md section 4.6): every particle moved by the real action (a slide
+// The belief update (docs/planner.md): every particle moved by the real action (a slide
 // through the model with its noise, a remove takes the box away), then kept only if its
 // predicted observation is within `tolerance_m` of the real one for every box both show
 // (perception::ObservationError, boxes matched by colour). Returns the survivors, resampled

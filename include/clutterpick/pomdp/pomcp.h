@@ -18,7 +18,7 @@
 namespace clutterpick::pomdp {
 
 // Partially Observable Monte-Carlo Planning (Silver & Veness, "Monte-Carlo Planning in Large
-// POMDPs", NeurIPS 2010; DESIGN.md section 4.5).
+// POMDPs", NeurIPS 2010; docs/pomdp.md).
 
 struct PomcpConfig {
   // UCT's exploration constant c in Q(h,a) + c sqrt(ln N(h) / N(h,a)); unset: the problem's

@@ -25,7 +25,7 @@ enum class TableTop {
   kBox,
 };
 
-// The simulation of the robot cell; defaults follow DESIGN.md section 4.2.
+// The simulation of the robot cell; defaults follow docs/architecture.md.
 struct WorldConfig {
   TableTop table_top = TableTop::kPlane;
   double timestep_s = 0.002;
