@@ -720,7 +720,8 @@ int Run(const RunOptions& options) {
   const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
   eval::EpisodeConfig config = EpisodeConfigFor(options.method, options.planning, "--method");
   config.keep_images = !options.report_dir.empty();
-  const eval::EpisodeResult episode = eval::RunSceneEpisode(options.scene, scene, *model, config);
+  eval::EpisodeResult episode = eval::RunSceneEpisode(options.scene, scene, *model, config);
+  episode.suite = eval::SuiteOf(scene.name, fs::path(options.scene).stem().string());
   if (!options.report_dir.empty()) {
     eval::WriteResults({episode}, options.report_dir, "clutterpick run: " + scene.name,
                        model->name());

@@ -62,6 +62,8 @@ TEST(GettingStartedTest, ThePagesCommandsRunAsWrittenAndWriteEveryFileItNames) {
   // The report and the study are real: the planner ran and the set is tabled under its name.
   EXPECT_GT(fs::file_size(dir / "my-run" / "report.html"), 10000u);
   EXPECT_NE(Slurp(dir / "my-study" / "table.md").find("Scene set: my-scenes"), std::string::npos);
+  EXPECT_NE(Slurp(dir / "my-run" / "table.md").find("Scene set: my-pile"), std::string::npos);
+  EXPECT_EQ(Slurp(dir / "my-run" / "table.md").find("random piles"), std::string::npos);
 }
 
 }  // namespace
