@@ -5,6 +5,8 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# The static libraries also go into the Python module, a shared object.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
@@ -13,6 +15,7 @@ option(CLUTTERPICK_WERROR "Treat compiler warnings as errors" OFF)
 option(CLUTTERPICK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CLUTTERPICK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CLUTTERPICK_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(CLUTTERPICK_BUILD_PYTHON "Build the Python module (pybind11)" ON)
 
 # Dependencies: all from Debian 12 (see the Makefile's DEB_PACKAGES).
 find_package(Qhull REQUIRED)  # mujocoConfig.cmake needs it
@@ -212,6 +215,28 @@ foreach(data IN ITEMS models scenes)
 endforeach()
 target_link_libraries(clutterpick_cli PRIVATE clutterpick::clutterpick CLI11::CLI11
   clutterpick_warnings)
+
+# --- the Python module ---------------------------------------------------------------------------
+# Not under the sanitizers: the interpreter does not load their runtime.
+if(CLUTTERPICK_BUILD_PYTHON AND NOT CLUTTERPICK_SANITIZE)
+  # Debian's interpreter, the one python3-numpy installs NumPy for, ahead of any other python3
+  # on PATH (pass -DPython3_EXECUTABLE=... for another).
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module NumPy)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 REQUIRED CONFIG)
+  pybind11_add_module(clutterpick_python MODULE python/src/module.cc)
+  target_link_libraries(clutterpick_python PRIVATE clutterpick::clutterpick
+    $<BUILD_INTERFACE:clutterpick_warnings>)
+  set_target_properties(clutterpick_python PROPERTIES OUTPUT_NAME _clutterpick
+    LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/clutterpick)
+  # build/python is an importable package folder: the module beside the sources' __init__.py.
+  file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/python/clutterpick)
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/python/clutterpick/__init__.py
+    ${PROJECT_BINARY_DIR}/python/clutterpick/__init__.py SYMBOLIC)
+endif()
 
 include(cmake/Install.cmake)
 

@@ -11,9 +11,10 @@ DEB_PACKAGES := cmake g++ make pkg-config \
   libmujoco-dev libqhull-dev libtorch-dev libopenblas0-pthread libopencv-dev \
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev libspdlog-dev libhdf5-dev \
   libcairo2-dev googletest libgtest-dev libbenchmark-dev \
-  chromium
+  chromium pybind11-dev python3-dev python3-numpy libopenmpi-dev openmpi-bin linux-perf
 # (chromium: headless, it checks that the HTML report loads with every picture;
-# scripts/check_report.sh.)
+# scripts/check_report.sh. pybind11, python3-dev and python3-numpy: the Python module;
+# OpenMPI: studies and datasets on many machines; linux-perf: profiling.)
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 

@@ -30,6 +30,13 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/clutterpickConfigVersion.
 install(FILES ${PROJECT_BINARY_DIR}/clutterpickConfig.cmake
   ${PROJECT_BINARY_DIR}/clutterpickConfigVersion.cmake DESTINATION ${_clutterpick_cmake_dir})
 
+# The Python package, where Debian's python3 looks (PREFIX/lib/python3/dist-packages).
+if(TARGET clutterpick_python)
+  set(_clutterpick_python_dir lib/python3/dist-packages/clutterpick)
+  install(TARGETS clutterpick_python LIBRARY DESTINATION ${_clutterpick_python_dir})
+  install(FILES python/clutterpick/__init__.py DESTINATION ${_clutterpick_python_dir})
+endif()
+
 # The data the program plans with, and the user documentation.
 install(FILES models/default.pt DESTINATION ${CMAKE_INSTALL_DATADIR}/clutterpick/models)
 install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/clutterpick/scenes

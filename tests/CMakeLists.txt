@@ -72,3 +72,21 @@ if(NOT CLUTTERPICK_SANITIZE)
   set_tests_properties(Install.MovedPrefixRunsTheDemoAndLinksAnOutsideProject PROPERTIES
     TIMEOUT 600)
 endif()
+
+# The Python module's tests (unittest, one CTest test per class) and the quickstart example.
+if(TARGET clutterpick_python)
+  set(_python_env
+    PYTHONPATH=${PROJECT_BINARY_DIR}/python
+    CLUTTERPICK_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+    CLUTTERPICK_CLI=$<TARGET_FILE:clutterpick_cli>)
+  foreach(case IN ITEMS WorldTest AgentTest SceneTest)
+    add_test(NAME Python.${case}
+      COMMAND ${Python3_EXECUTABLE} -m unittest -v test_clutterpick.${case}
+      WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(Python.${case} PROPERTIES ENVIRONMENT "${_python_env}" TIMEOUT 600)
+  endforeach()
+  add_test(NAME Python.Quickstart COMMAND ${Python3_EXECUTABLE}
+    ${PROJECT_SOURCE_DIR}/examples/quickstart.py)
+  set_tests_properties(Python.Quickstart PROPERTIES ENVIRONMENT "${_python_env}"
+    PASS_REGULAR_EXPRESSION "target occlusion [0-9.]+.*plan: [a-z]")
+endif()

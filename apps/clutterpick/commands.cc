@@ -77,6 +77,7 @@ ordered_json StepJson(const std::string& text, const world::ActionResult& result
   ordered_json step;
   step["action"] = text;
   step["ok"] = result.ok;
+  step["rejected"] = result.rejected;
   step["reason"] = result.ok ? ordered_json(nullptr) : ordered_json(result.reason);
   step["fault"] = result.fault ? ordered_json(*result.fault) : ordered_json(nullptr);
   step["collapse"] = result.collapse;
@@ -152,18 +153,8 @@ int Validate(const ValidateOptions& options) {
   for (const std::string& file : options.scenes) {
     try {
       const core::Scene scene = core::LoadScene(file);
-      std::string verdict = "ok";
-      if (options.settle) {
-        world::World world(scene);
-        const world::SettleReport report = world.Settle();
-        const std::string problem = world::DescribeInstability(report, world.ids());
-        if (!problem.empty() && !options.allow_unstable) {
-          throw core::InputError(file, "objects", problem);
-        }
-        verdict = problem.empty() ? fmt::format("ok, stable (largest shift {:.1f} mm)",
-                                                report.max_shift_m * 1e3)
-                                  : "ok (unstable, allowed): " + problem;
-      }
+      const std::string verdict =
+          eval::StabilityVerdict(scene, file, options.settle, options.allow_unstable);
       std::printf("%s: %s: %zu boxes, target \"%s\"\n", file.c_str(), verdict.c_str(),
                   scene.objects.size(), scene.target.c_str());
     } catch (const core::InputError& e) {
@@ -289,7 +280,7 @@ int Observe(const ObserveOptions& options) {
 
   Stopwatch clock;
   const core::Rng rng(options.seed);
-  core::Rng camera_rng = rng.Fork(1);
+  core::Rng camera_rng = rng.Fork(0);  // the frame plan and run see first with this seed
   const cell::RgbdImage image = world.Render(camera_rng);
   const double render_ms = clock.Lap();
   const perception::DepthView view(image, world.config().cell.camera.noise_sigma_at_1m_m);

@@ -236,4 +236,17 @@ core::Scene PerturbScene(const core::Scene& base, double shift_m, double turn_ra
                                        base.name, max_attempts));
 }
 
+std::string StabilityVerdict(const core::Scene& scene, const std::string& source, bool settle,
+                             bool allow_unstable) {
+  if (!settle) return "ok";
+  world::World world(scene);
+  const world::SettleReport report = world.Settle();
+  const std::string problem = world::DescribeInstability(report, world.ids());
+  if (problem.empty()) {
+    return fmt::format("ok, stable (largest shift {:.1f} mm)", report.max_shift_m * 1e3);
+  }
+  if (!allow_unstable) throw core::InputError(source, "objects", problem);
+  return "ok (unstable, allowed): " + problem;
+}
+
 }  // namespace clutterpick::eval

@@ -38,6 +38,13 @@ struct PileConfig {
 // moves more than 5 mm nor tilts more than 5 degrees). Stops early once it is not.
 world::SettleReport CheckStability(const core::Scene& scene, const world::WorldConfig& config = {});
 
+// `validate`'s verdict on `scene`, read from `source` (named in messages): settled in a world,
+// "ok, stable (largest shift 0.3 mm)", or when `allow_unstable` "ok (unstable, allowed): ...";
+// without `settle` just "ok". Throws core::InputError(source, "objects", what moved) when it
+// does not settle stably and that is not allowed.
+std::string StabilityVerdict(const core::Scene& scene, const std::string& source, bool settle,
+                             bool allow_unstable);
+
 // Whether `scene` is valid and rests as written in config.world: while settling no box moves
 // more than config.rest_shift_m nor tilts more than config.rest_tilt_deg.
 bool RestsAsWritten(const core::Scene& scene, const PileConfig& config);
