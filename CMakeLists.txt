@@ -31,6 +31,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 find_package(Threads REQUIRED)
+find_package(MPI REQUIRED COMPONENTS C)  # the program's studies across machines (mpirun)
 
 include(cmake/ModuleBoundaries.cmake)
 
@@ -174,6 +175,7 @@ endforeach()
 add_library(clutterpick_eval
   src/eval/data_generation.cc
   src/eval/episode.cc
+  src/eval/episode_record.cc
   src/eval/report.cc
   src/eval/plots.cc
   src/eval/scene_generator.cc
@@ -200,12 +202,15 @@ add_executable(clutterpick_cli
   apps/clutterpick/main.cc
   apps/clutterpick/cli_text.cc
   apps/clutterpick/commands.cc
+  apps/clutterpick/distributed.cc
   apps/clutterpick/paths.cc
   apps/clutterpick/progress.cc
 )
 set_target_properties(clutterpick_cli PROPERTIES OUTPUT_NAME clutterpick
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-target_compile_definitions(clutterpick_cli PRIVATE CLUTTERPICK_VERSION="${PROJECT_VERSION}")
+# MPI's C interface only (its deprecated C++ bindings need a library of their own).
+target_compile_definitions(clutterpick_cli PRIVATE CLUTTERPICK_VERSION="${PROJECT_VERSION}"
+  OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
 # The build tree's program finds the shipped model and scenes as an installed one does, beside
 # itself in share/clutterpick (apps/clutterpick/paths.h).
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/share/clutterpick)
@@ -213,7 +218,7 @@ foreach(data IN ITEMS models scenes)
   file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${data} ${PROJECT_BINARY_DIR}/share/clutterpick/${data}
     SYMBOLIC)
 endforeach()
-target_link_libraries(clutterpick_cli PRIVATE clutterpick::clutterpick CLI11::CLI11
+target_link_libraries(clutterpick_cli PRIVATE clutterpick::clutterpick CLI11::CLI11 MPI::MPI_C
   clutterpick_warnings)
 
 # --- the Python module ---------------------------------------------------------------------------

@@ -30,6 +30,10 @@ clutterpick_add_test(cli_test
   SOURCES apps/cli_test.cc apps/cli_mistakes_test.cc apps/getting_started_test.cc
   LIBS clutterpick::core)
 add_dependencies(cli_test clutterpick_cli)
+clutterpick_add_test(distributed_test
+  SOURCES apps/distributed_test.cc
+  LIBS clutterpick::model)
+add_dependencies(distributed_test clutterpick_cli)
 clutterpick_add_test(perception_test
   SOURCES perception/perception_test.cc perception/graspability_test.cc
     perception/observation_model_test.cc

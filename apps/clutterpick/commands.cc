@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -23,8 +24,10 @@
 #include "clutterpick/core/files.h"
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
+#include "clutterpick/core/sha256.h"
 #include "clutterpick/eval/data_generation.h"
 #include "clutterpick/eval/episode.h"
+#include "clutterpick/eval/episode_record.h"
 #include "clutterpick/eval/plots.h"
 #include "clutterpick/eval/report.h"
 #include "clutterpick/eval/scene_generator.h"
@@ -42,6 +45,7 @@
 #include "clutterpick/pomdp/rocksample.h"
 #include "clutterpick/pomdp/tiger.h"
 #include "clutterpick/world/world.h"
+#include "distributed.h"
 #include "paths.h"
 #include "progress.h"
 
@@ -328,22 +332,78 @@ int Observe(const ObserveOptions& options) {
 
 namespace clutterpick::app {
 
+namespace {
+
+// Piles [first, first + count) made by rank `rank` of `ranks`: its share of a block, in order.
+std::pair<long, int> ShareOfBlock(long first, int count, int per_rank, int rank) {
+  const int begin = std::min(count, rank * per_rank);
+  const int end = std::min(count, begin + per_rank);
+  return {first + begin, end - begin};
+}
+
+std::vector<uint8_t> PackPiles(const std::vector<std::optional<model::Sample>>& piles) {
+  ordered_json packed = ordered_json::array();
+  for (const std::optional<model::Sample>& pile : piles) {
+    packed.push_back(pile ? ordered_json::binary(eval::SampleToBytes(*pile)) : ordered_json());
+  }
+  return ordered_json::to_cbor(packed);
+}
+
+void UnpackPiles(const std::vector<uint8_t>& bytes,
+                 std::vector<std::optional<model::Sample>>* out) {
+  for (const auto& pile : ordered_json::from_cbor(bytes)) {
+    out->push_back(pile.is_null() ? std::nullopt
+                                  : std::optional(eval::SampleFromBytes(pile.get_binary())));
+  }
+}
+
+}  // namespace
+
 int Dataset(const DatasetOptions& options) {
   eval::GenerationConfig config;
   config.kind = options.kind;
   config.samples = options.samples;
   config.seed = options.seed;
   config.threads = options.threads;
+  const Ranks& ranks = Ranks::Get();
+  const int per_rank = std::max(1, options.threads);
+  if (!ranks.root()) {
+    // A worker: make this rank's share of each block rank 0 announces, until it says stop.
+    for (;;) {
+      const ordered_json order = ordered_json::from_cbor(ranks.BroadcastFromRoot({}));
+      const int count = order[1].get<int>();
+      if (count == 0) return 0;
+      const auto [first, share] = ShareOfBlock(order[0].get<long>(), count, per_rank, ranks.rank());
+      ranks.GatherToRoot(PackPiles(share > 0 ? eval::MakePiles(config, first, share)
+                                             : std::vector<std::optional<model::Sample>>{}));
+    }
+  }
   PrepareOutputFile(options.out, "--out");
   Stopwatch clock;
   {
     Progress progress("dataset " + options.out, "samples", options.samples, options.quiet);
-    eval::GenerateDataset(config, options.out,
-                          [&](long rows, long /*total*/) { progress.Update(rows); });
+    eval::PileBlockMaker make_block;
+    if (ranks.size() > 1) {
+      make_block = [&](long first, int count) {
+        ranks.BroadcastFromRoot(ordered_json::to_cbor(ordered_json::array({first, count})));
+        const auto [mine, share] = ShareOfBlock(first, count, per_rank, 0);
+        std::vector<std::optional<model::Sample>> block = eval::MakePiles(config, mine, share);
+        const std::vector<std::vector<uint8_t>> parts = ranks.GatherToRoot(PackPiles({}));
+        for (size_t r = 1; r < parts.size(); ++r) UnpackPiles(parts[r], &block);
+        return block;
+      };
+    }
+    eval::GenerateDataset(
+        config, options.out, [&](long rows, long /*total*/) { progress.Update(rows); },
+        ranks.size() * per_rank, make_block);
+    if (ranks.size() > 1) {
+      ranks.BroadcastFromRoot(ordered_json::to_cbor(ordered_json::array({0, 0})));
+    }
   }
   const double seconds = clock.Lap() / 1e3;
-  std::printf("%s: %ld %s samples (seed %lu) in %.1f s\n", options.out.c_str(), options.samples,
-              options.kind.c_str(), options.seed, seconds);
+  std::printf("%s: %ld %s samples (seed %lu) in %.1f s%s\n", options.out.c_str(), options.samples,
+              options.kind.c_str(), options.seed, seconds,
+              ranks.size() > 1 ? fmt::format(" on {} ranks", ranks.size()).c_str() : "");
   return 0;
 }
 
@@ -600,15 +660,77 @@ std::vector<std::string> SplitMethods(const std::string& text) {
   return methods;
 }
 
+std::vector<uint8_t> ReadBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// What identifies a study's episodes: its scene files (by content), methods, repeats and every
+// flag that changes an episode. A resumed run must match it.
+std::string StudyFingerprint(const std::vector<std::string>& files,
+                             const std::vector<std::string>& methods, int repeats,
+                             const PlanningOptions& planning, const std::string& pictures) {
+  ordered_json study;
+  study["version"] = CLUTTERPICK_VERSION;
+  ordered_json scenes = ordered_json::array();
+  for (const std::string& file : files) {
+    scenes.push_back({{"file", file}, {"sha256", core::Sha256HexOfFile(file)}});
+  }
+  study["scenes"] = scenes;
+  study["methods"] = methods;
+  study["repeats"] = repeats;
+  const fs::path model = planning.model.empty() ? DefaultModelPath() : fs::path(planning.model);
+  study["model"] = planning.model.empty() ? "default" : planning.model;
+  if (planning.model != "static" && planning.model != "physics") {
+    study["model_sha256"] = core::Sha256HexOfFile(model);
+  }
+  study["sims"] = planning.simulations;
+  study["collapse_penalty"] = planning.collapse_penalty;
+  study["exploration"] = planning.exploration;
+  study["slide_lengths_m"] = planning.slide_lengths_m;
+  study["seed"] = planning.seed;
+  study["allow_unstable"] = planning.allow_unstable;
+  study["reuse_tree"] = planning.reuse_tree;
+  study["pictures"] = pictures;
+  return study.dump(1) + "\n";
+}
+
+// The jobs whose episodes an interrupted run of the same study left in `partial`; makes the
+// folder, stamped with the study, when there is none. Throws InputError when it holds another
+// study's episodes.
+std::vector<size_t> ResumableEpisodes(const fs::path& partial, const std::string& fingerprint,
+                                      size_t jobs) {
+  const fs::path stamp = partial / "study.json";
+  if (fs::exists(stamp)) {
+    const std::vector<uint8_t> found = ReadBytes(stamp);
+    if (std::string(found.begin(), found.end()) != fingerprint) {
+      throw core::InputError(partial.string(), "",
+                             "holds the episodes of an interrupted run with other scenes or flags; "
+                             "delete it to start afresh");
+    }
+  } else {
+    fs::create_directories(partial);
+    core::WriteTextAtomically(stamp, fingerprint);
+  }
+  std::vector<size_t> done;
+  for (size_t i = 0; i < jobs; ++i) {
+    if (fs::exists(partial / fmt::format("{:06d}.episode", i))) done.push_back(i);
+  }
+  return done;
+}
+
+eval::EpisodeResult ReadEpisode(const fs::path& partial, size_t job) {
+  return eval::EpisodeFromBytes(ReadBytes(partial / fmt::format("{:06d}.episode", job)));
+}
+
 // Every episode of scenes x methods x repeats on `threads` workers; the same seed gives the same
 // episodes in the same order however they are scheduled (each has its own seed).
-std::vector<eval::EpisodeResult> RunEpisodes(const std::vector<std::string>& files,
-                                             const std::vector<core::Scene>& scenes,
-                                             const std::vector<std::string>& set_names,
-                                             const std::vector<std::string>& methods, int repeats,
-                                             const PlanningOptions& planning,
-                                             const model::TransitionModel& model, int threads,
-                                             const std::string& pictures, bool quiet) {
+std::vector<eval::EpisodeResult> RunEpisodes(
+    const std::vector<std::string>& files, const std::vector<core::Scene>& scenes,
+    const std::vector<std::string>& set_names, const std::vector<std::string>& methods, int repeats,
+    const PlanningOptions& planning, const model::TransitionModel& model, int threads,
+    const std::string& pictures, bool quiet, const std::string& out_dir,
+    const std::string& fingerprint) {
   std::vector<std::string> suites;
   for (size_t s = 0; s < scenes.size(); ++s) {
     suites.push_back(eval::SuiteOf(scenes[s].name, set_names.empty() ? "" : set_names[s]));
@@ -631,10 +753,64 @@ std::vector<eval::EpisodeResult> RunEpisodes(const std::vector<std::string>& fil
       }
     }
   }
+  // Episodes already in the output folder (an interrupted run of the same study) are kept; the
+  // rest are shared out over the ranks.
+  const Ranks& ranks = Ranks::Get();
+  const fs::path partial = fs::path(out_dir) / "episodes.partial";
+  std::vector<eval::EpisodeResult> results(jobs.size());
+  std::vector<char> done(jobs.size(), 0);
+  {
+    ordered_json verdict;  // rank 0's: the episodes found, or why the folder cannot be used
+    if (ranks.root()) {
+      try {
+        verdict["done"] = ResumableEpisodes(partial, fingerprint, jobs.size());
+      } catch (const core::InputError& e) {
+        verdict["error"] = {e.source(), e.path(), e.problem()};
+      }
+    }
+    const std::vector<uint8_t> bytes = ranks.BroadcastFromRoot(ordered_json::to_cbor(verdict));
+    verdict = ordered_json::from_cbor(bytes);
+    if (verdict.contains("error")) {
+      const auto& e = verdict["error"];
+      throw core::InputError(e[0].get<std::string>(), e[1].get<std::string>(),
+                             e[2].get<std::string>());
+    }
+    for (const auto& i : verdict["done"]) done[i.get<size_t>()] = 1;
+  }
+  // The jobs this rank runs: the k-th job still to do goes to rank (k + k / size) mod size, so
+  // that each rank gets every method in turn (methods alternate in the job list).
+  std::vector<size_t> mine;
+  {
+    const size_t size = static_cast<size_t>(ranks.size());
+    size_t k = 0;
+    for (size_t i = 0; i < jobs.size(); ++i) {
+      if (done[i]) continue;
+      if ((k + k / size) % size == static_cast<size_t>(ranks.rank())) mine.push_back(i);
+      ++k;
+    }
+  }
+  std::vector<eval::StudyJob> my_jobs;
+  for (size_t i : mine) my_jobs.push_back(jobs[i]);
+
   // The running success of each method, in the order given.
   std::vector<int> successes(methods.size(), 0), finished(methods.size(), 0);
-  Progress progress("episodes", "done", static_cast<long>(jobs.size()), quiet);
-  auto report = [&](size_t done, size_t /*total*/, const eval::EpisodeResult& episode) {
+  Progress progress(ranks.size() > 1
+                        ? fmt::format("rank {}/{}: episodes", ranks.rank(), ranks.size())
+                        : "episodes",
+                    "done", static_cast<long>(my_jobs.size()), quiet);
+  std::optional<core::InputError> failure;  // this rank's, reported by rank 0
+  std::vector<eval::EpisodeResult> ran;
+  auto report = [&](size_t count, size_t /*total*/, size_t k, const eval::EpisodeResult& episode) {
+    // Kept at once, so that a killed run loses only the episodes in flight.
+    eval::EpisodeResult labelled = episode;
+    labelled.suite = job_suites[mine[k]];
+    const std::vector<uint8_t> bytes = eval::EpisodeToBytes(labelled);
+    core::WriteFileAtomically(partial / fmt::format("{:06d}.episode", mine[k]),
+                              [&](const fs::path& temporary) {
+                                std::ofstream(temporary, std::ios::binary)
+                                    .write(reinterpret_cast<const char*>(bytes.data()),
+                                           static_cast<std::streamsize>(bytes.size()));
+                              });
     std::string detail;
     for (size_t m = 0; m < methods.size(); ++m) {
       if (episode.method == methods[m]) {
@@ -644,11 +820,77 @@ std::vector<eval::EpisodeResult> RunEpisodes(const std::vector<std::string>& fil
       detail +=
           fmt::format("{}{} {}/{}", m ? ", " : "success ", methods[m], successes[m], finished[m]);
     }
-    progress.Update(static_cast<long>(done), detail);
+    progress.Update(static_cast<long>(count), detail);
   };
-  std::vector<eval::EpisodeResult> results = eval::RunStudy(jobs, model, threads, report);
-  for (size_t i = 0; i < results.size(); ++i) results[i].suite = job_suites[i];
+  try {
+    ran = eval::RunStudy(my_jobs, model, threads, report);
+  } catch (const core::InputError& e) {
+    failure = e;
+  }
+
+  // Every rank's episodes (or its error) to rank 0, which puts them in job order.
+  ordered_json payload;
+  if (failure) {
+    payload["error"] = {failure->source(), failure->path(), failure->problem()};
+  } else {
+    payload["episodes"] = ordered_json::array();
+    for (size_t k = 0; k < ran.size(); ++k) {
+      ran[k].suite = job_suites[mine[k]];
+      payload["episodes"].push_back({mine[k], ordered_json::binary(eval::EpisodeToBytes(ran[k]))});
+    }
+  }
+  const std::vector<std::vector<uint8_t>> gathered = ranks.GatherToRoot(
+      ranks.size() > 1 ? ordered_json::to_cbor(payload) : std::vector<uint8_t>{});
+  if (!ranks.root()) {
+    if (failure) throw *failure;
+    return {};
+  }
+  if (ranks.size() == 1) {
+    if (failure) throw *failure;
+    for (size_t k = 0; k < ran.size(); ++k) results[mine[k]] = std::move(ran[k]);
+  } else {
+    for (const std::vector<uint8_t>& bytes : gathered) {
+      const ordered_json part = ordered_json::from_cbor(bytes);
+      if (part.contains("error")) {
+        const auto& e = part["error"];
+        throw core::InputError(e[0].get<std::string>(), e[1].get<std::string>(),
+                               e[2].get<std::string>());
+      }
+      for (const auto& entry : part["episodes"]) {
+        results[entry[0].get<size_t>()] = eval::EpisodeFromBytes(entry[1].get_binary());
+      }
+    }
+  }
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (done[i]) results[i] = ReadEpisode(partial, i);
+  }
   return results;
+}
+
+// A study's episodes, resumable in `out_dir` and shared out over the MPI ranks (rank 0 gets
+// them all, the others nothing). A study refused for bad input leaves no output behind.
+std::vector<eval::EpisodeResult> StudyEpisodes(
+    const std::vector<std::string>& files, const std::vector<core::Scene>& scenes,
+    const std::vector<std::string>& set_names, const std::vector<std::string>& methods, int repeats,
+    const PlanningOptions& planning, const model::TransitionModel& model, int threads,
+    const std::string& pictures, bool quiet, const std::string& out_dir) {
+  const bool existed = fs::exists(out_dir);
+  const std::string fingerprint = StudyFingerprint(files, methods, repeats, planning, pictures);
+  try {
+    return RunEpisodes(files, scenes, set_names, methods, repeats, planning, model, threads,
+                       pictures, quiet, out_dir, fingerprint);
+  } catch (const core::InputError&) {
+    if (Ranks::Get().root()) {
+      fs::remove_all(fs::path(out_dir) / "episodes.partial");
+      if (!existed && fs::is_empty(out_dir)) fs::remove(out_dir);
+    }
+    throw;
+  }
+}
+
+// Once a study's results are written, its resumption files go.
+void FinishStudy(const std::string& out_dir) {
+  fs::remove_all(fs::path(out_dir) / "episodes.partial");
 }
 
 }  // namespace
@@ -748,9 +990,11 @@ int Evaluate(const EvaluateOptions& options) {
   }
   const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
   const std::vector<eval::EpisodeResult> episodes =
-      RunEpisodes(files, scenes, set_names, methods, options.repeats, options.planning, *model,
-                  options.threads, options.pictures, options.quiet);
+      StudyEpisodes(files, scenes, set_names, methods, options.repeats, options.planning, *model,
+                    options.threads, options.pictures, options.quiet, options.out_dir);
+  if (!Ranks::Get().root()) return 0;
   eval::WriteResults(episodes, options.out_dir, "clutterpick evaluation", model->name());
+  FinishStudy(options.out_dir);
   std::cout << eval::TablesMarkdown(eval::Summarise(episodes));
   std::cout << fmt::format("\nwrote {}\n", (fs::path(options.out_dir) / "report.html").string());
   return 0;
@@ -773,16 +1017,23 @@ int Demo(const DemoOptions& options) {
                            "no pattern*, sceneA*, sceneB* or slide* scenes found");
   }
   const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
-  std::printf(
-      "The proposed planner and the baselines on the ten patterns, Scenes A and B and the slide\n"
-      "suite (%zu scenes, model %s, %ld simulations per decision, %d threads).\n",
-      scenes.size(), model->name().c_str(), options.planning.simulations, options.threads);
+  const Ranks& ranks = Ranks::Get();
+  if (ranks.root()) {
+    std::printf(
+        "The proposed planner and the baselines on the ten patterns, Scenes A and B and the "
+        "slide\nsuite (%zu scenes, model %s, %ld simulations per decision, %d threads%s).\n",
+        scenes.size(), model->name().c_str(), options.planning.simulations, options.threads,
+        ranks.size() > 1 ? fmt::format(" on each of {} ranks", ranks.size()).c_str() : "");
+    std::fflush(stdout);
+  }
   Stopwatch clock;
-  const std::vector<eval::EpisodeResult> episodes =
-      RunEpisodes(files, scenes, {}, {"proposed", "single-arm", "simple", "simple-target"}, 1,
-                  options.planning, *model, options.threads, "auto", options.quiet);
+  const std::vector<eval::EpisodeResult> episodes = StudyEpisodes(
+      files, scenes, {}, {"proposed", "single-arm", "simple", "simple-target"}, 1, options.planning,
+      *model, options.threads, "auto", options.quiet, options.out_dir);
+  if (!ranks.root()) return 0;
   const std::vector<eval::MethodSummary> summary =
       eval::WriteResults(episodes, options.out_dir, "clutterpick demo", model->name());
+  FinishStudy(options.out_dir);
   std::cout << eval::TablesMarkdown(summary);
   std::printf("\n%zu episodes in %.0f s; wrote %s\n", episodes.size(), clock.Lap() / 1e3,
               (fs::path(options.out_dir) / "report.html").c_str());

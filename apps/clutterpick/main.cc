@@ -12,6 +12,7 @@
 #include "clutterpick/core/error.h"
 #include "clutterpick/core/sha256.h"
 #include "commands.h"
+#include "distributed.h"
 #include "paths.h"
 
 namespace {
@@ -380,7 +381,22 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
 
+  // Under mpirun every rank parses the same flags; the studies and datasets share their work,
+  // every other command would only repeat itself.
+  const app::Ranks& ranks = app::Ranks::Get();
+  auto fail = [&](int code, const std::string& line, bool every_rank) {
+    if (ranks.root() || every_rank) std::fprintf(stderr, "clutterpick: %s\n", line.c_str());
+    if (ranks.size() > 1) {
+      std::fflush(stderr);
+      ranks.Abort(code);
+    }
+    return code;
+  };
   try {
+    if (ranks.size() > 1 && !*evaluate_cmd && !*demo_cmd && !*dataset_cmd) {
+      throw core::InputError("mpirun", "",
+                             "only evaluate, demo and dataset run on several processes");
+    }
     if (*validate_cmd) return app::Validate(validate);
     if (*simulate_cmd) return app::Simulate(simulate);
     if (*generate_cmd) return app::Generate(generate);
@@ -394,15 +410,12 @@ int main(int argc, char** argv) {
     if (*evaluate_cmd) return app::Evaluate(evaluate);
     if (*demo_cmd) return app::Demo(demo);
   } catch (const core::InputError& e) {
-    std::fprintf(stderr, "clutterpick: %s\n", e.what());
-    return kExitBadInput;
+    return fail(kExitBadInput, e.what(), false);  // every rank met the same input
   } catch (const std::filesystem::filesystem_error& e) {
     // A path the user gave that cannot be made or written (permissions, a file in the way).
-    std::fprintf(stderr, "clutterpick: %s: %s\n", e.path1().c_str(), e.code().message().c_str());
-    return kExitBadInput;
+    return fail(kExitBadInput, e.path1().string() + ": " + e.code().message(), false);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "clutterpick: internal error: %s\n", e.what());
-    return kExitInternal;
+    return fail(kExitInternal, std::string("internal error: ") + e.what(), true);
   }
   return kExitInternal;
 }

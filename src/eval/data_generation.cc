@@ -1,5 +1,6 @@
 #include "clutterpick/eval/data_generation.h"
 
+#include <atomic>
 #include <cmath>
 #include <mutex>
 #include <numbers>
@@ -221,8 +222,36 @@ bool InsideTable(const Sample& sample, const Vec2& table_size) {
   return true;
 }
 
+std::vector<std::optional<Sample>> MakePiles(const GenerationConfig& config, long first_pile,
+                                             int count) {
+  std::vector<std::optional<Sample>> base(count);
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  std::atomic<int> next{0};
+  auto work = [&] {
+    for (int t = next++; t < count; t = next++) {
+      const long pile = first_pile + t;
+      try {
+        base[t] = config.kind == "real"    ? RealSample(config, pile)
+                  : config.kind == "slide" ? SlideSuiteSample(config, pile)
+                                           : SimSample(config, pile);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(failure_mutex);
+        failure = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> workers;
+  for (int t = 1; t < std::min(std::max(1, config.threads), count); ++t) workers.emplace_back(work);
+  work();
+  for (std::thread& w : workers) w.join();
+  if (failure) std::rethrow_exception(failure);
+  return base;
+}
+
 void GenerateDataset(const GenerationConfig& config, const std::filesystem::path& path,
-                     const std::function<void(long, long)>& progress) {
+                     const std::function<void(long, long)>& progress, int piles_per_block,
+                     const PileBlockMaker& make_block) {
   if (config.kind != "sim" && config.kind != "real" && config.kind != "slide") {
     throw core::InputError("--kind", "",
                            fmt::format("\"{}\" is not sim, real or slide", config.kind));
@@ -234,33 +263,18 @@ void GenerateDataset(const GenerationConfig& config, const std::filesystem::path
   const int threads = std::max(1, config.threads);
   const Vec2 table_size(0.60, 0.50);
 
-  // Rows are made in blocks of `threads` piles, each pile from its own seed, so the file is the
-  // same however the work is scheduled and wherever an earlier run stopped.
+  // Rows are made in blocks of piles, each pile from its own seed, so the file is the same
+  // however the work is scheduled and wherever an earlier run stopped.
+  const int block_piles = make_block ? std::max(1, piles_per_block) : threads;
   long row = writer.rows_complete() - writer.rows_complete() % per_pile;
   while (row < config.samples) {
     const long first_pile = row / per_pile;
-    std::vector<std::optional<Sample>> base(threads);
-    std::vector<std::thread> workers;
-    std::exception_ptr failure;
-    std::mutex failure_mutex;
-    for (int t = 0; t < threads; ++t) {
-      const long pile = first_pile + t;
-      if (pile * per_pile >= config.samples) break;
-      workers.emplace_back([&, t, pile] {
-        try {
-          base[t] = real                     ? RealSample(config, pile)
-                    : config.kind == "slide" ? SlideSuiteSample(config, pile)
-                                             : SimSample(config, pile);
-        } catch (...) {
-          const std::lock_guard<std::mutex> lock(failure_mutex);
-          failure = std::current_exception();
-        }
-      });
-    }
-    for (std::thread& w : workers) w.join();
-    if (failure) std::rethrow_exception(failure);
+    const int count = static_cast<int>(
+        std::min<long>(block_piles, (config.samples + per_pile - 1) / per_pile - first_pile));
+    const std::vector<std::optional<Sample>> base =
+        make_block ? make_block(first_pile, count) : MakePiles(config, first_pile, count);
     std::vector<Sample> block;
-    for (int t = 0; t < static_cast<int>(workers.size()); ++t) {
+    for (int t = 0; t < count; ++t) {
       const long pile = first_pile + t;
       if (!base[t]) {
         throw std::runtime_error(

@@ -48,7 +48,7 @@ std::vector<EpisodeResult> RunStudy(const std::vector<StudyJob>& jobs,
       }
       if (progress && !failed) {
         const std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(++done, jobs.size(), results[i]);
+        progress(++done, jobs.size(), i, results[i]);
       }
     }
   };

@@ -62,10 +62,20 @@ Sample Transformed(const Sample& sample, double rotation_rad, const core::Vec2& 
 // Does every present box of both states lie within the table (margin 5 mm)?
 bool InsideTable(const Sample& sample, const core::Vec2& table_size);
 
-// Writes `config.samples` rows to `path`, `config.threads` at a time, resuming a file that an
-// earlier run with the same configuration left incomplete. `progress(rows, total)` after each
-// block.
+// The base samples of piles [first_pile, first_pile + count), config.threads at a time: what
+// one process contributes to a dataset's block.
+std::vector<std::optional<Sample>> MakePiles(const GenerationConfig& config, long first_pile,
+                                             int count);
+// Makes a block of piles elsewhere (other MPI ranks), returning what MakePiles would.
+using PileBlockMaker =
+    std::function<std::vector<std::optional<Sample>>(long first_pile, int count)>;
+
+// Writes `config.samples` rows to `path`, resuming a file that an earlier run with the same
+// configuration left incomplete. Piles are made in blocks, by MakePiles (config.threads piles a
+// block) or by `make_block` (`piles_per_block` a block); the rows are the same either way.
+// `progress(rows, total)` after each block.
 void GenerateDataset(const GenerationConfig& config, const std::filesystem::path& path,
-                     const std::function<void(long, long)>& progress = {});
+                     const std::function<void(long, long)>& progress = {}, int piles_per_block = 0,
+                     const PileBlockMaker& make_block = {});
 
 }  // namespace clutterpick::eval

@@ -27,10 +27,10 @@ EpisodeResult RunSceneEpisode(const std::string& file, const core::Scene& scene,
 
 // Every job on `threads` workers, the results in job order: each episode has its own seed, so
 // the output does not depend on the scheduling. The first error stops the workers and is
-// rethrown. `progress(done, total, episode)`, when set, is called after each episode with the
-// episode just finished, from any worker but never two at a time.
+// rethrown. `progress(done, total, job, episode)`, when set, is called after each episode with
+// the index of its job and the episode, from any worker but never two at a time.
 using StudyProgress =
-    std::function<void(size_t done, size_t total, const EpisodeResult& just_finished)>;
+    std::function<void(size_t done, size_t total, size_t job, const EpisodeResult& just_finished)>;
 std::vector<EpisodeResult> RunStudy(const std::vector<StudyJob>& jobs,
                                     const model::TransitionModel& model, int threads,
                                     const StudyProgress& progress = {});

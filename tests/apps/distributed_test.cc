@@ -1,0 +1,166 @@
+// Studies and datasets under mpirun: the same output as one process, and a killed run resumed
+// to the same output.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "clutterpick/model/dataset.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+fs::path Temp(const std::string& name) {
+  return fs::path(testing::TempDir()) / ("distributed_" + std::to_string(::getpid()) + "_" + name);
+}
+
+class DistributedTest : public testing::Test {
+ protected:
+  void SetUp() override {
+    // CI runs as root, which Open MPI refuses unless told.
+    setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
+    setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+  }
+
+  // Runs the program (under mpirun with `ranks` > 0); returns the exit status, stderr in `log`.
+  static int Run(const std::string& args, int ranks, const fs::path& log) {
+    const std::string launcher =
+        ranks > 0 ? "mpirun -np " + std::to_string(ranks) + " --oversubscribe " : "";
+    const std::string command = launcher + CLUTTERPICK_CLI + " " + args + " > " +
+                                (log.string() + ".out") + " 2> " + log.string() + " < /dev/null";
+    const int status = std::system(command.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  static std::string Scenes() {
+    const std::string dir = std::string(CLUTTERPICK_SOURCE_DIR) + "/scenes/";
+    return dir + "pattern04.json " + dir + "pattern05.json " + dir + "sceneA_001.json";
+  }
+};
+
+TEST_F(DistributedTest, EvaluateOnTwoRanksWritesWhatOneProcessWrites) {
+  const std::string args = "evaluate --scenes " + Scenes() +
+                           " --methods proposed,simple --sims 60 --threads 1 --seed 2 --out ";
+  ASSERT_EQ(Run(args + Temp("one").string(), 0, Temp("one.log")), 0) << Slurp(Temp("one.log"));
+  ASSERT_EQ(Run(args + Temp("two").string(), 2, Temp("two.log")), 0) << Slurp(Temp("two.log"));
+  for (const std::string file : {"results.json", "table.md", "table.csv"}) {
+    EXPECT_EQ(Slurp(Temp("one") / file), Slurp(Temp("two") / file)) << file;
+  }
+  EXPECT_FALSE(fs::exists(Temp("two") / "episodes.partial"));
+  // Both ranks worked: each reports its own share.
+  const std::string log = Slurp(Temp("two.log"));
+  EXPECT_NE(log.find("rank 0/2"), std::string::npos) << log;
+  EXPECT_NE(log.find("rank 1/2"), std::string::npos) << log;
+}
+
+TEST_F(DistributedTest, ADatasetOnTwoRanksHasTheRowsOfOneProcessInOrder) {
+  const std::string args = "dataset --kind sim --samples 8 --seed 5 --threads 1 --quiet --out ";
+  const fs::path one = Temp("one.h5"), two = Temp("two.h5");
+  ASSERT_EQ(Run(args + one.string(), 0, Temp("d1.log")), 0) << Slurp(Temp("d1.log"));
+  ASSERT_EQ(Run(args + two.string(), 2, Temp("d2.log")), 0) << Slurp(Temp("d2.log"));
+  const clutterpick::model::Dataset a = clutterpick::model::LoadDataset(one);
+  const clutterpick::model::Dataset b = clutterpick::model::LoadDataset(two);
+  ASSERT_EQ(a.samples.size(), 8u);
+  ASSERT_EQ(b.samples.size(), a.samples.size());
+  for (size_t i = 0; i < a.samples.size(); ++i) {
+    EXPECT_TRUE(a.samples[i].before == b.samples[i].before) << "row " << i;
+    EXPECT_TRUE(a.samples[i].after == b.samples[i].after) << "row " << i;
+    EXPECT_TRUE(a.samples[i].action == b.samples[i].action) << "row " << i;
+  }
+}
+
+// Kills a run once `ready` holds, then runs it again to the end.
+void KillWhen(const std::string& command, const std::function<bool()>& ready) {
+  const fs::path pid = Temp("pid");
+  const std::string background =
+      "sh -c '" + command + " > /dev/null 2>&1 & echo $! > " + pid.string() + "'";
+  ASSERT_EQ(std::system(background.c_str()), 0);
+  const auto start = std::chrono::steady_clock::now();
+  while (!ready() && std::chrono::steady_clock::now() - start < std::chrono::seconds(300)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const std::string kill = "kill -9 $(cat " + pid.string() + ") 2>/dev/null; sleep 1";
+  ASSERT_EQ(std::system(kill.c_str()), 0);
+}
+
+TEST_F(DistributedTest, AKilledStudyResumesToTheSameResultsWithoutRedoingEpisodes) {
+  const std::string args = "evaluate --scenes " + Scenes() +
+                           " --methods proposed,simple --sims 60 --threads 1 --seed 3 --out ";
+  ASSERT_EQ(Run(args + Temp("whole").string(), 0, Temp("whole.log")), 0);
+  const fs::path out = Temp("killed");
+  const fs::path partial = out / "episodes.partial";
+  KillWhen(std::string(CLUTTERPICK_CLI) + " " + args + out.string(), [&] {
+    int episodes = 0;
+    if (fs::exists(partial)) {
+      for (const auto& entry : fs::directory_iterator(partial)) {
+        episodes += entry.path().extension() == ".episode";
+      }
+    }
+    return episodes >= 2;
+  });
+  ASSERT_TRUE(fs::exists(partial)) << "the run was not killed mid-study";
+  ASSERT_FALSE(fs::exists(out / "results.json"));
+  // Resumed on two ranks: only the episodes not kept are run.
+  ASSERT_EQ(Run(args + out.string(), 2, Temp("resumed.log")), 0) << Slurp(Temp("resumed.log"));
+  EXPECT_EQ(Slurp(Temp("whole") / "results.json"), Slurp(out / "results.json"));
+  const std::string log = Slurp(Temp("resumed.log"));
+  EXPECT_EQ(log.find("episodes: 3/3"), std::string::npos) << log;
+  EXPECT_EQ(log.find("/6 done"), std::string::npos) << "every episode was run again: " << log;
+}
+
+TEST_F(DistributedTest, AKilledDatasetOnTwoRanksResumesToTheRowsOfOneProcess) {
+  const std::string args = "dataset --kind sim --samples 16 --seed 6 --threads 1 --quiet --out ";
+  const fs::path whole = Temp("whole.h5"), killed = Temp("killed.h5");
+  ASSERT_EQ(Run(args + whole.string(), 0, Temp("dw.log")), 0) << Slurp(Temp("dw.log"));
+  const auto start = std::chrono::steady_clock::now();
+  KillWhen(
+      "mpirun -np 2 --oversubscribe " + std::string(CLUTTERPICK_CLI) + " " + args + killed.string(),
+      [&] {
+        return fs::exists(killed) &&
+               std::chrono::steady_clock::now() - start > std::chrono::milliseconds(2500);
+      });
+  ASSERT_EQ(Run(args + killed.string(), 2, Temp("dk.log")), 0) << Slurp(Temp("dk.log"));
+  const clutterpick::model::Dataset a = clutterpick::model::LoadDataset(whole);
+  const clutterpick::model::Dataset b = clutterpick::model::LoadDataset(killed);
+  ASSERT_EQ(b.samples.size(), a.samples.size());
+  for (size_t i = 0; i < a.samples.size(); ++i) {
+    EXPECT_TRUE(a.samples[i].before == b.samples[i].before) << "row " << i;
+    EXPECT_TRUE(a.samples[i].after == b.samples[i].after) << "row " << i;
+  }
+}
+
+TEST_F(DistributedTest, AStudyOfOtherFlagsDoesNotResumeFromAnothersEpisodes) {
+  const fs::path out = Temp("mixed");
+  fs::create_directories(out / "episodes.partial");
+  std::ofstream(out / "episodes.partial" / "study.json") << "{\"another\": \"study\"}\n";
+  const fs::path log = Temp("mixed.log");
+  EXPECT_EQ(Run("evaluate --scenes " + Scenes() + " --sims 10 --out " + out.string(), 0, log), 2);
+  EXPECT_NE(Slurp(log).find("holds the episodes of an interrupted run"), std::string::npos)
+      << Slurp(log);
+}
+
+TEST_F(DistributedTest, CommandsThatCannotShareWorkRefuseToRunOnSeveralRanks) {
+  const fs::path log = Temp("plan.log");
+  EXPECT_NE(Run("plan " + std::string(CLUTTERPICK_SOURCE_DIR) + "/scenes/pattern01.json", 2, log),
+            0);
+  EXPECT_NE(Slurp(log).find("only evaluate, demo and dataset run on several processes"),
+            std::string::npos)
+      << Slurp(log);
+}
+
+}  // namespace
