@@ -366,7 +366,8 @@ int Dataset(const DatasetOptions& options) {
   config.seed = options.seed;
   config.threads = options.threads;
   const Ranks& ranks = Ranks::Get();
-  const int per_rank = std::max(1, options.threads);
+  // Four piles a thread in each block: a block waits for its slowest pile.
+  const int per_rank = 4 * std::max(1, options.threads);
   if (!ranks.root()) {
     // A worker: make this rank's share of each block rank 0 announces, until it says stop.
     for (;;) {

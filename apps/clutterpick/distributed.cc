@@ -7,9 +7,10 @@
 namespace clutterpick::app {
 namespace {
 
-// mpirun (Open MPI, MPICH's hydra) and Slurm's srun say so in the environment.
+// mpirun (Open MPI, MPICH's hydra) and srun --mpi=pmix say so in the environment; a Slurm job's
+// own variables do not, since a plain run inside an allocation is still one process.
 bool LaunchedInParallel() {
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "SLURM_NTASKS"}) {
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"}) {
     if (std::getenv(name) != nullptr) return true;
   }
   return false;

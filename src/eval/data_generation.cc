@@ -265,7 +265,8 @@ void GenerateDataset(const GenerationConfig& config, const std::filesystem::path
 
   // Rows are made in blocks of piles, each pile from its own seed, so the file is the same
   // however the work is scheduled and wherever an earlier run stopped.
-  const int block_piles = make_block ? std::max(1, piles_per_block) : threads;
+  // Four piles a thread: a block waits for its slowest pile, and piles vary (redraws).
+  const int block_piles = make_block ? std::max(1, piles_per_block) : 4 * threads;
   long row = writer.rows_complete() - writer.rows_complete() % per_pile;
   while (row < config.samples) {
     const long first_pile = row / per_pile;

@@ -168,7 +168,10 @@ DatasetWriter::DatasetWriter(const fs::path& path,
     }
     return;
   }
-  const hid_t file = H5Fcreate(name.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  // Made under a temporary name and renamed once its columns are on disk: a run killed while
+  // creating it leaves no half-made file in the way of the next.
+  const std::string creating = name + ".creating";
+  const hid_t file = H5Fcreate(creating.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (file < 0) throw std::runtime_error(fmt::format("{}: cannot create the file", name));
   handle_ = file;
   for (const Column& c : Columns()) {
@@ -186,6 +189,7 @@ DatasetWriter::DatasetWriter(const fs::path& path,
   for (const auto& [key, value] : attributes) WriteStringAttribute(file, key, value);
   WriteStringAttribute(file, kRowsAttribute, "0");
   H5Fflush(file, H5F_SCOPE_GLOBAL);
+  fs::rename(creating, path);  // the open handle follows the file
 }
 
 DatasetWriter::~DatasetWriter() {

@@ -84,17 +84,20 @@ TEST_F(DistributedTest, ADatasetOnTwoRanksHasTheRowsOfOneProcessInOrder) {
   }
 }
 
-// Kills a run once `ready` holds, then runs it again to the end.
-void KillWhen(const std::string& command, const std::function<bool()>& ready) {
-  const fs::path pid = Temp("pid");
-  const std::string background =
-      "sh -c '" + command + " > /dev/null 2>&1 & echo $! > " + pid.string() + "'";
-  ASSERT_EQ(std::system(background.c_str()), 0);
+// Kills a run once `ready` holds: every process whose command line names `unique` (mpirun and
+// each rank, which mpirun puts in process groups of their own), as a scheduler ends a job.
+void KillWhen(const std::string& command, const std::string& unique,
+              const std::function<bool()>& ready) {
+  const std::string log = Temp("killed.log").string();  // its progress lines
+  ASSERT_EQ(std::system(("sh -c '" + command + " > /dev/null 2> " + log + " &'").c_str()), 0);
   const auto start = std::chrono::steady_clock::now();
   while (!ready() && std::chrono::steady_clock::now() - start < std::chrono::seconds(300)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  const std::string kill = "kill -9 $(cat " + pid.string() + ") 2>/dev/null; sleep 1";
+  // "[x]yz" matches "xyz" but not the command line of the shell below, which holds "[x]yz".
+  const std::string pattern = "[" + unique.substr(0, 1) + "]" + unique.substr(1);
+  const std::string kill = "pkill -9 -f '" + pattern + "'; while pgrep -f '" + pattern +
+                           "' > /dev/null; do sleep 0.1; done";
   ASSERT_EQ(std::system(kill.c_str()), 0);
 }
 
@@ -104,7 +107,7 @@ TEST_F(DistributedTest, AKilledStudyResumesToTheSameResultsWithoutRedoingEpisode
   ASSERT_EQ(Run(args + Temp("whole").string(), 0, Temp("whole.log")), 0);
   const fs::path out = Temp("killed");
   const fs::path partial = out / "episodes.partial";
-  KillWhen(std::string(CLUTTERPICK_CLI) + " " + args + out.string(), [&] {
+  KillWhen(std::string(CLUTTERPICK_CLI) + " " + args + out.string(), out.string(), [&] {
     int episodes = 0;
     if (fs::exists(partial)) {
       for (const auto& entry : fs::directory_iterator(partial)) {
@@ -124,16 +127,29 @@ TEST_F(DistributedTest, AKilledStudyResumesToTheSameResultsWithoutRedoingEpisode
 }
 
 TEST_F(DistributedTest, AKilledDatasetOnTwoRanksResumesToTheRowsOfOneProcess) {
-  const std::string args = "dataset --kind sim --samples 16 --seed 6 --threads 1 --quiet --out ";
+  const std::string args = "dataset --kind sim --samples 64 --seed 6 --threads 1 --out ";
   const fs::path whole = Temp("whole.h5"), killed = Temp("killed.h5");
   ASSERT_EQ(Run(args + whole.string(), 0, Temp("dw.log")), 0) << Slurp(Temp("dw.log"));
-  const auto start = std::chrono::steady_clock::now();
   KillWhen(
       "mpirun -np 2 --oversubscribe " + std::string(CLUTTERPICK_CLI) + " " + args + killed.string(),
-      [&] {
-        return fs::exists(killed) &&
-               std::chrono::steady_clock::now() - start > std::chrono::milliseconds(2500);
+      killed.string(), [&] {
+        // Once the progress line says a block is in the file.
+        return Slurp(Temp("killed.log")).find(": 8/64 samples") != std::string::npos;
       });
+  // Killed between the first block and the last: some rows kept, not all.
+  // (The file's lock can outlive the killed processes for a moment.)
+  size_t kept = 0;
+  for (int attempt = 0;; ++attempt) {
+    try {
+      kept = clutterpick::model::LoadDataset(killed).samples.size();
+      break;
+    } catch (const std::exception&) {
+      ASSERT_LT(attempt, 100) << "the killed run's file cannot be opened";
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  EXPECT_GT(kept, 0u);
+  EXPECT_LT(kept, 64u);
   ASSERT_EQ(Run(args + killed.string(), 2, Temp("dk.log")), 0) << Slurp(Temp("dk.log"));
   const clutterpick::model::Dataset a = clutterpick::model::LoadDataset(whole);
   const clutterpick::model::Dataset b = clutterpick::model::LoadDataset(killed);

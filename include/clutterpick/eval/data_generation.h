@@ -71,8 +71,8 @@ using PileBlockMaker =
     std::function<std::vector<std::optional<Sample>>(long first_pile, int count)>;
 
 // Writes `config.samples` rows to `path`, resuming a file that an earlier run with the same
-// configuration left incomplete. Piles are made in blocks, by MakePiles (config.threads piles a
-// block) or by `make_block` (`piles_per_block` a block); the rows are the same either way.
+// configuration left incomplete. Piles are made in blocks, by MakePiles (four piles a thread) or
+// by `make_block` (`piles_per_block` a block); the rows are the same either way.
 // `progress(rows, total)` after each block.
 void GenerateDataset(const GenerationConfig& config, const std::filesystem::path& path,
                      const std::function<void(long, long)>& progress = {}, int piles_per_block = 0,
