@@ -24,7 +24,7 @@ clutterpick_add_test(world_test
   LIBS clutterpick::world)
 clutterpick_add_test(eval_test
   SOURCES eval/scene_generator_test.cc eval/benchmark_scenes_test.cc eval/stability_test.cc
-    eval/slide_scenes_test.cc eval/replay_test.cc
+    eval/slide_scenes_test.cc eval/replay_test.cc eval/episode_record_test.cc
   LIBS clutterpick::eval)
 clutterpick_add_test(cli_test
   SOURCES apps/cli_test.cc apps/cli_mistakes_test.cc apps/getting_started_test.cc

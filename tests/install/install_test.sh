@@ -29,3 +29,14 @@ cmake -S "$source/tests/install/outside" -B "$work/outside" -DCMAKE_BUILD_TYPE=R
   -DCMAKE_PREFIX_PATH="$prefix" > "$work/outside-configure.log"
 cmake --build "$work/outside" > "$work/outside-build.log"
 "$work/outside/slide_once" "$prefix/share/clutterpick/scenes/pattern01.json"
+
+# The installed Python package finds the moved data too (where the module was built).
+if [ -d "$prefix/lib/python3/dist-packages/clutterpick" ]; then
+  PYTHONPATH="$prefix/lib/python3/dist-packages" /usr/bin/python3 -c "
+import clutterpick, sys
+expected = '$prefix/share/clutterpick'
+found = str(clutterpick.data_dir())
+clutterpick.load_scene(expected + '/scenes/pattern01.json')
+sys.exit(0 if found == expected else 'the installed package reads ' + found)
+"
+fi

@@ -1,0 +1,55 @@
+// An episode's record reads back as the same episode: the same results document and the same
+// report, to the byte, so that episodes from other ranks or an earlier run are as good as new.
+#include "clutterpick/eval/episode_record.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "clutterpick/core/scene.h"
+#include "clutterpick/eval/data_generation.h"
+#include "clutterpick/eval/report.h"
+#include "clutterpick/model/transition_model.h"
+
+namespace clutterpick::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(EpisodeRecordTest, AnEpisodeReadBackGivesTheSameResultsAndReport) {
+  const core::Scene scene =
+      core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / "slide_edge_001.json");
+  EpisodeConfig config;
+  config.agent.planner.simulations = 60;
+  config.agent.method = planner::Method::kSingleArm;  // slides, with their arrows and pictures
+  config.keep_images = true;
+  EpisodeResult episode = RunEpisode(scene, model::StaticModel(), config);
+  episode.suite = "slide suite";
+  ASSERT_GE(episode.steps.size(), 1u);
+  ASSERT_FALSE(episode.steps.front().depth_png.empty());
+
+  const EpisodeResult back = EpisodeFromBytes(EpisodeToBytes(episode));
+  EXPECT_EQ(EpisodeJson(back, true).dump(), EpisodeJson(episode, true).dump());
+  EXPECT_EQ(ReportHtml({back}, Summarise({back}), "t"),
+            ReportHtml({episode}, Summarise({episode}), "t"));
+  EXPECT_TRUE(back.final_state == episode.final_state);
+  for (size_t k = 0; k < episode.steps.size(); ++k) {
+    EXPECT_TRUE(back.steps[k].true_before == episode.steps[k].true_before);
+    EXPECT_EQ(back.steps[k].world_action, episode.steps[k].world_action);
+    EXPECT_EQ(back.steps[k].root.size(), episode.steps[k].root.size());
+  }
+  EXPECT_THROW(EpisodeFromBytes({1, 2, 3}), std::runtime_error);
+}
+
+TEST(EpisodeRecordTest, ADatasetRowReadBackIsTheSameRow) {
+  GenerationConfig config;
+  const std::optional<model::Sample> sample = SimSample(config, 3);
+  ASSERT_TRUE(sample.has_value());
+  const model::Sample back = SampleFromBytes(SampleToBytes(*sample));
+  EXPECT_TRUE(back.before == sample->before);
+  EXPECT_TRUE(back.after == sample->after);
+  EXPECT_TRUE(back.action == sample->action);
+}
+
+}  // namespace
+}  // namespace clutterpick::eval
