@@ -666,13 +666,15 @@ std::vector<uint8_t> ReadBytes(const fs::path& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-// What identifies a study's episodes: its scene files (by content), methods, repeats and every
-// flag that changes an episode. A resumed run must match it.
+// What identifies a study's episodes: the program, its scene files (by content), methods,
+// repeats and every flag that changes an episode. A resumed run must match it.
 std::string StudyFingerprint(const std::vector<std::string>& files,
                              const std::vector<std::string>& methods, int repeats,
                              const PlanningOptions& planning, const std::string& pictures) {
   ordered_json study;
   study["version"] = CLUTTERPICK_VERSION;
+  // The program itself: a rebuilt one may play an episode differently.
+  study["program_sha256"] = core::Sha256HexOfFile("/proc/self/exe");
   ordered_json scenes = ordered_json::array();
   for (const std::string& file : files) {
     scenes.push_back({{"file", file}, {"sha256", core::Sha256HexOfFile(file)}});
@@ -706,8 +708,8 @@ std::vector<size_t> ResumableEpisodes(const fs::path& partial, const std::string
     const std::vector<uint8_t> found = ReadBytes(stamp);
     if (std::string(found.begin(), found.end()) != fingerprint) {
       throw core::InputError(partial.string(), "",
-                             "holds the episodes of an interrupted run with other scenes or flags; "
-                             "delete it to start afresh");
+                             "holds the episodes of an interrupted run of another study (other "
+                             "scenes, flags or program build); delete it to start afresh");
     }
   } else {
     fs::create_directories(partial);
