@@ -52,7 +52,7 @@ test-asan: deps
 	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLUTTERPICK_SANITIZE=ON
 	cmake --build $(ASAN_DIR) -j $(JOBS)
 	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  LSAN_OPTIONS=suppressions=$(CURDIR)/tools/lsan.supp CLUTTERPICK_RANDOM_PILES=12 \
+	  LSAN_OPTIONS=suppressions=$(CURDIR)/tools/lsan.supp:print_suppressions=0 CLUTTERPICK_RANDOM_PILES=12 \
 	  CLUTTERPICK_POMDP_EPISODE_SCALE=0.04 \
 	  ctest --output-on-failure -j $(JOBS)
 

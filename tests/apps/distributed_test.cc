@@ -29,6 +29,14 @@ fs::path Temp(const std::string& name) {
   return fs::path(testing::TempDir()) / ("distributed_" + std::to_string(::getpid()) + "_" + name);
 }
 
+// mpirun with `ranks` processes. Under the sanitizers Open MPI's own allocations outlive
+// MPI_Finalize (in components it has unloaded, so no suppression can name them): leak checks
+// are off for the ranks, the address and behaviour checks stay on.
+std::string Mpirun(int ranks) {
+  return "env ASAN_OPTIONS=detect_leaks=0 mpirun -np " + std::to_string(ranks) +
+         " --oversubscribe ";
+}
+
 class DistributedTest : public testing::Test {
  protected:
   void SetUp() override {
@@ -39,8 +47,7 @@ class DistributedTest : public testing::Test {
 
   // Runs the program (under mpirun with `ranks` > 0); returns the exit status, stderr in `log`.
   static int Run(const std::string& args, int ranks, const fs::path& log) {
-    const std::string launcher =
-        ranks > 0 ? "mpirun -np " + std::to_string(ranks) + " --oversubscribe " : "";
+    const std::string launcher = ranks > 0 ? Mpirun(ranks) : "";
     const std::string command = launcher + CLUTTERPICK_CLI + " " + args + " > " +
                                 (log.string() + ".out") + " 2> " + log.string() + " < /dev/null";
     const int status = std::system(command.c_str());
@@ -130,12 +137,11 @@ TEST_F(DistributedTest, AKilledDatasetOnTwoRanksResumesToTheRowsOfOneProcess) {
   const std::string args = "dataset --kind sim --samples 64 --seed 6 --threads 1 --out ";
   const fs::path whole = Temp("whole.h5"), killed = Temp("killed.h5");
   ASSERT_EQ(Run(args + whole.string(), 0, Temp("dw.log")), 0) << Slurp(Temp("dw.log"));
-  KillWhen(
-      "mpirun -np 2 --oversubscribe " + std::string(CLUTTERPICK_CLI) + " " + args + killed.string(),
-      killed.string(), [&] {
-        // Once the progress line says a block is in the file.
-        return Slurp(Temp("killed.log")).find(": 8/64 samples") != std::string::npos;
-      });
+  KillWhen(Mpirun(2) + std::string(CLUTTERPICK_CLI) + " " + args + killed.string(), killed.string(),
+           [&] {
+             // Once the progress line says a block is in the file.
+             return Slurp(Temp("killed.log")).find(": 8/64 samples") != std::string::npos;
+           });
   // Killed between the first block and the last: some rows kept, not all.
   // (The file's lock can outlive the killed processes for a moment.)
   size_t kept = 0;
