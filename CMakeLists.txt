@@ -205,6 +205,7 @@ add_executable(clutterpick_cli
   apps/clutterpick/distributed.cc
   apps/clutterpick/paths.cc
   apps/clutterpick/progress.cc
+  apps/clutterpick/studies.cc
 )
 set_target_properties(clutterpick_cli PROPERTIES OUTPUT_NAME clutterpick
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -10,7 +10,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <iterator>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -24,7 +23,6 @@
 #include "clutterpick/core/files.h"
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
-#include "clutterpick/core/sha256.h"
 #include "clutterpick/eval/data_generation.h"
 #include "clutterpick/eval/episode.h"
 #include "clutterpick/eval/episode_record.h"
@@ -48,6 +46,7 @@
 #include "distributed.h"
 #include "paths.h"
 #include "progress.h"
+#include "studies.h"
 
 namespace clutterpick::app {
 namespace {
@@ -604,22 +603,6 @@ std::unique_ptr<model::TransitionModel> LoadPlannerModel(const std::string& spec
   return std::make_unique<model::MlpModel>(model::MlpModel::Load(path));
 }
 
-eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOptions& options,
-                                     const std::string& source) {
-  eval::EpisodeConfig config;
-  config.agent.method = planner::ParseMethod(method, source);
-  config.agent.planner.simulations = options.simulations;
-  config.agent.planner.clutter.collapse_penalty = options.collapse_penalty;
-  if (options.exploration >= 0.0) config.agent.planner.clutter.exploration = options.exploration;
-  if (!options.slide_lengths_m.empty()) {
-    config.agent.planner.clutter.slide_distances_m = options.slide_lengths_m;
-  }
-  config.agent.seed = options.seed;
-  config.agent.reuse_tree = options.reuse_tree;
-  config.allow_unstable = options.allow_unstable;
-  return config;
-}
-
 struct SceneInput {
   fs::path file;
   std::string set_name;  // the folder it came from, else its file's name: the table it is in
@@ -659,241 +642,6 @@ std::vector<std::string> SplitMethods(const std::string& text) {
     start = comma + 1;
   }
   return methods;
-}
-
-std::vector<uint8_t> ReadBytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-// What identifies a study's episodes: the program, its scene files (by content), methods,
-// repeats and every flag that changes an episode. A resumed run must match it.
-std::string StudyFingerprint(const std::vector<std::string>& files,
-                             const std::vector<std::string>& methods, int repeats,
-                             const PlanningOptions& planning, const std::string& pictures) {
-  ordered_json study;
-  study["version"] = CLUTTERPICK_VERSION;
-  // The program itself: a rebuilt one may play an episode differently.
-  study["program_sha256"] = core::Sha256HexOfFile("/proc/self/exe");
-  ordered_json scenes = ordered_json::array();
-  for (const std::string& file : files) {
-    scenes.push_back({{"file", file}, {"sha256", core::Sha256HexOfFile(file)}});
-  }
-  study["scenes"] = scenes;
-  study["methods"] = methods;
-  study["repeats"] = repeats;
-  const fs::path model = planning.model.empty() ? DefaultModelPath() : fs::path(planning.model);
-  study["model"] = planning.model.empty() ? "default" : planning.model;
-  if (planning.model != "static" && planning.model != "physics") {
-    study["model_sha256"] = core::Sha256HexOfFile(model);
-  }
-  study["sims"] = planning.simulations;
-  study["collapse_penalty"] = planning.collapse_penalty;
-  study["exploration"] = planning.exploration;
-  study["slide_lengths_m"] = planning.slide_lengths_m;
-  study["seed"] = planning.seed;
-  study["allow_unstable"] = planning.allow_unstable;
-  study["reuse_tree"] = planning.reuse_tree;
-  study["pictures"] = pictures;
-  return study.dump(1) + "\n";
-}
-
-// The jobs whose episodes an interrupted run of the same study left in `partial`; makes the
-// folder, stamped with the study, when there is none. Throws InputError when it holds another
-// study's episodes.
-std::vector<size_t> ResumableEpisodes(const fs::path& partial, const std::string& fingerprint,
-                                      size_t jobs) {
-  const fs::path stamp = partial / "study.json";
-  if (fs::exists(stamp)) {
-    const std::vector<uint8_t> found = ReadBytes(stamp);
-    if (std::string(found.begin(), found.end()) != fingerprint) {
-      throw core::InputError(partial.string(), "",
-                             "holds the episodes of an interrupted run of another study (other "
-                             "scenes, flags or program build); delete it to start afresh");
-    }
-  } else {
-    fs::create_directories(partial);
-    core::WriteTextAtomically(stamp, fingerprint);
-  }
-  std::vector<size_t> done;
-  for (size_t i = 0; i < jobs; ++i) {
-    if (fs::exists(partial / fmt::format("{:06d}.episode", i))) done.push_back(i);
-  }
-  return done;
-}
-
-eval::EpisodeResult ReadEpisode(const fs::path& partial, size_t job) {
-  return eval::EpisodeFromBytes(ReadBytes(partial / fmt::format("{:06d}.episode", job)));
-}
-
-// Every episode of scenes x methods x repeats on `threads` workers; the same seed gives the same
-// episodes in the same order however they are scheduled (each has its own seed).
-std::vector<eval::EpisodeResult> RunEpisodes(
-    const std::vector<std::string>& files, const std::vector<core::Scene>& scenes,
-    const std::vector<std::string>& set_names, const std::vector<std::string>& methods, int repeats,
-    const PlanningOptions& planning, const model::TransitionModel& model, int threads,
-    const std::string& pictures, bool quiet, const std::string& out_dir,
-    const std::string& fingerprint) {
-  std::vector<std::string> suites;
-  for (size_t s = 0; s < scenes.size(); ++s) {
-    suites.push_back(eval::SuiteOf(scenes[s].name, set_names.empty() ? "" : set_names[s]));
-  }
-  std::vector<eval::StudyJob> jobs;
-  std::vector<std::string> job_suites;
-  const core::Rng root(planning.seed);
-  for (size_t s = 0; s < scenes.size(); ++s) {
-    for (int r = 0; r < repeats; ++r) {
-      // The methods of one scene and repeat share a seed: the same camera noise where their
-      // histories agree (common random numbers make the comparison sharper).
-      const uint64_t seed = root.Fork(s * 1000003ull + static_cast<uint64_t>(r)).NextU64();
-      for (const std::string& method : methods) {
-        eval::EpisodeConfig config = EpisodeConfigFor(method, planning, "--methods");
-        config.agent.seed = seed;
-        config.keep_images =
-            pictures == "all" || (pictures == "auto" && suites[s] != "random piles");
-        jobs.push_back({files[s], &scenes[s], config});
-        job_suites.push_back(suites[s]);
-      }
-    }
-  }
-  // Episodes already in the output folder (an interrupted run of the same study) are kept; the
-  // rest are shared out over the ranks.
-  const Ranks& ranks = Ranks::Get();
-  const fs::path partial = fs::path(out_dir) / "episodes.partial";
-  std::vector<eval::EpisodeResult> results(jobs.size());
-  std::vector<char> done(jobs.size(), 0);
-  {
-    ordered_json verdict;  // rank 0's: the episodes found, or why the folder cannot be used
-    if (ranks.root()) {
-      try {
-        verdict["done"] = ResumableEpisodes(partial, fingerprint, jobs.size());
-      } catch (const core::InputError& e) {
-        verdict["error"] = {e.source(), e.path(), e.problem()};
-      }
-    }
-    const std::vector<uint8_t> bytes = ranks.BroadcastFromRoot(ordered_json::to_cbor(verdict));
-    verdict = ordered_json::from_cbor(bytes);
-    if (verdict.contains("error")) {
-      const auto& e = verdict["error"];
-      throw core::InputError(e[0].get<std::string>(), e[1].get<std::string>(),
-                             e[2].get<std::string>());
-    }
-    for (const auto& i : verdict["done"]) done[i.get<size_t>()] = 1;
-  }
-  // The jobs this rank runs: the k-th job still to do goes to rank (k + k / size) mod size, so
-  // that each rank gets every method in turn (methods alternate in the job list).
-  std::vector<size_t> mine;
-  {
-    const size_t size = static_cast<size_t>(ranks.size());
-    size_t k = 0;
-    for (size_t i = 0; i < jobs.size(); ++i) {
-      if (done[i]) continue;
-      if ((k + k / size) % size == static_cast<size_t>(ranks.rank())) mine.push_back(i);
-      ++k;
-    }
-  }
-  std::vector<eval::StudyJob> my_jobs;
-  for (size_t i : mine) my_jobs.push_back(jobs[i]);
-
-  // The running success of each method, in the order given.
-  std::vector<int> successes(methods.size(), 0), finished(methods.size(), 0);
-  Progress progress(ranks.size() > 1
-                        ? fmt::format("rank {}/{}: episodes", ranks.rank(), ranks.size())
-                        : "episodes",
-                    "done", static_cast<long>(my_jobs.size()), quiet);
-  std::optional<core::InputError> failure;  // this rank's, reported by rank 0
-  std::vector<eval::EpisodeResult> ran;
-  auto report = [&](size_t count, size_t /*total*/, size_t k, const eval::EpisodeResult& episode) {
-    // Kept at once, so that a killed run loses only the episodes in flight.
-    eval::EpisodeResult labelled = episode;
-    labelled.suite = job_suites[mine[k]];
-    const std::vector<uint8_t> bytes = eval::EpisodeToBytes(labelled);
-    core::WriteFileAtomically(partial / fmt::format("{:06d}.episode", mine[k]),
-                              [&](const fs::path& temporary) {
-                                std::ofstream(temporary, std::ios::binary)
-                                    .write(reinterpret_cast<const char*>(bytes.data()),
-                                           static_cast<std::streamsize>(bytes.size()));
-                              });
-    std::string detail;
-    for (size_t m = 0; m < methods.size(); ++m) {
-      if (episode.method == methods[m]) {
-        ++finished[m];
-        successes[m] += episode.success;
-      }
-      detail +=
-          fmt::format("{}{} {}/{}", m ? ", " : "success ", methods[m], successes[m], finished[m]);
-    }
-    progress.Update(static_cast<long>(count), detail);
-  };
-  try {
-    ran = eval::RunStudy(my_jobs, model, threads, report);
-  } catch (const core::InputError& e) {
-    failure = e;
-  }
-
-  // Every rank's episodes (or its error) to rank 0, which puts them in job order.
-  ordered_json payload;
-  if (failure) {
-    payload["error"] = {failure->source(), failure->path(), failure->problem()};
-  } else {
-    payload["episodes"] = ordered_json::array();
-    for (size_t k = 0; k < ran.size(); ++k) {
-      ran[k].suite = job_suites[mine[k]];
-      payload["episodes"].push_back({mine[k], ordered_json::binary(eval::EpisodeToBytes(ran[k]))});
-    }
-  }
-  const std::vector<std::vector<uint8_t>> gathered = ranks.GatherToRoot(
-      ranks.size() > 1 ? ordered_json::to_cbor(payload) : std::vector<uint8_t>{});
-  if (!ranks.root()) {
-    if (failure) throw *failure;
-    return {};
-  }
-  if (ranks.size() == 1) {
-    if (failure) throw *failure;
-    for (size_t k = 0; k < ran.size(); ++k) results[mine[k]] = std::move(ran[k]);
-  } else {
-    for (const std::vector<uint8_t>& bytes : gathered) {
-      const ordered_json part = ordered_json::from_cbor(bytes);
-      if (part.contains("error")) {
-        const auto& e = part["error"];
-        throw core::InputError(e[0].get<std::string>(), e[1].get<std::string>(),
-                               e[2].get<std::string>());
-      }
-      for (const auto& entry : part["episodes"]) {
-        results[entry[0].get<size_t>()] = eval::EpisodeFromBytes(entry[1].get_binary());
-      }
-    }
-  }
-  for (size_t i = 0; i < jobs.size(); ++i) {
-    if (done[i]) results[i] = ReadEpisode(partial, i);
-  }
-  return results;
-}
-
-// A study's episodes, resumable in `out_dir` and shared out over the MPI ranks (rank 0 gets
-// them all, the others nothing). A study refused for bad input leaves no output behind.
-std::vector<eval::EpisodeResult> StudyEpisodes(
-    const std::vector<std::string>& files, const std::vector<core::Scene>& scenes,
-    const std::vector<std::string>& set_names, const std::vector<std::string>& methods, int repeats,
-    const PlanningOptions& planning, const model::TransitionModel& model, int threads,
-    const std::string& pictures, bool quiet, const std::string& out_dir) {
-  const bool existed = fs::exists(out_dir);
-  const std::string fingerprint = StudyFingerprint(files, methods, repeats, planning, pictures);
-  try {
-    return RunEpisodes(files, scenes, set_names, methods, repeats, planning, model, threads,
-                       pictures, quiet, out_dir, fingerprint);
-  } catch (const core::InputError&) {
-    if (Ranks::Get().root()) {
-      fs::remove_all(fs::path(out_dir) / "episodes.partial");
-      if (!existed && fs::is_empty(out_dir)) fs::remove(out_dir);
-    }
-    throw;
-  }
-}
-
-// Once a study's results are written, its resumption files go.
-void FinishStudy(const std::string& out_dir) {
-  fs::remove_all(fs::path(out_dir) / "episodes.partial");
 }
 
 }  // namespace
