@@ -666,6 +666,7 @@ int Plan(const PlanOptions& options) {
   } else {
     const eval::EpisodeStep& step = episode.steps.front();
     out["action"] = step.action;
+    out["do"] = step.replay;
     out["value"] = Round(step.value, 3);
     out["simulations"] = step.simulations;
     out["model_calls"] = step.model_calls;

@@ -121,6 +121,7 @@ class AgentTest(unittest.TestCase):
             self.assertEqual(status, 0, err)
             plan = json.loads(out)
             self.assertEqual(decision["action"], plan["action"], name)
+            self.assertEqual(decision["do"], plan["do"], name)
             self.assertEqual(decision["model_calls"], plan["model_calls"], name)
             self.assertEqual([(a["action"], a["visits"]) for a in decision["root"]],
                              [(a["action"], a["visits"]) for a in plan["root"]], name)
