@@ -184,6 +184,7 @@ add_library(clutterpick_eval
   src/eval/study.cc
   src/eval/scripted_slide.cc
   src/eval/top_down_picture.cc
+  src/eval/world_json.cc
 )
 add_library(clutterpick::eval ALIAS clutterpick_eval)
 target_link_libraries(clutterpick_eval

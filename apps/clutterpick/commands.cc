@@ -32,6 +32,7 @@
 #include "clutterpick/eval/slide_scenes.h"
 #include "clutterpick/eval/study.h"
 #include "clutterpick/eval/top_down_picture.h"
+#include "clutterpick/eval/world_json.h"
 #include "clutterpick/model/dataset.h"
 #include "clutterpick/model/mlp_model.h"
 #include "clutterpick/model/model_eval.h"
@@ -55,48 +56,6 @@ namespace fs = std::filesystem;
 using nlohmann::ordered_json;
 
 double Round(double x, int decimals) { return eval::RoundDecimals(x, decimals); }
-
-ordered_json Position(const core::Vec3& p) {
-  return ordered_json::array({Round(p.x(), 4), Round(p.y(), 4), Round(p.z(), 4)});
-}
-
-// One object's pose in simulate's document, metres and radians; a box taken out of the
-// workspace is marked removed and has no pose.
-ordered_json ObjectJson(const std::string& id, const world::ObjectReport& o, bool with_tilt) {
-  ordered_json object;
-  object["id"] = id;
-  object["removed"] = o.lifted;
-  object["pos_m"] = o.lifted ? ordered_json(nullptr) : Position(o.pos);
-  object["yaw_rad"] = o.lifted ? ordered_json(nullptr) : ordered_json(Round(o.yaw, 4));
-  if (with_tilt) {
-    object["tilt_rad"] =
-        o.lifted ? ordered_json(nullptr) : ordered_json(Round(o.tilt_deg * M_PI / 180.0, 4));
-  }
-  return object;
-}
-
-ordered_json StepJson(const std::string& text, const world::ActionResult& result,
-                      const std::vector<std::string>& ids) {
-  ordered_json step;
-  step["action"] = text;
-  step["ok"] = result.ok;
-  step["rejected"] = result.rejected;
-  step["reason"] = result.ok ? ordered_json(nullptr) : ordered_json(result.reason);
-  step["fault"] = result.fault ? ordered_json(*result.fault) : ordered_json(nullptr);
-  step["collapse"] = result.collapse;
-  ordered_json collapsed = ordered_json::array();
-  for (int i : result.collapsed) collapsed.push_back(ids[i]);
-  step["collapsed"] = collapsed;
-  step["moving_amount_m"] = Round(result.moving_amount_m, 5);
-  ordered_json translation = ordered_json::object();
-  for (size_t i = 0; i < ids.size(); ++i) translation[ids[i]] = Round(result.translation_m[i], 5);
-  step["translation_m"] = translation;
-  ordered_json objects = ordered_json::array();
-  for (size_t i = 0; i < ids.size(); ++i)
-    objects.push_back(ObjectJson(ids[i], result.objects[i], true));
-  step["objects"] = objects;
-  return step;
-}
 
 void WarnUnstable(const std::string& source, const world::SettleReport& report,
                   const std::vector<std::string>& ids) {
@@ -184,14 +143,15 @@ int Simulate(const SimulateOptions& options) {
   document["stable"] = settle.stable;
   ordered_json settled = ordered_json::array();
   for (size_t i = 0; i < world.ids().size(); ++i) {
-    settled.push_back(ObjectJson(world.ids()[i], world.Report(static_cast<int>(i)), false));
+    settled.push_back(
+        eval::ObjectPoseJson(world.ids()[i], world.Report(static_cast<int>(i)), false));
   }
   document["settled"] = settled;
   document["steps"] = ordered_json::array();
   std::string text;
   for (size_t k = 0; k < actions.size(); ++k) {
     const world::ActionResult result = world.Execute(actions[k].action, actions[k].pose);
-    document["steps"].push_back(StepJson(options.actions[k], result, world.ids()));
+    document["steps"].push_back(eval::ActionResultJson(options.actions[k], result, world.ids()));
     if (!options.json) {
       text += fmt::format("{}: {}{}, moving amount {:.1f} mm{}\n", options.actions[k],
                           result.ok ? "ok" : "not done: " + result.reason,
@@ -597,10 +557,8 @@ namespace {
 
 // The planner's transition model: a model file, or the static baseline, or the physics oracle.
 std::unique_ptr<model::TransitionModel> LoadPlannerModel(const std::string& spec) {
-  if (spec == "static") return std::make_unique<model::StaticModel>();
-  if (spec == "physics") return std::make_unique<physics::PhysicsModel>();
-  const fs::path path = spec.empty() ? DefaultModelPath() : fs::path(spec);
-  return std::make_unique<model::MlpModel>(model::MlpModel::Load(path));
+  // The shipped network's place is looked up only when it is the one asked for.
+  return physics::LoadTransitionModel(spec, spec.empty() ? DefaultModelPath() : fs::path());
 }
 
 struct SceneInput {

@@ -28,6 +28,7 @@
 #include "clutterpick/eval/scene_generator.h"
 #include "clutterpick/eval/slide_scenes.h"
 #include "clutterpick/eval/study.h"
+#include "clutterpick/eval/world_json.h"
 #include "clutterpick/model/mlp_model.h"
 #include "clutterpick/perception/belief.h"
 #include "clutterpick/perception/depth_view.h"
@@ -69,38 +70,11 @@ core::Scene SceneFromPython(const py::object& document, const std::string& sourc
 
 // --- the world -------------------------------------------------------------------------------
 
-// The world's report of one action, as one step of `simulate --json`.
-ordered_json ActionJson(const std::string& text, const world::ActionResult& result,
-                        const world::World& world) {
-  const std::vector<std::string>& ids = world.ids();
-  ordered_json step;
-  step["action"] = text;
-  step["ok"] = result.ok;
-  step["rejected"] = result.rejected;
-  step["reason"] = result.ok ? ordered_json(nullptr) : ordered_json(result.reason);
-  step["fault"] = result.fault ? ordered_json(*result.fault) : ordered_json(nullptr);
-  step["collapse"] = result.collapse;
-  ordered_json collapsed = ordered_json::array();
-  for (int i : result.collapsed) collapsed.push_back(ids[i]);
-  step["collapsed"] = collapsed;
-  step["moving_amount_m"] = result.moving_amount_m;
-  ordered_json translation = ordered_json::object();
-  for (size_t i = 0; i < ids.size(); ++i) translation[ids[i]] = result.translation_m[i];
-  step["translation_m"] = translation;
-  return step;
-}
-
 ordered_json StateJson(const world::World& world) {
   ordered_json objects = ordered_json::array();
   for (size_t i = 0; i < world.ids().size(); ++i) {
-    const world::ObjectReport o = world.Report(static_cast<int>(i));
     objects.push_back(
-        {{"id", world.ids()[i]},
-         {"removed", o.lifted},
-         {"pos_m",
-          o.lifted ? ordered_json(nullptr) : ordered_json({o.pos.x(), o.pos.y(), o.pos.z()})},
-         {"yaw_rad", o.lifted ? ordered_json(nullptr) : ordered_json(o.yaw)},
-         {"tilt_rad", o.lifted ? ordered_json(nullptr) : ordered_json(o.tilt_deg * M_PI / 180.0)}});
+        eval::ObjectPoseJson(world.ids()[i], world.Report(static_cast<int>(i)), true));
   }
   return objects;
 }
@@ -191,7 +165,7 @@ class PyWorld {
   py::object Do(const std::string& text) {
     const cell::ScriptedAction action = cell::ParseScriptedAction(text, world_.ids(), "action");
     const world::ActionResult result = world_.Execute(action.action, action.pose);
-    return ToPython(ActionJson(text, result, world_));
+    return ToPython(eval::ActionResultJson(text, result, world_.ids()));
   }
 
   py::object State() const { return ToPython(StateJson(world_)); }
@@ -216,14 +190,6 @@ class PyWorld {
 };
 
 // --- models ----------------------------------------------------------------------------------
-
-std::unique_ptr<model::TransitionModel> LoadModel(const std::string& spec,
-                                                  const std::string& default_path) {
-  if (spec == "static") return std::make_unique<model::StaticModel>();
-  if (spec == "physics") return std::make_unique<physics::PhysicsModel>();
-  return std::make_unique<model::MlpModel>(
-      model::MlpModel::Load(spec == "default" || spec.empty() ? default_path : spec));
-}
 
 agent::AgentConfig AgentConfigFor(const std::string& method, long simulations, uint64_t seed,
                                   double collapse_penalty) {
@@ -259,7 +225,7 @@ class PyAgent {
           const std::string& method, long simulations, uint64_t seed, double collapse_penalty,
           std::vector<std::string> ids, const std::optional<py::dict>& intrinsics,
           const std::string& default_model)
-      : model_(LoadModel(model, default_model)),
+      : model_(physics::LoadTransitionModel(model, default_model)),
         agent_(core::Vec3(target_size[0], target_size[1], target_size[2]), *model_,
                AgentConfigFor(method, simulations, seed, collapse_penalty)),
         ids_(std::move(ids)),
@@ -317,18 +283,7 @@ class PyAgent {
 
  private:
   // The agent's boxes by name: the scene's id of the box of that colour, else "seenK".
-  std::vector<std::string> Names() const {
-    std::vector<std::string> names;
-    const std::vector<core::Rgb>& colors = agent_.colors();
-    for (size_t i = 0; i < colors.size(); ++i) {
-      std::string name = fmt::format("seen{}", i + 1);
-      for (size_t j = 0; j < ids_.size(); ++j) {
-        if (cell::ObjectColor(static_cast<int>(j)) == colors[i]) name = ids_[j];
-      }
-      names.push_back(name);
-    }
-    return names;
-  }
+  std::vector<std::string> Names() const { return perception::NamesByColor(agent_.colors(), ids_); }
 
   std::unique_ptr<model::TransitionModel> model_;
   agent::Agent agent_;
@@ -521,7 +476,8 @@ PYBIND11_MODULE(_clutterpick, m) {
          const std::string& model, const std::string& default_model) {
         const std::string scene_file = scene_path.string();
         const core::Scene scene = core::LoadScene(scene_file);
-        const std::unique_ptr<model::TransitionModel> transition = LoadModel(model, default_model);
+        const std::unique_ptr<model::TransitionModel> transition =
+            physics::LoadTransitionModel(model, default_model);
         eval::EpisodeConfig config;
         config.agent = AgentConfigFor(method, simulations, seed, 10.0);
         eval::EpisodeResult episode = eval::RunSceneEpisode(scene_file, scene, *transition, config);

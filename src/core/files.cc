@@ -1,6 +1,7 @@
 #include "clutterpick/core/files.h"
 
 #include <fstream>
+#include <iterator>
 #include <system_error>
 
 #include "clutterpick/core/error.h"
@@ -29,6 +30,12 @@ void WriteTextAtomically(const fs::path& path, const std::string& text) {
     out << text;
     if (!out) throw InputError(path.string(), "", "write failed");
   });
+}
+
+std::string ReadFileBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "", "cannot be read");
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
 }  // namespace clutterpick::core

@@ -1,12 +1,10 @@
 #include "clutterpick/core/sha256.h"
 
 #include <array>
-#include <fstream>
-#include <iterator>
 
 #include <fmt/format.h>
 
-#include "clutterpick/core/error.h"
+#include "clutterpick/core/files.h"
 
 namespace clutterpick::core {
 namespace {
@@ -75,10 +73,7 @@ std::string Sha256Hex(std::string_view bytes) {
 }
 
 std::string Sha256HexOfFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), "", "cannot be read");
-  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  return Sha256Hex(bytes);
+  return Sha256Hex(ReadFileBytes(path));
 }
 
 }  // namespace clutterpick::core

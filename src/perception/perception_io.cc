@@ -36,25 +36,28 @@ void Write(const cv::Mat& image, const std::filesystem::path& path) {
 
 }  // namespace
 
-namespace {
-
-// The scene's id of the box printed in `color`, else a name of its place in `fallback`.
-std::string IdOf(const core::Rgb& color, const std::vector<std::string>& ids,
-                 const std::string& fallback) {
-  for (size_t j = 0; j < ids.size(); ++j) {
-    if (cell::ObjectColor(static_cast<int>(j)) == color) return ids[j];
+std::vector<std::string> NamesByColor(const std::vector<core::Rgb>& colors,
+                                      const std::vector<std::string>& ids) {
+  std::vector<std::string> names;
+  for (size_t k = 0; k < colors.size(); ++k) {
+    std::string name = fmt::format("seen{}", k + 1);
+    for (size_t j = 0; j < ids.size(); ++j) {
+      if (cell::ObjectColor(static_cast<int>(j)) == colors[k]) name = ids[j];
+    }
+    names.push_back(name);
   }
-  return fallback;
+  return names;
 }
 
-}  // namespace
-
 json ObservationToJson(const core::Observation& observation, const std::vector<std::string>& ids) {
+  std::vector<core::Rgb> colors;
+  for (const core::ObservedBox& b : observation.boxes) colors.push_back(b.color);
+  const std::vector<std::string> names = NamesByColor(colors, ids);
   json boxes = json::array();
   for (size_t k = 0; k < observation.boxes.size(); ++k) {
     const core::ObservedBox& b = observation.boxes[k];
     json box;
-    box["id"] = IdOf(b.color, ids, fmt::format("seen{}", k + 1));
+    box["id"] = names[k];
     box["is_target"] = b.is_target;
     box["color"] = Color(b.color);
     box["center_m"] = {Round(b.center.x(), 1e-4), Round(b.center.y(), 1e-4)};
@@ -74,10 +77,7 @@ json ObservationToJson(const core::Observation& observation, const std::vector<s
 }
 
 json BeliefToJson(const Belief& belief, const std::vector<std::string>& ids) {
-  json object_ids = json::array();
-  for (size_t i = 0; i < belief.colors.size(); ++i) {
-    object_ids.push_back(IdOf(belief.colors[i], ids, fmt::format("seen{}", i + 1)));
-  }
+  const json object_ids = NamesByColor(belief.colors, ids);
   json particles = json::array();
   for (const Particle& p : belief.particles) {
     json objects = json::array();

@@ -1,5 +1,7 @@
 #include "clutterpick/physics/physics_model.h"
 
+#include "clutterpick/model/mlp_model.h"
+
 #include <fmt/format.h>
 
 #include "clutterpick/core/error.h"
@@ -64,6 +66,14 @@ std::vector<core::State> PhysicsModel::PredictSlots(const std::vector<core::Stat
     out.push_back(std::move(predicted));
   }
   return out;
+}
+
+std::unique_ptr<model::TransitionModel> LoadTransitionModel(
+    const std::string& spec, const std::filesystem::path& default_model) {
+  if (spec == "static") return std::make_unique<model::StaticModel>();
+  if (spec == "physics") return std::make_unique<PhysicsModel>();
+  return std::make_unique<model::MlpModel>(model::MlpModel::Load(
+      spec.empty() || spec == "default" ? default_model : std::filesystem::path(spec)));
 }
 
 }  // namespace clutterpick::physics

@@ -11,6 +11,8 @@ namespace clutterpick::core {
 // file cannot be written; the temporary file is removed.
 void WriteFileAtomically(const std::filesystem::path& path,
                          const std::function<void(const std::filesystem::path& temporary)>& write);
+// A whole file's bytes; throws core::InputError naming `path` when it cannot be read.
+std::string ReadFileBytes(const std::filesystem::path& path);
 // The same for text.
 void WriteTextAtomically(const std::filesystem::path& path, const std::string& text);
 

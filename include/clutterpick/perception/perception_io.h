@@ -13,6 +13,12 @@
 
 namespace clutterpick::perception {
 
+// The name of each box known by its colour: ids[j] for the box printed in cell::ObjectColor(j)
+// (a scene's ids in State order, when the caller knows them), else "seenK", K its place in
+// `colors` counted from 1.
+std::vector<std::string> NamesByColor(const std::vector<core::Rgb>& colors,
+                                      const std::vector<std::string>& ids);
+
 // `observation.json` and `belief.json` (docs/output-formats.md), lengths in metres, angles in
 // radians. Each box carries an id: ids[j] for the box printed in cell::ObjectColor(j) (a
 // scene's ids in State order, when the caller knows them), else "seenK" by its place.

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -13,6 +15,12 @@ namespace clutterpick::physics {
 // world's own physics. It lives beside the world, so that the modules that reason about the
 // pile (perception, model, planner, agent) never link the simulator; the apps hand it to them
 // as a model::TransitionModel.
+// The planner's transition model named by `spec`: "static" (the baseline), "physics" (this
+// oracle), "" or "default" (the network in `default_model`), or a model file. Throws
+// core::InputError naming a file that is not a model.
+std::unique_ptr<model::TransitionModel> LoadTransitionModel(
+    const std::string& spec, const std::filesystem::path& default_model);
+
 class PhysicsModel final : public model::TransitionModel {
  public:
   explicit PhysicsModel(const world::WorldConfig& config = {}) : config_(config) {}
