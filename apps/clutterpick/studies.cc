@@ -1,8 +1,7 @@
 #include "studies.h"
 
 #include <filesystem>
-#include <fstream>
-#include <iterator>
+#include <map>
 #include <optional>
 
 #include <fmt/format.h>
@@ -43,11 +42,15 @@ eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOp
 
 namespace {
 
-std::vector<uint8_t> ReadBytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+// An InputError as data, so that one rank's can be raised on rank 0, and back.
+ordered_json ErrorJson(const core::InputError& e) { return {e.source(), e.path(), e.problem()}; }
+core::InputError ErrorFrom(const ordered_json& e) {
+  return {e[0].get<std::string>(), e[1].get<std::string>(), e[2].get<std::string>()};
 }
 
+fs::path EpisodeFile(const fs::path& partial, size_t job) {
+  return partial / fmt::format("{:06d}.episode", job);
+}
 // What identifies a study's episodes: the program, its scene files (by content), methods,
 // repeats and every flag that changes an episode. A resumed run must match it.
 std::string StudyFingerprint(const std::vector<std::string>& files,
@@ -80,15 +83,15 @@ std::string StudyFingerprint(const std::vector<std::string>& files,
   return study.dump(1) + "\n";
 }
 
-// The jobs whose episodes an interrupted run of the same study left in `partial`; makes the
+// The episodes, by job, that an interrupted run of the same study left in `partial`; makes the
 // folder, stamped with the study, when there is none. Throws InputError when it holds another
-// study's episodes.
-std::vector<size_t> ResumableEpisodes(const fs::path& partial, const std::string& fingerprint,
-                                      size_t jobs) {
+// study's episodes or a file that is not an episode.
+std::map<size_t, eval::EpisodeResult> ResumableEpisodes(const fs::path& partial,
+                                                        const std::string& fingerprint,
+                                                        size_t jobs) {
   const fs::path stamp = partial / "study.json";
   if (fs::exists(stamp)) {
-    const std::vector<uint8_t> found = ReadBytes(stamp);
-    if (std::string(found.begin(), found.end()) != fingerprint) {
+    if (core::ReadFileBytes(stamp) != fingerprint) {
       throw core::InputError(partial.string(), "",
                              "holds the episodes of an interrupted run of another study (other "
                              "scenes, flags or program build); delete it to start afresh");
@@ -97,15 +100,19 @@ std::vector<size_t> ResumableEpisodes(const fs::path& partial, const std::string
     fs::create_directories(partial);
     core::WriteTextAtomically(stamp, fingerprint);
   }
-  std::vector<size_t> done;
+  std::map<size_t, eval::EpisodeResult> done;
   for (size_t i = 0; i < jobs; ++i) {
-    if (fs::exists(partial / fmt::format("{:06d}.episode", i))) done.push_back(i);
+    const fs::path file = EpisodeFile(partial, i);
+    if (!fs::exists(file)) continue;
+    const std::string bytes = core::ReadFileBytes(file);
+    try {
+      done[i] = eval::EpisodeFromBytes(std::vector<uint8_t>(bytes.begin(), bytes.end()));
+    } catch (const std::runtime_error& e) {
+      throw core::InputError(file.string(), "",
+                             std::string(e.what()) + "; delete it to run that episode again");
+    }
   }
   return done;
-}
-
-eval::EpisodeResult ReadEpisode(const fs::path& partial, size_t job) {
-  return eval::EpisodeFromBytes(ReadBytes(partial / fmt::format("{:06d}.episode", job)));
 }
 
 // Every episode of scenes x methods x repeats on `threads` workers; the same seed gives the same
@@ -145,21 +152,20 @@ std::vector<eval::EpisodeResult> RunEpisodes(
   std::vector<eval::EpisodeResult> results(jobs.size());
   std::vector<char> done(jobs.size(), 0);
   {
-    ordered_json verdict;  // rank 0's: the episodes found, or why the folder cannot be used
+    ordered_json verdict;  // rank 0's: the jobs found done, or why the folder cannot be used
     if (ranks.root()) {
       try {
-        verdict["done"] = ResumableEpisodes(partial, fingerprint, jobs.size());
+        verdict["done"] = ordered_json::array();
+        for (auto& [job, episode] : ResumableEpisodes(partial, fingerprint, jobs.size())) {
+          verdict["done"].push_back(job);
+          results[job] = std::move(episode);
+        }
       } catch (const core::InputError& e) {
-        verdict["error"] = {e.source(), e.path(), e.problem()};
+        verdict["error"] = ErrorJson(e);
       }
     }
-    const std::vector<uint8_t> bytes = ranks.BroadcastFromRoot(ordered_json::to_cbor(verdict));
-    verdict = ordered_json::from_cbor(bytes);
-    if (verdict.contains("error")) {
-      const auto& e = verdict["error"];
-      throw core::InputError(e[0].get<std::string>(), e[1].get<std::string>(),
-                             e[2].get<std::string>());
-    }
+    verdict = ordered_json::from_cbor(ranks.BroadcastFromRoot(ordered_json::to_cbor(verdict)));
+    if (verdict.contains("error")) throw ErrorFrom(verdict["error"]);
     for (const auto& i : verdict["done"]) done[i.get<size_t>()] = 1;
   }
   // The jobs this rank runs: the k-th job still to do goes to rank (k + k / size) mod size, so
@@ -185,17 +191,15 @@ std::vector<eval::EpisodeResult> RunEpisodes(
                     "done", static_cast<long>(my_jobs.size()), quiet);
   std::optional<core::InputError> failure;  // this rank's, reported by rank 0
   std::vector<eval::EpisodeResult> ran;
+  std::vector<std::vector<uint8_t>> records(mine.size());  // as kept, sent to rank 0 as they are
   auto report = [&](size_t count, size_t /*total*/, size_t k, const eval::EpisodeResult& episode) {
     // Kept at once, so that a killed run loses only the episodes in flight.
     eval::EpisodeResult labelled = episode;
     labelled.suite = job_suites[mine[k]];
-    const std::vector<uint8_t> bytes = eval::EpisodeToBytes(labelled);
-    core::WriteFileAtomically(partial / fmt::format("{:06d}.episode", mine[k]),
-                              [&](const fs::path& temporary) {
-                                std::ofstream(temporary, std::ios::binary)
-                                    .write(reinterpret_cast<const char*>(bytes.data()),
-                                           static_cast<std::streamsize>(bytes.size()));
-                              });
+    records[k] = eval::EpisodeToBytes(labelled);
+    core::WriteTextAtomically(EpisodeFile(partial, mine[k]),
+                              std::string(records[k].begin(), records[k].end()));
+    if (ranks.size() == 1) records[k].clear();  // only the file needs it
     std::string detail;
     for (size_t m = 0; m < methods.size(); ++m) {
       if (episode.method == methods[m]) {
@@ -213,41 +217,36 @@ std::vector<eval::EpisodeResult> RunEpisodes(
     failure = e;
   }
 
+  if (ranks.size() == 1) {
+    if (failure) throw *failure;
+    for (size_t k = 0; k < ran.size(); ++k) {
+      ran[k].suite = job_suites[mine[k]];
+      results[mine[k]] = std::move(ran[k]);
+    }
+    return results;
+  }
   // Every rank's episodes (or its error) to rank 0, which puts them in job order.
   ordered_json payload;
   if (failure) {
-    payload["error"] = {failure->source(), failure->path(), failure->problem()};
+    payload["error"] = ErrorJson(*failure);
   } else {
     payload["episodes"] = ordered_json::array();
-    for (size_t k = 0; k < ran.size(); ++k) {
-      ran[k].suite = job_suites[mine[k]];
-      payload["episodes"].push_back({mine[k], ordered_json::binary(eval::EpisodeToBytes(ran[k]))});
+    for (size_t k = 0; k < mine.size(); ++k) {
+      payload["episodes"].push_back({mine[k], ordered_json::binary(std::move(records[k]))});
     }
   }
-  const std::vector<std::vector<uint8_t>> gathered = ranks.GatherToRoot(
-      ranks.size() > 1 ? ordered_json::to_cbor(payload) : std::vector<uint8_t>{});
+  const std::vector<std::vector<uint8_t>> gathered =
+      ranks.GatherToRoot(ordered_json::to_cbor(payload));
   if (!ranks.root()) {
     if (failure) throw *failure;
     return {};
   }
-  if (ranks.size() == 1) {
-    if (failure) throw *failure;
-    for (size_t k = 0; k < ran.size(); ++k) results[mine[k]] = std::move(ran[k]);
-  } else {
-    for (const std::vector<uint8_t>& bytes : gathered) {
-      const ordered_json part = ordered_json::from_cbor(bytes);
-      if (part.contains("error")) {
-        const auto& e = part["error"];
-        throw core::InputError(e[0].get<std::string>(), e[1].get<std::string>(),
-                               e[2].get<std::string>());
-      }
-      for (const auto& entry : part["episodes"]) {
-        results[entry[0].get<size_t>()] = eval::EpisodeFromBytes(entry[1].get_binary());
-      }
+  for (const std::vector<uint8_t>& bytes : gathered) {
+    const ordered_json part = ordered_json::from_cbor(bytes);
+    if (part.contains("error")) throw ErrorFrom(part["error"]);
+    for (const auto& entry : part["episodes"]) {
+      results[entry[0].get<size_t>()] = eval::EpisodeFromBytes(entry[1].get_binary());
     }
-  }
-  for (size_t i = 0; i < jobs.size(); ++i) {
-    if (done[i]) results[i] = ReadEpisode(partial, i);
   }
   return results;
 }
@@ -259,14 +258,16 @@ std::vector<eval::EpisodeResult> StudyEpisodes(
     const std::vector<std::string>& set_names, const std::vector<std::string>& methods, int repeats,
     const PlanningOptions& planning, const model::TransitionModel& model, int threads,
     const std::string& pictures, bool quiet, const std::string& out_dir) {
+  // Only what this run made is removed on bad input: an earlier run's episodes stay.
   const bool existed = fs::exists(out_dir);
+  const bool resuming = fs::exists(fs::path(out_dir) / "episodes.partial");
   const std::string fingerprint = StudyFingerprint(files, methods, repeats, planning, pictures);
   try {
     return RunEpisodes(files, scenes, set_names, methods, repeats, planning, model, threads,
                        pictures, quiet, out_dir, fingerprint);
   } catch (const core::InputError&) {
     if (Ranks::Get().root()) {
-      fs::remove_all(fs::path(out_dir) / "episodes.partial");
+      if (!resuming) fs::remove_all(fs::path(out_dir) / "episodes.partial");
       if (!existed && fs::exists(out_dir) && fs::is_empty(out_dir)) fs::remove(out_dir);
     }
     throw;

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -166,6 +167,25 @@ TEST_F(DistributedTest, AKilledDatasetOnTwoRanksResumesToTheRowsOfOneProcess) {
   }
 }
 
+TEST_F(DistributedTest, ADamagedEpisodeFileIsOneLineNamingItNotACrash) {
+  const std::string args = "evaluate --scenes " + Scenes() +
+                           " --methods proposed,simple --sims 60 --threads 1 --seed 3 --out ";
+  const fs::path out = Temp("damaged");
+  const fs::path first = out / "episodes.partial" / "000000.episode";
+  KillWhen(std::string(CLUTTERPICK_CLI) + " " + args + out.string(), out.string(),
+           [&] { return fs::exists(first); });
+  ASSERT_TRUE(fs::exists(first));
+  std::ofstream(first, std::ios::trunc) << "not an episode";
+  const fs::path log = Temp("damaged.log");
+  EXPECT_EQ(Run(args + out.string(), 0, log), 2);
+  const std::string err = Slurp(log);
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_NE(err.find(first.string()), std::string::npos) << err;
+  EXPECT_EQ(err.find("internal error"), std::string::npos) << err;
+  // The episodes kept beside it are not thrown away.
+  EXPECT_TRUE(fs::exists(out / "episodes.partial" / "study.json"));
+}
+
 TEST_F(DistributedTest, AStudyOfOtherFlagsDoesNotResumeFromAnothersEpisodes) {
   const fs::path out = Temp("mixed");
   fs::create_directories(out / "episodes.partial");
@@ -174,6 +194,8 @@ TEST_F(DistributedTest, AStudyOfOtherFlagsDoesNotResumeFromAnothersEpisodes) {
   EXPECT_EQ(Run("evaluate --scenes " + Scenes() + " --sims 10 --out " + out.string(), 0, log), 2);
   EXPECT_NE(Slurp(log).find("holds the episodes of an interrupted run"), std::string::npos)
       << Slurp(log);
+  // The other study's folder is left as it was.
+  EXPECT_EQ(Slurp(out / "episodes.partial" / "study.json"), "{\"another\": \"study\"}\n");
 }
 
 TEST_F(DistributedTest, CommandsThatCannotShareWorkRefuseToRunOnSeveralRanks) {
