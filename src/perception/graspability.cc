@@ -44,12 +44,15 @@ __attribute__((always_inline)) inline int BoxSum(const std::vector<int>& sum, in
 }
 
 // Integral images of two bits of `map` at once, over rows [row_lo, row_hi] (the map is empty
-// elsewhere): rows before the band stay zero. The masks read no row past the band's.
+// elsewhere): rows up to the band's first are zero. The masks read no row past the band's, so
+// those rows are left as they were.
 void Integrate(const std::vector<uint8_t>& map, int n, int row_lo, int row_hi, uint8_t bit_a,
                std::vector<int>& sum_a, uint8_t bit_b, std::vector<int>& sum_b) {
   const int stride = n + 1;
-  sum_a.assign(static_cast<size_t>(stride) * stride, 0);
-  sum_b.assign(static_cast<size_t>(stride) * stride, 0);
+  sum_a.resize(static_cast<size_t>(stride) * stride);
+  sum_b.resize(static_cast<size_t>(stride) * stride);
+  std::fill_n(sum_a.begin(), static_cast<size_t>(row_lo + 1) * stride, 0);
+  std::fill_n(sum_b.begin(), static_cast<size_t>(row_lo + 1) * stride, 0);
   for (int j = row_lo; j <= row_hi; ++j) {
     int row_a = 0, row_b = 0;
     const uint8_t* cells = map.data() + j * n;
@@ -57,6 +60,8 @@ void Integrate(const std::vector<uint8_t>& map, int n, int row_lo, int row_hi, u
     const int* above_b = sum_b.data() + j * stride;
     int* out_a = sum_a.data() + (j + 1) * stride;
     int* out_b = sum_b.data() + (j + 1) * stride;
+    out_a[0] = 0;
+    out_b[0] = 0;
     for (int i = 0; i < n; ++i) {
       row_a += (cells[i] & bit_a) ? 1 : 0;
       row_b += (cells[i] & bit_b) ? 1 : 0;
@@ -211,11 +216,14 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
     const double slant_deg = slants_deg_[d];
     const Vec2 ax(std::cos(yaw), std::sin(yaw));
     const Vec2 ay(-ax.y(), ax.x());
-    rotated_.assign(static_cast<size_t>(n) * n, 0);
     int i_lo = n, i_hi = -1, j_lo = n, j_hi = -1;  // cells of the object
-    // Only the band of rows the masks can reach from the window of centres is needed.
+    // Only the band of rows the masks can reach from the window of centres is needed: only it
+    // is cleared, filled and read.
     const int row_lo = std::max(0, half_rotated - reach.band());
     const int row_hi = std::min(n - 1, half_rotated + reach.band());
+    rotated_.resize(static_cast<size_t>(n) * n);
+    std::fill(rotated_.begin() + static_cast<size_t>(row_lo) * n,
+              rotated_.begin() + static_cast<size_t>(row_hi + 1) * n, 0);
     for (int j = row_lo; j <= row_hi; ++j) {
       for (int i = 0; i < n; ++i) {
         const Vec2 offset = cell_m * ((i - half_rotated) * ax + (j - half_rotated) * ay);
