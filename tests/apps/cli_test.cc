@@ -11,34 +11,14 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "run_cli.h"
+
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Outcome {
-  int exit_code;
-  std::string out;
-  std::string err;
-};
-
-std::string Slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
-Outcome RunCli(const std::string& args) {
-  static int counter = 0;
-  const fs::path dir = fs::path(testing::TempDir()) /
-                       ("cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-  fs::create_directories(dir);
-  const std::string command = std::string(CLUTTERPICK_CLI) + " " + args + " > " +
-                              (dir / "out").string() + " 2> " + (dir / "err").string() +
-                              " < /dev/null";
-  const int status = std::system(command.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(dir / "out"), Slurp(dir / "err")};
-}
+using clutterpick::testing_cli::Outcome;
+using clutterpick::testing_cli::RunCli;
+using clutterpick::testing_cli::Slurp;
 
 fs::path WriteFile(const std::string& name, const std::string& text) {
   const fs::path path = fs::path(testing::TempDir()) / name;

@@ -15,16 +15,14 @@
 
 #include "clutterpick/model/dataset.h"
 
+#include "run_cli.h"
+
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
+using clutterpick::testing_cli::Outcome;
+using clutterpick::testing_cli::RunCli;
+using clutterpick::testing_cli::Slurp;
 
 fs::path Temp(const std::string& name) {
   return fs::path(testing::TempDir()) / ("distributed_" + std::to_string(::getpid()) + "_" + name);

@@ -11,16 +11,14 @@
 
 #include <gtest/gtest.h>
 
+#include "run_cli.h"
+
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
+using clutterpick::testing_cli::Outcome;
+using clutterpick::testing_cli::RunCli;
+using clutterpick::testing_cli::Slurp;
 
 TEST(GettingStartedTest, ThePagesCommandsRunAsWrittenAndWriteEveryFileItNames) {
   const std::string page = Slurp(fs::path(CLUTTERPICK_SOURCE_DIR) / "docs" / "getting-started.md");
