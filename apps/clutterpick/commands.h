@@ -98,7 +98,7 @@ struct PlanningOptions {
   long simulations = 1000;
   double collapse_penalty = 10.0;
   double exploration = -1.0;            // negative: ClutterConfig's default (5)
-  std::vector<double> slide_lengths_m;  // empty: ClutterConfig's default (3 cm)
+  std::vector<double> slide_lengths_m;  // empty: ClutterConfig's default (3, 6, 9 cm)
   unsigned long seed = 0;
   bool allow_unstable = false;  // run a scene that does not settle stably
   bool reuse_tree = false;      // keep the search tree from one decision to the next

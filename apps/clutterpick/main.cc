@@ -233,9 +233,10 @@ int main(int argc, char** argv) {
         ->default_val(1000)
         ->check(CLI::Range(1L, 100000000L));
     cmd->add_option("--slide-lengths", planning.slide_lengths_m,
-                    "Slide lengths the planner offers, in metres (default 0.03; e.g. "
-                    "--slide-lengths 0.03 0.06; a length above 0.03 is predicted by the network "
-                    "in 3 cm steps)")
+                    "Slide lengths the planner offers, in metres (default 0.03 0.06 0.09, "
+                    "single-arm 0.03; "
+                    "--slide-lengths 0.03 for the paper's alone; a length above 0.03 is "
+                    "predicted by the network in 3 cm steps)")
         ->check(CLI::Range(0.005, 0.2))
         ->option_text("M ...");
     cmd->add_option("--collapse-penalty", planning.collapse_penalty,

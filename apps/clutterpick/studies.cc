@@ -33,6 +33,7 @@ eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOp
   if (options.exploration >= 0.0) config.agent.planner.clutter.exploration = options.exploration;
   if (!options.slide_lengths_m.empty()) {
     config.agent.planner.clutter.slide_distances_m = options.slide_lengths_m;
+    config.agent.planner.clutter.single_arm_slide_distances_m = options.slide_lengths_m;
   }
   config.agent.seed = options.seed;
   config.agent.reuse_tree = options.reuse_tree;

@@ -164,6 +164,13 @@ torch::Tensor Loss(const std::string& kind, const torch::Tensor& prediction,
 
 }  // namespace
 
+double RobustSigma(std::vector<double> magnitudes) {
+  if (magnitudes.empty()) return 0.0;
+  const auto middle = magnitudes.begin() + static_cast<std::ptrdiff_t>(magnitudes.size() / 2);
+  std::nth_element(magnitudes.begin(), middle, magnitudes.end());
+  return 1.4826 * *middle;
+}
+
 struct MlpModel::Impl {
   std::vector<int> hidden;
   FeatureConfig features;
@@ -360,26 +367,26 @@ MlpModel MlpModel::Train(const std::vector<Sample>& samples, const TrainConfig& 
     for (size_t i = 0; i < parameters.size(); ++i) parameters[i].copy_(best_weights[i]);
   }
 
-  // The translation noise: the spread of the validation residuals of the boxes that moved, per
-  // axis, target and others.
+  // The translation noise: the robust spread (1.4826 × the median absolute residual, a normal
+  // distribution's σ) of the validation residuals of the boxes that moved, per axis, target and
+  // others. The network predicts the median outcome, and the rare outcomes far from it (a box
+  // blocked, a fall) are the moved flag's and the median's to predict: their squares made the
+  // root mean square 5–10 times the typical error (docs/decisions.md, "The model's noise").
   if (n_validation > 0) {
     const torch::Tensor residual = impl->Forward(validation.x) - validation.y;
     auto r = residual.accessor<float, 2>();
     auto m = validation.mask.accessor<float, 2>();
-    double sum[2] = {0.0, 0.0};
-    double count[2] = {0.0, 0.0};
+    std::vector<double> magnitudes[2];
     for (int64_t i = 0; i < residual.size(0); ++i) {
       for (int k = 0; k < kSlots; ++k) {
         if (m[i][k * kOutputsPerSlot] == 0.0f) continue;  // absent or did not move
-        const int group = k == 0 ? 0 : 1;
         for (int axis = 0; axis < 2; ++axis) {
-          sum[group] += std::pow(r[i][k * kOutputsPerSlot + axis], 2.0);
-          count[group] += 1.0;
+          magnitudes[k == 0 ? 0 : 1].push_back(std::abs(r[i][k * kOutputsPerSlot + axis]));
         }
       }
     }
-    impl->sigma_target = count[0] > 0 ? std::sqrt(sum[0] / count[0]) : 0.0;
-    impl->sigma_others = count[1] > 0 ? std::sqrt(sum[1] / count[1]) : 0.0;
+    impl->sigma_target = RobustSigma(magnitudes[0]);
+    impl->sigma_others = RobustSigma(magnitudes[1]);
   }
   impl->Pack();
   return MlpModel(std::move(impl));

@@ -282,6 +282,12 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
     // The expected reward (exact, so no sampling noise enters the search).
     const double success = GraspSuccess(state);
     result.reward = success * config_.grasp_reward - (1.0 - success) * config_.failure_penalty;
+    // Beyond the paper, whose success forgives it: lifting the target from under a box that
+    // rests on it drops that box, a collapse like a remove's.
+    if (config_.clean_grasp && success > 0.0 &&
+        !cell::ToppledByRemoving(state, 0, config_.cell.support).empty()) {
+      result.reward -= success * config_.collapse_penalty;
+    }
     result.terminal = true;
     return result;
   }
@@ -325,7 +331,8 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
   // Only worth the margins when a collapse costs something.
   for (int k = 1; k < state.size() && !collapse && config_.collapse_penalty > 0.0; ++k) {
     if (state.objects[k].present && next.objects[k].present) {
-      collapse = cell::BroughtPastTippingLine(state, next, k, 0.0, config_.cell.support);
+      collapse = cell::BroughtPastTippingLine(
+          state, next, k, config_.cell.support.slide_topple_line_m, config_.cell.support);
     }
   }
   const double occlusion_after = TargetOcclusion(next);

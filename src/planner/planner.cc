@@ -39,6 +39,7 @@ ClutterConfig ConfigFor(Method method, const ClutterConfig& base) {
   if (method == Method::kSingleArm) {
     config.allow_support = false;
     config.allow_remove = false;
+    config.slide_distances_m = config.single_arm_slide_distances_m;
   }
   return config;
 }

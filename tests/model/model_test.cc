@@ -445,6 +445,25 @@ TEST(TransitionModelTest, TrainingOnATinyDatasetDrivesTheLossDownDeterministical
   EXPECT_DOUBLE_EQ(loaded.target_sigma_m(), model.target_sigma_m());
 }
 
+TEST(TransitionModelTest, TheNoiseIsTheRobustSpreadOfTheResiduals) {
+  // 9000 draws of a normal with σ = 2 mm and 1000 of a fall 5 cm away: the root mean square
+  // is about 16 mm. The median magnitude, the 5000th, is the 5000/9000 quantile of the normal's
+  // magnitudes, 0.7647 σ, so the robust σ is 1.4826 × 0.7647 × 2 mm = 2.27 mm.
+  core::Rng rng(4);
+  std::vector<double> magnitudes;
+  double squares = 0.0;
+  for (int i = 0; i < 10000; ++i) {
+    const double r = i % 10 == 9 ? 0.05 : rng.Normal(0.0, 0.002);
+    magnitudes.push_back(std::abs(r));
+    squares += r * r;
+  }
+  EXPECT_GT(std::sqrt(squares / 10000), 0.015);
+  EXPECT_NEAR(model::RobustSigma(magnitudes), 0.002267, 0.0001);
+  EXPECT_EQ(model::RobustSigma({}), 0.0);
+  // Of {1, 2, 3} the median is 2.
+  EXPECT_DOUBLE_EQ(model::RobustSigma({3.0, 1.0, 2.0}), 1.4826 * 2.0);
+}
+
 TEST(TransitionModelTest, BatchedAndSinglePredictionsAgree) {
   TrainConfig config;
   config.epochs = 3;

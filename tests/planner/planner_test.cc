@@ -195,6 +195,60 @@ TEST(PlannerTest, ASlideThatLeavesABoxBeyondItsTippingLineIsACollapse) {
   EXPECT_GT(kept.reward, -ClutterConfig{}.collapse_penalty);
 }
 
+TEST(PlannerTest, ASlideThatLeavesABoxOnItsTippingLineIsACollapse) {
+  // Box 1 (6 x 6 cm) rests across the target (12 x 8 cm, x in [-0.06, 0.06]) and a neighbour
+  // (x in [0.06, 0.14]), its centre 2 mm inside the neighbour. Slid 6 cm towards -x, the target
+  // leaves it on the neighbour alone, 2 mm from its edge, where it stood 3 cm inside the two:
+  // within the slide's 3 mm tipping line, a collapse, although no box was predicted to drop.
+  // 5 mm inside, it stands.
+  for (const double inside : {0.002, 0.005}) {
+    const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
+                            Box(0.10, 0.0, 0.02, 0.08, 0.08, 0.04),
+                            Box(0.06 + inside, 0.0, 0.06, 0.06, 0.06, 0.04)}};
+    core::State slid = pile;
+    slid.objects[0].pos.x() -= 0.06;
+    EXPECT_NEAR(cell::LoadedSupportMargin(pile, 2, kSupport), 0.03, 1e-9);
+    EXPECT_NEAR(cell::LoadedSupportMargin(slid, 2, kSupport), inside, 1e-9);
+    const model::StaticModel model;
+    const ClutterProblem problem({pile}, model, ClutterConfig{});
+    core::Rng rng(1);
+    core::State state = pile;
+    const pomdp::StepResult result =
+        problem.Step(state, problem.actions().Encode(core::Slide{8, 0.06, core::kNoSupport}), rng);
+    EXPECT_EQ(result.terminal, inside < kSupport.slide_topple_line_m) << inside;
+  }
+}
+
+TEST(PlannerTest, AGraspThatDropsABoxRestingOnTheTargetCostsACollapse) {
+  // Box 1 (6 x 6 cm) rests across the target's +x edge (1.5 cm of it, 9.4% of the target's
+  // top: uncovered enough to grasp) and a neighbour. Lifting the target lifts box 1's edge and
+  // drops it: the paper's success forgives that, the clean grasp pays the collapse penalty.
+  const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
+                          Box(0.10, 0.0, 0.02, 0.08, 0.08, 0.04),
+                          Box(0.075, 0.0, 0.05, 0.06, 0.06, 0.02)}};
+  ASSERT_EQ(cell::ToppledByRemoving(pile, 0, kSupport), std::vector<int>{2});
+  const model::StaticModel model;
+  ClutterConfig clean;
+  ClutterConfig paper;
+  paper.clean_grasp = false;
+  for (const ClutterConfig& config : {clean, paper}) {
+    const ClutterProblem problem({pile}, model, config);
+    const double p = problem.GraspSuccess(pile);
+    ASSERT_GT(p, 0.0);
+    core::Rng rng(1);
+    core::State state = pile;
+    const pomdp::StepResult result =
+        problem.Step(state, problem.actions().Encode(core::Grasp{}), rng);
+    EXPECT_TRUE(result.terminal);
+    const double expected = 20.0 * p - 10.0 - (config.clean_grasp ? 10.0 * p : 0.0);
+    EXPECT_NEAR(result.reward, expected, 1e-9) << config.clean_grasp;
+  }
+  // Box 1 wholly on the neighbour: nothing falls, and the grasp is worth the same either way.
+  core::State apart = pile;
+  apart.objects[2].pos.x() = 0.10;
+  EXPECT_TRUE(cell::ToppledByRemoving(apart, 0, kSupport).empty());
+}
+
 TEST(PlannerTest, RemovingABoxAnotherRestsOnIsACollapse) {
   // Box 1 lies on the table beside the target; box 2 rests on its far end (5% of box 1's top,
   // so box 1 passes the remove rule's occlusion test). Lifting box 1 away drops box 2.
@@ -578,6 +632,26 @@ TEST_F(EpisodeTest, UnderABoardTheFirstActionIsASlideHoldingTheBoard) {
     // Held, the fingertip keeps it within a few millimetres; unheld, the target drags it.
     EXPECT_LT(board_moved_m[0], 0.003) << "held";
     EXPECT_GT(board_moved_m[1], 2.0 * board_moved_m[0] + 0.002) << "unheld";
+  }
+}
+
+TEST_F(EpisodeTest, OneLongHeldSlideFreesTheTargetFromUnderEachBoard) {
+  // Each board covers 3 cm or more of its target, which two or three 3 cm slides would free:
+  // the planner slides it out further in one action, holding the board, and grasps, and
+  // nothing falls.
+  for (int k = 1; k <= 5; ++k) {
+    const std::string name = "slide_board_00" + std::to_string(k);
+    const core::Scene scene =
+        core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / (name + ".json"));
+    const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, eval::EpisodeConfig{});
+    ASSERT_TRUE(episode.success) << name;
+    EXPECT_TRUE(eval::CleanSuccess(episode)) << name;
+    ASSERT_EQ(episode.steps.size(), 2u) << name;
+    const auto* slide = std::get_if<core::Slide>(&episode.steps.front().world_action);
+    ASSERT_NE(slide, nullptr) << name << ": " << episode.steps.front().action;
+    EXPECT_GT(slide->distance_m, core::kDefaultSlideDistanceM) << name;
+    ASSERT_NE(slide->support, core::kNoSupport) << name;
+    EXPECT_EQ(episode.ids[slide->support], "b") << name;
   }
 }
 

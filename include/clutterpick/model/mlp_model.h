@@ -43,6 +43,11 @@ struct EpochLoss {
 
 // The learned model: a multilayer perceptron over the slot features, with the normalisation of
 // its inputs and outputs and the translation noise fitted on the validation residuals.
+// A normal distribution's σ from the magnitudes of its draws, robust to a heavy tail: 1.4826
+// times their median (the median absolute deviation of a zero-mean normal is 0.6745 σ). 0 for
+// none.
+double RobustSigma(std::vector<double> magnitudes);
+
 class MlpModel final : public TransitionModel {
  public:
   ~MlpModel() override;
@@ -69,8 +74,8 @@ class MlpModel final : public TransitionModel {
                         const std::vector<SlideAction>& actions, core::Rng* noise,
                         std::vector<core::State>* out) const override;
 
-  // Standard deviation (m) of the translation noise added per axis: the target's and the
-  // others'.
+  // Standard deviation (m) of the translation noise added per axis, the target's and the
+  // others': RobustSigma of the validation residuals of the boxes that moved.
   double target_sigma_m() const;
   double others_sigma_m() const;
   const std::vector<int>& hidden() const;

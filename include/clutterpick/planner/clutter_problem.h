@@ -22,10 +22,16 @@ struct ClutterConfig {
   int max_depth = 6;  // simulated steps below the root
   // UCT's exploration constant; unset: the reward range (POMCP's choice).
   std::optional<double> exploration = 5.0;
-  // The slide lengths offered (`--slide-lengths`): the paper's 3 cm. Longer ones are predicted
-  // in steps of the model's (TransitionModel::max_step_m); why 6 cm is not offered by default:
-  // docs/decisions.md, "Slides that pay".
-  std::vector<double> slide_distances_m = {core::kDefaultSlideDistanceM};
+  // The slide lengths offered (`--slide-lengths`): the paper's 3 cm and two longer ones, which
+  // free a target from under a board in one slide; a length is predicted in steps of the
+  // model's (TransitionModel::max_step_m). Rollouts slide the first. docs/decisions.md, "Slides
+  // that pay".
+  std::vector<double> slide_distances_m = {core::kDefaultSlideDistanceM,
+                                           2 * core::kDefaultSlideDistanceM,
+                                           3 * core::kDefaultSlideDistanceM};
+  // Single-arm's (planner::ConfigFor): the paper's 3 cm, its stronger choice (unheld long slides
+  // drag and drop more than they free).
+  std::vector<double> single_arm_slide_distances_m = {core::kDefaultSlideDistanceM};
   double moving_scale_m = 0.05;  // R_t = -min(1, the other boxes' summed translation / this)
   // The weight of the paper's occlusion term in a slide's reward, -1 to 0 by how much of the
   // target's cover the slide takes away (1: the paper's).
@@ -41,6 +47,9 @@ struct ClutterConfig {
   // A step after which a box falls (a predicted drop or a load past its tipping line) ends the
   // simulation with this penalty; 0 gives the paper's rewards.
   double collapse_penalty = 10.0;
+  // Beyond the paper: a grasp that drops a box resting on the target costs the collapse penalty
+  // too (false: the paper's grasp, whose success forgives it).
+  bool clean_grasp = true;
   bool allow_support = true;             // single-arm: false
   bool allow_remove = true;              // single-arm: false
   double removable_max_occlusion = 0.1;  // a box may be removed with at most this share covered
