@@ -331,8 +331,10 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
   // Only worth the margins when a collapse costs something.
   for (int k = 1; k < state.size() && !collapse && config_.collapse_penalty > 0.0; ++k) {
     if (state.objects[k].present && next.objects[k].present) {
-      collapse = cell::BroughtPastTippingLine(
-          state, next, k, config_.cell.support.slide_topple_line_m, config_.cell.support);
+      // The held box is not dragged: the hand keeps it still, as a remove leaves the others.
+      const double line = k == slide.support ? config_.cell.support.remove_topple_line_m
+                                             : config_.cell.support.slide_topple_line_m;
+      collapse = cell::BroughtPastTippingLine(state, next, k, line, config_.cell.support);
     }
   }
   const double occlusion_after = TargetOcclusion(next);

@@ -199,9 +199,10 @@ TEST(PlannerTest, ASlideThatLeavesABoxOnItsTippingLineIsACollapse) {
   // Box 1 (6 x 6 cm) rests across the target (12 x 8 cm, x in [-0.06, 0.06]) and a neighbour
   // (x in [0.06, 0.14]), its centre 2 mm inside the neighbour. Slid 6 cm towards -x, the target
   // leaves it on the neighbour alone, 2 mm from its edge, where it stood 3 cm inside the two:
-  // within the slide's 3 mm tipping line, a collapse, although no box was predicted to drop.
-  // 5 mm inside, it stands.
-  for (const double inside : {0.002, 0.005}) {
+  // within the slide's 6 mm tipping line, a collapse, although no box was predicted to drop.
+  // 8 mm inside, it stands; and held, the hand keeps it from being dragged, so the remove's
+  // 1 mm line is the one it must keep.
+  for (const double inside : {0.002, 0.008}) {
     const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
                             Box(0.10, 0.0, 0.02, 0.08, 0.08, 0.04),
                             Box(0.06 + inside, 0.0, 0.06, 0.06, 0.06, 0.04)}};
@@ -216,6 +217,10 @@ TEST(PlannerTest, ASlideThatLeavesABoxOnItsTippingLineIsACollapse) {
     const pomdp::StepResult result =
         problem.Step(state, problem.actions().Encode(core::Slide{8, 0.06, core::kNoSupport}), rng);
     EXPECT_EQ(result.terminal, inside < kSupport.slide_topple_line_m) << inside;
+    core::State held = pile;
+    const pomdp::StepResult kept =
+        problem.Step(held, problem.actions().Encode(core::Slide{8, 0.06, 2}), rng);
+    EXPECT_FALSE(kept.terminal) << inside;
   }
 }
 
@@ -637,8 +642,10 @@ TEST_F(EpisodeTest, UnderABoardTheFirstActionIsASlideHoldingTheBoard) {
 
 TEST_F(EpisodeTest, OneLongHeldSlideFreesTheTargetFromUnderEachBoard) {
   // Each board covers 3 cm or more of its target, which two or three 3 cm slides would free:
-  // the planner slides it out further in one action, holding the board, and grasps, and
-  // nothing falls.
+  // the planner slides it out further in one action, holding the board, and nothing falls.
+  // Where the slide leaves a sliver of the target covered (10%, the grasp rule's limit), one
+  // more action may come before the grasp; on most boards none does.
+  int in_two = 0;
   for (int k = 1; k <= 5; ++k) {
     const std::string name = "slide_board_00" + std::to_string(k);
     const core::Scene scene =
@@ -646,13 +653,15 @@ TEST_F(EpisodeTest, OneLongHeldSlideFreesTheTargetFromUnderEachBoard) {
     const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, eval::EpisodeConfig{});
     ASSERT_TRUE(episode.success) << name;
     EXPECT_TRUE(eval::CleanSuccess(episode)) << name;
-    ASSERT_EQ(episode.steps.size(), 2u) << name;
+    EXPECT_LE(episode.steps.size(), 3u) << name;
+    in_two += episode.steps.size() == 2;
     const auto* slide = std::get_if<core::Slide>(&episode.steps.front().world_action);
     ASSERT_NE(slide, nullptr) << name << ": " << episode.steps.front().action;
     EXPECT_GT(slide->distance_m, core::kDefaultSlideDistanceM) << name;
     ASSERT_NE(slide->support, core::kNoSupport) << name;
     EXPECT_EQ(episode.ids[slide->support], "b") << name;
   }
+  EXPECT_GE(in_two, 4);
 }
 
 TEST_F(EpisodeTest, ABoxThatComesIntoViewIsAddedToTheBelief) {

@@ -22,9 +22,10 @@ struct SupportTolerances {
   double rest_overlap_m2 = 1e-4;  // ... over more than this much of its footprint
   // A remove that leaves a box this close to its tipping line tips it (m).
   double remove_topple_line_m = 0.001;
-  // A slide that leaves a box this close to its tipping line, nearer than it stood, tips it (m):
-  // the slid box drags what it touches by millimetres the network's median outcome leaves out.
-  double slide_topple_line_m = 0.003;
+  // A slide that leaves a box it may drag (not the held one) this close to its tipping line,
+  // nearer than it stood, tips it (m): the slid box drags what it touches by millimetres the
+  // network's median outcome leaves out.
+  double slide_topple_line_m = 0.006;
 };
 
 // When a box has collapsed: it tipped or dropped by more than this.
