@@ -384,8 +384,10 @@ void ClutterProblem::LegalActions(const core::State& state, const pomdp::History
     }
     return false;
   };
+  // Removes only of boxes on or beside the target, at the root too: taking a box away from
+  // elsewhere changes nothing for the target, and a remove costs nothing in the paper's rewards.
   auto relevant_remove = [&](int k) {
-    return at_root || core::RectOverlapArea(state.objects[k].Geometry().Footprint(), around) > 0.0;
+    return core::RectOverlapArea(state.objects[k].Geometry().Footprint(), around) > 0.0;
   };
   // After a remove, only removes or the grasp (the paper's rule, in the tree as in rollouts).
   const bool removing = Removing(history);

@@ -332,9 +332,10 @@ TEST(PlannerTest, RemovingACounterweightTopplesTheBoardItBalanced) {
 }
 
 TEST(PlannerTest, AfterARemoveOnlyRemovesAndTheGraspAreOffered) {
-  // The target half under box 1, box 2 on the table beside it: slides, removes and the grasp
-  // at first; once a remove happened (below the root, or in the episode before this decision),
-  // the paper's rule leaves removes and the grasp only.
+  // The target half under box 1, box 2 on the table 6 cm beside it: slides, the remove of box
+  // 1 (box 2 is beyond the 3 cm within which a remove can matter) and the grasp at first; once
+  // a remove happened (below the root, or in the episode before this decision), the paper's
+  // rule leaves removes and the grasp only.
   const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
                           Box(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
                           Box(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
@@ -355,13 +356,12 @@ TEST(PlannerTest, AfterARemoveOnlyRemovesAndTheGraspAreOffered) {
   const ClutterConfig fresh;
   const std::array<int, 3> at_first = offered(fresh, {});
   EXPECT_GT(at_first[0], 0);
-  EXPECT_EQ(at_first[1], 2);
+  EXPECT_EQ(at_first[1], 1);
   EXPECT_EQ(at_first[2], 1);
   const ClutterProblem problem({pile}, model, fresh);
   const pomdp::History after_remove{{problem.actions().Encode(core::Remove{2}), 0}};
-  // Below the root, removes only of boxes within 3 cm of the target: box 2 is 6 cm away.
   EXPECT_EQ(offered(fresh, after_remove), (std::array<int, 3>{0, 1, 1}));
-  EXPECT_EQ(offered(fresh, {}, /*removing=*/true), (std::array<int, 3>{0, 2, 1}));
+  EXPECT_EQ(offered(fresh, {}, /*removing=*/true), (std::array<int, 3>{0, 1, 1}));
 }
 
 TEST(PlannerTest, AKeptTreesNewRootOffersWhatAFreshRootOffers) {
@@ -445,9 +445,11 @@ TEST(PlannerTest, TheSearchNeverOffersTheRemoveOfABoxTooWideForTheJaws) {
   }
 }
 
-TEST(PlannerTest, TheRootHoldsOnlyBoxesTheSlideCanMove) {
+TEST(PlannerTest, TheRootHoldsAndRemovesOnlyBoxesThatCanMatter) {
   // Box 1 lies over the target's +x end; box 2 stands 20 cm away, touching nothing; box 3
-  // stands 2 cm beside the target's -y side, where a slide can push it.
+  // stands 2 cm beside the target's -y side, where a slide can push it and the fingers may
+  // need its room. Box 2 is neither held nor removed: taking it away changes nothing for the
+  // target, and a remove's reward of 0 made it a free action beside a slide's cost.
   const core::State pile{
       {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
        Box(0.0, 0.22, 0.03, 0.06, 0.06, 0.06), Box(0.0, -0.08, 0.02, 0.06, 0.04, 0.04)}};
@@ -455,16 +457,20 @@ TEST(PlannerTest, TheRootHoldsOnlyBoxesTheSlideCanMove) {
   const ClutterProblem problem({pile}, model, ClutterConfig{});
   std::vector<int> legal;
   problem.LegalActions(pile, {}, &legal);
-  std::array<int, 4> held{};
+  std::array<int, 4> held{}, removed{};
   for (int a : legal) {
     const core::Action action = problem.actions().Decode(a);
     if (const auto* slide = std::get_if<core::Slide>(&action)) {
       if (slide->support != core::kNoSupport) ++held[slide->support];
     }
+    if (const auto* remove = std::get_if<core::Remove>(&action)) ++removed[remove->object];
   }
   EXPECT_GT(held[1], 0);
   EXPECT_EQ(held[2], 0);
   EXPECT_GT(held[3], 0);
+  EXPECT_GT(problem.GraspSuccess(pile, 2), 0.0);  // the gripper could take it
+  EXPECT_EQ(removed[2], 0);
+  EXPECT_EQ(removed[3], 1);
 }
 
 TEST(PlannerTest, TheSearchPrefersSimplesRemoveOrTheGrasp) {

@@ -53,7 +53,7 @@ struct ClutterConfig {
   bool allow_support = true;             // single-arm: false
   bool allow_remove = true;              // single-arm: false
   double removable_max_occlusion = 0.1;  // a box may be removed with at most this share covered
-  double nearby_m = 0.03;                // below the root, removes only of boxes this near
+  double nearby_m = 0.03;                // removes only of boxes this near the target
   int feasibility_particles = 16;        // a root slide must be feasible on this many particles
   cell::CellConfig cell;                 // the hands, the camera and the pile's rules
   core::ObservationGrid grid;            // the discrete observation the search branches on
@@ -138,11 +138,11 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   // At the root (empty history) a slide must be one the hands can carry out on the belief: a
   // free press point and, when held, a free side face (cell::PressContact, SupportContact);
   // it holds nothing or a box the slide can move (lying over the target, riding on such a box,
-  // or within nearby_m of it); a remove is of a box some grasp fits. Deeper, only the actions
-  // that can matter: the grasp alone when the target is graspable; else slides that uncover
-  // the target (any direction when nothing covers it), holding nothing or a box lying on it;
-  // removes of boxes within nearby_m of it; grasp. A box too wide for the jaws is never
-  // removed.
+  // or within nearby_m of it); a remove is of a box within nearby_m of the target that some
+  // grasp fits. Deeper, only the actions that can matter: the grasp alone when the target is
+  // graspable; else slides that uncover the target (any direction when nothing covers it),
+  // holding nothing or a box lying on it; removes of boxes within nearby_m of it; grasp. A box
+  // too wide for the jaws is never removed.
   void LegalActions(const core::State& state, const pomdp::History& history,
                     std::vector<int>* actions) const override;
   // POMCP's preferred actions (prior visits and an optimistic value): the grasp when the target
