@@ -32,6 +32,14 @@ eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOp
   config.agent.planner.clutter.collapse_penalty = options.collapse_penalty;
   if (options.exploration >= 0.0) config.agent.planner.clutter.exploration = options.exploration;
   if (!options.slide_lengths_m.empty()) {
+    for (size_t i = 0; i < options.slide_lengths_m.size(); ++i) {
+      for (size_t j = 0; j < i; ++j) {
+        if (options.slide_lengths_m[i] == options.slide_lengths_m[j]) {
+          throw core::InputError("--slide-lengths", fmt::format("{}", options.slide_lengths_m[i]),
+                                 "is given twice");
+        }
+      }
+    }
     config.agent.planner.clutter.slide_distances_m = options.slide_lengths_m;
     config.agent.planner.clutter.single_arm_slide_distances_m = options.slide_lengths_m;
   }

@@ -96,8 +96,14 @@ ActionSpace::ActionSpace(int objects, std::vector<double> slide_distances_m)
     : objects_(objects), distances_m_(std::move(slide_distances_m)) {
   if (objects < 1) throw core::InputError("planner", "objects", "a state has at least the target");
   if (distances_m_.empty()) throw core::InputError("planner", "slide_distances_m", "is empty");
-  for (const double d : distances_m_) {
-    if (!(d > 0.0)) throw core::InputError("planner", "slide_distances_m", "must be positive");
+  for (size_t i = 0; i < distances_m_.size(); ++i) {
+    if (!(distances_m_[i] > 0.0)) {
+      throw core::InputError("planner", "slide_distances_m", "must be positive");
+    }
+    if (std::find(distances_m_.begin(), distances_m_.begin() + static_cast<std::ptrdiff_t>(i),
+                  distances_m_[i]) != distances_m_.begin() + static_cast<std::ptrdiff_t>(i)) {
+      throw core::InputError("planner", "slide_distances_m", "repeats a length");
+    }
   }
 }
 
@@ -178,8 +184,7 @@ bool ClutterProblem::Removing(const pomdp::History& history) const {
          });
 }
 
-const perception::GraspEvaluation& ClutterProblem::EvaluateGrasp(const core::State& state,
-                                                                 int object) const {
+ClutterProblem::CachedGrasp& ClutterProblem::GraspSlot(const core::State& state, int object) const {
   constexpr size_t kCacheSlots = 4096;
   if (grasp_cache_.empty()) grasp_cache_.resize(kCacheSlots);
   CachedGrasp& slot = grasp_cache_[StateHash(state, object) % kCacheSlots];
@@ -189,8 +194,22 @@ const perception::GraspEvaluation& ClutterProblem::EvaluateGrasp(const core::Sta
                                object == 0 ? std::optional(TargetOcclusion(state)) : std::nullopt);
     slot.object = object;
     slot.state = state;
+    slot.drops.reset();
   }
-  return slot.evaluation;
+  return slot;
+}
+
+const perception::GraspEvaluation& ClutterProblem::EvaluateGrasp(const core::State& state,
+                                                                 int object) const {
+  return GraspSlot(state, object).evaluation;
+}
+
+bool ClutterProblem::LiftingDrops(const core::State& state, int object) const {
+  CachedGrasp& slot = GraspSlot(state, object);
+  if (!slot.drops) {
+    slot.drops = !cell::ToppledByRemoving(state, object, config_.cell.support).empty();
+  }
+  return *slot.drops;
 }
 
 double ClutterProblem::TargetOcclusion(const core::State& state) const {
@@ -284,8 +303,7 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
     result.reward = success * config_.grasp_reward - (1.0 - success) * config_.failure_penalty;
     // Beyond the paper, whose success forgives it: lifting the target from under a box that
     // rests on it drops that box, a collapse like a remove's.
-    if (config_.clean_grasp && success > 0.0 &&
-        !cell::ToppledByRemoving(state, 0, config_.cell.support).empty()) {
+    if (config_.clean_grasp && success > 0.0 && LiftingDrops(state, 0)) {
       result.reward -= success * config_.collapse_penalty;
     }
     result.terminal = true;
@@ -298,7 +316,7 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
     const double success = GraspSuccess(state, object);
     if (success >= 1.0 || (success > 0.0 && rng.Bernoulli(success))) {
       // A box resting on the one lifted away, or balanced by it, falls: a collapse.
-      const bool drops = !cell::ToppledByRemoving(state, object, config_.cell.support).empty();
+      const bool drops = LiftingDrops(state, object);
       state.objects[object].present = false;
       if (drops && config_.collapse_penalty > 0.0) {
         result.reward = -config_.collapse_penalty;

@@ -77,6 +77,12 @@ TEST(CliMistakesTest, FlagsThatDoNotApplyAreRefusedNotIgnored) {
                 "expected \"at X Y YAW OPENING\"");
   ExpectMistake("simulate " + Scene("pattern01.json") + " --do \"slide 2 0.03 at 0 0 0 0.1\"",
                 "a slide takes no gripper pose");
+  ExpectMistake("plan " + Scene("pattern01.json") + " --slide-lengths 0.03 0.06 0.03",
+                "--slide-lengths: 0.03: is given twice");
+  ExpectMistake("evaluate --scenes " + Scene("pattern01.json") +
+                    " --slide-lengths 0.06 0.06 --out " + TempPath("never_made").string(),
+                "--slide-lengths: 0.06: is given twice");
+  EXPECT_FALSE(fs::exists(TempPath("never_made")));
 }
 
 TEST(CliMistakesTest, VersionNamesTheShippedModelByTheHashSha256sumGives) {

@@ -61,6 +61,13 @@ class CollapseUnlessHeld final : public model::TransitionModel {
   }
 };
 
+TEST(ActionSpaceTest, ARepeatedOrNonPositiveLengthIsRefused) {
+  EXPECT_THROW(ActionSpace(3, {0.03, 0.06, 0.03}), core::InputError);
+  EXPECT_THROW(ActionSpace(3, {0.03, 0.0}), core::InputError);
+  EXPECT_THROW(ActionSpace(3, {}), core::InputError);
+  EXPECT_EQ(ActionSpace(3, {0.03, 0.06, 0.09}).size(), 16 * 3 * 3 + 3 + 1);
+}
+
 TEST(ActionSpaceTest, EveryIndexDecodesAndEncodesBackInItsOwnBlock) {
   const ActionSpace space(4);
   EXPECT_EQ(space.size(), 17 * 4 + 1);

@@ -41,13 +41,13 @@ struct EpochLoss {
   double validation = 0.0;
 };
 
-// The learned model: a multilayer perceptron over the slot features, with the normalisation of
-// its inputs and outputs and the translation noise fitted on the validation residuals.
 // A normal distribution's σ from the magnitudes of its draws, robust to a heavy tail: 1.4826
 // times their median (the median absolute deviation of a zero-mean normal is 0.6745 σ). 0 for
 // none.
 double RobustSigma(std::vector<double> magnitudes);
 
+// The learned model: a multilayer perceptron over the slot features, with the normalisation of
+// its inputs and outputs and the translation noise fitted on the validation residuals.
 class MlpModel final : public TransitionModel {
  public:
   ~MlpModel() override;

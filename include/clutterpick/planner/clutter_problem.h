@@ -201,6 +201,7 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
     int object = -1;
     core::State state;
     perception::GraspEvaluation evaluation;
+    std::optional<bool> drops;  // LiftingDrops, once asked
   };
   mutable std::vector<CachedGrasp> grasp_cache_;
   // The target's occlusion of the last state asked about: a slide's reward, the next node's
@@ -215,6 +216,10 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   // new node's preferred actions, the rollout's first action and a grasp's reward ask for it on
   // the same state one after another, and other simulations on the same states again.
   const perception::GraspEvaluation& EvaluateGrasp(const core::State& state, int object) const;
+  // Whether lifting `object` out of `state` drops another box (cell::ToppledByRemoving), kept
+  // beside the grasp evaluation: a lifted remove or grasp asks it of a state just evaluated.
+  bool LiftingDrops(const core::State& state, int object) const;
+  CachedGrasp& GraspSlot(const core::State& state, int object) const;
 };
 
 }  // namespace clutterpick::planner
