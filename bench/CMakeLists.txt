@@ -12,6 +12,7 @@ target_compile_definitions(perception_bench PRIVATE
   CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(model_bench model_bench.cc)
+target_compile_definitions(model_bench PRIVATE CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(model_bench PRIVATE clutterpick::physics benchmark::benchmark
   clutterpick_warnings)
 

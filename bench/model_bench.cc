@@ -4,7 +4,13 @@
 // docs/benchmarks.md).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <filesystem>
+
+#include "clutterpick/cell/rules.h"
 #include "clutterpick/core/rng.h"
+#include "clutterpick/core/scene.h"
+#include "clutterpick/core/state.h"
 #include "clutterpick/model/mlp_model.h"
 #include "clutterpick/model/transition_model.h"
 #include "clutterpick/physics/physics_model.h"
@@ -45,6 +51,67 @@ const model::MlpModel& Network() {
   }();
   return mlp;
 }
+
+// The shipped network, and inputs of the kind the planner gives it: every shipped scene with
+// the target slid 3 cm in each of the 16 directions, holding nothing and holding each box that
+// rests on the target. A one-row pass reads only the weights of nonzero inputs, so its cost
+// depends on the weights and on the piles.
+const model::MlpModel& ShippedNetwork() {
+  static const model::MlpModel mlp =
+      model::MlpModel::Load(CLUTTERPICK_SOURCE_DIR "/models/default.pt");
+  return mlp;
+}
+
+const std::vector<float>& PlannerInputs() {
+  static const std::vector<float> inputs = [] {
+    std::vector<float> x;
+    std::vector<std::filesystem::path> files;
+    for (const auto& entry : std::filesystem::directory_iterator(CLUTTERPICK_SOURCE_DIR "/scenes"))
+      files.push_back(entry.path());
+    std::sort(files.begin(), files.end());
+    for (const auto& file : files) {
+      const core::State state = core::StateFromScene(core::LoadScene(file));
+      for (int support = -1; support < state.size(); ++support) {
+        if (support == 0 || (support > 0 && !cell::LiesAboveTarget(state, support))) continue;
+        const core::State slots =
+            model::ToSlots(state, model::SlotOrder(state, 0, std::max(support, -1)));
+        for (int d = 0; d < core::kSlideDirections; ++d) {
+          const double angle = core::SlideDirectionAngle(d);
+          x.resize(x.size() + model::kInputSize);
+          model::EncodeInput(slots, {angle, 0.03, support > 0},
+                             x.data() + x.size() - model::kInputSize);
+        }
+      }
+    }
+    return x;
+  }();
+  return inputs;
+}
+
+// The shipped network on `batch` planner inputs at a time, cycling through all of them.
+void BM_ShippedNetwork(benchmark::State& state) {
+  const model::MlpModel& mlp = ShippedNetwork();
+  const std::vector<float>& all = PlannerInputs();
+  const int batch = static_cast<int>(state.range(0));
+  const int rows = static_cast<int>(all.size() / model::kInputSize);
+  std::vector<std::vector<float>> batches;
+  for (int first = 0; first + batch <= rows; first += batch) {
+    batches.emplace_back(
+        all.begin() + static_cast<std::ptrdiff_t>(first) * model::kInputSize,
+        all.begin() + static_cast<std::ptrdiff_t>(first + batch) * model::kInputSize);
+  }
+  size_t next = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(mlp.Outputs(batches[next], false));
+    next = (next + 1) % batches.size();
+  }
+  state.SetItemsProcessed(state.iterations() * batch);
+  state.counters["rows"] = rows;
+  state.counters["gflops"] = benchmark::Counter(
+      mlp.FlopsPerSample() * static_cast<double>(state.iterations() * batch) * 1e-9,
+      benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ShippedNetwork)->Arg(1)->Arg(16)->Arg(256)->Unit(benchmark::kMicrosecond);
 
 void RunBatch(benchmark::State& state, const model::TransitionModel& model, int batch) {
   core::Rng rng(2);

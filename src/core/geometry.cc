@@ -93,6 +93,10 @@ std::vector<Vec2> RectPolygon(const OrientedRect& rect) {
 }
 
 double RectOverlapArea(const OrientedRect& a, const OrientedRect& b) {
+  // Rectangles whose circumscribed circles lie apart (by more than any rounding) share nothing.
+  if ((a.center - b.center).norm() > a.half_extent.norm() + b.half_extent.norm() + 1e-7) {
+    return 0.0;
+  }
   thread_local std::vector<Vec2> pa, pb, overlap, scratch;
   RectPolygonInto(a, &pa);
   RectPolygonInto(b, &pb);
@@ -101,6 +105,27 @@ double RectOverlapArea(const OrientedRect& a, const OrientedRect& b) {
 }
 
 namespace {
+
+// An axis-aligned bounding box, and whether two of them come within 1e-7 m of each other:
+// polygons further apart than that clip to nothing, whatever the rounding.
+struct Bounds {
+  Vec2 lo, hi;
+  bool Meets(const Bounds& other) const {
+    constexpr double kSlack = 1e-7;
+    return lo.x() <= other.hi.x() + kSlack && other.lo.x() <= hi.x() + kSlack &&
+           lo.y() <= other.hi.y() + kSlack && other.lo.y() <= hi.y() + kSlack;
+  }
+};
+
+Bounds BoundsOf(const std::vector<Vec2>& polygon) {
+  Bounds b{Vec2::Constant(std::numeric_limits<double>::infinity()),
+           Vec2::Constant(-std::numeric_limits<double>::infinity())};
+  for (const Vec2& p : polygon) {
+    b.lo = b.lo.cwiseMin(p);
+    b.hi = b.hi.cwiseMax(p);
+  }
+  return b;
+}
 
 // Buffers of CoveredArea: one clipped region per depth of the inclusion-exclusion.
 struct CoverScratch {
@@ -132,7 +157,11 @@ double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<
   thread_local CoverScratch c;
   c.overlapping.clear();
   if (c.levels.empty()) c.levels.resize(1);
+  const Bounds base_bounds = BoundsOf(base);
   for (size_t i = 0; i < count; ++i) {
+    // A cover whose bounding box lies clear of the base's shares no area with it: the clip
+    // would return nothing.
+    if (!base_bounds.Meets(BoundsOf(covers[i]))) continue;
     ClipConvexInto(base, covers[i], &c.levels[0], &c.scratch);
     if (PolygonArea(c.levels[0]) > 0.0) c.overlapping.push_back(&covers[i]);
   }

@@ -37,4 +37,27 @@ double OcclusionRatio(const State& state, int object) {
   return CoveredArea(top, covers) / top.Area();
 }
 
+void ShiftedOcclusionRatios(const State& state, int object, const Vec2* shifts, int count,
+                            double* ratios) {
+  // The boxes above are the same at every shift (it does not change the object's height).
+  const ObjectState& base = state.objects[object];
+  thread_local std::vector<std::vector<Vec2>> covers;
+  thread_local std::vector<Vec2> top_polygon;
+  size_t above = 0;
+  for (int i = 0; i < state.size(); ++i) {
+    const ObjectState& other = state.objects[i];
+    if (i != object && other.present && other.Top() > base.Top() + kAboveToleranceM) {
+      if (covers.size() <= above) covers.emplace_back();
+      RectPolygonInto(other.Geometry().Footprint(), &covers[above++]);
+    }
+  }
+  ObjectState moved = base;
+  for (int s = 0; s < count; ++s) {
+    moved.pos.head<2>() = base.pos.head<2>() + shifts[s];
+    const OrientedRect top = moved.Geometry().Footprint();
+    RectPolygonInto(top, &top_polygon);
+    ratios[s] = CoveredArea(top_polygon, covers, above) / top.Area();
+  }
+}
+
 }  // namespace clutterpick::core

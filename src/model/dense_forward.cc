@@ -113,6 +113,55 @@ __attribute__((target("avx2,fma"))) void KernelOneRowFourPanels(const float* __r
   Store(b3, bias + 56, relu, y + 56);
 }
 
+// One sample and four panels over only the inputs `nonzero` lists, in index order. A term whose
+// input is zero adds +0 or -0 to a sum that started at +0, which changes nothing, so the result
+// equals the dense kernel's bit for bit; the weights of a zero input are not read at all.
+__attribute__((target("avx2,fma"))) void KernelOneRowFourPanelsSparse(
+    const float* __restrict x, const int* __restrict nonzero, int count, int in,
+    const float* __restrict panel, const float* bias, bool relu, float* y) {
+  __m256 a0 = _mm256_setzero_ps(), b0 = a0, a1 = a0, b1 = a0, a2 = a0, b2 = a0, a3 = a0, b3 = a0;
+  const size_t stride = static_cast<size_t>(in) * kPanel;
+  const float* p0 = panel;
+  const float* p1 = p0 + stride;
+  const float* p2 = p1 + stride;
+  const float* p3 = p2 + stride;
+  for (int i = 0; i < count; ++i) {
+    const int k = nonzero[i];
+    const __m256 v = _mm256_broadcast_ss(x + k);
+    a0 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p0 + kPanel * k), a0);
+    b0 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p0 + kPanel * k + 8), b0);
+    a1 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p1 + kPanel * k), a1);
+    b1 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p1 + kPanel * k + 8), b1);
+    a2 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p2 + kPanel * k), a2);
+    b2 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p2 + kPanel * k + 8), b2);
+    a3 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p3 + kPanel * k), a3);
+    b3 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p3 + kPanel * k + 8), b3);
+  }
+  Store(a0, bias, relu, y);
+  Store(b0, bias + 8, relu, y + 8);
+  Store(a1, bias + 16, relu, y + 16);
+  Store(b1, bias + 24, relu, y + 24);
+  Store(a2, bias + 32, relu, y + 32);
+  Store(b2, bias + 40, relu, y + 40);
+  Store(a3, bias + 48, relu, y + 48);
+  Store(b3, bias + 56, relu, y + 56);
+}
+
+// One sample and one panel over the inputs `nonzero` lists (the layer's last panels).
+__attribute__((target("avx2,fma"))) void KernelOneRowSparse(
+    const float* __restrict x, const int* __restrict nonzero, int count,
+    const float* __restrict panel, const float* bias, bool relu, float* y) {
+  __m256 a0 = _mm256_setzero_ps(), b0 = a0;
+  for (int i = 0; i < count; ++i) {
+    const int k = nonzero[i];
+    const __m256 v = _mm256_broadcast_ss(x + k);
+    a0 = _mm256_fmadd_ps(v, _mm256_loadu_ps(panel + kPanel * k), a0);
+    b0 = _mm256_fmadd_ps(v, _mm256_loadu_ps(panel + kPanel * k + 8), b0);
+  }
+  Store(a0, bias, relu, y);
+  Store(b0, bias + 8, relu, y + 8);
+}
+
 // The same arithmetic, one lane at a time.
 void KernelPortable(int samples, const float* x, int x_stride, int in, const float* packed,
                     const float* bias, bool relu, float* y, int y_stride) {
@@ -204,7 +253,28 @@ void DenseForward::Forward(const float* x, int n, float* y) const {
     std::vector<float>& out = buffers[l % 2];
     if (out.size() < static_cast<size_t>(n) * out_stride)
       out.resize(static_cast<size_t>(n) * out_stride);
-    if (avx2) {
+    if (avx2 && n == 1) {
+      // One sample (the planner's call): only the weights of its nonzero inputs. A padding
+      // slot's features are zero, and so is about half of a hidden layer after its ReLU.
+      thread_local std::vector<int> nonzero;
+      nonzero.resize(layer.in);
+      int count = 0;
+      for (int k = 0; k < layer.in; ++k) {
+        nonzero[count] = k;
+        count += in_rows[k] != 0.0f;
+      }
+      const size_t panel_stride = static_cast<size_t>(layer.in) * kPanel;
+      int p = 0;
+      for (; p + 4 <= layer.panels; p += 4) {
+        KernelOneRowFourPanelsSparse(in_rows, nonzero.data(), count, layer.in,
+                                     layer.packed.data() + p * panel_stride,
+                                     layer.bias.data() + p * kPanel, relu, out.data() + p * kPanel);
+      }
+      for (; p < layer.panels; ++p) {
+        KernelOneRowSparse(in_rows, nonzero.data(), count, layer.packed.data() + p * panel_stride,
+                           layer.bias.data() + p * kPanel, relu, out.data() + p * kPanel);
+      }
+    } else if (avx2) {
       // Four panels of weights (up to 52 kB of the first layer) per pass over the samples.
       for (int p = 0; p < layer.panels; p += 4) {
         const int p_end = std::min(layer.panels, p + 4);

@@ -30,6 +30,20 @@ inline int RoundHalfAway(double v) {
   return t;
 }
 
+// The base map's cell offset of a rotated map's cell, one coordinate:
+// RoundHalfAway(cell_m * (i a + row) / cell_m), the rotation's exact arithmetic. The product and
+// quotient by cell_m move the value by a few ulps at most, which changes its rounding only
+// within 1e-9 of a half; everywhere else the value rounds as it is, without the division.
+// Without branches on the fraction, which falls either way at random.
+inline int BaseCell(int i, double a, double row, double cell_m) {
+  const double v = i * a + row;
+  const int t = static_cast<int>(v);
+  const double fraction = v - t;
+  if (std::abs(std::abs(fraction) - 0.5) < 1e-9) [[unlikely]]
+    return RoundHalfAway(cell_m * v / cell_m);
+  return t + static_cast<int>(fraction >= 0.5) - static_cast<int>(fraction <= -0.5);
+}
+
 // Sum of an integral image over the inclusive cell rectangle [i0, i1] x [j0, j1], clipped.
 __attribute__((always_inline)) inline int BoxSum(const std::vector<int>& sum, int n, int i0, int i1,
                                                  int j0, int j1) {
@@ -116,6 +130,7 @@ GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& cent
   layout.center = center;
   layout.cell_m = cell_m;
   layout.half_rotated = static_cast<int>(std::ceil(reach_m / cell_m));
+  layout.object_reach = layout.half_rotated;
   // The search reads only the band of rows its masks reach from the window of centres: a cell
   // of the band lies within hypot(half_rotated, band) cells of the centre at any orientation,
   // and one more for the rounding.
@@ -142,14 +157,64 @@ GraspEvaluation GraspabilityEvaluator::Evaluate(const std::function<uint8_t(cons
   return Search(layout, own_top, 2.0, object_yaw);
 }
 
+const int32_t* GraspabilityEvaluator::SampleTable(const Layout& layout, double yaw, const Vec2& ax,
+                                                  const Vec2& ay, int row_lo, int row_hi,
+                                                  int col_lo, int col_hi) {
+  for (SampleTableEntry& entry : sample_tables_) {
+    if (entry.yaw == yaw && entry.cell_m == layout.cell_m && entry.half_base == layout.half_base &&
+        entry.half_rotated == layout.half_rotated && entry.row_lo == row_lo &&
+        entry.row_hi == row_hi && entry.col_lo == col_lo && entry.col_hi == col_hi) {
+      ++entry.uses;
+      return entry.index.data();
+    }
+  }
+  // A new direction takes the place of the least used one once the tables are full: the fixed
+  // fan's directions, asked of every state, stay. Uses fade every few hundred new directions,
+  // so that those of a box no longer asked about give way.
+  constexpr size_t kTables = 32;
+  if (sample_tables_.size() < kTables) {
+    sample_tables_.emplace_back();
+  } else {
+    std::iter_swap(std::min_element(sample_tables_.begin(), sample_tables_.end(),
+                                    [](const auto& a, const auto& b) { return a.uses < b.uses; }),
+                   sample_tables_.end() - 1);
+    if (++sample_table_misses_ % 512 == 0) {
+      for (SampleTableEntry& entry : sample_tables_) entry.uses /= 2;
+    }
+  }
+  SampleTableEntry& entry = sample_tables_.back();
+  entry = {yaw,
+           layout.cell_m,
+           layout.half_base,
+           layout.half_rotated,
+           row_lo,
+           row_hi,
+           col_lo,
+           col_hi,
+           1,
+           std::move(entry.index)};
+  const int n_base = layout.n_base();
+  entry.index.clear();
+  for (int j = row_lo; j <= row_hi; ++j) {
+    const Vec2 row = (j - layout.half_rotated) * ay;
+    for (int i = col_lo; i <= col_hi; ++i) {
+      const int bi =
+          layout.half_base + BaseCell(i - layout.half_rotated, ax.x(), row.x(), layout.cell_m);
+      const int bj =
+          layout.half_base + BaseCell(i - layout.half_rotated, ax.y(), row.y(), layout.cell_m);
+      const bool inside = bi >= 0 && bj >= 0 && bi < n_base && bj < n_base;
+      entry.index.push_back(inside ? bj * n_base + bi : -1);
+    }
+  }
+  return entry.index.data();
+}
+
 GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
                                               const core::OrientedRect& own_top, double stop_above,
                                               std::optional<double> object_yaw) {
   const cell::GripperConfig& g = config_.gripper;
   const Vec2& center = layout.center;
   const double cell_m = layout.cell_m;
-  const int half_base = layout.half_base;
-  const int n_base = layout.n_base();
   const int half_rotated = layout.half_rotated;
   const int n = layout.n();
   const Reach reach = ReachCells(cell_m);
@@ -174,6 +239,14 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
 
   const double center_limit_sq = config_.max_center_offset_m * config_.max_center_offset_m;
   const int center_reach = reach.center_reach;
+  // The columns of the rotated map anything reads: the masks from the window of centres (out
+  // to the fully open fingers' outer faces), and the object's cells, whose extent sets the
+  // window. The rest stay empty.
+  const int finger_reach = static_cast<int>(
+      std::ceil((0.5 * g.max_opening_m + g.finger_thickness_m + config_.finger_margin_m) / cell_m));
+  const int col_half = std::max(center_reach + finger_reach, layout.object_reach);
+  const int col_lo = std::max(0, half_rotated - col_half);
+  const int col_hi = std::min(n - 1, half_rotated + col_half);
   // Closing directions over [0, pi): across the object's own sides and slightly slanted from
   // them, square first (a decision can stop there); then the fixed fan, without a direction
   // already there. Each direction's slant is its angle from the nearest of the object's sides
@@ -224,13 +297,13 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
     rotated_.resize(static_cast<size_t>(n) * n);
     std::fill(rotated_.begin() + static_cast<size_t>(row_lo) * n,
               rotated_.begin() + static_cast<size_t>(row_hi + 1) * n, 0);
+    const int cols = col_hi - col_lo + 1;
+    const int32_t* sample = SampleTable(layout, yaw, ax, ay, row_lo, row_hi, col_lo, col_hi);
     for (int j = row_lo; j <= row_hi; ++j) {
-      for (int i = 0; i < n; ++i) {
-        const Vec2 offset = cell_m * ((i - half_rotated) * ax + (j - half_rotated) * ay);
-        const int bi = half_base + RoundHalfAway(offset.x() / cell_m);
-        const int bj = half_base + RoundHalfAway(offset.y() / cell_m);
-        if (bi < 0 || bj < 0 || bi >= n_base || bj >= n_base) continue;
-        const uint8_t cell = base_[bj * n_base + bi];
+      const int32_t* from = sample + static_cast<size_t>(j - row_lo) * cols - col_lo;
+      for (int i = col_lo; i <= col_hi; ++i) {
+        if (from[i] < 0) continue;
+        const uint8_t cell = base_[from[i]];
         rotated_[j * n + i] = cell;
         if (cell & kCellObject) {
           i_lo = std::min(i_lo, i);
@@ -392,8 +465,12 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
   if (decide_only && result.occlusion >= config_.rule.max_occlusion) return result;
 
   const core::OrientedRect footprint = box.Geometry().Footprint();
-  const Layout layout =
-      MakeLayout(footprint.center, footprint.half_extent.norm(), config_.state_cell_m);
+  Layout layout = MakeLayout(footprint.center, footprint.half_extent.norm(), config_.state_cell_m);
+  // A cell of the object has its centre in the footprint, and a rotated cell samples a base
+  // cell within a cell of it.
+  layout.object_reach = std::min(
+      layout.half_rotated,
+      static_cast<int>(std::ceil(footprint.half_extent.norm() / config_.state_cell_m)) + 2);
   // Pads reach the insertion depth below the top, less for a thin box (as the world's gripper).
   const double level = box.Top() - cell::PadDepth(config_.gripper, box.size.z());
 

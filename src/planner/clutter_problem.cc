@@ -33,12 +33,13 @@ uint64_t MixSeen(uint64_t hash, bool visible, const core::Vec2& center, double y
 // (occlusion below `occlusion`, the target's now); returns how many do.
 int UncoveringDirections(const core::State& state, double occlusion, double distance_m,
                          bool uncovering[kDirections]) {
-  core::State moved = state;
+  core::Vec2 shifts[kDirections];
+  double after[kDirections];
+  for (int d = 0; d < kDirections; ++d) shifts[d] = distance_m * core::SlideDirectionVector(d);
+  core::ShiftedOcclusionRatios(state, 0, shifts, kDirections, after);
   int count = 0;
   for (int d = 0; d < kDirections; ++d) {
-    moved.objects[0].pos.head<2>() =
-        state.objects[0].pos.head<2>() + distance_m * core::SlideDirectionVector(d);
-    uncovering[d] = core::OcclusionRatio(moved) < occlusion - 1e-6;
+    uncovering[d] = after[d] < occlusion - 1e-6;
     count += uncovering[d];
   }
   return count;
@@ -296,6 +297,16 @@ uint64_t ClutterProblem::ObservationKey(const core::State& state) const {
 }
 
 pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng& rng) const {
+  return StepObserving(state, action, rng, /*observe=*/true);
+}
+
+pomdp::StepResult ClutterProblem::RolloutStep(core::State& state, int action,
+                                              core::Rng& rng) const {
+  return StepObserving(state, action, rng, /*observe=*/false);
+}
+
+pomdp::StepResult ClutterProblem::StepObserving(core::State& state, int action, core::Rng& rng,
+                                                bool observe) const {
   pomdp::StepResult result;
   if (actions_.IsGrasp(action)) {
     // The expected reward (exact, so no sampling noise enters the search).
@@ -326,7 +337,7 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
     } else {
       result.reward = -config_.failure_penalty;
     }
-    result.observation = ObservationKey(state);
+    if (observe) result.observation = ObservationKey(state);
     return result;
   }
   const core::Slide slide = std::get<core::Slide>(actions_.Decode(action));
@@ -365,7 +376,7 @@ pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng
     result.terminal = true;
   }
   std::swap(state, next);
-  if (!result.terminal) result.observation = ObservationKey(state);
+  if (observe && !result.terminal) result.observation = ObservationKey(state);
   return result;
 }
 

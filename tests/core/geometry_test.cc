@@ -1,10 +1,13 @@
 #include "clutterpick/core/geometry.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
 
 #include <gtest/gtest.h>
+
+#include "clutterpick/core/rng.h"
 
 namespace clutterpick::core {
 namespace {
@@ -29,6 +32,35 @@ TEST(GeometryTest, OverlapOfSquareAndItsDiamondIsTheOctagon) {
   // Invariant under a half turn of either rectangle.
   EXPECT_NEAR(RectOverlapArea(Rect(0, 0, kPi, 1, 1), Rect(0, 0, kPi / 4 + kPi, 1, 1)), expected,
               1e-12);
+}
+
+TEST(GeometryTest, RectanglesApartClipToNothingAndOverlapIsTheClipsArea) {
+  // RectOverlapArea answers 0 without clipping when the circumscribed circles lie apart, and
+  // CoveredArea skips a cover whose bounding box lies clear of the base. Both rest on the clip
+  // of such rectangles being empty; near misses, touching edges and overlaps alike.
+  Rng rng(11);
+  int apart = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const OrientedRect a =
+        Rect(0.0, 0.0, rng.Uniform(-kPi, kPi), rng.Uniform(0.01, 0.2), rng.Uniform(0.01, 0.2));
+    const double reach = a.half_extent.norm() + rng.Uniform(0.0, 0.3);
+    const double angle = rng.Uniform(-kPi, kPi);
+    const OrientedRect b =
+        Rect(reach * std::cos(angle), reach * std::sin(angle), rng.Uniform(-kPi, kPi),
+             rng.Uniform(0.01, 0.2), rng.Uniform(0.01, 0.2));
+    std::vector<Vec2> pa, pb;
+    RectPolygonInto(a, &pa);
+    RectPolygonInto(b, &pb);
+    const double clipped = std::max(0.0, PolygonArea(ClipConvex(pa, pb)));
+    EXPECT_EQ(RectOverlapArea(a, b), clipped) << i;
+    if ((a.center - b.center).norm() > a.half_extent.norm() + b.half_extent.norm()) {
+      ++apart;
+      EXPECT_EQ(clipped, 0.0) << i;
+    }
+    const double covered = CoveredArea(a, {b});
+    EXPECT_EQ(covered, std::clamp(clipped, 0.0, PolygonArea(pa))) << i;
+  }
+  EXPECT_GT(apart, 1000);
 }
 
 TEST(GeometryTest, PolygonCentroidIsTheCentreOfArea) {

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include "clutterpick/core/action.h"
 #include "clutterpick/core/error.h"
+#include "clutterpick/core/rng.h"
 #include "clutterpick/core/state.h"
 
 namespace clutterpick::core {
@@ -136,6 +138,33 @@ TEST(StateTest, OcclusionRatioIsTheCoveredFractionOfTheTop) {
   EXPECT_NEAR(OcclusionRatio(state), 0.1875, 1e-12);
   state.objects[1].present = false;
   EXPECT_NEAR(OcclusionRatio(state), 0.0, 1e-12);
+}
+
+TEST(StateTest, ShiftedOcclusionRatiosAreThoseOfTheMovedStates) {
+  // Boxes strewn over and around the target at random heights; the target moved alone by each
+  // of 16 shifts, its occlusion computed from the moved state.
+  Rng rng(5);
+  for (int trial = 0; trial < 200; ++trial) {
+    State state;
+    state.objects.push_back(
+        {Vec3(0, 0, 0.02), rng.Uniform(-1.5, 1.5), Vec3(0.12, 0.08, 0.04), true});
+    const int others = 1 + rng.UniformInt(6);
+    for (int k = 0; k < others; ++k) {
+      state.objects.push_back(
+          {Vec3(rng.Uniform(-0.15, 0.15), rng.Uniform(-0.15, 0.15), rng.Uniform(0.0, 0.1)),
+           rng.Uniform(-1.5, 1.5), Vec3(rng.Uniform(0.03, 0.12), rng.Uniform(0.03, 0.12), 0.04),
+           rng.Bernoulli(0.9)});
+    }
+    Vec2 shifts[16];
+    double ratios[16];
+    for (int d = 0; d < 16; ++d) shifts[d] = rng.Uniform(0.0, 0.1) * SlideDirectionVector(d);
+    ShiftedOcclusionRatios(state, 0, shifts, 16, ratios);
+    for (int d = 0; d < 16; ++d) {
+      State moved = state;
+      moved.objects[0].pos.head<2>() = state.objects[0].pos.head<2>() + shifts[d];
+      EXPECT_EQ(ratios[d], OcclusionRatio(moved)) << trial << " " << d;
+    }
+  }
 }
 
 }  // namespace

@@ -510,9 +510,10 @@ TEST(TransitionModelTest, ThePackedPassComputesWhatLibTorchComputes) {
   }
   // Only the order of float sums differs: micrometres of motion, a millionth of probability.
   EXPECT_LT(worst, 2e-6);
-  // A row's outputs do not depend on the batch around it, bit for bit.
+  // A row's outputs do not depend on the batch around it, bit for bit: alone, the pass reads
+  // only the weights of nonzero inputs, in a batch every weight.
   const size_t rows = inputs.size() / kInputSize;
-  for (const size_t r : {size_t{0}, rows / 2, rows - 1}) {
+  for (size_t r = 0; r < rows; ++r) {
     const std::vector<float> one(inputs.begin() + r * kInputSize,
                                  inputs.begin() + (r + 1) * kInputSize);
     const std::vector<float> alone = mlp.Outputs(one, false);

@@ -306,5 +306,72 @@ TEST(GraspabilityTest, ScoresStayInTheUnitInterval) {
   }
 }
 
+TEST(GraspabilityTest, ThePlannersSearchOnAStateIsTheWholeMapsSearch) {
+  // The state's search fills only the columns of the rotated map that its masks and the box can
+  // reach, from sampling tables it keeps across calls; the general search, given the same cells
+  // by a classifier, fills every column from a fresh evaluator's tables. Every box of random
+  // piles, one warm evaluator for all of them: the same score and the same grasp, exactly.
+  // Besides the piles, a box with neighbours standing about as far off as the open fingers
+  // reach, where the outer columns decide.
+  GraspabilityEvaluator warm;
+  const double cell_m = warm.config().state_cell_m;
+  int compared = 0, posed = 0;
+  for (int i = 0; i < 112; ++i) {
+    core::Rng rng(3000 + i);
+    core::State state;
+    if (i < 12) {
+      state = core::StateFromScene(
+          eval::RandomPile(eval::PileConfig{}, rng, fmt::format("pile{:02d}", i)));
+    } else {
+      const core::Vec3 size(rng.Uniform(0.04, 0.12), rng.Uniform(0.04, 0.12), 0.04);
+      state.objects.push_back({core::Vec3(0, 0, 0.02), rng.Uniform(-1.5, 1.5), size, true});
+      for (int k = 0, others = 1 + rng.UniformInt(3); k < others; ++k) {
+        const double reach = rng.Uniform(0.05, 0.15), angle = rng.Uniform(-3.2, 3.2);
+        const double h = rng.Uniform(0.02, 0.08);
+        state.objects.push_back(
+            {core::Vec3(reach * std::cos(angle), reach * std::sin(angle), 0.5 * h),
+             rng.Uniform(-1.5, 1.5),
+             core::Vec3(rng.Uniform(0.02, 0.08), rng.Uniform(0.02, 0.08), h), true});
+      }
+    }
+    for (int object = 0; object < state.size(); ++object) {
+      const core::ObjectState& box = state.objects[object];
+      const double level = box.Top() - cell::PadDepth(warm.config().gripper, box.size.z());
+      auto classify = [&](const Vec2& point) {
+        // The highest box over the point, as the state's height map paints them.
+        int top = -1;
+        float height = -1.0f;
+        for (int k = 0; k < state.size(); ++k) {
+          const core::ObjectState& other = state.objects[k];
+          const float other_top = static_cast<float>(other.Top());
+          if (core::RectFrame(other.Geometry().Footprint()).Contains(point) &&
+              (top < 0 || other.Top() > state.objects[top].Top())) {
+            top = k;
+            height = other_top;
+          }
+        }
+        uint8_t bits = 0;
+        if (top == object) bits |= kCellObject;
+        if (top >= 0 && top != object && height > level) bits |= kCellCollision;
+        return bits;
+      };
+      const core::OrientedRect footprint = box.Geometry().Footprint();
+      GraspabilityEvaluator fresh;
+      const GraspEvaluation whole = fresh.Evaluate(classify, footprint, footprint.center,
+                                                   footprint.half_extent.norm(), cell_m, box.yaw);
+      const GraspEvaluation on_state = warm.EvaluateOnState(state, object);
+      ++compared;
+      EXPECT_EQ(on_state.score, whole.score) << "pile " << i << " box " << object;
+      ASSERT_EQ(on_state.pose.has_value(), whole.pose.has_value());
+      if (!whole.pose) continue;
+      ++posed;
+      EXPECT_EQ(on_state.pose->center, whole.pose->center);
+      EXPECT_EQ(on_state.pose->closing_yaw, whole.pose->closing_yaw);
+      EXPECT_EQ(on_state.pose->opening_m, whole.pose->opening_m);
+    }
+  }
+  EXPECT_GT(posed, compared / 4) << posed << " of " << compared << " boxes have a grasp";
+}
+
 }  // namespace
 }  // namespace clutterpick::perception

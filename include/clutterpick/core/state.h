@@ -43,5 +43,9 @@ inline constexpr double kAboveToleranceM = 1e-3;
 double OcclusionRatio(const State& state);
 // The same for any present object of the state.
 double OcclusionRatio(const State& state, int object);
+// OcclusionRatio(moved, object) for each `shifts[i]`, where `moved` is `state` with only the
+// object moved by it on the table: the boxes above it are outlined once for all of them.
+void ShiftedOcclusionRatios(const State& state, int object, const Vec2* shifts, int count,
+                            double* ratios);
 
 }  // namespace clutterpick::core

@@ -89,6 +89,9 @@ class GraspabilityEvaluator {
     double cell_m = 0.0;
     int half_base = 0;
     int half_rotated = 0;
+    // Every cell of the object lies within this many columns of the centre (a state's boxes
+    // are exact rectangles; an image's segmentation is bounded only by the map).
+    int object_reach = 0;
     int n_base() const { return 2 * half_base + 1; }
     int n() const { return 2 * half_rotated + 1; }
   };
@@ -108,7 +111,22 @@ class GraspabilityEvaluator {
   GraspEvaluation Search(const Layout& layout, const core::OrientedRect& own_top, double stop_above,
                          std::optional<double> object_yaw);
 
+  // Which base cell each rotated cell of the band samples at closing direction `yaw` (-1:
+  // outside the base map), kept for the directions asked most: the fixed fan's are the same for
+  // every state of a box.
+  struct SampleTableEntry {
+    double yaw = 0.0;
+    double cell_m = 0.0;
+    int half_base = 0, half_rotated = 0, row_lo = 0, row_hi = 0, col_lo = 0, col_hi = 0;
+    long uses = 0;
+    std::vector<int32_t> index;  // [row - row_lo][col - col_lo]
+  };
+  const int32_t* SampleTable(const Layout& layout, double yaw, const core::Vec2& ax,
+                             const core::Vec2& ay, int row_lo, int row_hi, int col_lo, int col_hi);
+
   GraspabilityConfig config_;
+  std::vector<SampleTableEntry> sample_tables_;
+  long sample_table_misses_ = 0;
   std::vector<float> height_;       // height map of a state's boxes
   std::vector<int> top_box_;        // which box is highest in each cell
   std::vector<int> order_;          // boxes, lowest first

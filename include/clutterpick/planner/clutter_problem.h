@@ -135,6 +135,8 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   double RewardRange() const override;
   core::State SampleStartState(core::Rng& rng) const override;
   pomdp::StepResult Step(core::State& state, int action, core::Rng& rng) const override;
+  // Step without the predicted observation, which only the tree uses.
+  pomdp::StepResult RolloutStep(core::State& state, int action, core::Rng& rng) const override;
   // At the root (empty history) a slide must be one the hands can carry out on the belief: a
   // free press point and, when held, a free side face (cell::PressContact, SupportContact);
   // it holds nothing or a box the slide can move (lying over the target, riding on such a box,
@@ -186,6 +188,8 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   bool Removable(const core::State& state, int k) const;
 
  private:
+  pomdp::StepResult StepObserving(core::State& state, int action, core::Rng& rng,
+                                  bool observe) const;
   std::vector<core::State> particles_;
   CountingModel model_;
   ClutterConfig config_;

@@ -317,7 +317,7 @@ double Pomcp<State>::Rollout(State& state, int depth) {
   for (; depth < max_depth_; ++depth) {
     const int action = problem_.RolloutAction(state, history_, rng_);
     if (action < 0) break;
-    const StepResult step = problem_.Step(state, action, rng_);
+    const StepResult step = problem_.RolloutStep(state, action, rng_);
     total += weight * step.reward;
     if (step.terminal) break;
     history_.push_back({action, step.observation});

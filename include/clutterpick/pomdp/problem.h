@@ -42,6 +42,12 @@ class Problem {
   virtual StepResult Step(State& state, int action, core::Rng& rng) const = 0;
 
   // --- Optional -------------------------------------------------------------------------------
+  // Step inside a rollout, where no tree node is looked up: a problem whose observation is
+  // costly may leave it 0, as long as the state, reward, terminal flag and every draw from
+  // `rng` are Step's. Default: Step.
+  virtual StepResult RolloutStep(State& state, int action, core::Rng& rng) const {
+    return Step(state, action, rng);
+  }
   // The actions allowed after `history` in `state` (appended to `actions`); none ends a
   // simulation there. Default: all.
   virtual void LegalActions(const State& state, const History& history,
