@@ -127,9 +127,13 @@ Bounds BoundsOf(const std::vector<Vec2>& polygon) {
   return b;
 }
 
-// Buffers of CoveredArea: one clipped region per depth of the inclusion-exclusion.
+// Buffers of CoveredArea: the covers that overlap the base, each one's bounds and its clip of
+// the base, and one clipped region per deeper level of the inclusion-exclusion.
 struct CoverScratch {
   std::vector<const std::vector<Vec2>*> overlapping;
+  std::vector<Bounds> bounds;
+  std::vector<std::vector<Vec2>> clipped;
+  std::vector<double> clipped_area;
   std::vector<std::vector<Vec2>> levels;
   std::vector<Vec2> scratch;
 };
@@ -138,7 +142,9 @@ struct CoverScratch {
 void VisitCovers(CoverScratch& c, size_t first, const std::vector<Vec2>& region, size_t depth,
                  double* area) {
   std::vector<Vec2>& next = c.levels[depth];
+  const Bounds region_bounds = BoundsOf(region);
   for (size_t i = first; i < c.overlapping.size(); ++i) {
+    if (!region_bounds.Meets(c.bounds[i])) continue;  // the clip would be empty
     ClipConvexInto(region, *c.overlapping[i], &next, &c.scratch);
     const double next_area = PolygonArea(next);
     if (next.empty() || next_area <= 0.0) continue;
@@ -156,18 +162,28 @@ double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<
   // term is one more clip; a subset whose intersection is empty prunes all of its supersets.
   thread_local CoverScratch c;
   c.overlapping.clear();
-  if (c.levels.empty()) c.levels.resize(1);
+  c.bounds.clear();
   const Bounds base_bounds = BoundsOf(base);
   for (size_t i = 0; i < count; ++i) {
     // A cover whose bounding box lies clear of the base's shares no area with it: the clip
     // would return nothing.
-    if (!base_bounds.Meets(BoundsOf(covers[i]))) continue;
-    ClipConvexInto(base, covers[i], &c.levels[0], &c.scratch);
-    if (PolygonArea(c.levels[0]) > 0.0) c.overlapping.push_back(&covers[i]);
+    const Bounds bounds = BoundsOf(covers[i]);
+    if (!base_bounds.Meets(bounds)) continue;
+    const size_t m = c.overlapping.size();
+    if (c.clipped.size() <= m) c.clipped.resize(m + 1), c.clipped_area.resize(m + 1);
+    ClipConvexInto(base, covers[i], &c.clipped[m], &c.scratch);
+    c.clipped_area[m] = PolygonArea(c.clipped[m]);
+    if (!(c.clipped_area[m] > 0.0)) continue;
+    c.overlapping.push_back(&covers[i]);
+    c.bounds.push_back(bounds);
   }
   if (c.levels.size() < c.overlapping.size() + 1) c.levels.resize(c.overlapping.size() + 1);
+  // The first level's terms are the clips just made.
   double area = 0.0;
-  VisitCovers(c, 0, base, 0, &area);
+  for (size_t i = 0; i < c.overlapping.size(); ++i) {
+    area += c.clipped_area[i];
+    VisitCovers(c, i + 1, c.clipped[i], 1, &area);
+  }
   return std::clamp(area, 0.0, std::max(0.0, PolygonArea(base)));
 }
 

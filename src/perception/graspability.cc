@@ -1,5 +1,7 @@
 #include "clutterpick/perception/graspability.h"
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -44,17 +46,80 @@ inline int BaseCell(int i, double a, double row, double cell_m) {
   return t + static_cast<int>(fraction >= 0.5) - static_cast<int>(fraction <= -0.5);
 }
 
-// Sum of an integral image over the inclusive cell rectangle [i0, i1] x [j0, j1], clipped.
-__attribute__((always_inline)) inline int BoxSum(const std::vector<int>& sum, int n, int i0, int i1,
-                                                 int j0, int j1) {
-  i0 = std::max(i0, 0);
+// The base cell a rotated cell samples (`i` columns from the centre, on the row `row`), or -1
+// outside the base map.
+int SampleCell(int i, const Vec2& ax, const Vec2& row, int half_base, int n_base, double cell_m) {
+  const int bi = half_base + BaseCell(i, ax.x(), row.x(), cell_m);
+  const int bj = half_base + BaseCell(i, ax.y(), row.y(), cell_m);
+  const bool inside = bi >= 0 && bj >= 0 && bi < n_base && bj < n_base;
+  return inside ? bj * n_base + bi : -1;
+}
+
+// RoundHalfAway of four values, as BaseCell rounds them; false where one lies within 1e-9 of a
+// half (BaseCell then divides, as the rotation's exact arithmetic does).
+__attribute__((target("avx2"), always_inline)) inline bool RoundFour(__m256d v, __m128i* cells) {
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  const __m128i t = _mm256_cvttpd_epi32(v);
+  const __m256d fraction = _mm256_sub_pd(v, _mm256_cvtepi32_pd(t));
+  const __m256d off_half =
+      _mm256_andnot_pd(sign, _mm256_sub_pd(_mm256_andnot_pd(sign, fraction), _mm256_set1_pd(0.5)));
+  if (_mm256_movemask_pd(_mm256_cmp_pd(off_half, _mm256_set1_pd(1e-9), _CMP_LT_OQ)) != 0) {
+    return false;
+  }
+  const __m256d one = _mm256_set1_pd(1.0);
+  const __m256d up = _mm256_and_pd(_mm256_cmp_pd(fraction, _mm256_set1_pd(0.5), _CMP_GE_OQ), one);
+  const __m256d down =
+      _mm256_and_pd(_mm256_cmp_pd(fraction, _mm256_set1_pd(-0.5), _CMP_LE_OQ), one);
+  *cells = _mm_add_epi32(t, _mm256_cvttpd_epi32(_mm256_sub_pd(up, down)));
+  return true;
+}
+
+// SampleCell for columns [i, i_end] of a row, four at a time: the same products, sums and
+// roundings (no FMA). Returns the first column not done, where a value came near a half.
+__attribute__((target("avx2"))) int SampleRowAvx2(int i, int i_end, const Vec2& ax, const Vec2& row,
+                                                  int half_base, int n_base, int32_t* out) {
+  const __m256d ax_x = _mm256_set1_pd(ax.x()), ax_y = _mm256_set1_pd(ax.y());
+  const __m256d row_x = _mm256_set1_pd(row.x()), row_y = _mm256_set1_pd(row.y());
+  const __m128i base = _mm_set1_epi32(half_base), last = _mm_set1_epi32(n_base - 1);
+  const __m128i stride = _mm_set1_epi32(n_base), outside = _mm_set1_epi32(-1);
+  const __m128i zero = _mm_setzero_si128();
+  const int first = i;
+  for (; i + 3 <= i_end; i += 4) {
+    const __m256d column = _mm256_set_pd(i + 3, i + 2, i + 1, i);
+    __m128i bi, bj;
+    if (!RoundFour(_mm256_add_pd(_mm256_mul_pd(column, ax_x), row_x), &bi) ||
+        !RoundFour(_mm256_add_pd(_mm256_mul_pd(column, ax_y), row_y), &bj)) {
+      break;
+    }
+    bi = _mm_add_epi32(bi, base);
+    bj = _mm_add_epi32(bj, base);
+    const __m128i off =
+        _mm_or_si128(_mm_or_si128(_mm_cmplt_epi32(bi, zero), _mm_cmplt_epi32(bj, zero)),
+                     _mm_or_si128(_mm_cmpgt_epi32(bi, last), _mm_cmpgt_epi32(bj, last)));
+    const __m128i index = _mm_add_epi32(_mm_mullo_epi32(bj, stride), bi);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + (i - first)),
+                     _mm_blendv_epi8(index, outside, off));
+  }
+  return i;
+}
+
+// Row `j1 + 1` less row `j0` of an integral image (rows clipped to the map), into `out`: the
+// sum over a box of rows [j0, j1] is then two reads of it (SpanSum).
+void RowsDifference(const std::vector<int>& sum, int n, int j0, int j1, int* out) {
   j0 = std::max(j0, 0);
-  i1 = std::min(i1, n - 1);
   j1 = std::min(j1, n - 1);
-  if (i0 > i1 || j0 > j1) return 0;
   const int stride = n + 1;
-  return sum[(j1 + 1) * stride + (i1 + 1)] - sum[j0 * stride + (i1 + 1)] -
-         sum[(j1 + 1) * stride + i0] + sum[j0 * stride + i0];
+  const int* upper = sum.data() + (j1 + 1) * stride;
+  const int* lower = sum.data() + j0 * stride;
+  for (int c = 0; c < stride; ++c) out[c] = upper[c] - lower[c];
+}
+
+// The sum over columns [i0, i1] (clipped) of the rows `RowsDifference` took.
+__attribute__((always_inline)) inline int SpanSum(const int* rows, int n, int i0, int i1) {
+  i0 = std::max(i0, 0);
+  i1 = std::min(i1, n - 1);
+  if (i0 > i1) return 0;
+  return rows[i1 + 1] - rows[i0];
 }
 
 // Integral images of two bits of `map` at once, over rows [row_lo, row_hi] (the map is empty
@@ -117,6 +182,16 @@ GraspabilityEvaluator::Reach GraspabilityEvaluator::ReachCells(double cell_m) co
   reach.finger_pad_half = static_cast<int>(
       std::ceil((0.5 * config_.gripper.pad_width_m + config_.finger_margin_m) / cell_m));
   return reach;
+}
+
+int GraspabilityEvaluator::ColumnHalf(const Layout& layout) const {
+  // The columns of the rotated map anything reads: the masks from the window of centres (out
+  // to the fully open fingers' outer faces), and the object's cells, whose extent sets the
+  // window. The rest stay empty.
+  const cell::GripperConfig& g = config_.gripper;
+  const int finger_reach = static_cast<int>(std::ceil(
+      (0.5 * g.max_opening_m + g.finger_thickness_m + config_.finger_margin_m) / layout.cell_m));
+  return std::max(ReachCells(layout.cell_m).center_reach + finger_reach, layout.object_reach);
 }
 
 GraspabilityEvaluator::Layout GraspabilityEvaluator::MakeLayout(const Vec2& center, double radius_m,
@@ -194,16 +269,21 @@ const int32_t* GraspabilityEvaluator::SampleTable(const Layout& layout, double y
            1,
            std::move(entry.index)};
   const int n_base = layout.n_base();
-  entry.index.clear();
+  const int cols = col_hi - col_lo + 1;
+  entry.index.resize(static_cast<size_t>(row_hi - row_lo + 1) * cols);
+  static const bool avx2 = __builtin_cpu_supports("avx2");
   for (int j = row_lo; j <= row_hi; ++j) {
     const Vec2 row = (j - layout.half_rotated) * ay;
-    for (int i = col_lo; i <= col_hi; ++i) {
-      const int bi =
-          layout.half_base + BaseCell(i - layout.half_rotated, ax.x(), row.x(), layout.cell_m);
-      const int bj =
-          layout.half_base + BaseCell(i - layout.half_rotated, ax.y(), row.y(), layout.cell_m);
-      const bool inside = bi >= 0 && bj >= 0 && bi < n_base && bj < n_base;
-      entry.index.push_back(inside ? bj * n_base + bi : -1);
+    int32_t* out = entry.index.data() + static_cast<size_t>(j - row_lo) * cols;
+    int i = col_lo;
+    if (avx2) {
+      i = SampleRowAvx2(i - layout.half_rotated, col_hi - layout.half_rotated, ax, row,
+                        layout.half_base, n_base, out) +
+          layout.half_rotated;
+    }
+    for (; i <= col_hi; ++i) {
+      out[i - col_lo] =
+          SampleCell(i - layout.half_rotated, ax, row, layout.half_base, n_base, layout.cell_m);
     }
   }
   return entry.index.data();
@@ -239,12 +319,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
 
   const double center_limit_sq = config_.max_center_offset_m * config_.max_center_offset_m;
   const int center_reach = reach.center_reach;
-  // The columns of the rotated map anything reads: the masks from the window of centres (out
-  // to the fully open fingers' outer faces), and the object's cells, whose extent sets the
-  // window. The rest stay empty.
-  const int finger_reach = static_cast<int>(
-      std::ceil((0.5 * g.max_opening_m + g.finger_thickness_m + config_.finger_margin_m) / cell_m));
-  const int col_half = std::max(center_reach + finger_reach, layout.object_reach);
+  const int col_half = ColumnHalf(layout);
   const int col_lo = std::max(0, half_rotated - col_half);
   const int col_hi = std::min(n - 1, half_rotated + col_half);
   // Closing directions over [0, pi): across the object's own sides and slightly slanted from
@@ -349,6 +424,24 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
     if (wi0 > wi1 || wj0 > wj1) continue;
     const int ww = wi1 - wi0 + 1;
     const int wh = wj1 - wj0 + 1;
+    // The window's cells that can be scored: within max_center_offset_m of the centre (a cell
+    // more, against rounding).
+    const int scored_reach = static_cast<int>(std::ceil(config_.max_center_offset_m / cell_m)) + 1;
+    const int scored_i0 = std::max(0, half_rotated - scored_reach - wi0);
+    const int scored_i1 = std::min(ww - 1, half_rotated + scored_reach - wi0);
+    const int scored_j0 = std::max(0, half_rotated - scored_reach - wj0);
+    const int scored_j1 = std::min(wh - 1, half_rotated + scored_reach - wj0);
+    // Per row of centres, the integral images' difference across the pads' rows (the object)
+    // and the fingers' rows (collisions): a box sum over those rows is then two reads.
+    const int stride = n + 1;
+    band_object_.resize(static_cast<size_t>(wh) * stride);
+    band_collision_.resize(static_cast<size_t>(wh) * stride);
+    for (int j = wj0; j <= wj1; ++j) {
+      RowsDifference(object_sum_, n, j - pad_half, j + pad_half,
+                     band_object_.data() + static_cast<size_t>(j - wj0) * stride);
+      RowsDifference(collision_sum_, n, j - finger_pad_half, j + finger_pad_half,
+                     band_collision_.data() + static_cast<size_t>(j - wj0) * stride);
+    }
 
     for (double opening = config_.opening_step_m; opening <= g.max_opening_m + 1e-9;
          opening += config_.opening_step_m) {
@@ -362,16 +455,15 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
       graspable_.assign(static_cast<size_t>(ww) * wh, 0.0f);
       bool any = false;
       for (int j = wj0; j <= wj1; ++j) {
+        const int* object_rows = band_object_.data() + static_cast<size_t>(j - wj0) * stride;
+        const int* collision_rows = band_collision_.data() + static_cast<size_t>(j - wj0) * stride;
         for (int i = wi0; i <= wi1; ++i) {
           if (!(rotated_[j * n + i] & kCellObject)) continue;
-          const int contact = BoxSum(object_sum_, n, i - contact_half, i + contact_half,
-                                     j - pad_half, j + pad_half);
+          const int contact = SpanSum(object_rows, n, i - contact_half, i + contact_half);
           if (contact < min_contact_cells) continue;
-          const int left = BoxSum(collision_sum_, n, i - finger_out, i - finger_in,
-                                  j - finger_pad_half, j + finger_pad_half);
+          const int left = SpanSum(collision_rows, n, i - finger_out, i - finger_in);
           if (left > 0) continue;
-          const int right = BoxSum(collision_sum_, n, i + finger_in, i + finger_out,
-                                   j - finger_pad_half, j + finger_pad_half);
+          const int right = SpanSum(collision_rows, n, i + finger_in, i + finger_out);
           if (right > 0) continue;
           // The object itself lies between the fingers, without the margin kept from a
           // neighbour's edge (which the image places to a pixel or two).
@@ -385,10 +477,12 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
       }
       if (!any) continue;
 
-      // Separable Gaussian blur; positions outside the window are not graspable.
+      // Separable Gaussian blur; positions outside the window are not graspable. Only centres
+      // near the top's centre are scored (below), so only their blurred values are made: the
+      // rows' blur in their columns, the columns' blur at them.
       row_blurred.assign(graspable_.size(), 0.0f);
       for (int j = 0; j < wh; ++j) {
-        for (int i = 0; i < ww; ++i) {
+        for (int i = scored_i0; i <= scored_i1; ++i) {
           float acc = 0.0f;
           for (int d = -blur_half; d <= blur_half; ++d) {
             const int ii = i + d;
@@ -398,8 +492,8 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
         }
       }
       blurred_.assign(graspable_.size(), 0.0f);
-      for (int j = 0; j < wh; ++j) {
-        for (int i = 0; i < ww; ++i) {
+      for (int j = scored_j0; j <= scored_j1; ++j) {
+        for (int i = scored_i0; i <= scored_i1; ++i) {
           float acc = 0.0f;
           for (int d = -blur_half; d <= blur_half; ++d) {
             const int jj = j + d;
@@ -415,6 +509,8 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
       double top_ranked = 1e-9;
       int top_cell = -1;
       for (int c = 0; c < ww * wh; ++c) {
+        const int ci = c % ww, cj = c / ww;
+        if (ci < scored_i0 || ci > scored_i1 || cj < scored_j0 || cj > scored_j1) continue;
         // The jaw closes near the top's centre: a pinch at a corner scores on masks alone but
         // twists the box out of the fingers.
         const double du = (c % ww + wi0 - half_rotated) * cell_m;
@@ -474,12 +570,23 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
   // Pads reach the insertion depth below the top, less for a thin box (as the world's gripper).
   const double level = box.Top() - cell::PadDepth(config_.gripper, box.size.z());
 
-  // A height map of the boxes around the object, painted lowest first, then binarised.
+  // A height map of the boxes around the object, painted lowest first, then binarised. Only
+  // the square of base cells the search samples is painted: its band of rows and columns, at
+  // any orientation, lies within hypot(columns, band) cells of the centre, and the rounding
+  // adds one.
   const int n_base = layout.n_base();
   const double cell = layout.cell_m;
   const Vec2 origin = footprint.center - cell * Vec2::Constant(layout.half_base);
-  height_.assign(static_cast<size_t>(n_base) * n_base, -1.0f);
-  top_box_.assign(static_cast<size_t>(n_base) * n_base, -1);
+  const int painted = std::min(
+      layout.half_base,
+      static_cast<int>(std::ceil(std::hypot(ColumnHalf(layout), ReachCells(cell).band()))) + 1);
+  const int lo_cell = layout.half_base - painted, hi_cell = layout.half_base + painted;
+  height_.resize(static_cast<size_t>(n_base) * n_base);
+  top_box_.resize(static_cast<size_t>(n_base) * n_base);
+  for (int j = lo_cell; j <= hi_cell; ++j) {
+    std::fill_n(height_.begin() + j * n_base + lo_cell, hi_cell - lo_cell + 1, -1.0f);
+    std::fill_n(top_box_.begin() + j * n_base + lo_cell, hi_cell - lo_cell + 1, -1);
+  }
   order_.clear();
   for (int i = 0; i < state.size(); ++i) {
     if (state.objects[i].present) order_.push_back(i);
@@ -496,10 +603,10 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
         hi[a] = std::max(hi[a], corner[a]);
       }
     }
-    const int i0 = std::max(0, static_cast<int>(std::floor((lo[0] - origin.x()) / cell)));
-    const int i1 = std::min(n_base - 1, static_cast<int>(std::ceil((hi[0] - origin.x()) / cell)));
-    const int j0 = std::max(0, static_cast<int>(std::floor((lo[1] - origin.y()) / cell)));
-    const int j1 = std::min(n_base - 1, static_cast<int>(std::ceil((hi[1] - origin.y()) / cell)));
+    const int i0 = std::max(lo_cell, static_cast<int>(std::floor((lo[0] - origin.x()) / cell)));
+    const int i1 = std::min(hi_cell, static_cast<int>(std::ceil((hi[0] - origin.x()) / cell)));
+    const int j0 = std::max(lo_cell, static_cast<int>(std::floor((lo[1] - origin.y()) / cell)));
+    const int j1 = std::min(hi_cell, static_cast<int>(std::ceil((hi[1] - origin.y()) / cell)));
     const float top = static_cast<float>(other.Top());
     const core::RectFrame frame(rect);
     for (int j = j0; j <= j1; ++j) {
@@ -512,11 +619,13 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
     }
   }
   base_.assign(static_cast<size_t>(n_base) * n_base, 0);
-  for (size_t c = 0; c < base_.size(); ++c) {
-    uint8_t bits = 0;
-    if (top_box_[c] == object) bits |= kCellObject;
-    if (height_[c] > level && top_box_[c] != object) bits |= kCellCollision;
-    base_[c] = bits;
+  for (int j = lo_cell; j <= hi_cell; ++j) {
+    for (int c = j * n_base + lo_cell; c <= j * n_base + hi_cell; ++c) {
+      uint8_t bits = 0;
+      if (top_box_[c] == object) bits |= kCellObject;
+      if (height_[c] > level && top_box_[c] != object) bits |= kCellCollision;
+      base_[c] = bits;
+    }
   }
 
   const GraspEvaluation found =

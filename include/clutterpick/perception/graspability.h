@@ -106,6 +106,8 @@ class GraspabilityEvaluator {
     int band() const { return center_reach + finger_pad_half; }
   };
   Reach ReachCells(double cell_m) const;
+  // How many columns either side of the rotated map's centre the search reads.
+  int ColumnHalf(const Layout& layout) const;
   // Slides the masks over base_ at every orientation (around the object's own axes first, when
   // given, then the fixed fan) and opening; returns as soon as a score exceeds `stop_above`.
   GraspEvaluation Search(const Layout& layout, const core::OrientedRect& own_top, double stop_above,
@@ -136,6 +138,8 @@ class GraspabilityEvaluator {
   std::vector<uint8_t> rotated_;    // the same map in the gripper's frame
   std::vector<int> object_sum_;     // integral images of the rotated map
   std::vector<int> collision_sum_;
+  std::vector<int> band_object_;  // per row of centres: the rows the masks span, summed
+  std::vector<int> band_collision_;
   std::vector<double> own_lo_;  // per row of jaw centres: the object's span between the pads
   std::vector<double> own_hi_;
   std::vector<uint8_t> own_in_band_;  // ... when it reaches between them at all
