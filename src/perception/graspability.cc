@@ -375,10 +375,11 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
     const int cols = col_hi - col_lo + 1;
     const int32_t* sample = SampleTable(layout, yaw, ax, ay, row_lo, row_hi, col_lo, col_hi);
     for (int j = row_lo; j <= row_hi; ++j) {
-      const int32_t* from = sample + static_cast<size_t>(j - row_lo) * cols - col_lo;
+      const int32_t* from = sample + static_cast<size_t>(j - row_lo) * cols;
       for (int i = col_lo; i <= col_hi; ++i) {
-        if (from[i] < 0) continue;
-        const uint8_t cell = base_[from[i]];
+        const int32_t source = from[i - col_lo];
+        if (source < 0) continue;
+        const uint8_t cell = base_[source];
         rotated_[j * n + i] = cell;
         if (cell & kCellObject) {
           i_lo = std::min(i_lo, i);
