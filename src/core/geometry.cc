@@ -92,9 +92,16 @@ std::vector<Vec2> RectPolygon(const OrientedRect& rect) {
   return polygon;
 }
 
+namespace {
+
+// Shapes further apart than this (m) clip to nothing, whatever the rounding.
+constexpr double kApartM = 1e-7;
+
+}  // namespace
+
 double RectOverlapArea(const OrientedRect& a, const OrientedRect& b) {
-  // Rectangles whose circumscribed circles lie apart (by more than any rounding) share nothing.
-  if ((a.center - b.center).norm() > a.half_extent.norm() + b.half_extent.norm() + 1e-7) {
+  // Rectangles whose circumscribed circles lie apart share nothing.
+  if ((a.center - b.center).norm() > a.half_extent.norm() + b.half_extent.norm() + kApartM) {
     return 0.0;
   }
   thread_local std::vector<Vec2> pa, pb, overlap, scratch;
@@ -106,14 +113,12 @@ double RectOverlapArea(const OrientedRect& a, const OrientedRect& b) {
 
 namespace {
 
-// An axis-aligned bounding box, and whether two of them come within 1e-7 m of each other:
-// polygons further apart than that clip to nothing, whatever the rounding.
+// An axis-aligned bounding box, and whether two of them come within kApartM of each other.
 struct Bounds {
   Vec2 lo, hi;
   bool Meets(const Bounds& other) const {
-    constexpr double kSlack = 1e-7;
-    return lo.x() <= other.hi.x() + kSlack && other.lo.x() <= hi.x() + kSlack &&
-           lo.y() <= other.hi.y() + kSlack && other.lo.y() <= hi.y() + kSlack;
+    return lo.x() <= other.hi.x() + kApartM && other.lo.x() <= hi.x() + kApartM &&
+           lo.y() <= other.hi.y() + kApartM && other.lo.y() <= hi.y() + kApartM;
   }
 };
 
@@ -170,7 +175,10 @@ double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<
     const Bounds bounds = BoundsOf(covers[i]);
     if (!base_bounds.Meets(bounds)) continue;
     const size_t m = c.overlapping.size();
-    if (c.clipped.size() <= m) c.clipped.resize(m + 1), c.clipped_area.resize(m + 1);
+    if (c.clipped.size() <= m) {
+      c.clipped.resize(m + 1);
+      c.clipped_area.resize(m + 1);
+    }
     ClipConvexInto(base, covers[i], &c.clipped[m], &c.scratch);
     c.clipped_area[m] = PolygonArea(c.clipped[m]);
     if (!(c.clipped_area[m] > 0.0)) continue;

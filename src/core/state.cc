@@ -24,17 +24,10 @@ State StateFromScene(const Scene& scene) {
 double OcclusionRatio(const State& state) { return OcclusionRatio(state, 0); }
 
 double OcclusionRatio(const State& state, int object) {
-  const ObjectState& base = state.objects[object];
-  const OrientedRect top = base.Geometry().Footprint();
-  thread_local std::vector<OrientedRect> covers;
-  covers.clear();
-  for (int i = 0; i < state.size(); ++i) {
-    const ObjectState& other = state.objects[i];
-    if (i != object && other.present && other.Top() > base.Top() + kAboveToleranceM) {
-      covers.push_back(other.Geometry().Footprint());
-    }
-  }
-  return CoveredArea(top, covers) / top.Area();
+  const Vec2 still = Vec2::Zero();
+  double ratio = 0.0;
+  ShiftedOcclusionRatios(state, object, &still, 1, &ratio);
+  return ratio;
 }
 
 void ShiftedOcclusionRatios(const State& state, int object, const Vec2* shifts, int count,

@@ -80,42 +80,11 @@ __attribute__((target("avx2,fma"))) void KernelRows(const float* __restrict x, i
     Store(a5, bias, relu, y + 5 * y_stride), Store(b5, bias + 8, relu, y + 5 * y_stride + 8);
 }
 
-// One sample and four panels (64 outputs): eight independent sums, enough to hide the fused
-// multiply-add's latency when no other sample shares the weights.
-__attribute__((target("avx2,fma"))) void KernelOneRowFourPanels(const float* __restrict x, int in,
-                                                                const float* __restrict panel,
-                                                                const float* bias, bool relu,
-                                                                float* y) {
-  __m256 a0 = _mm256_setzero_ps(), b0 = a0, a1 = a0, b1 = a0, a2 = a0, b2 = a0, a3 = a0, b3 = a0;
-  const size_t stride = static_cast<size_t>(in) * kPanel;
-  const float* p0 = panel;
-  const float* p1 = p0 + stride;
-  const float* p2 = p1 + stride;
-  const float* p3 = p2 + stride;
-  for (int k = 0; k < in; ++k) {
-    const __m256 v = _mm256_broadcast_ss(x + k);
-    a0 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p0 + kPanel * k), a0);
-    b0 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p0 + kPanel * k + 8), b0);
-    a1 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p1 + kPanel * k), a1);
-    b1 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p1 + kPanel * k + 8), b1);
-    a2 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p2 + kPanel * k), a2);
-    b2 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p2 + kPanel * k + 8), b2);
-    a3 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p3 + kPanel * k), a3);
-    b3 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p3 + kPanel * k + 8), b3);
-  }
-  Store(a0, bias, relu, y);
-  Store(b0, bias + 8, relu, y + 8);
-  Store(a1, bias + 16, relu, y + 16);
-  Store(b1, bias + 24, relu, y + 24);
-  Store(a2, bias + 32, relu, y + 32);
-  Store(b2, bias + 40, relu, y + 40);
-  Store(a3, bias + 48, relu, y + 48);
-  Store(b3, bias + 56, relu, y + 56);
-}
-
-// One sample and four panels over only the inputs `nonzero` lists, in index order. A term whose
-// input is zero adds +0 or -0 to a sum that started at +0, which changes nothing, so the result
-// equals the dense kernel's bit for bit; the weights of a zero input are not read at all.
+// One sample and four panels (64 outputs) over only the inputs `nonzero` lists, in index order:
+// eight independent sums, enough to hide the fused multiply-add's latency when no other sample
+// shares the weights. A term whose input is zero adds +0 or -0 to a sum that started at +0,
+// which changes nothing, so the result equals a sum over every input bit for bit; the weights
+// of a zero input are not read at all.
 __attribute__((target("avx2,fma"))) void KernelOneRowFourPanelsSparse(
     const float* __restrict x, const int* __restrict nonzero, int count, int in,
     const float* __restrict panel, const float* bias, bool relu, float* y) {
@@ -184,9 +153,11 @@ void Rows(int rows, const float* x, int x_stride, int in, const float* packed, c
   const size_t panel_stride = static_cast<size_t>(in) * kPanel;
   int p = panel_begin;
   if (rows == 1) {
+    thread_local std::vector<int> every;  // 0, 1, ..., in - 1
+    for (int k = static_cast<int>(every.size()); k < in; ++k) every.push_back(k);
     for (; p + 4 <= panel_end; p += 4) {
-      KernelOneRowFourPanels(x, in, packed + p * panel_stride, bias + p * kPanel, relu,
-                             y + p * kPanel);
+      KernelOneRowFourPanelsSparse(x, every.data(), in, in, packed + p * panel_stride,
+                                   bias + p * kPanel, relu, y + p * kPanel);
     }
   }
   for (; p < panel_end; ++p) {

@@ -232,9 +232,8 @@ GraspEvaluation GraspabilityEvaluator::Evaluate(const std::function<uint8_t(cons
   return Search(layout, own_top, 2.0, object_yaw);
 }
 
-const int32_t* GraspabilityEvaluator::SampleTable(const Layout& layout, double yaw, const Vec2& ax,
-                                                  const Vec2& ay, int row_lo, int row_hi,
-                                                  int col_lo, int col_hi) {
+const int32_t* GraspabilityEvaluator::SampleTable(const Layout& layout, double yaw, int row_lo,
+                                                  int row_hi, int col_lo, int col_hi) {
   for (SampleTableEntry& entry : sample_tables_) {
     if (entry.yaw == yaw && entry.cell_m == layout.cell_m && entry.half_base == layout.half_base &&
         entry.half_rotated == layout.half_rotated && entry.row_lo == row_lo &&
@@ -268,6 +267,9 @@ const int32_t* GraspabilityEvaluator::SampleTable(const Layout& layout, double y
            col_hi,
            1,
            std::move(entry.index)};
+  // The gripper's frame as Search turns it.
+  const Vec2 ax(std::cos(yaw), std::sin(yaw));
+  const Vec2 ay(-ax.y(), ax.x());
   const int n_base = layout.n_base();
   const int cols = col_hi - col_lo + 1;
   entry.index.resize(static_cast<size_t>(row_hi - row_lo + 1) * cols);
@@ -373,7 +375,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
     std::fill(rotated_.begin() + static_cast<size_t>(row_lo) * n,
               rotated_.begin() + static_cast<size_t>(row_hi + 1) * n, 0);
     const int cols = col_hi - col_lo + 1;
-    const int32_t* sample = SampleTable(layout, yaw, ax, ay, row_lo, row_hi, col_lo, col_hi);
+    const int32_t* sample = SampleTable(layout, yaw, row_lo, row_hi, col_lo, col_hi);
     for (int j = row_lo; j <= row_hi; ++j) {
       const int32_t* from = sample + static_cast<size_t>(j - row_lo) * cols;
       for (int i = col_lo; i <= col_hi; ++i) {

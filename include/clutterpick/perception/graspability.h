@@ -123,8 +123,8 @@ class GraspabilityEvaluator {
     long uses = 0;
     std::vector<int32_t> index;  // [row - row_lo][col - col_lo]
   };
-  const int32_t* SampleTable(const Layout& layout, double yaw, const core::Vec2& ax,
-                             const core::Vec2& ay, int row_lo, int row_hi, int col_lo, int col_hi);
+  const int32_t* SampleTable(const Layout& layout, double yaw, int row_lo, int row_hi, int col_lo,
+                             int col_hi);
 
   GraspabilityConfig config_;
   std::vector<SampleTableEntry> sample_tables_;
