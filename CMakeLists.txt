@@ -116,6 +116,7 @@ target_link_libraries(clutterpick_perception
 add_library(clutterpick_model
   src/model/dataset.cc
   src/model/dense_forward.cc
+  src/model/output_memo.cc
   src/model/mlp_model.cc
   src/model/model_eval.cc
   src/model/transition_model.cc

@@ -88,6 +88,7 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
   const double top = box.Top();
   constexpr double kStep = 0.005;
   constexpr double kMargin = 0.003;
+  constexpr double kSureM = 1e-7;  // far beyond the rounding of a metre-scale point
   // Only boxes higher than the top face can cover it or stand in the sweep's way.
   struct Obstacle {
     core::RectFrame footprint;
@@ -129,11 +130,66 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
   // The centre is the only point of score 0, and most presses find it clear.
   const Vec2 centre = grid_point(nx / 2, ny / 2);
   if (clear(centre, centre + distance * direction)) return Vec3(centre.x(), centre.y(), top);
+  // Where a grown obstacle surely contains the point (it is covered) or the sweep's end (its
+  // way is blocked), by a margin beyond rounding: those points `clear` refuses, so they need
+  // not be tested. In grid steps along a column, each such region is an interval:
+  // |m0 + a dm0 + iy m1| <= bound on both of the obstacle's axes.
+  struct Sure {
+    double m0[2], dm0[2], m1[2], inverse[2], bound[2];
+  };
+  thread_local std::vector<Sure> sure;
+  sure.clear();
+  const double step = ny > 0 ? 2.0 * ay / ny : 0.0;
+  for (const Obstacle& o : obstacles) {
+    for (int end = 0; end < (o.in_sweep ? 2 : 1); ++end) {
+      const Vec2 from =
+          end ? Vec2(rect.center - ay * axis_y + distance * direction - o.footprint.center)
+              : Vec2(rect.center - ay * axis_y - o.footprint.center);
+      Sure s;
+      for (int k = 0; k < 2; ++k) {
+        const Vec2& axis = k == 0 ? o.footprint.axis_x : o.footprint.axis_y;
+        s.m0[k] = from.dot(axis);
+        s.dm0[k] = axis_x.dot(axis);
+        s.m1[k] = step * axis_y.dot(axis);
+        s.inverse[k] = std::abs(s.m1[k]) > 1e-12 ? 1.0 / s.m1[k] : 0.0;
+        s.bound[k] = o.footprint.half_extent[k] + r + kMargin - kSureM;
+      }
+      sure.push_back(s);
+    }
+  }
+  thread_local std::vector<unsigned char> blocked;
+  blocked.resize(static_cast<size_t>(ny) + 1);
+  auto mark_column = [&](double a) {
+    std::fill(blocked.begin(), blocked.end(), 0);
+    for (const Sure& s : sure) {
+      double lo = 0.0, hi = ny;
+      for (int k = 0; k < 2; ++k) {
+        const double m0 = s.m0[k] + a * s.dm0[k];
+        if (s.inverse[k] == 0.0) {
+          if (std::abs(m0) + std::abs(s.m1[k]) * ny > s.bound[k]) hi = -1.0;
+          continue;
+        }
+        const double t0 = (-s.bound[k] - m0) * s.inverse[k], t1 = (s.bound[k] - m0) * s.inverse[k];
+        lo = std::max(lo, std::min(t0, t1));
+        hi = std::min(hi, std::max(t0, t1));
+      }
+      if (lo > hi) continue;
+      const int last = static_cast<int>(std::floor(hi));
+      for (int iy = static_cast<int>(std::ceil(lo)); iy <= last; ++iy) blocked[iy] = 1;
+    }
+  };
+  // The grid's offsets, as grid_point computes them.
+  thread_local std::vector<double> along_y;
+  along_y.resize(static_cast<size_t>(ny) + 1);
+  for (int iy = 0; iy <= ny; ++iy) along_y[iy] = ny > 0 ? -ay + 2.0 * ay * iy / ny : 0.0;
   std::optional<Vec3> best;
   double best_score = 1e9;
   for (int ix = 0; ix <= nx; ++ix) {
+    const double a = nx > 0 ? -ax + 2.0 * ax * ix / nx : 0.0;
+    mark_column(a);
     for (int iy = 0; iy <= ny; ++iy) {
-      const Vec2 p = grid_point(ix, iy);
+      if (blocked[iy]) continue;
+      const Vec2 p(rect.center + a * axis_x + along_y[iy] * axis_y);
       // The push's moment arm about the centre turns the box; distance along the push matters
       // less. So rank by the perpendicular offset first.
       const Vec2 offset = p - rect.center;

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -13,6 +14,7 @@
 #include "clutterpick/core/error.h"
 #include "clutterpick/core/files.h"
 #include "dense_forward.h"
+#include "output_memo.h"
 
 namespace clutterpick::model {
 
@@ -23,6 +25,24 @@ namespace {
 // 4: where the hands touch (the supporting fingertip, the drag on the held box, the press point).
 // 5: the fingerprint of the features and the hands they were computed with.
 constexpr int64_t kFormatVersion = 5;
+
+// What a prediction's outputs are a function of: every slot's pose, size and presence, and the
+// slide (the features and hands are the network's own).
+constexpr int kMemoKeys = kSlots * 8 + 3;
+void MemoKey(const core::State& slots, const SlideAction& action, double* key) {
+  for (int k = 0; k < kSlots; ++k) {
+    const core::ObjectState& o = slots.objects[k];
+    const double values[8] = {o.pos.x(),  o.pos.y(),  o.pos.z(),  o.yaw,
+                              o.size.x(), o.size.y(), o.size.z(), o.present ? 1.0 : 0.0};
+    std::copy(values, values + 8, key + 8 * k);
+  }
+  key[8 * kSlots] = action.angle_rad;
+  key[8 * kSlots + 1] = action.distance_m;
+  key[8 * kSlots + 2] = action.supported ? 1.0 : 0.0;
+}
+
+// Predictions memoised per thread (OutputMemo): 1024 piles and their outputs, 0.9 MB.
+constexpr int kMemoSlots = 1024;
 
 torch::nn::Sequential BuildNetwork(const std::vector<int>& hidden) {
   torch::nn::Sequential net;
@@ -178,6 +198,8 @@ struct MlpModel::Impl {
   torch::Tensor in_mean, in_std, out_mean, out_std;
   double sigma_target = 0.0;
   double sigma_others = 0.0;
+  // Tells this network's memoised outputs from another's and from its own before a Pack().
+  uint64_t id = 0;
 
   // Normalised inputs; an absent slot's features are all zero, its presence flag included.
   torch::Tensor Normalise(const torch::Tensor& x) const {
@@ -201,6 +223,8 @@ struct MlpModel::Impl {
   std::vector<float> in_mean_f, in_std_f, out_mean_f, out_std_f;
 
   void Pack() {
+    static std::atomic<uint64_t> packed{0};
+    id = ++packed;
     dense = DenseForward();
     for (const auto& module : net->children()) {
       const auto* linear = module->as<torch::nn::Linear>();
@@ -407,11 +431,38 @@ void MlpModel::PredictSlotsInto(const std::vector<core::State>& slots,
   out->resize(slots.size());
   if (n == 0) return;
   thread_local std::vector<float> x, y;
-  x.resize(static_cast<size_t>(n) * kInputSize);
-  for (int64_t i = 0; i < n; ++i) {
-    EncodeInput(slots[i], actions[i], x.data() + i * kInputSize, impl_->features);
+  if (n == 1) {
+    // The planner's call, memoised: the same piles recur (the root belief's few distinct
+    // particles, and what removes leave of them), and the outputs are a function of the pile and
+    // the slide. Per thread, and per network (`id`).
+    struct Memo {
+      uint64_t owner = 0;
+      OutputMemo outputs{kMemoKeys, kOutputSize, kMemoSlots};
+    };
+    thread_local Memo memo;
+    if (memo.owner != impl_->id) {
+      memo = Memo();
+      memo.owner = impl_->id;
+    }
+    double key[kMemoKeys];
+    MemoKey(slots[0], actions[0], key);
+    bool hit = false;
+    float* stored = memo.outputs.Lookup(key, &hit);
+    if (hit) {
+      y.assign(stored, stored + kOutputSize);
+    } else {
+      x.resize(kInputSize);
+      EncodeInput(slots[0], actions[0], x.data(), impl_->features);
+      impl_->ForwardPacked(x, 1, y);
+      std::copy(y.begin(), y.begin() + kOutputSize, stored);
+    }
+  } else {
+    x.resize(static_cast<size_t>(n) * kInputSize);
+    for (int64_t i = 0; i < n; ++i) {
+      EncodeInput(slots[i], actions[i], x.data() + i * kInputSize, impl_->features);
+    }
+    impl_->ForwardPacked(x, static_cast<int>(n), y);
   }
-  impl_->ForwardPacked(x, static_cast<int>(n), y);
   for (int64_t i = 0; i < n; ++i) {
     float* row = y.data() + i * kOutputSize;  // this thread's own buffer: sampled in place
     if (noise) {

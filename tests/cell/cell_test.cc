@@ -1,6 +1,7 @@
 // The cell's geometry against hand-computed answers: where the hands meet a box, the gripper's
 // pose and pads, and the support graph of a pile.
 #include "clutterpick/cell/cell.h"
+#include "clutterpick/core/rng.h"
 
 #include <cmath>
 #include <limits>
@@ -53,6 +54,91 @@ TEST(PressContactTest, PressesTheClearPointOfTheTopNearestThePushLine) {
   const auto alone = PressContact(state, 0, Vec2(0, 1), 0.03, std::nullopt, hands);
   ASSERT_TRUE(alone.has_value());
   EXPECT_NEAR((*alone - Vec3(0.0, 0.0, 0.04)).norm(), 0.0, 1e-9);
+}
+
+// The press point by its definition: every point of the grid tested in order, the first of the
+// lowest score kept. PressContact skips the points an obstacle surely refuses.
+std::optional<Vec3> PressContactByDefinition(const core::State& state, const Vec2& direction,
+                                             double distance, const std::optional<Vec3>& supporter,
+                                             const HandsConfig& hands) {
+  const core::YawBox box = state.objects[0].Geometry();
+  const core::OrientedRect rect = box.Footprint();
+  const double r = hands.fingertip_radius_m, top = box.Top(), margin = 0.003;
+  auto clear = [&](const Vec2& p, const Vec2& end) {
+    for (int j = 1; j < state.size(); ++j) {
+      const core::YawBox other = state.objects[j].Geometry();
+      if (!state.objects[j].present || other.Top() <= top + core::kAboveToleranceM) continue;
+      const core::RectFrame footprint(other.Footprint());
+      if (footprint.Contains(p, r + margin)) return false;
+      if (other.Bottom() < top + 2 * r + margin && footprint.SegmentIntersects(p, end, r + margin))
+        return false;
+    }
+    return !(supporter && std::abs(supporter->z() - (top + r)) < 2 * r + margin &&
+             core::PointSegmentDistance(supporter->head<2>(), p, end) < 2 * r + margin);
+  };
+  const double ax = std::max(0.0, rect.half_extent.x() - r);
+  const double ay = std::max(0.0, rect.half_extent.y() - r);
+  const int nx = 2 * static_cast<int>(std::ceil(ax / 0.005 - 1e-9));
+  const int ny = 2 * static_cast<int>(std::ceil(ay / 0.005 - 1e-9));
+  std::optional<Vec3> best;
+  double best_score = 1e9;
+  for (int ix = 0; ix <= nx; ++ix) {
+    for (int iy = 0; iy <= ny; ++iy) {
+      const double a = nx > 0 ? -ax + 2.0 * ax * ix / nx : 0.0;
+      const double b = ny > 0 ? -ay + 2.0 * ay * iy / ny : 0.0;
+      const Vec2 p(rect.center + a * rect.AxisX() + b * rect.AxisY());
+      const Vec2 offset = p - rect.center;
+      const double score = std::abs(offset.x() * direction.y() - offset.y() * direction.x()) +
+                           0.25 * std::abs(offset.dot(direction));
+      if (score < best_score && clear(p, p + distance * direction)) {
+        best = Vec3(p.x(), p.y(), top);
+        best_score = score;
+      }
+    }
+  }
+  return best;
+}
+
+TEST(PressContactTest, IsTheDefinitionsPointOnRandomPiles) {
+  // Boxes over and beside a target, half of them axis-aligned on the 5 mm grid so that their
+  // grown edges fall on grid points, where a skipped point would have to be exactly refused.
+  core::Rng rng(11);
+  const HandsConfig hands;
+  int pressed = 0, off_centre = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    core::State state;
+    const bool aligned = trial % 2 == 0;
+    const double yaw0 = aligned ? 0.0 : rng.Uniform(-1.6, 1.6);
+    state.objects.push_back(
+        Box(0.0, 0.0, 0.02, rng.Uniform(0.04, 0.2), rng.Uniform(0.04, 0.2), 0.04, yaw0));
+    const int others = 1 + rng.UniformInt(5);
+    for (int j = 0; j < others; ++j) {
+      const double x = aligned ? 0.005 * (rng.UniformInt(41) - 20) : rng.Uniform(-0.1, 0.1);
+      const double y = aligned ? 0.005 * (rng.UniformInt(41) - 20) : rng.Uniform(-0.1, 0.1);
+      const double sx = aligned ? 0.01 * (2 + rng.UniformInt(10)) : rng.Uniform(0.02, 0.12);
+      const double sy = aligned ? 0.01 * (2 + rng.UniformInt(10)) : rng.Uniform(0.02, 0.12);
+      const double z = rng.Bernoulli(0.7) ? 0.06 : 0.02 + rng.Uniform(0.0, 0.06);
+      state.objects.push_back(Box(x, y, z, sx, sy, 0.04, aligned ? 0.0 : rng.Uniform(-1.6, 1.6)));
+    }
+    const int d = rng.UniformInt(16);
+    const Vec2 direction(std::cos(d * std::numbers::pi / 8), std::sin(d * std::numbers::pi / 8));
+    const double distance = rng.Bernoulli(0.5) ? 0.03 : 0.06;
+    std::optional<Vec3> supporter;
+    if (rng.Bernoulli(0.3)) supporter = Vec3(rng.Uniform(-0.1, 0.1), rng.Uniform(-0.1, 0.1), 0.05);
+    const auto fast = PressContact(state, 0, direction, distance, supporter, hands);
+    const auto exact = PressContactByDefinition(state, direction, distance, supporter, hands);
+    ASSERT_EQ(fast.has_value(), exact.has_value()) << "trial " << trial;
+    if (!fast) continue;
+    ++pressed;
+    off_centre += (fast->head<2>() - state.objects[0].pos.head<2>()).norm() > 1e-9;
+    // Bit for bit: the same point of the same grid.
+    ASSERT_EQ(fast->x(), exact->x()) << "trial " << trial;
+    ASSERT_EQ(fast->y(), exact->y()) << "trial " << trial;
+    ASSERT_EQ(fast->z(), exact->z()) << "trial " << trial;
+  }
+  // The piles exercise the search, not only the centre or no press at all.
+  EXPECT_GT(pressed, 1000);
+  EXPECT_GT(off_centre, 500);
 }
 
 TEST(SupportContactTest, HoldsTheFaceTheSlideDragsTowardsAtItsLineOfAction) {

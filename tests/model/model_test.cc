@@ -523,6 +523,57 @@ TEST(TransitionModelTest, ThePackedPassComputesWhatLibTorchComputes) {
   }
 }
 
+TEST(TransitionModelTest, AMemoisedPredictionIsTheComputedOne) {
+  // One-row predictions are memoised. Each pile is predicted alone three times (the second and
+  // third are the memo's), and alone after a neighbour turned by a milliradian or moved by a
+  // tenth of a millimetre (the memo must not take one for the other): every time, bit for bit
+  // what the batched pass computes without the memo. Then a second network must not be
+  // answered from the first one's memo.
+  const MlpModel mlp = MlpModel::Load(fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt");
+  std::vector<core::State> slots, nudged;
+  std::vector<SlideAction> actions;
+  for (const Sample& s : SimSamples()) {
+    for (int d = 0; d < 16; d += 3) {
+      const bool held = d % 2 == 1;
+      // The same slide held and not: the memo must tell them apart too.
+      slots.push_back(s.before);
+      actions.push_back({2.0 * std::numbers::pi * d / 16.0, 0.03, !held});
+      nudged.push_back(s.before);
+      slots.push_back(s.before);
+      actions.push_back({2.0 * std::numbers::pi * d / 16.0, 0.03, held});
+      core::State near = s.before;
+      if (d % 2 == 0) {
+        near.objects[1].yaw += 1e-3;
+      } else {
+        near.objects[0].pos.y() += 1e-4;
+      }
+      nudged.push_back(near);
+    }
+  }
+  const std::vector<core::State> batch = mlp.PredictSlots(slots, actions, nullptr);
+  const std::vector<core::State> nudged_batch = mlp.PredictSlots(nudged, actions, nullptr);
+  int differ = 0;
+  for (size_t i = 0; i < slots.size(); ++i) {
+    for (int repeat = 0; repeat < 3; ++repeat) {
+      EXPECT_EQ(mlp.PredictSlots({slots[i]}, {actions[i]}, nullptr).front(), batch[i])
+          << "pile " << i << ", time " << repeat;
+    }
+    const core::State near = mlp.PredictSlots({nudged[i]}, {actions[i]}, nullptr).front();
+    EXPECT_EQ(near, nudged_batch[i]) << "pile " << i;
+    differ += !(near == batch[i]);
+    EXPECT_EQ(mlp.PredictSlots({slots[i]}, {actions[i]}, nullptr).front(), batch[i]) << i;
+  }
+  EXPECT_GT(differ, 0);  // a nudged pile is another pile
+  TrainConfig config;
+  config.epochs = 2;
+  const MlpModel other = MlpModel::Train(SimSamples(), config, nullptr);
+  const std::vector<core::State> other_batch = other.PredictSlots(slots, actions, nullptr);
+  for (size_t i = 0; i < slots.size(); ++i) {
+    EXPECT_EQ(other.PredictSlots({slots[i]}, {actions[i]}, nullptr).front(), other_batch[i]) << i;
+    EXPECT_FALSE(other_batch[i] == batch[i]) << i;
+  }
+}
+
 TEST(TransitionModelTest, BadModelFilesAreOneClearError) {
   // Not there, not a model, truncated.
   EXPECT_THROW(MlpModel::Load(TempFile("nothing.pt")), core::InputError);
