@@ -15,6 +15,11 @@ GraspabilityEvaluator::GraspabilityEvaluator(const GraspabilityConfig& config) :
 
 namespace {
 
+bool CpuHasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+
 // Scores closer than this are a tie.
 constexpr double kScoreTie = 0.02;
 // What a degree of slant from square costs a grasp's rank (not its score): 0.1 at 10 degrees.
@@ -120,6 +125,42 @@ __attribute__((always_inline)) inline int SpanSum(const int* rows, int n, int i0
   i1 = std::min(i1, n - 1);
   if (i0 > i1) return 0;
   return rows[i1 + 1] - rows[i0];
+}
+
+__attribute__((target("avx2"), always_inline)) inline __m256i LoadEight(const int* p) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+}
+
+// The mask test of one row of jaw centres [i, i_end], eight at a time, where no span needs
+// clipping (every read lies inside the row): an object cell, `min_contact` object cells between
+// the pads, none of the collision cells under either finger. Sets `pass[i - first]` to 1 or 0;
+// returns the first centre not done.
+__attribute__((target("avx2"))) int MaskRowAvx2(int i, int i_end, const uint8_t* cells,
+                                                const int* object_rows,
+                                                const int* collision_rows, int contact_half,
+                                                int min_contact, int finger_in, int finger_out,
+                                                uint8_t* pass) {
+  const __m256i object_bit = _mm256_set1_epi32(kCellObject);
+  const __m256i below = _mm256_set1_epi32(min_contact - 1);
+  const __m256i zero = _mm256_setzero_si256();
+  const int first = i;
+  for (; i + 7 <= i_end; i += 8) {
+    const __m256i bits =
+        _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(cells + i)));
+    const __m256i object = _mm256_cmpeq_epi32(_mm256_and_si256(bits, object_bit), object_bit);
+    const __m256i contact = _mm256_sub_epi32(LoadEight(object_rows + i + contact_half + 1),
+                                             LoadEight(object_rows + i - contact_half));
+    const __m256i left = _mm256_sub_epi32(LoadEight(collision_rows + i - finger_in + 1),
+                                          LoadEight(collision_rows + i - finger_out));
+    const __m256i right = _mm256_sub_epi32(LoadEight(collision_rows + i + finger_out + 1),
+                                           LoadEight(collision_rows + i + finger_in));
+    const __m256i ok = _mm256_and_si256(
+        _mm256_and_si256(object, _mm256_cmpgt_epi32(contact, below)),
+        _mm256_and_si256(_mm256_cmpeq_epi32(left, zero), _mm256_cmpeq_epi32(right, zero)));
+    const int mask = _mm256_movemask_ps(_mm256_castsi256_ps(ok));
+    for (int k = 0; k < 8; ++k) pass[i - first + k] = (mask >> k) & 1;
+  }
+  return i;
 }
 
 // Integral images of two bits of `map` at once, over rows [row_lo, row_hi] (the map is empty
@@ -273,7 +314,7 @@ const int32_t* GraspabilityEvaluator::SampleTable(const Layout& layout, double y
   const int n_base = layout.n_base();
   const int cols = col_hi - col_lo + 1;
   entry.index.resize(static_cast<size_t>(row_hi - row_lo + 1) * cols);
-  static const bool avx2 = __builtin_cpu_supports("avx2");
+  const bool avx2 = config_.avx2 && CpuHasAvx2();
   for (int j = row_lo; j <= row_hi; ++j) {
     const Vec2 row = (j - layout.half_rotated) * ay;
     int32_t* out = entry.index.data() + static_cast<size_t>(j - row_lo) * cols;
@@ -361,6 +402,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
   GraspEvaluation best;
   double best_rank = -1.0;
   std::vector<float>& row_blurred = row_blurred_;
+  const bool avx2 = config_.avx2 && CpuHasAvx2();
   for (size_t d = 0; d < yaws_.size(); ++d) {
     const double yaw = yaws_[d];
     const double slant_deg = slants_deg_[d];
@@ -457,17 +499,31 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
 
       graspable_.assign(static_cast<size_t>(ww) * wh, 0.0f);
       bool any = false;
+      // Where every span of the window's rows lies inside the map, the masks need no clipping
+      // and are tested eight centres at a time.
+      const int span = std::max({contact_half, finger_out, std::abs(finger_in)});
+      const bool unclipped = avx2 && wi0 - span >= 0 && wi1 + span + 1 <= n;
+      pass_.resize(static_cast<size_t>(ww) + 8);
       for (int j = wj0; j <= wj1; ++j) {
         const int* object_rows = band_object_.data() + static_cast<size_t>(j - wj0) * stride;
         const int* collision_rows = band_collision_.data() + static_cast<size_t>(j - wj0) * stride;
+        const int vector_end =
+            unclipped ? MaskRowAvx2(wi0, wi1, rotated_.data() + j * n, object_rows,
+                                    collision_rows, contact_half, min_contact_cells, finger_in,
+                                    finger_out, pass_.data())
+                      : wi0;
         for (int i = wi0; i <= wi1; ++i) {
-          if (!(rotated_[j * n + i] & kCellObject)) continue;
-          const int contact = SpanSum(object_rows, n, i - contact_half, i + contact_half);
-          if (contact < min_contact_cells) continue;
-          const int left = SpanSum(collision_rows, n, i - finger_out, i - finger_in);
-          if (left > 0) continue;
-          const int right = SpanSum(collision_rows, n, i + finger_in, i + finger_out);
-          if (right > 0) continue;
+          if (i < vector_end) {
+            if (!pass_[i - wi0]) continue;
+          } else {
+            if (!(rotated_[j * n + i] & kCellObject)) continue;
+            const int contact = SpanSum(object_rows, n, i - contact_half, i + contact_half);
+            if (contact < min_contact_cells) continue;
+            const int left = SpanSum(collision_rows, n, i - finger_out, i - finger_in);
+            if (left > 0) continue;
+            const int right = SpanSum(collision_rows, n, i + finger_in, i + finger_out);
+            if (right > 0) continue;
+          }
           // The object itself lies between the fingers, without the margin kept from a
           // neighbour's edge (which the image places to a pixel or two).
           if (own_in_band_[j]) {

@@ -34,6 +34,9 @@ struct GraspabilityConfig {
   double slant_step_deg = 5.0;
   double image_cell_m = 0.002;  // map resolution on a camera image (about one pixel)
   double state_cell_m = 0.004;  // on a predicted state (the planner's hot loop)
+  // AVX2 kernels where the CPU has them; false: one cell at a time, the same results bit for
+  // bit (the tests compare the two).
+  bool avx2 = true;
 };
 
 struct GraspEvaluation {
@@ -144,6 +147,7 @@ class GraspabilityEvaluator {
   std::vector<double> own_hi_;
   std::vector<uint8_t> own_in_band_;  // ... when it reaches between them at all
   std::vector<float> graspable_;      // binary graspable map of one opening
+  std::vector<uint8_t> pass_;         // a row of centres' mask tests, eight at a time
   std::vector<float> row_blurred_;
   std::vector<float> blurred_;
   std::vector<float> kernel_;
