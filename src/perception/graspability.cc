@@ -136,10 +136,9 @@ __attribute__((target("avx2"), always_inline)) inline __m256i LoadEight(const in
 // the pads, none of the collision cells under either finger. Sets `pass[i - first]` to 1 or 0;
 // returns the first centre not done.
 __attribute__((target("avx2"))) int MaskRowAvx2(int i, int i_end, const uint8_t* cells,
-                                                const int* object_rows,
-                                                const int* collision_rows, int contact_half,
-                                                int min_contact, int finger_in, int finger_out,
-                                                uint8_t* pass) {
+                                                const int* object_rows, const int* collision_rows,
+                                                int contact_half, int min_contact, int finger_in,
+                                                int finger_out, uint8_t* pass) {
   const __m256i object_bit = _mm256_set1_epi32(kCellObject);
   const __m256i below = _mm256_set1_epi32(min_contact - 1);
   const __m256i zero = _mm256_setzero_si256();
@@ -165,9 +164,11 @@ __attribute__((target("avx2"))) int MaskRowAvx2(int i, int i_end, const uint8_t*
 
 // Integral images of two bits of `map` at once, over rows [row_lo, row_hi] (the map is empty
 // elsewhere): rows up to the band's first are zero. The masks read no row past the band's, so
-// those rows are left as they were.
-void Integrate(const std::vector<uint8_t>& map, int n, int row_lo, int row_hi, uint8_t bit_a,
-               std::vector<int>& sum_a, uint8_t bit_b, std::vector<int>& sum_b) {
+// those rows are left as they were. Only columns [col_lo, col_hi] of the band hold cells, so
+// each row's sums start there and stay flat past it.
+void Integrate(const std::vector<uint8_t>& map, int n, int row_lo, int row_hi, int col_lo,
+               int col_hi, uint8_t bit_a, std::vector<int>& sum_a, uint8_t bit_b,
+               std::vector<int>& sum_b) {
   const int stride = n + 1;
   sum_a.resize(static_cast<size_t>(stride) * stride);
   sum_b.resize(static_cast<size_t>(stride) * stride);
@@ -180,14 +181,16 @@ void Integrate(const std::vector<uint8_t>& map, int n, int row_lo, int row_hi, u
     const int* above_b = sum_b.data() + j * stride;
     int* out_a = sum_a.data() + (j + 1) * stride;
     int* out_b = sum_b.data() + (j + 1) * stride;
-    out_a[0] = 0;
-    out_b[0] = 0;
-    for (int i = 0; i < n; ++i) {
+    std::fill_n(out_a, col_lo + 1, 0);
+    std::fill_n(out_b, col_lo + 1, 0);
+    for (int i = col_lo; i <= col_hi; ++i) {
       row_a += (cells[i] & bit_a) ? 1 : 0;
       row_b += (cells[i] & bit_b) ? 1 : 0;
       out_a[i + 1] = above_a[i + 1] + row_a;
       out_b[i + 1] = above_b[i + 1] + row_b;
     }
+    std::fill(out_a + col_hi + 2, out_a + stride, out_a[col_hi + 1]);
+    std::fill(out_b + col_hi + 2, out_b + stride, out_b[col_hi + 1]);
   }
 }
 
@@ -212,6 +215,39 @@ bool RangeInBand(const std::array<Vec2, 4>& corners, double lo_v, double hi_v, d
   }
   return *lo <= *hi;
 }
+
+// The cells k of a row whose centres lie inside a rectangle: |l0 + k l1| <= half on each of its
+// axes. Narrowed axis by axis to those surely inside (by kSureM, beyond any rounding) and those
+// maybe inside (not surely outside).
+struct RowSpans {
+  static constexpr double kSureM = 1e-7;
+  double sure_lo = -1e9, sure_hi = 1e9, maybe_lo = -1e9, maybe_hi = 1e9;
+
+  void Narrow(double l0, double l1, double half, int cells) {
+    if (std::abs(l1) < 1e-12) {
+      const double spread = std::abs(l1) * cells;
+      if (std::abs(l0) + spread > half - kSureM) sure_hi = -2e9;
+      if (std::abs(l0) - spread > half + kSureM) maybe_hi = -2e9;
+      return;
+    }
+    auto narrow = [&](double bound, double* lo, double* hi) {
+      const double a = (-bound - l0) / l1, b = (bound - l0) / l1;
+      *lo = std::max(*lo, std::min(a, b));
+      *hi = std::min(*hi, std::max(a, b));
+    };
+    narrow(half - kSureM, &sure_lo, &sure_hi);
+    narrow(half + kSureM, &maybe_lo, &maybe_hi);
+  }
+  static int Clamp(double k) { return static_cast<int>(std::clamp(k, -1e8, 1e8)); }
+  int SureFirst() const { return Clamp(std::ceil(sure_lo)); }
+  int SureLast() const {
+    return sure_lo > sure_hi ? Clamp(std::ceil(sure_lo)) - 1 : Clamp(std::floor(sure_hi));
+  }
+  int MaybeFirst() const { return Clamp(std::floor(maybe_lo)); }
+  int MaybeLast() const {
+    return maybe_lo > maybe_hi ? Clamp(std::floor(maybe_lo)) - 1 : Clamp(std::ceil(maybe_hi));
+  }
+};
 
 }  // namespace
 
@@ -413,9 +449,11 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
     // is cleared, filled and read.
     const int row_lo = std::max(0, half_rotated - reach.band());
     const int row_hi = std::min(n - 1, half_rotated + reach.band());
+    // The band's cells outside [col_lo, col_hi] are never read.
     rotated_.resize(static_cast<size_t>(n) * n);
-    std::fill(rotated_.begin() + static_cast<size_t>(row_lo) * n,
-              rotated_.begin() + static_cast<size_t>(row_hi + 1) * n, 0);
+    for (int j = row_lo; j <= row_hi; ++j) {
+      std::fill_n(rotated_.begin() + static_cast<size_t>(j) * n + col_lo, col_hi - col_lo + 1, 0);
+    }
     const int cols = col_hi - col_lo + 1;
     const int32_t* sample = SampleTable(layout, yaw, row_lo, row_hi, col_lo, col_hi);
     for (int j = row_lo; j <= row_hi; ++j) {
@@ -434,7 +472,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
       }
     }
     if (i_hi < 0) return best;  // no visible top at all
-    Integrate(rotated_, n, row_lo, row_hi, kCellObject, object_sum_, kCellCollision,
+    Integrate(rotated_, n, row_lo, row_hi, col_lo, col_hi, kCellObject, object_sum_, kCellCollision,
               collision_sum_);
     // The object's own top in the gripper's frame, and per row of jaw centres the span of it
     // between the pads' edges: the fingers come down outside that span, exactly (a box that
@@ -498,6 +536,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
           std::ceil((half_opening + g.finger_thickness_m + config_.finger_margin_m) / cell_m));
 
       graspable_.assign(static_cast<size_t>(ww) * wh, 0.0f);
+      row_any_.assign(wh, 0);  // whether a row of graspable_ has a graspable centre
       bool any = false;
       // Where every span of the window's rows lies inside the map, the masks need no clipping
       // and are tested eight centres at a time.
@@ -508,10 +547,10 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
         const int* object_rows = band_object_.data() + static_cast<size_t>(j - wj0) * stride;
         const int* collision_rows = band_collision_.data() + static_cast<size_t>(j - wj0) * stride;
         const int vector_end =
-            unclipped ? MaskRowAvx2(wi0, wi1, rotated_.data() + j * n, object_rows,
-                                    collision_rows, contact_half, min_contact_cells, finger_in,
-                                    finger_out, pass_.data())
-                      : wi0;
+            unclipped
+                ? MaskRowAvx2(wi0, wi1, rotated_.data() + j * n, object_rows, collision_rows,
+                              contact_half, min_contact_cells, finger_in, finger_out, pass_.data())
+                : wi0;
         for (int i = wi0; i <= wi1; ++i) {
           if (i < vector_end) {
             if (!pass_[i - wi0]) continue;
@@ -531,6 +570,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
             if (own_lo_[j] <= u - half_opening || own_hi_[j] >= u + half_opening) continue;
           }
           graspable_[(j - wj0) * ww + (i - wi0)] = 1.0f;
+          row_any_[j - wj0] = 1;
           any = true;
         }
       }
@@ -539,8 +579,16 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
       // Separable Gaussian blur; positions outside the window are not graspable. Only centres
       // near the top's centre are scored (below), so only their blurred values are made: the
       // rows' blur in their columns, the columns' blur at them.
-      row_blurred.assign(graspable_.size(), 0.0f);
-      for (int j = 0; j < wh; ++j) {
+      // Only values made below are read: no clearing. A row or column window with nothing
+      // graspable blurs to zero.
+      row_blurred.resize(graspable_.size());
+      const int blurred_j0 = std::max(0, scored_j0 - blur_half);
+      const int blurred_j1 = std::min(wh - 1, scored_j1 + blur_half);
+      for (int j = blurred_j0; j <= blurred_j1; ++j) {
+        if (!row_any_[j]) {
+          std::fill_n(row_blurred.begin() + j * ww + scored_i0, scored_i1 - scored_i0 + 1, 0.0f);
+          continue;
+        }
         for (int i = scored_i0; i <= scored_i1; ++i) {
           float acc = 0.0f;
           for (int d = -blur_half; d <= blur_half; ++d) {
@@ -550,8 +598,14 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
           row_blurred[j * ww + i] = acc;
         }
       }
-      blurred_.assign(graspable_.size(), 0.0f);
+      blurred_.resize(graspable_.size());
       for (int j = scored_j0; j <= scored_j1; ++j) {
+        const int near0 = std::max(0, j - blur_half), near1 = std::min(wh - 1, j + blur_half);
+        if (std::find(row_any_.begin() + near0, row_any_.begin() + near1 + 1, 1) ==
+            row_any_.begin() + near1 + 1) {
+          std::fill_n(blurred_.begin() + j * ww + scored_i0, scored_i1 - scored_i0 + 1, 0.0f);
+          continue;
+        }
         for (int i = scored_i0; i <= scored_i1; ++i) {
           float acc = 0.0f;
           for (int d = -blur_half; d <= blur_half; ++d) {
@@ -567,21 +621,22 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
       double top_score = 0.0;
       double top_ranked = 1e-9;
       int top_cell = -1;
-      for (int c = 0; c < ww * wh; ++c) {
-        const int ci = c % ww, cj = c / ww;
-        if (ci < scored_i0 || ci > scored_i1 || cj < scored_j0 || cj > scored_j1) continue;
-        // The jaw closes near the top's centre: a pinch at a corner scores on masks alone but
-        // twists the box out of the fingers.
-        const double du = (c % ww + wi0 - half_rotated) * cell_m;
-        const double dv = (c / ww + wj0 - half_rotated) * cell_m;
-        const double off_sq = du * du + dv * dv;
-        if (off_sq > center_limit_sq) continue;
-        // Equal scores: the centre nearest the top's centre.
-        const double ranked = blurred_[c] - 1e-3 * off_sq / center_limit_sq;
-        if (ranked > top_ranked) {
-          top_ranked = ranked;
-          top_score = blurred_[c];
-          top_cell = c;
+      for (int cj = scored_j0; cj <= scored_j1; ++cj) {
+        for (int ci = scored_i0; ci <= scored_i1; ++ci) {
+          const int c = cj * ww + ci;
+          // The jaw closes near the top's centre: a pinch at a corner scores on masks alone but
+          // twists the box out of the fingers.
+          const double du = (ci + wi0 - half_rotated) * cell_m;
+          const double dv = (cj + wj0 - half_rotated) * cell_m;
+          const double off_sq = du * du + dv * dv;
+          if (off_sq > center_limit_sq) continue;
+          // Equal scores: the centre nearest the top's centre.
+          const double ranked = blurred_[c] - 1e-3 * off_sq / center_limit_sq;
+          if (ranked > top_ranked) {
+            top_ranked = ranked;
+            top_score = blurred_[c];
+            top_cell = c;
+          }
         }
       }
       top_score = std::min(1.0, top_score);
@@ -669,8 +724,20 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
     const float top = static_cast<float>(other.Top());
     const core::RectFrame frame(rect);
     for (int j = j0; j <= j1; ++j) {
-      for (int k = i0; k <= i1; ++k) {
-        if (frame.Contains(origin + cell * Vec2(k, j))) {
+      // Along the row a cell centre's coordinates in the box's frame are affine in k: the cells
+      // surely inside (by kSureM, beyond rounding) are painted untested, those surely outside
+      // skipped, and only the few between tested.
+      RowSpans spans;
+      for (int a = 0; a < 2; ++a) {
+        const Vec2& axis = a == 0 ? frame.axis_x : frame.axis_y;
+        spans.Narrow((origin + cell * Vec2(0.0, j) - frame.center).dot(axis), cell * axis.x(),
+                     frame.half_extent[a], n_base);
+      }
+      const int maybe_lo = std::max(i0, spans.MaybeFirst());
+      const int maybe_hi = std::min(i1, spans.MaybeLast());
+      const int sure_lo = spans.SureFirst(), sure_hi = spans.SureLast();
+      for (int k = maybe_lo; k <= maybe_hi; ++k) {
+        if ((k >= sure_lo && k <= sure_hi) || frame.Contains(origin + cell * Vec2(k, j))) {
           height_[j * n_base + k] = top;
           top_box_[j * n_base + k] = i;
         }

@@ -148,6 +148,7 @@ class GraspabilityEvaluator {
   std::vector<uint8_t> own_in_band_;  // ... when it reaches between them at all
   std::vector<float> graspable_;      // binary graspable map of one opening
   std::vector<uint8_t> pass_;         // a row of centres' mask tests, eight at a time
+  std::vector<uint8_t> row_any_;      // rows of graspable_ with a graspable centre
   std::vector<float> row_blurred_;
   std::vector<float> blurred_;
   std::vector<float> kernel_;
