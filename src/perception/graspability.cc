@@ -744,13 +744,17 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
       }
     }
   }
+  // A float height is above `level` exactly when it is above the largest float not above it:
+  // the comparison stays in floats, and the loop without branches.
+  float level_f = static_cast<float>(level);
+  if (static_cast<double>(level_f) > level) level_f = std::nextafter(level_f, -1e30f);
   base_.assign(static_cast<size_t>(n_base) * n_base, 0);
   for (int j = lo_cell; j <= hi_cell; ++j) {
-    for (int c = j * n_base + lo_cell; c <= j * n_base + hi_cell; ++c) {
-      uint8_t bits = 0;
-      if (top_box_[c] == object) bits |= kCellObject;
-      if (height_[c] > level && top_box_[c] != object) bits |= kCellCollision;
-      base_[c] = bits;
+    const int row = j * n_base;
+    for (int c = row + lo_cell; c <= row + hi_cell; ++c) {
+      const bool own = top_box_[c] == object;
+      base_[c] = static_cast<uint8_t>((own ? kCellObject : 0) |
+                                      (!own && height_[c] > level_f ? kCellCollision : 0));
     }
   }
 
