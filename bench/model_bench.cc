@@ -1,7 +1,7 @@
 // Transition model speed: the MLP at batch 1, 16 and 256 (with the floating-point rate it
-// reaches), the network alone (packed, and LibTorch's), its input features alone, the static
-// baseline, and the physics oracle. Run with OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE unset (see
-// docs/benchmarks.md).
+// reaches) and a memoised prediction, the network alone (packed, and LibTorch's), its input
+// features alone, the static baseline, and the physics oracle. Run with OPENBLAS_CORETYPE and
+// OPENBLAS_L2_SIZE unset (see docs/benchmarks.md).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -113,11 +113,21 @@ void BM_ShippedNetwork(benchmark::State& state) {
 }
 BENCHMARK(BM_ShippedNetwork)->Arg(1)->Arg(16)->Arg(256)->Unit(benchmark::kMicrosecond);
 
-void RunBatch(benchmark::State& state, const model::TransitionModel& model, int batch) {
+// Predictions of `batch` piles at a time. A one-row prediction is memoised (a pile asked about
+// again costs a lookup), so at batch 1 the piles cycle through four times more than the memo
+// holds and every call is computed, unless `repeat` asks the same pile every time.
+void RunBatch(benchmark::State& state, const model::TransitionModel& model, int batch,
+              bool repeat = false) {
   core::Rng rng(2);
-  const std::vector<core::State> slots = RandomSlots(batch, rng);
+  const std::vector<core::State> pool = RandomSlots(batch == 1 && !repeat ? 4096 : batch, rng);
+  std::vector<core::State> slots(pool.begin(), pool.begin() + batch);
   const std::vector<model::SlideAction> actions(batch, model::SlideAction{0.3, 0.03, true});
-  for (auto _ : state) benchmark::DoNotOptimize(model.PredictSlots(slots, actions, &rng));
+  size_t next = 0;
+  for (auto _ : state) {
+    if (batch == 1) slots[0] = pool[next];
+    benchmark::DoNotOptimize(model.PredictSlots(slots, actions, &rng));
+    next = (next + 1) % pool.size();
+  }
   state.SetItemsProcessed(state.iterations() * batch);
 }
 
@@ -130,6 +140,10 @@ void BM_MlpBatch(benchmark::State& state) {
       benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_MlpBatch)->Arg(1)->Arg(16)->Arg(256)->Unit(benchmark::kMicrosecond);
+
+// A one-row prediction of a pile asked about before: the memo's lookup and the noise.
+void BM_MlpMemoHit(benchmark::State& state) { RunBatch(state, Network(), 1, /*repeat=*/true); }
+BENCHMARK(BM_MlpMemoHit)->Unit(benchmark::kMicrosecond);
 
 // The network alone on encoded inputs: the packed pass that predictions use, and LibTorch's.
 void RunNetwork(benchmark::State& state, bool libtorch) {

@@ -22,6 +22,13 @@ struct Piece {
   int i_lo, i_hi, j_lo, j_hi;
 };
 
+// A polygon's edges as RowInterval reads them, for rows stepping by `d`: what does not depend on
+// the row is worked out once.
+struct RowEdge {
+  Vec2 a, edge;
+  double length, beta;
+};
+
 // The buffers of one prediction, kept per thread so that repeated predictions do not allocate.
 struct Workspace {
   std::vector<Vec2> footprint;
@@ -30,6 +37,7 @@ struct Workspace {
   std::vector<Vec2> scratch;
   std::vector<std::vector<Vec2>> hulls;  // the first `hull_count` are in use
   size_t hull_count = 0;
+  std::vector<std::vector<RowEdge>> edges;  // each hull's, for the rows of the visible grid
   std::vector<std::pair<int, int>> hidden;  // one row's hidden cell ranges
   std::vector<Run> runs;
   std::vector<int> parent;
@@ -50,25 +58,31 @@ void Silhouette(const core::ObjectState& box, double plane_z, double camera_z,
   core::ConvexHullInto(points, hull);
 }
 
-// The cells i of a row whose centres q + i d lie inside `polygon` by at least `margin_m` (as
-// core::ConvexContains decides each): an interval, as the polygon is convex; false if none.
-bool RowInterval(const std::vector<Vec2>& polygon, const Vec2& q, const Vec2& d, int nx,
-                 double margin_m, int* i0, int* i1) {
-  if (polygon.size() < 3) return false;
-  double lo = 0.0, hi = nx - 1;
+void RowEdgesInto(const std::vector<Vec2>& polygon, const Vec2& d, std::vector<RowEdge>* edges) {
+  edges->clear();
   for (size_t e = 0; e < polygon.size(); ++e) {
     const Vec2& a = polygon[e];
-    const Vec2& b = polygon[(e + 1) % polygon.size()];
-    const Vec2 edge = b - a;
+    const Vec2 edge = polygon[(e + 1) % polygon.size()] - a;
     const double length = edge.norm();
     if (length == 0.0) continue;
+    edges->push_back({a, edge, length, (edge.x() * d.y() - edge.y() * d.x()) / length});
+  }
+}
+
+// The cells i of a row whose centres q + i d lie inside a convex polygon of three corners or
+// more (its RowEdgesInto for d) by at least `margin_m` (as core::ConvexContains decides each): an
+// interval, as the polygon is convex; false if none.
+bool RowInterval(const std::vector<RowEdge>& edges, const Vec2& q, int nx, double margin_m, int* i0,
+                 int* i1) {
+  double lo = 0.0, hi = nx - 1;
+  for (const RowEdge& e : edges) {
     // Signed distance of q + t d to the inner side: alpha + beta t.
-    const double alpha = (edge.x() * (q.y() - a.y()) - edge.y() * (q.x() - a.x())) / length;
-    const double beta = (edge.x() * d.y() - edge.y() * d.x()) / length;
-    if (beta > 0.0) {
-      lo = std::max(lo, (margin_m - alpha) / beta);
-    } else if (beta < 0.0) {
-      hi = std::min(hi, (margin_m - alpha) / beta);
+    const double alpha =
+        (e.edge.x() * (q.y() - e.a.y()) - e.edge.y() * (q.x() - e.a.x())) / e.length;
+    if (e.beta > 0.0) {
+      lo = std::max(lo, (margin_m - alpha) / e.beta);
+    } else if (e.beta < 0.0) {
+      hi = std::min(hi, (margin_m - alpha) / e.beta);
     } else if (alpha < margin_m) {
       return false;
     }
@@ -148,13 +162,15 @@ void PredictObservationInto(const core::State& state, const cell::CameraIntrinsi
     // into pieces where they share a column with a run of the row before.
     const Vec2 step = cx * ax;
     w.runs.clear();
+    if (w.edges.size() < w.hull_count) w.edges.resize(w.hull_count);
+    for (size_t h = 0; h < w.hull_count; ++h) RowEdgesInto(hulls[h], step, &w.edges[h]);
     for (int j = 0; j < ny; ++j) {
       const Vec2 q =
           rect.center - 0.5 * size.x() * ax + (-0.5 * size.y() + (j + 0.5) * cy) * ay + 0.5 * step;
       w.hidden.clear();
       for (size_t h = 0; h < w.hull_count; ++h) {
         int i0, i1;
-        if (RowInterval(hulls[h], q, step, nx, 1e-9, &i0, &i1)) w.hidden.emplace_back(i0, i1);
+        if (RowInterval(w.edges[h], q, nx, 1e-9, &i0, &i1)) w.hidden.emplace_back(i0, i1);
       }
       std::sort(w.hidden.begin(), w.hidden.end());
       int next = 0;  // the first cell not yet covered or passed
