@@ -23,10 +23,7 @@ float* OutputMemo::Lookup(const double* key, bool* hit) {
   const size_t slot = hash & (slots_ - 1);
   double* row = rows_.data() + slot * keys_;
   *hit = hashes_[slot] == hash && std::memcmp(row, key, sizeof(double) * keys_) == 0;
-  if (*hit) {
-    ++hits_;
-  } else {
-    ++misses_;
+  if (!*hit) {
     hashes_[slot] = hash;
     std::memcpy(row, key, sizeof(double) * keys_);
   }

@@ -17,16 +17,12 @@ class OutputMemo {
   // else a slot now keyed on `key` whose outputs the caller writes.
   float* Lookup(const double* key, bool* hit);
 
-  long hits() const { return hits_; }
-  long misses() const { return misses_; }
-
  private:
   int keys_, outputs_;
   size_t slots_;
   std::vector<uint64_t> hashes_;  // each slot's key's hash, 0 for an empty slot
   std::vector<double> rows_;
   std::vector<float> values_;
-  long hits_ = 0, misses_ = 0;
 };
 
 }  // namespace clutterpick::model
