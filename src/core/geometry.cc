@@ -11,10 +11,32 @@ namespace clutterpick::core {
 Vec2 OrientedRect::AxisX() const { return {std::cos(yaw), std::sin(yaw)}; }
 Vec2 OrientedRect::AxisY() const { return {-std::sin(yaw), std::cos(yaw)}; }
 
-std::array<Vec2, 4> OrientedRect::Corners() const {
-  const Vec2 ex = AxisX() * half_extent.x();
-  const Vec2 ey = AxisY() * half_extent.y();
+namespace {
+
+// A rectangle's corners, counter-clockwise, from its centre and its half extents along its axes.
+std::array<Vec2, 4> CornersAt(const Vec2& center, const Vec2& ex, const Vec2& ey) {
   return {center - ex - ey, center + ex - ey, center + ex + ey, center - ex + ey};
+}
+
+}  // namespace
+
+std::array<Vec2, 4> OrientedRect::Corners() const {
+  return CornersAt(center, AxisX() * half_extent.x(), AxisY() * half_extent.y());
+}
+
+RectCorners::RectCorners(const OrientedRect& r) : rect(r) {
+  // AxisX() and AxisY() from one cosine and one sine.
+  const double c = std::cos(r.yaw), s = std::sin(r.yaw);
+  ex = Vec2(c, s) * r.half_extent.x();
+  ey = Vec2(-s, c) * r.half_extent.y();
+  corners = CornersAt(r.center, ex, ey);
+}
+
+RectCorners RectCorners::Shifted(const Vec2& shift) const {
+  RectCorners moved = *this;
+  moved.rect.center += shift;
+  moved.corners = CornersAt(moved.rect.center, ex, ey);
+  return moved;
 }
 
 Vec2 OrientedRect::ToLocal(const Vec2& point) const { return RectFrame(*this).ToLocal(point); }
@@ -25,14 +47,47 @@ bool OrientedRect::Contains(const Vec2& point, double margin_m) const {
 
 OrientedRect YawBox::Footprint() const { return {center.head<2>(), yaw, 0.5 * size.head<2>()}; }
 
-double PolygonArea(const std::vector<Vec2>& polygon) {
+namespace {
+
+// Twice the signed area of the polygon p[0, n), summed from its first vertex.
+double TwiceArea(const Vec2* p, size_t n) {
   double twice_area = 0.0;
-  for (size_t i = 0; i < polygon.size(); ++i) {
-    const Vec2& p = polygon[i];
-    const Vec2& q = polygon[(i + 1) % polygon.size()];
-    twice_area += p.x() * q.y() - q.x() * p.y();
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2& q = p[i + 1 == n ? 0 : i + 1];
+    twice_area += p[i].x() * q.y() - q.x() * p[i].y();
   }
-  return 0.5 * twice_area;
+  return twice_area;
+}
+
+// One pass of Sutherland-Hodgman: the part of polygon in[0, n) on the inner (left) side of the
+// counter-clockwise edge from a to b, into out (room for 2n vertices; `sides` for n values).
+// Returns the count of vertices, or -1 with `out` untouched when every vertex is inside.
+inline __attribute__((always_inline)) int ClipPass(const Vec2* in, int n, const Vec2& a,
+                                                   const Vec2& b, double* sides, Vec2* out) {
+  const Vec2 edge = b - a;
+  bool all_inside = true;
+  for (int i = 0; i < n; ++i) {
+    sides[i] = edge.x() * (in[i].y() - a.y()) - edge.y() * (in[i].x() - a.x());
+    all_inside = all_inside && sides[i] >= 0;
+  }
+  if (all_inside) return -1;
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
+    const int next = i + 1 == n ? 0 : i + 1;
+    const Vec2& p = in[i];
+    const Vec2& q = in[next];
+    const double sp = sides[i];
+    const double sq = sides[next];
+    if (sp >= 0) out[count++] = p;
+    if ((sp >= 0) != (sq >= 0)) out[count++] = p + (q - p) * (sp / (sp - sq));
+  }
+  return count;
+}
+
+}  // namespace
+
+double PolygonArea(const std::vector<Vec2>& polygon) {
+  return 0.5 * TwiceArea(polygon.data(), polygon.size());
 }
 
 Vec2 PolygonCentroid(const std::vector<Vec2>& polygon) {
@@ -50,29 +105,26 @@ Vec2 PolygonCentroid(const std::vector<Vec2>& polygon) {
 
 void ClipConvexInto(const std::vector<Vec2>& subject, const std::vector<Vec2>& clip,
                     std::vector<Vec2>* out, std::vector<Vec2>* scratch) {
-  std::vector<Vec2>& output = *out;
-  std::vector<Vec2>& input = *scratch;
-  output.assign(subject.begin(), subject.end());
-  for (size_t e = 0; e < clip.size() && !output.empty(); ++e) {
-    const Vec2& a = clip[e];
-    const Vec2& b = clip[(e + 1) % clip.size()];
-    const Vec2 edge = b - a;
-    // Positive on the inner (left) side of a counter-clockwise edge.
-    auto side = [&](const Vec2& p) {
-      return edge.x() * (p.y() - a.y()) - edge.y() * (p.x() - a.x());
-    };
-    input.swap(output);
-    output.clear();
-    for (size_t i = 0; i < input.size(); ++i) {
-      const Vec2& p = input[i];
-      const Vec2& q = input[(i + 1) % input.size()];
-      const double sp = side(p);
-      const double sq = side(q);
-      if (sp >= 0) output.push_back(p);
-      if ((sp >= 0) != (sq >= 0)) output.push_back(p + (q - p) * (sp / (sp - sq)));
-    }
+  // The passes alternate between the two buffers, starting in `out`, and never swap them: a
+  // buffer's capacity then depends on the call alone, and a repeated call allocates nothing.
+  std::vector<Vec2>* buffers[2] = {out, scratch};
+  int current = 0;
+  out->assign(subject.begin(), subject.end());
+  thread_local std::vector<double> sides;
+  for (size_t e = 0; e < clip.size() && !buffers[current]->empty(); ++e) {
+    std::vector<Vec2>& polygon = *buffers[current];
+    std::vector<Vec2>& next = *buffers[1 - current];
+    const int n = static_cast<int>(polygon.size());
+    sides.resize(n);
+    next.resize(2 * static_cast<size_t>(n));  // a pass at most doubles the vertices
+    const int count = ClipPass(polygon.data(), n, clip[e], clip[(e + 1) % clip.size()],
+                               sides.data(), next.data());
+    if (count < 0) continue;  // unchanged
+    next.resize(count);
+    current = 1 - current;
   }
-  if (output.size() < 3) output.clear();
+  if (current == 1) out->assign(scratch->begin(), scratch->end());
+  if (out->size() < 3) out->clear();
 }
 
 std::vector<Vec2> ClipConvex(const std::vector<Vec2>& subject, const std::vector<Vec2>& clip) {
@@ -97,18 +149,38 @@ namespace {
 // Shapes further apart than this (m) clip to nothing, whatever the rounding.
 constexpr double kApartM = 1e-7;
 
+// Rectangles whose circumscribed circles lie apart share nothing.
+bool CirclesApart(const OrientedRect& a, const OrientedRect& b) {
+  return (a.center - b.center).norm() > a.half_extent.norm() + b.half_extent.norm() + kApartM;
+}
+
+// The area of the overlap of two convex quadrilaterals: ClipConvexInto's passes and
+// PolygonArea's sum on fixed buffers, so the same value bit for bit.
+double QuadOverlapArea(const std::array<Vec2, 4>& subject, const std::array<Vec2, 4>& clip) {
+  constexpr int kMax = 64;  // a pass at most doubles the vertices: 4, 8, 16, 32, 64
+  Vec2 buffers[2][kMax];
+  double sides[kMax / 2];
+  Vec2* polygon = buffers[0];
+  std::copy(subject.begin(), subject.end(), polygon);
+  int count = 4;
+  for (int e = 0; e < 4 && count > 0; ++e) {
+    Vec2* next = polygon == buffers[0] ? buffers[1] : buffers[0];
+    const int clipped = ClipPass(polygon, count, clip[e], clip[(e + 1) % 4], sides, next);
+    if (clipped < 0) continue;
+    polygon = next;
+    count = clipped;
+  }
+  return count < 3 ? 0.0 : std::max(0.0, 0.5 * TwiceArea(polygon, count));
+}
+
 }  // namespace
 
 double RectOverlapArea(const OrientedRect& a, const OrientedRect& b) {
-  // Rectangles whose circumscribed circles lie apart share nothing.
-  if ((a.center - b.center).norm() > a.half_extent.norm() + b.half_extent.norm() + kApartM) {
-    return 0.0;
-  }
-  thread_local std::vector<Vec2> pa, pb, overlap, scratch;
-  RectPolygonInto(a, &pa);
-  RectPolygonInto(b, &pb);
-  ClipConvexInto(pa, pb, &overlap, &scratch);
-  return std::max(0.0, PolygonArea(overlap));
+  return CirclesApart(a, b) ? 0.0 : QuadOverlapArea(a.Corners(), b.Corners());
+}
+
+double RectOverlapArea(const RectCorners& a, const RectCorners& b) {
+  return CirclesApart(a.rect, b.rect) ? 0.0 : QuadOverlapArea(a.corners, b.corners);
 }
 
 namespace {
@@ -199,13 +271,47 @@ double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<
   return CoveredArea(base, covers, covers.size());
 }
 
-double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& covers) {
+namespace {
+
+// A rectangle's corners as a polygon, worked out or given.
+void PolygonOf(const OrientedRect& rect, std::vector<Vec2>* out) { RectPolygonInto(rect, out); }
+void PolygonOf(const RectCorners& rect, std::vector<Vec2>* out) {
+  out->assign(rect.corners.begin(), rect.corners.end());
+}
+
+template <typename Rect>
+double CoveredRectArea(const Rect& base, const std::vector<Rect>& covers) {
   thread_local std::vector<std::vector<Vec2>> cover_polygons;
   thread_local std::vector<Vec2> base_polygon;
   if (cover_polygons.size() < covers.size()) cover_polygons.resize(covers.size());
-  for (size_t i = 0; i < covers.size(); ++i) RectPolygonInto(covers[i], &cover_polygons[i]);
-  RectPolygonInto(base, &base_polygon);
+  for (size_t i = 0; i < covers.size(); ++i) PolygonOf(covers[i], &cover_polygons[i]);
+  PolygonOf(base, &base_polygon);
   return CoveredArea(base_polygon, cover_polygons, covers.size());
+}
+
+template <typename Rect>
+double RectSupportMargin(const Rect& footprint, const std::vector<Rect>& supports,
+                         const Vec2& point) {
+  thread_local std::vector<Vec2> base, support_polygon, overlap, scratch, contact, hull;
+  PolygonOf(footprint, &base);
+  contact.clear();
+  for (const Rect& support : supports) {
+    PolygonOf(support, &support_polygon);
+    ClipConvexInto(base, support_polygon, &overlap, &scratch);
+    contact.insert(contact.end(), overlap.begin(), overlap.end());
+  }
+  ConvexHullInto(&contact, &hull);
+  return SignedDistanceToConvex(hull, point);
+}
+
+}  // namespace
+
+double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& covers) {
+  return CoveredRectArea(base, covers);
+}
+
+double CoveredArea(const RectCorners& base, const std::vector<RectCorners>& covers) {
+  return CoveredRectArea(base, covers);
 }
 
 void ConvexHullInto(std::vector<Vec2>* points_in, std::vector<Vec2>* hull_out) {
@@ -274,16 +380,11 @@ double SupportMargin(const OrientedRect& footprint, const std::vector<OrientedRe
 
 double SupportMargin(const OrientedRect& footprint, const std::vector<OrientedRect>& supports,
                      const Vec2& point) {
-  thread_local std::vector<Vec2> base, support_polygon, overlap, scratch, contact, hull;
-  RectPolygonInto(footprint, &base);
-  contact.clear();
-  for (const OrientedRect& support : supports) {
-    RectPolygonInto(support, &support_polygon);
-    ClipConvexInto(base, support_polygon, &overlap, &scratch);
-    contact.insert(contact.end(), overlap.begin(), overlap.end());
-  }
-  ConvexHullInto(&contact, &hull);
-  return SignedDistanceToConvex(hull, point);
+  return RectSupportMargin(footprint, supports, point);
+}
+
+double SupportMargin(const RectCorners& footprint, const std::vector<RectCorners>& supports) {
+  return RectSupportMargin(footprint, supports, footprint.rect.center);
 }
 
 bool SegmentIntersection(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2& q1,

@@ -44,12 +44,12 @@ void ShiftedOcclusionRatios(const State& state, int object, const Vec2* shifts, 
       RectPolygonInto(other.Geometry().Footprint(), &covers[above++]);
     }
   }
-  ObjectState moved = base;
+  // The top's corners at each shift from one cosine and sine.
+  const RectCorners top(base.Geometry().Footprint());
   for (int s = 0; s < count; ++s) {
-    moved.pos.head<2>() = base.pos.head<2>() + shifts[s];
-    const OrientedRect top = moved.Geometry().Footprint();
-    RectPolygonInto(top, &top_polygon);
-    ratios[s] = CoveredArea(top_polygon, covers, above) / top.Area();
+    const RectCorners moved = top.Shifted(shifts[s]);
+    top_polygon.assign(moved.corners.begin(), moved.corners.end());
+    ratios[s] = CoveredArea(top_polygon, covers, above) / moved.rect.Area();
   }
 }
 

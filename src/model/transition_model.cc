@@ -111,14 +111,14 @@ struct SlideGeometry {
   double margin_carried = kMarginClampM;  // "carry": support margin of the centre (clamped)
 };
 
-double ClampedMargin(const core::OrientedRect& footprint,
-                     const std::vector<core::OrientedRect>& supports) {
+double ClampedMargin(const core::RectCorners& footprint,
+                     const std::vector<core::RectCorners>& supports) {
   return std::clamp(core::SupportMargin(footprint, supports), -kMarginClampM, kMarginClampM);
 }
 
 // `footprints[k]`: slot k's footprint now (present slots only); `shift`: the commanded move.
 std::array<SlideGeometry, kSlots> GeometryAfterSlide(
-    const core::State& slots, const std::array<core::OrientedRect, kSlots>& footprints,
+    const core::State& slots, const std::array<core::RectCorners, kSlots>& footprints,
     const Vec2& shift, bool held, double rest_gap_m) {
   std::array<SlideGeometry, kSlots> out;
   std::array<core::YawBox, kSlots> boxes;
@@ -139,9 +139,7 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(
   }
   auto runs_into = [&](int k, int j) {  // k, moved by the shift, runs into j where it is now
     if (!SideBySide(boxes[k], boxes[j], rest_gap_m)) return false;
-    core::OrientedRect moved = footprints[k];
-    moved.center += shift;
-    return core::RectOverlapArea(moved, footprints[j]) -
+    return core::RectOverlapArea(footprints[k].Shifted(shift), footprints[j]) -
                core::RectOverlapArea(footprints[k], footprints[j]) >
            kCollisionAreaM2;
   };
@@ -178,16 +176,16 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(
     if (out[k].blocked) moving[k] = false;
   }
 
-  std::array<core::OrientedRect, kSlots> stay = footprints, carry = footprints;
-  stay[0].center += shift;
+  std::array<core::RectCorners, kSlots> stay = footprints, carry = footprints;
+  stay[0] = stay[0].Shifted(shift);
   for (int k = 0; k < kSlots; ++k) {
-    if (moving[k]) carry[k].center += shift;
+    if (moving[k]) carry[k] = carry[k].Shifted(shift);
   }
-  thread_local std::vector<core::OrientedRect> supports_stay, supports_carry;  // reused
+  thread_local std::vector<core::RectCorners> supports_stay, supports_carry;  // reused
   for (int k = 0; k < kSlots; ++k) {
     if (!slots.objects[k].present) continue;
     out[k].carried = k != 0 && moving[k];
-    if (k != 0) out[k].over_moved = core::RectOverlapArea(stay[k], stay[0]) / stay[k].Area();
+    if (k != 0) out[k].over_moved = core::RectOverlapArea(stay[k], stay[0]) / stay[k].rect.Area();
     if (boxes[k].Bottom() < rest_gap_m) continue;  // on the table
     supports_stay.clear();
     supports_carry.clear();
@@ -196,7 +194,7 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(
       supports_stay.push_back(stay[j]);
       supports_carry.push_back(carry[j]);
     }
-    out[k].supported_after = core::CoveredArea(stay[k], supports_stay) / stay[k].Area();
+    out[k].supported_after = core::CoveredArea(stay[k], supports_stay) / stay[k].rect.Area();
     out[k].margin_after = ClampedMargin(stay[k], supports_stay);
     out[k].margin_carried = ClampedMargin(carry[k], supports_carry);
   }
@@ -221,10 +219,13 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
                  const FeatureConfig& features) {
   const Vec3 origin = slots.objects[0].pos;
   const SlideFrame frame(action.angle_rad);
-  // Each footprint once: the contact relations and the slide geometry all clip them.
-  std::array<core::OrientedRect, kSlots> footprints;
+  // Each footprint and its corners once: the contact relations and the slide geometry all clip
+  // them.
+  std::array<core::RectCorners, kSlots> footprints;
   for (int k = 0; k < kSlots; ++k) {
-    if (slots.objects[k].present) footprints[k] = slots.objects[k].Geometry().Footprint();
+    if (slots.objects[k].present) {
+      footprints[k] = core::RectCorners(slots.objects[k].Geometry().Footprint());
+    }
   }
   const std::array<SlideGeometry, kSlots> after =
       GeometryAfterSlide(slots, footprints, action.distance_m * frame.along, action.supported,
@@ -241,11 +242,11 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     const double yaw = o.yaw - action.angle_rad;
     // Contact relations with the slid box (slot 0) and the held one (slot 1).
     double relation[4] = {0.0, 0.0, 0.0, 0.0};
-    const core::OrientedRect& footprint = footprints[k];
+    const core::RectCorners& footprint = footprints[k];
     for (int r = 0; r < 2; ++r) {
       const core::ObjectState& other = slots.objects[r];
       if (r == k || !other.present || (r == 1 && !action.supported)) continue;
-      relation[2 * r] = core::RectOverlapArea(footprint, footprints[r]) / footprint.Area();
+      relation[2 * r] = core::RectOverlapArea(footprint, footprints[r]) / footprint.rect.Area();
       relation[2 * r + 1] = std::clamp(o.Geometry().Bottom() - other.Geometry().Top(), -0.05, 0.05);
     }
     const double values[kFeaturesPerSlot] = {xy.x(),
@@ -298,8 +299,8 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     }
     if (std::abs(held.Geometry().Bottom() - slots.objects[0].Top()) < features.support.rest_gap_m) {
       thread_local std::vector<Vec2> held_polygon, moved_polygon, contact, scratch;
-      core::RectPolygonInto(footprints[1], &held_polygon);
-      core::RectPolygonInto(footprints[0], &moved_polygon);
+      held_polygon.assign(footprints[1].corners.begin(), footprints[1].corners.end());
+      moved_polygon.assign(footprints[0].corners.begin(), footprints[0].corners.end());
       core::ClipConvexInto(held_polygon, moved_polygon, &contact, &scratch);
       if (contact.size() >= 3 && std::abs(core::PolygonArea(contact)) > kCollisionAreaM2) {
         const Vec2 relative = frame.ToFrame(core::PolygonCentroid(contact) - held_xy);

@@ -63,6 +63,68 @@ TEST(GeometryTest, RectanglesApartClipToNothingAndOverlapIsTheClipsArea) {
   EXPECT_GT(apart, 1000);
 }
 
+// Sutherland-Hodgman as the textbook writes it, every vertex tested against every edge.
+std::vector<Vec2> TextbookClip(const std::vector<Vec2>& subject, const std::vector<Vec2>& clip) {
+  std::vector<Vec2> output = subject;
+  for (size_t e = 0; e < clip.size() && !output.empty(); ++e) {
+    const Vec2 a = clip[e], edge = clip[(e + 1) % clip.size()] - a;
+    auto side = [&](const Vec2& p) {
+      return edge.x() * (p.y() - a.y()) - edge.y() * (p.x() - a.x());
+    };
+    const std::vector<Vec2> input = output;
+    output.clear();
+    for (size_t i = 0; i < input.size(); ++i) {
+      const Vec2& p = input[i];
+      const Vec2& q = input[(i + 1) % input.size()];
+      if (side(p) >= 0) output.push_back(p);
+      if ((side(p) >= 0) != (side(q) >= 0)) {
+        output.push_back(p + (q - p) * (side(p) / (side(p) - side(q))));
+      }
+    }
+  }
+  if (output.size() < 3) output.clear();
+  return output;
+}
+
+TEST(GeometryTest, ClipsAndRectCornersGiveTheTextbooksAnswersBitForBit) {
+  // The clip skips passes that keep every vertex and the rectangle overlaps clip on fixed
+  // buffers; a rectangle's corners may be worked out once and shifted. None of it may change a
+  // value: the model's inputs and the planner's decisions depend on every bit.
+  Rng rng(12);
+  int overlapping = 0;
+  for (int i = 0; i < 5000; ++i) {
+    auto random_rect = [&](double spread) {
+      return Rect(rng.Uniform(-spread, spread), rng.Uniform(-spread, spread),
+                  rng.Uniform(-kPi, kPi), rng.Uniform(0.01, 0.2), rng.Uniform(0.01, 0.2));
+    };
+    const OrientedRect a = random_rect(0.02);
+    const Vec2 shift(rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05));
+    OrientedRect a_moved = a;
+    a_moved.center += shift;
+    const RectCorners ca(a), ca_moved = ca.Shifted(shift);
+    ASSERT_EQ(ca.corners, a.Corners()) << i;
+    ASSERT_EQ(ca_moved.corners, a_moved.Corners()) << i;
+    std::vector<OrientedRect> supports;
+    std::vector<RectCorners> support_corners;
+    for (int k = 0, count = 1 + rng.UniformInt(4); k < count; ++k) {
+      supports.push_back(random_rect(0.1));
+      support_corners.emplace_back(supports.back());
+    }
+    const OrientedRect& b = supports.front();
+    const std::vector<Vec2> textbook = TextbookClip(RectPolygon(a_moved), RectPolygon(b));
+    EXPECT_EQ(ClipConvex(RectPolygon(a_moved), RectPolygon(b)), textbook) << i;
+    const double area = std::max(0.0, PolygonArea(textbook));
+    overlapping += area > 0.0;
+    EXPECT_EQ(RectOverlapArea(a_moved, b), area) << i;
+    EXPECT_EQ(RectOverlapArea(ca_moved, support_corners.front()), area) << i;
+    EXPECT_EQ(CoveredArea(ca_moved, support_corners), CoveredArea(a_moved, supports)) << i;
+    const double margin = SupportMargin(ca_moved, support_corners);
+    const double expected = SupportMargin(a_moved, supports);
+    EXPECT_TRUE(margin == expected || (std::isinf(margin) && std::isinf(expected))) << i;
+  }
+  EXPECT_GT(overlapping, 1000);
+}
+
 TEST(GeometryTest, PolygonCentroidIsTheCentreOfArea) {
   // A right triangle's centroid is its vertices' mean, whichever way round it is given.
   const std::vector<Vec2> triangle = {Vec2(0, 0), Vec2(3, 0), Vec2(0, 3)};

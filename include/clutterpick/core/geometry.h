@@ -84,6 +84,25 @@ void ClipConvexInto(const std::vector<Vec2>& subject, const std::vector<Vec2>& c
 // Area (m^2) of the overlap of two oriented rectangles.
 double RectOverlapArea(const OrientedRect& a, const OrientedRect& b);
 
+// A rectangle with its corners worked out once, those of Corners() bit for bit: for one that
+// takes part in many overlaps, and for copies of it moved by a shift.
+struct RectCorners {
+  OrientedRect rect;
+  Vec2 ex = Vec2::Zero();  // the half extents along the rectangle's own axes
+  Vec2 ey = Vec2::Zero();
+  std::array<Vec2, 4> corners{};
+
+  RectCorners() = default;
+  explicit RectCorners(const OrientedRect& r);
+  // The rectangle with its centre moved by `shift`: the corners of the moved OrientedRect.
+  RectCorners Shifted(const Vec2& shift) const;
+};
+
+// RectOverlapArea, CoveredArea and SupportMargin of the same rectangles, the same values.
+double RectOverlapArea(const RectCorners& a, const RectCorners& b);
+double CoveredArea(const RectCorners& base, const std::vector<RectCorners>& covers);
+double SupportMargin(const RectCorners& footprint, const std::vector<RectCorners>& supports);
+
 // Area (m^2) of the part of `base` covered by the union of `covers`, exact (inclusion-exclusion
 // over the overlapping covers, pruned where an intersection is already empty).
 double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& covers);
