@@ -53,6 +53,7 @@ endif()
 # --- core: types, scene files, geometry, randomness -----------------------------------------
 add_library(clutterpick_core
   src/core/action.cc
+  src/core/cpu.cc
   src/core/error.cc
   src/core/files.cc
   src/core/geometry.cc

@@ -88,7 +88,6 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
   const double top = box.Top();
   constexpr double kStep = 0.005;
   constexpr double kMargin = 0.003;
-  constexpr double kSureM = 1e-7;  // far beyond the rounding of a metre-scale point
   // Only boxes higher than the top face can cover it or stand in the sweep's way.
   struct Obstacle {
     core::RectFrame footprint;
@@ -122,13 +121,11 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
   const int nx = 2 * static_cast<int>(std::ceil(ax / kStep - 1e-9));
   const int ny = 2 * static_cast<int>(std::ceil(ay / kStep - 1e-9));
   const Vec2 axis_x = rect.AxisX(), axis_y = rect.AxisY();
-  auto grid_point = [&](int ix, int iy) {
-    const double a = nx > 0 ? -ax + 2.0 * ax * ix / nx : 0.0;
-    const double b = ny > 0 ? -ay + 2.0 * ay * iy / ny : 0.0;
-    return Vec2(rect.center + a * axis_x + b * axis_y);
-  };
+  // Grid point i of n along a half extent, and the point at two such offsets.
+  auto offset = [](int i, int n, double half) { return n > 0 ? -half + 2.0 * half * i / n : 0.0; };
+  auto grid_point = [&](double a, double b) { return Vec2(rect.center + a * axis_x + b * axis_y); };
   // The centre is the only point of score 0, and most presses find it clear.
-  const Vec2 centre = grid_point(nx / 2, ny / 2);
+  const Vec2 centre = grid_point(offset(nx / 2, nx, ax), offset(ny / 2, ny, ay));
   if (clear(centre, centre + distance * direction)) return Vec3(centre.x(), centre.y(), top);
   // Where a grown obstacle surely contains the point (it is covered) or the sweep's end (its
   // way is blocked), by a margin beyond rounding: those points `clear` refuses, so they need
@@ -152,7 +149,7 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
         s.dm0[k] = axis_x.dot(axis);
         s.m1[k] = step * axis_y.dot(axis);
         s.inverse[k] = std::abs(s.m1[k]) > 1e-12 ? 1.0 / s.m1[k] : 0.0;
-        s.bound[k] = o.footprint.half_extent[k] + r + kMargin - kSureM;
+        s.bound[k] = o.footprint.half_extent[k] + r + kMargin - core::kBeyondRoundingM;
       }
       sure.push_back(s);
     }
@@ -178,18 +175,17 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
       for (int iy = static_cast<int>(std::ceil(lo)); iy <= last; ++iy) blocked[iy] = 1;
     }
   };
-  // The grid's offsets, as grid_point computes them.
   thread_local std::vector<double> along_y;
   along_y.resize(static_cast<size_t>(ny) + 1);
-  for (int iy = 0; iy <= ny; ++iy) along_y[iy] = ny > 0 ? -ay + 2.0 * ay * iy / ny : 0.0;
+  for (int iy = 0; iy <= ny; ++iy) along_y[iy] = offset(iy, ny, ay);
   std::optional<Vec3> best;
   double best_score = 1e9;
   for (int ix = 0; ix <= nx; ++ix) {
-    const double a = nx > 0 ? -ax + 2.0 * ax * ix / nx : 0.0;
+    const double a = offset(ix, nx, ax);
     mark_column(a);
     for (int iy = 0; iy <= ny; ++iy) {
       if (blocked[iy]) continue;
-      const Vec2 p(rect.center + a * axis_x + along_y[iy] * axis_y);
+      const Vec2 p = grid_point(a, along_y[iy]);
       // The push's moment arm about the centre turns the box; distance along the push matters
       // less. So rank by the perpendicular offset first.
       const Vec2 offset = p - rect.center;

@@ -146,12 +146,10 @@ std::vector<Vec2> RectPolygon(const OrientedRect& rect) {
 
 namespace {
 
-// Shapes further apart than this (m) clip to nothing, whatever the rounding.
-constexpr double kApartM = 1e-7;
-
 // Rectangles whose circumscribed circles lie apart share nothing.
 bool CirclesApart(const OrientedRect& a, const OrientedRect& b) {
-  return (a.center - b.center).norm() > a.half_extent.norm() + b.half_extent.norm() + kApartM;
+  return (a.center - b.center).norm() >
+         a.half_extent.norm() + b.half_extent.norm() + kBeyondRoundingM;
 }
 
 // The area of the overlap of two convex quadrilaterals: ClipConvexInto's passes and
@@ -185,12 +183,12 @@ double RectOverlapArea(const RectCorners& a, const RectCorners& b) {
 
 namespace {
 
-// An axis-aligned bounding box, and whether two of them come within kApartM of each other.
+// An axis-aligned bounding box, and whether two of them come within kBeyondRoundingM of each other.
 struct Bounds {
   Vec2 lo, hi;
   bool Meets(const Bounds& other) const {
-    return lo.x() <= other.hi.x() + kApartM && other.lo.x() <= hi.x() + kApartM &&
-           lo.y() <= other.hi.y() + kApartM && other.lo.y() <= hi.y() + kApartM;
+    return lo.x() <= other.hi.x() + kBeyondRoundingM && other.lo.x() <= hi.x() + kBeyondRoundingM &&
+           lo.y() <= other.hi.y() + kBeyondRoundingM && other.lo.y() <= hi.y() + kBeyondRoundingM;
   }
 };
 

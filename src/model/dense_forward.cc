@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "clutterpick/core/cpu.h"
+
 namespace clutterpick::model {
 
 namespace {
@@ -187,11 +189,6 @@ void Rows(int rows, const float* x, int x_stride, int in, const float* packed, c
   }
 }
 
-bool HasAvx2() {
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return has;
-}
-
 }  // namespace
 
 void DenseForward::AddLayer(const float* weight, const float* bias, int in, int out) {
@@ -214,7 +211,7 @@ void DenseForward::AddLayer(const float* weight, const float* bias, int in, int 
 void DenseForward::Forward(const float* x, int n, float* y) const {
   if (layers_.empty() || n <= 0) return;
   thread_local std::vector<float> buffers[2];
-  const bool avx2 = HasAvx2();
+  const bool avx2 = core::CpuHasAvx2Fma();
   const float* in_rows = x;
   int in_stride = layers_.front().in;
   for (size_t l = 0; l < layers_.size(); ++l) {

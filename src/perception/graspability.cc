@@ -7,6 +7,8 @@
 #include <limits>
 #include <numbers>
 
+#include "clutterpick/core/cpu.h"
+
 namespace clutterpick::perception {
 
 using core::Vec2;
@@ -14,11 +16,6 @@ using core::Vec2;
 GraspabilityEvaluator::GraspabilityEvaluator(const GraspabilityConfig& config) : config_(config) {}
 
 namespace {
-
-bool CpuHasAvx2() {
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has;
-}
 
 // Scores closer than this are a tie.
 constexpr double kScoreTie = 0.02;
@@ -217,17 +214,16 @@ bool RangeInBand(const std::array<Vec2, 4>& corners, double lo_v, double hi_v, d
 }
 
 // The cells k of a row whose centres lie inside a rectangle: |l0 + k l1| <= half on each of its
-// axes. Narrowed axis by axis to those surely inside (by kSureM, beyond any rounding) and those
+// axes. Narrowed axis by axis to those surely inside (by core::kBeyondRoundingM) and those
 // maybe inside (not surely outside).
 struct RowSpans {
-  static constexpr double kSureM = 1e-7;
   double sure_lo = -1e9, sure_hi = 1e9, maybe_lo = -1e9, maybe_hi = 1e9;
 
   void Narrow(double l0, double l1, double half, int cells) {
     if (std::abs(l1) < 1e-12) {
       const double spread = std::abs(l1) * cells;
-      if (std::abs(l0) + spread > half - kSureM) sure_hi = -2e9;
-      if (std::abs(l0) - spread > half + kSureM) maybe_hi = -2e9;
+      if (std::abs(l0) + spread > half - core::kBeyondRoundingM) sure_hi = -2e9;
+      if (std::abs(l0) - spread > half + core::kBeyondRoundingM) maybe_hi = -2e9;
       return;
     }
     auto narrow = [&](double bound, double* lo, double* hi) {
@@ -235,8 +231,8 @@ struct RowSpans {
       *lo = std::max(*lo, std::min(a, b));
       *hi = std::min(*hi, std::max(a, b));
     };
-    narrow(half - kSureM, &sure_lo, &sure_hi);
-    narrow(half + kSureM, &maybe_lo, &maybe_hi);
+    narrow(half - core::kBeyondRoundingM, &sure_lo, &sure_hi);
+    narrow(half + core::kBeyondRoundingM, &maybe_lo, &maybe_hi);
   }
   static int Clamp(double k) { return static_cast<int>(std::clamp(k, -1e8, 1e8)); }
   int SureFirst() const { return Clamp(std::ceil(sure_lo)); }
@@ -350,7 +346,7 @@ const int32_t* GraspabilityEvaluator::SampleTable(const Layout& layout, double y
   const int n_base = layout.n_base();
   const int cols = col_hi - col_lo + 1;
   entry.index.resize(static_cast<size_t>(row_hi - row_lo + 1) * cols);
-  const bool avx2 = config_.avx2 && CpuHasAvx2();
+  const bool avx2 = config_.avx2 && core::CpuHasAvx2();
   for (int j = row_lo; j <= row_hi; ++j) {
     const Vec2 row = (j - layout.half_rotated) * ay;
     int32_t* out = entry.index.data() + static_cast<size_t>(j - row_lo) * cols;
@@ -438,7 +434,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
   GraspEvaluation best;
   double best_rank = -1.0;
   std::vector<float>& row_blurred = row_blurred_;
-  const bool avx2 = config_.avx2 && CpuHasAvx2();
+  const bool avx2 = config_.avx2 && core::CpuHasAvx2();
   for (size_t d = 0; d < yaws_.size(); ++d) {
     const double yaw = yaws_[d];
     const double slant_deg = slants_deg_[d];
@@ -725,7 +721,7 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
     const core::RectFrame frame(rect);
     for (int j = j0; j <= j1; ++j) {
       // Along the row a cell centre's coordinates in the box's frame are affine in k: the cells
-      // surely inside (by kSureM, beyond rounding) are painted untested, those surely outside
+      // surely inside (by core::kBeyondRoundingM) are painted untested, those surely outside
       // skipped, and only the few between tested.
       RowSpans spans;
       for (int a = 0; a < 2; ++a) {
