@@ -122,10 +122,12 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
   const int ny = 2 * static_cast<int>(std::ceil(ay / kStep - 1e-9));
   const Vec2 axis_x = rect.AxisX(), axis_y = rect.AxisY();
   // Grid point i of n along a half extent, and the point at two such offsets.
-  auto offset = [](int i, int n, double half) { return n > 0 ? -half + 2.0 * half * i / n : 0.0; };
+  auto grid_offset = [](int i, int n, double half) {
+    return n > 0 ? -half + 2.0 * half * i / n : 0.0;
+  };
   auto grid_point = [&](double a, double b) { return Vec2(rect.center + a * axis_x + b * axis_y); };
   // The centre is the only point of score 0, and most presses find it clear.
-  const Vec2 centre = grid_point(offset(nx / 2, nx, ax), offset(ny / 2, ny, ay));
+  const Vec2 centre = grid_point(grid_offset(nx / 2, nx, ax), grid_offset(ny / 2, ny, ay));
   if (clear(centre, centre + distance * direction)) return Vec3(centre.x(), centre.y(), top);
   // Where a grown obstacle surely contains the point (it is covered) or the sweep's end (its
   // way is blocked), by a margin beyond rounding: those points `clear` refuses, so they need
@@ -177,11 +179,11 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
   };
   thread_local std::vector<double> along_y;
   along_y.resize(static_cast<size_t>(ny) + 1);
-  for (int iy = 0; iy <= ny; ++iy) along_y[iy] = offset(iy, ny, ay);
+  for (int iy = 0; iy <= ny; ++iy) along_y[iy] = grid_offset(iy, ny, ay);
   std::optional<Vec3> best;
   double best_score = 1e9;
   for (int ix = 0; ix <= nx; ++ix) {
-    const double a = offset(ix, nx, ax);
+    const double a = grid_offset(ix, nx, ax);
     mark_column(a);
     for (int iy = 0; iy <= ny; ++iy) {
       if (blocked[iy]) continue;

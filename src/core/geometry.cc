@@ -20,9 +20,7 @@ std::array<Vec2, 4> CornersAt(const Vec2& center, const Vec2& ex, const Vec2& ey
 
 }  // namespace
 
-std::array<Vec2, 4> OrientedRect::Corners() const {
-  return CornersAt(center, AxisX() * half_extent.x(), AxisY() * half_extent.y());
-}
+std::array<Vec2, 4> OrientedRect::Corners() const { return RectCorners(*this).corners; }
 
 RectCorners::RectCorners(const OrientedRect& r) : rect(r) {
   // AxisX() and AxisY() from one cosine and one sine.

@@ -11,11 +11,11 @@ namespace clutterpick::core {
 using Vec2 = Eigen::Vector2d;
 using Vec3 = Eigen::Vector3d;
 
-// A rectangle in the table plane: centre (m), rotation about z (rad), half edge lengths (m).
 // A distance (m) far beyond the rounding of metre-scale coordinates: shapes further apart than
 // this are apart, and a point further inside a shape is inside, whatever the rounding.
 inline constexpr double kBeyondRoundingM = 1e-7;
 
+// A rectangle in the table plane: centre (m), rotation about z (rad), half edge lengths (m).
 struct OrientedRect {
   Vec2 center = Vec2::Zero();
   double yaw = 0.0;
