@@ -206,10 +206,17 @@ struct CoverScratch {
   std::vector<const std::vector<Vec2>*> overlapping;
   std::vector<Bounds> bounds;
   std::vector<std::vector<Vec2>> clipped;
+  std::vector<const std::vector<Vec2>*> first;  // each overlapping cover's clip of the base
   std::vector<double> clipped_area;
   std::vector<std::vector<Vec2>> levels;
   std::vector<Vec2> scratch;
 };
+
+// One per thread, shared by CoveredArea's forms: its buffers grow to the largest pile seen.
+CoverScratch& Scratch() {
+  thread_local CoverScratch scratch;
+  return scratch;
+}
 
 // Adds the terms of the subsets that start at or after `first` under `region` (depth terms in).
 void VisitCovers(CoverScratch& c, size_t first, const std::vector<Vec2>& region, size_t depth,
@@ -226,6 +233,17 @@ void VisitCovers(CoverScratch& c, size_t first, const std::vector<Vec2>& region,
   }
 }
 
+// The inclusion-exclusion's sum once its first level (`first`, `clipped_area`) is known.
+double SumCovers(CoverScratch& c, const std::vector<Vec2>& base) {
+  if (c.levels.size() < c.overlapping.size() + 1) c.levels.resize(c.overlapping.size() + 1);
+  double area = 0.0;
+  for (size_t i = 0; i < c.overlapping.size(); ++i) {
+    area += c.clipped_area[i];
+    VisitCovers(c, i + 1, *c.first[i], 1, &area);
+  }
+  return std::clamp(area, 0.0, std::max(0.0, PolygonArea(base)));
+}
+
 }  // namespace
 
 double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<Vec2>>& covers,
@@ -233,9 +251,10 @@ double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<
   // Inclusion-exclusion: area(U_i A_i n B) = sum over non-empty subsets S of
   // (-1)^(|S|+1) area(n_{i in S} A_i n B). Every intersection of convex sets is convex, so each
   // term is one more clip; a subset whose intersection is empty prunes all of its supersets.
-  thread_local CoverScratch c;
+  CoverScratch& c = Scratch();
   c.overlapping.clear();
   c.bounds.clear();
+  c.first.clear();
   const Bounds base_bounds = BoundsOf(base);
   for (size_t i = 0; i < count; ++i) {
     // A cover whose bounding box lies clear of the base's shares no area with it: the clip
@@ -243,24 +262,35 @@ double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<
     const Bounds bounds = BoundsOf(covers[i]);
     if (!base_bounds.Meets(bounds)) continue;
     const size_t m = c.overlapping.size();
-    if (c.clipped.size() <= m) {
-      c.clipped.resize(m + 1);
-      c.clipped_area.resize(m + 1);
-    }
+    if (c.clipped.size() <= m) c.clipped.resize(m + 1);
+    if (c.clipped_area.size() <= m) c.clipped_area.resize(m + 1);
     ClipConvexInto(base, covers[i], &c.clipped[m], &c.scratch);
     c.clipped_area[m] = PolygonArea(c.clipped[m]);
     if (!(c.clipped_area[m] > 0.0)) continue;
     c.overlapping.push_back(&covers[i]);
     c.bounds.push_back(bounds);
   }
-  if (c.levels.size() < c.overlapping.size() + 1) c.levels.resize(c.overlapping.size() + 1);
   // The first level's terms are the clips just made.
-  double area = 0.0;
-  for (size_t i = 0; i < c.overlapping.size(); ++i) {
-    area += c.clipped_area[i];
-    VisitCovers(c, i + 1, c.clipped[i], 1, &area);
+  for (size_t m = 0; m < c.overlapping.size(); ++m) c.first.push_back(&c.clipped[m]);
+  return SumCovers(c, base);
+}
+
+double CoveredAreaOfClips(const std::vector<Vec2>& base,
+                          const std::vector<std::vector<Vec2>>& covers,
+                          const std::vector<std::vector<Vec2>>& clips, size_t count) {
+  // A clip of positive area means the bounds meet, so CoveredArea would keep every one.
+  CoverScratch& c = Scratch();
+  c.overlapping.clear();
+  c.bounds.clear();
+  c.first.clear();
+  c.clipped_area.clear();
+  for (size_t i = 0; i < count; ++i) {
+    c.overlapping.push_back(&covers[i]);
+    c.bounds.push_back(BoundsOf(covers[i]));
+    c.first.push_back(&clips[i]);
+    c.clipped_area.push_back(PolygonArea(clips[i]));
   }
-  return std::clamp(area, 0.0, std::max(0.0, PolygonArea(base)));
+  return SumCovers(c, base);
 }
 
 double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<Vec2>>& covers) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <numeric>
 #include <optional>
@@ -116,10 +117,52 @@ double ClampedMargin(const core::RectCorners& footprint,
   return std::clamp(core::SupportMargin(footprint, supports), -kMarginClampM, kMarginClampM);
 }
 
+// The overlap areas of footprint pairs, each worked out once when first asked: the slide
+// geometry and the contact relations ask for the same pairs, the "carry" passes again and again.
+// RectOverlapArea(k, j) and (j, k) may differ in the last bit, so the order is kept.
+class PairOverlaps {
+ public:
+  PairOverlaps(const std::array<core::RectCorners, kSlots>& footprints, const Vec2& shift)
+      : footprints_(footprints), shift_(shift) {}
+  // Slot k's footprint now against slot j's.
+  double Still(int k, int j) {
+    double& area = still_[k][j];
+    if (std::isnan(area)) area = core::RectOverlapArea(footprints_[k], footprints_[j]);
+    return area;
+  }
+  // Slot k's footprint moved by the shift against slot j's now.
+  double Moved(int k, int j) {
+    double& area = moved_[k][j];
+    if (std::isnan(area)) area = core::RectOverlapArea(Shifted(k), footprints_[j]);
+    return area;
+  }
+  const core::RectCorners& Shifted(int k) {
+    if (!shifted_known_[k]) {
+      shifted_[k] = footprints_[k].Shifted(shift_);
+      shifted_known_[k] = true;
+    }
+    return shifted_[k];
+  }
+
+ private:
+  static constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
+  using Table = std::array<std::array<double, kSlots>, kSlots>;
+  static Table Unknown() {
+    Table table;
+    for (auto& row : table) row.fill(kUnknown);
+    return table;
+  }
+  const std::array<core::RectCorners, kSlots>& footprints_;
+  Vec2 shift_;
+  Table still_ = Unknown(), moved_ = Unknown();
+  std::array<core::RectCorners, kSlots> shifted_;
+  std::array<bool, kSlots> shifted_known_{};
+};
+
 // `footprints[k]`: slot k's footprint now (present slots only); `shift`: the commanded move.
 std::array<SlideGeometry, kSlots> GeometryAfterSlide(
     const core::State& slots, const std::array<core::RectCorners, kSlots>& footprints,
-    const Vec2& shift, bool held, double rest_gap_m) {
+    PairOverlaps& overlaps, bool held, double rest_gap_m) {
   std::array<SlideGeometry, kSlots> out;
   std::array<core::YawBox, kSlots> boxes;
   for (int k = 0; k < kSlots; ++k) {
@@ -134,14 +177,12 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(
           std::abs(boxes[j].Top() - boxes[k].Bottom()) > rest_gap_m) {
         continue;
       }
-      resting[k][j] = core::RectOverlapArea(footprints[k], footprints[j]);
+      resting[k][j] = overlaps.Still(k, j);
     }
   }
   auto runs_into = [&](int k, int j) {  // k, moved by the shift, runs into j where it is now
     if (!SideBySide(boxes[k], boxes[j], rest_gap_m)) return false;
-    return core::RectOverlapArea(footprints[k].Shifted(shift), footprints[j]) -
-               core::RectOverlapArea(footprints[k], footprints[j]) >
-           kCollisionAreaM2;
+    return overlaps.Moved(k, j) - overlaps.Still(k, j) > kCollisionAreaM2;
   };
   // "carry": grow the moving set from slot 0, pass after pass, until nothing changes.
   std::array<bool, kSlots> moving{};
@@ -177,9 +218,9 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(
   }
 
   std::array<core::RectCorners, kSlots> stay = footprints, carry = footprints;
-  stay[0] = stay[0].Shifted(shift);
+  stay[0] = overlaps.Shifted(0);
   for (int k = 0; k < kSlots; ++k) {
-    if (moving[k]) carry[k] = carry[k].Shifted(shift);
+    if (moving[k]) carry[k] = overlaps.Shifted(k);
   }
   thread_local std::vector<core::RectCorners> supports_stay, supports_carry;  // reused
   for (int k = 0; k < kSlots; ++k) {
@@ -227,9 +268,9 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
       footprints[k] = core::RectCorners(slots.objects[k].Geometry().Footprint());
     }
   }
-  const std::array<SlideGeometry, kSlots> after =
-      GeometryAfterSlide(slots, footprints, action.distance_m * frame.along, action.supported,
-                         features.support.rest_gap_m);
+  PairOverlaps overlaps(footprints, action.distance_m * frame.along);
+  const std::array<SlideGeometry, kSlots> after = GeometryAfterSlide(
+      slots, footprints, overlaps, action.supported, features.support.rest_gap_m);
   for (int k = 0; k < kSlots; ++k) {
     const core::ObjectState& o = slots.objects[k];
     float* f = input + k * kFeaturesPerSlot;
@@ -246,7 +287,7 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     for (int r = 0; r < 2; ++r) {
       const core::ObjectState& other = slots.objects[r];
       if (r == k || !other.present || (r == 1 && !action.supported)) continue;
-      relation[2 * r] = core::RectOverlapArea(footprint, footprints[r]) / footprint.rect.Area();
+      relation[2 * r] = overlaps.Still(k, r) / footprint.rect.Area();
       relation[2 * r + 1] = std::clamp(o.Geometry().Bottom() - other.Geometry().Top(), -0.05, 0.05);
     }
     const double values[kFeaturesPerSlot] = {xy.x(),

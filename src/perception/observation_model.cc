@@ -33,9 +33,9 @@ struct RowEdge {
 struct Workspace {
   std::vector<Vec2> footprint;
   std::vector<Vec2> points;
-  std::vector<Vec2> clipped;
   std::vector<Vec2> scratch;
   std::vector<std::vector<Vec2>> hulls;  // the first `hull_count` are in use
+  std::vector<std::vector<Vec2>> clips;  // the footprint clipped by each of those hulls
   size_t hull_count = 0;
   std::vector<std::vector<RowEdge>> edges;  // each hull's, for the rows of the visible grid
   std::vector<std::pair<int, int>> hidden;  // one row's hidden cell ranges
@@ -130,12 +130,19 @@ void PredictObservationInto(const core::State& state, const cell::CameraIntrinsi
       std::vector<Vec2>& hull = hulls[w.hull_count];
       Silhouette(other, top, camera_z, &w.points, &hull);
       if (hull.size() < 3) continue;
-      core::ClipConvexInto(footprint, hull, &w.clipped, &w.scratch);
-      if (core::PolygonArea(w.clipped) > 0.0) ++w.hull_count;
+      if (w.clips.size() <= w.hull_count) {
+        // Room for any clip of a rectangle by a box's silhouette (at most 4 + 8 corners, and a
+        // clip's pass sizes its buffer for twice its input), so that a new state's clip does
+        // not grow it.
+        w.clips.emplace_back().reserve(24);
+      }
+      core::ClipConvexInto(footprint, hull, &w.clips[w.hull_count], &w.scratch);
+      if (core::PolygonArea(w.clips[w.hull_count]) > 0.0) ++w.hull_count;
     }
     PredictedBox& out = predicted[i];
     const double area = rect.Area();
-    out.visible_area_m2 = std::max(0.0, area - core::CoveredArea(footprint, hulls, w.hull_count));
+    out.visible_area_m2 =
+        std::max(0.0, area - core::CoveredAreaOfClips(footprint, hulls, w.clips, w.hull_count));
     out.visible_fraction = out.visible_area_m2 / area;
     out.visible = out.visible_area_m2 > min_visible_area_m2;
     out.yaw = core::WrapHalfTurn(box.yaw);

@@ -88,8 +88,9 @@ std::vector<Vec2> TextbookClip(const std::vector<Vec2>& subject, const std::vect
 
 TEST(GeometryTest, ClipsAndRectCornersGiveTheTextbooksAnswersBitForBit) {
   // The clip skips passes that keep every vertex and the rectangle overlaps clip on fixed
-  // buffers; a rectangle's corners may be worked out once and shifted. None of it may change a
-  // value: the model's inputs and the planner's decisions depend on every bit.
+  // buffers; a rectangle's corners may be worked out once and shifted; a covered area may start
+  // from clips already made. None of it may change a value: the model's inputs and the planner's
+  // decisions depend on every bit.
   Rng rng(12);
   int overlapping = 0;
   for (int i = 0; i < 5000; ++i) {
@@ -118,6 +119,17 @@ TEST(GeometryTest, ClipsAndRectCornersGiveTheTextbooksAnswersBitForBit) {
     EXPECT_EQ(RectOverlapArea(a_moved, b), area) << i;
     EXPECT_EQ(RectOverlapArea(ca_moved, support_corners.front()), area) << i;
     EXPECT_EQ(CoveredArea(ca_moved, support_corners), CoveredArea(a_moved, supports)) << i;
+    // A caller's own clips stand for the first level (the predicted observation's).
+    std::vector<std::vector<Vec2>> covers, clips;
+    for (const OrientedRect& s : supports) {
+      std::vector<Vec2> clip = ClipConvex(RectPolygon(a_moved), RectPolygon(s));
+      if (PolygonArea(clip) <= 0.0) continue;
+      covers.push_back(RectPolygon(s));
+      clips.push_back(std::move(clip));
+    }
+    EXPECT_EQ(CoveredAreaOfClips(RectPolygon(a_moved), covers, clips, covers.size()),
+              CoveredArea(a_moved, supports))
+        << i;
     const double margin = SupportMargin(ca_moved, support_corners);
     const double expected = SupportMargin(a_moved, supports);
     EXPECT_TRUE(margin == expected || (std::isinf(margin) && std::isinf(expected))) << i;

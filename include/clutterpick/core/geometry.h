@@ -116,6 +116,11 @@ double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<
 // The same for the first `count` of `covers`.
 double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<Vec2>>& covers,
                    size_t count);
+// The same for a caller that has clipped `base` with each cover already: `clips[i]` is
+// ClipConvexInto(base, covers[i]), of positive area, for each of the first `count`.
+double CoveredAreaOfClips(const std::vector<Vec2>& base,
+                          const std::vector<std::vector<Vec2>>& covers,
+                          const std::vector<std::vector<Vec2>>& clips, size_t count);
 
 // Convex hull of a point set, counter-clockwise, without collinear points (Andrew's monotone
 // chain). Fewer than three distinct points give what there is.
