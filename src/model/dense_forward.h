@@ -1,5 +1,7 @@
 #pragma once
 
+#include <cstddef>
+#include <new>
 #include <vector>
 
 namespace clutterpick::model {
@@ -9,6 +11,19 @@ namespace clutterpick::model {
 // sums its inputs in index order with fused multiply-adds, whatever the batch size, so a sample's
 // result does not depend on the batch it is in. AVX2 and FMA where the CPU has them (checked at
 // run time), else the same arithmetic one lane at a time.
+// Storage on 64-byte boundaries: a panel's row of 16 weights is then one cache line.
+template <typename T>
+struct CacheLineAllocator {
+  using value_type = T;
+  static constexpr std::align_val_t kAlignment{64};
+  CacheLineAllocator() = default;
+  template <typename U>
+  CacheLineAllocator(const CacheLineAllocator<U>&) {}
+  T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlignment)); }
+  void deallocate(T* p, size_t) { ::operator delete(p, kAlignment); }
+  bool operator==(const CacheLineAllocator&) const { return true; }
+};
+
 class DenseForward {
  public:
   // `weight` is the layer's [out][in] matrix, row-major (LibTorch's Linear); ReLU follows every
@@ -24,8 +39,8 @@ class DenseForward {
  private:
   struct Layer {
     int in = 0, out = 0, panels = 0;
-    std::vector<float> packed;  // [panel][in][16]
-    std::vector<float> bias;    // [panels * 16], zero past `out`
+    std::vector<float, CacheLineAllocator<float>> packed;  // [panel][in][16]
+    std::vector<float> bias;                               // [panels * 16], zero past `out`
   };
   std::vector<Layer> layers_;
 };
