@@ -136,6 +136,10 @@ void RectPolygonInto(const OrientedRect& rect, std::vector<Vec2>* out) {
   out->assign(corners.begin(), corners.end());
 }
 
+void RectPolygonInto(const RectCorners& rect, std::vector<Vec2>* out) {
+  out->assign(rect.corners.begin(), rect.corners.end());
+}
+
 std::vector<Vec2> RectPolygon(const OrientedRect& rect) {
   std::vector<Vec2> polygon;
   RectPolygonInto(rect, &polygon);
@@ -299,19 +303,13 @@ double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<
 
 namespace {
 
-// A rectangle's corners as a polygon, worked out or given.
-void PolygonOf(const OrientedRect& rect, std::vector<Vec2>* out) { RectPolygonInto(rect, out); }
-void PolygonOf(const RectCorners& rect, std::vector<Vec2>* out) {
-  out->assign(rect.corners.begin(), rect.corners.end());
-}
-
 template <typename Rect>
 double CoveredRectArea(const Rect& base, const std::vector<Rect>& covers) {
   thread_local std::vector<std::vector<Vec2>> cover_polygons;
   thread_local std::vector<Vec2> base_polygon;
   if (cover_polygons.size() < covers.size()) cover_polygons.resize(covers.size());
-  for (size_t i = 0; i < covers.size(); ++i) PolygonOf(covers[i], &cover_polygons[i]);
-  PolygonOf(base, &base_polygon);
+  for (size_t i = 0; i < covers.size(); ++i) RectPolygonInto(covers[i], &cover_polygons[i]);
+  RectPolygonInto(base, &base_polygon);
   return CoveredArea(base_polygon, cover_polygons, covers.size());
 }
 
@@ -319,10 +317,10 @@ template <typename Rect>
 double RectSupportMargin(const Rect& footprint, const std::vector<Rect>& supports,
                          const Vec2& point) {
   thread_local std::vector<Vec2> base, support_polygon, overlap, scratch, contact, hull;
-  PolygonOf(footprint, &base);
+  RectPolygonInto(footprint, &base);
   contact.clear();
   for (const Rect& support : supports) {
-    PolygonOf(support, &support_polygon);
+    RectPolygonInto(support, &support_polygon);
     ClipConvexInto(base, support_polygon, &overlap, &scratch);
     contact.insert(contact.end(), overlap.begin(), overlap.end());
   }

@@ -48,7 +48,7 @@ void ShiftedOcclusionRatios(const State& state, int object, const Vec2* shifts, 
   const RectCorners top(base.Geometry().Footprint());
   for (int s = 0; s < count; ++s) {
     const RectCorners moved = top.Shifted(shifts[s]);
-    top_polygon.assign(moved.corners.begin(), moved.corners.end());
+    RectPolygonInto(moved, &top_polygon);
     ratios[s] = CoveredArea(top_polygon, covers, above) / moved.rect.Area();
   }
 }

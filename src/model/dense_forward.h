@@ -6,11 +6,6 @@
 
 namespace clutterpick::model {
 
-// The inference pass of a small multilayer perceptron on weights packed for the CPU: per layer,
-// panels of 16 outputs whose weights lie in the order the inner loop reads them. Every output
-// sums its inputs in index order with fused multiply-adds, whatever the batch size, so a sample's
-// result does not depend on the batch it is in. AVX2 and FMA where the CPU has them (checked at
-// run time), else the same arithmetic one lane at a time.
 // Storage on 64-byte boundaries: a panel's row of 16 weights is then one cache line.
 template <typename T>
 struct CacheLineAllocator {
@@ -24,6 +19,11 @@ struct CacheLineAllocator {
   bool operator==(const CacheLineAllocator&) const { return true; }
 };
 
+// The inference pass of a small multilayer perceptron on weights packed for the CPU: per layer,
+// panels of 16 outputs whose weights lie in the order the inner loop reads them. Every output
+// sums its inputs in index order with fused multiply-adds, whatever the batch size, so a sample's
+// result does not depend on the batch it is in. AVX2 and FMA where the CPU has them (checked at
+// run time), else the same arithmetic one lane at a time.
 class DenseForward {
  public:
   // `weight` is the layer's [out][in] matrix, row-major (LibTorch's Linear); ReLU follows every

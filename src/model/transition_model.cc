@@ -123,7 +123,12 @@ double ClampedMargin(const core::RectCorners& footprint,
 class PairOverlaps {
  public:
   PairOverlaps(const std::array<core::RectCorners, kSlots>& footprints, const Vec2& shift)
-      : footprints_(footprints), shift_(shift) {}
+      : footprints_(footprints) {
+    for (int k = 0; k < kSlots; ++k) shifted_[k] = footprints[k].Shifted(shift);
+  }
+  const std::array<core::RectCorners, kSlots>& footprints() const { return footprints_; }
+  // Slot k's footprint moved by the shift.
+  const core::RectCorners& Shifted(int k) const { return shifted_[k]; }
   // Slot k's footprint now against slot j's.
   double Still(int k, int j) {
     double& area = still_[k][j];
@@ -133,15 +138,8 @@ class PairOverlaps {
   // Slot k's footprint moved by the shift against slot j's now.
   double Moved(int k, int j) {
     double& area = moved_[k][j];
-    if (std::isnan(area)) area = core::RectOverlapArea(Shifted(k), footprints_[j]);
+    if (std::isnan(area)) area = core::RectOverlapArea(shifted_[k], footprints_[j]);
     return area;
-  }
-  const core::RectCorners& Shifted(int k) {
-    if (!shifted_known_[k]) {
-      shifted_[k] = footprints_[k].Shifted(shift_);
-      shifted_known_[k] = true;
-    }
-    return shifted_[k];
   }
 
  private:
@@ -153,16 +151,15 @@ class PairOverlaps {
     return table;
   }
   const std::array<core::RectCorners, kSlots>& footprints_;
-  Vec2 shift_;
-  Table still_ = Unknown(), moved_ = Unknown();
   std::array<core::RectCorners, kSlots> shifted_;
-  std::array<bool, kSlots> shifted_known_{};
+  Table still_ = Unknown(), moved_ = Unknown();
 };
 
-// `footprints[k]`: slot k's footprint now (present slots only); `shift`: the commanded move.
-std::array<SlideGeometry, kSlots> GeometryAfterSlide(
-    const core::State& slots, const std::array<core::RectCorners, kSlots>& footprints,
-    PairOverlaps& overlaps, bool held, double rest_gap_m) {
+// `overlaps` holds each slot's footprint now (present slots only) and moved by the command.
+std::array<SlideGeometry, kSlots> GeometryAfterSlide(const core::State& slots,
+                                                     PairOverlaps& overlaps, bool held,
+                                                     double rest_gap_m) {
+  const std::array<core::RectCorners, kSlots>& footprints = overlaps.footprints();
   std::array<SlideGeometry, kSlots> out;
   std::array<core::YawBox, kSlots> boxes;
   for (int k = 0; k < kSlots; ++k) {
@@ -269,8 +266,8 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     }
   }
   PairOverlaps overlaps(footprints, action.distance_m * frame.along);
-  const std::array<SlideGeometry, kSlots> after = GeometryAfterSlide(
-      slots, footprints, overlaps, action.supported, features.support.rest_gap_m);
+  const std::array<SlideGeometry, kSlots> after =
+      GeometryAfterSlide(slots, overlaps, action.supported, features.support.rest_gap_m);
   for (int k = 0; k < kSlots; ++k) {
     const core::ObjectState& o = slots.objects[k];
     float* f = input + k * kFeaturesPerSlot;
@@ -340,8 +337,8 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     }
     if (std::abs(held.Geometry().Bottom() - slots.objects[0].Top()) < features.support.rest_gap_m) {
       thread_local std::vector<Vec2> held_polygon, moved_polygon, contact, scratch;
-      held_polygon.assign(footprints[1].corners.begin(), footprints[1].corners.end());
-      moved_polygon.assign(footprints[0].corners.begin(), footprints[0].corners.end());
+      core::RectPolygonInto(footprints[1], &held_polygon);
+      core::RectPolygonInto(footprints[0], &moved_polygon);
       core::ClipConvexInto(held_polygon, moved_polygon, &contact, &scratch);
       if (contact.size() >= 3 && std::abs(core::PolygonArea(contact)) > kCollisionAreaM2) {
         const Vec2 relative = frame.ToFrame(core::PolygonCentroid(contact) - held_xy);

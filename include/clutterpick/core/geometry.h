@@ -153,6 +153,8 @@ bool SegmentIntersection(const Vec2& p0, const Vec2& p1, const Vec2& q0, const V
 // The corners of a rectangle as a counter-clockwise polygon.
 std::vector<Vec2> RectPolygon(const OrientedRect& rect);
 void RectPolygonInto(const OrientedRect& rect, std::vector<Vec2>* out);
+// The same from corners already worked out.
+void RectPolygonInto(const RectCorners& rect, std::vector<Vec2>* out);
 
 // Does the segment from `a` to `b` come within `margin_m` of the rectangle?
 bool SegmentIntersectsRect(const Vec2& a, const Vec2& b, const OrientedRect& rect, double margin_m);
