@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 namespace clutterpick::cell {
@@ -156,10 +157,13 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
       sure.push_back(s);
     }
   }
-  thread_local std::vector<unsigned char> blocked;
-  blocked.resize(static_cast<size_t>(ny) + 1);
-  auto mark_column = [&](double a) {
-    std::fill(blocked.begin(), blocked.end(), 0);
+  // The surely refused rows of column a, as runs ordered by their first row (they may overlap).
+  struct Run {
+    int first, last;
+  };
+  thread_local std::vector<Run> runs;
+  auto refused_runs = [&](double a) {
+    runs.clear();
     for (const Sure& s : sure) {
       double lo = 0.0, hi = ny;
       for (int k = 0; k < 2; ++k) {
@@ -173,29 +177,89 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
         hi = std::min(hi, std::max(t0, t1));
       }
       if (lo > hi) continue;
-      const int last = static_cast<int>(std::floor(hi));
-      for (int iy = static_cast<int>(std::ceil(lo)); iy <= last; ++iy) blocked[iy] = 1;
+      const Run run{static_cast<int>(std::ceil(lo)), static_cast<int>(std::floor(hi))};
+      if (run.first <= run.last) runs.push_back(run);
     }
+    std::sort(runs.begin(), runs.end(),
+              [](const Run& x, const Run& y) { return x.first < y.first; });
   };
   thread_local std::vector<double> along_y;
   along_y.resize(static_cast<size_t>(ny) + 1);
   for (int iy = 0; iy <= ny; ++iy) along_y[iy] = grid_offset(iy, ny, ay);
+  // The score, |cross(offset, direction)| + |offset . direction| / 4, is convex in the grid
+  // offsets (a, b). Along a column it is piecewise linear in b, so its least value there is at
+  // an end or a kink; and the columns' least values rise away from the centre column (a = 0,
+  // score 0). Columns are taken outward from the centre, a side ending at the first column that
+  // cannot beat the best score found.
+  const double cross_a = axis_x.x() * direction.y() - axis_x.y() * direction.x();
+  const double cross_b = axis_y.x() * direction.y() - axis_y.y() * direction.x();
+  const double dot_a = axis_x.dot(direction), dot_b = axis_y.dot(direction);
+  auto score_at = [&](double a, double b) {
+    return std::abs(a * cross_a + b * cross_b) + 0.25 * std::abs(a * dot_a + b * dot_b);
+  };
+  // The column's ends and the kinks between them, in order.
+  auto breakpoints = [&](double a, double* b) {
+    int n = 0;
+    b[n++] = -ay;
+    if (cross_b != 0.0) b[n++] = std::clamp(-a * cross_a / cross_b, -ay, ay);
+    if (dot_b != 0.0) b[n++] = std::clamp(-a * dot_a / dot_b, -ay, ay);
+    b[n++] = ay;
+    std::sort(b, b + n);
+    return n;
+  };
+  // The least score along column a, less a margin far beyond the rounding of a score computed
+  // at a grid point (offsets of a few dm).
+  auto column_floor = [&](double a) {
+    double b[4];
+    const int n = breakpoints(a, b);
+    double floor = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < n; ++i) floor = std::min(floor, score_at(a, b[i]));
+    return floor - 1e-9;
+  };
+  // The scan's order decides between equal scores: the first point of the lowest score in
+  // column-major order is the press point, whichever order the columns are visited in.
   std::optional<Vec3> best;
-  double best_score = 1e9;
-  for (int ix = 0; ix <= nx; ++ix) {
+  double best_score = std::numeric_limits<double>::infinity();
+  int best_ix = 0, best_iy = 0;
+  auto scan_column = [&](int ix) {
     const double a = grid_offset(ix, nx, ax);
-    mark_column(a);
+    refused_runs(a);
+    size_t run = 0;
     for (int iy = 0; iy <= ny; ++iy) {
-      if (blocked[iy]) continue;
+      while (run < runs.size() && runs[run].last < iy) ++run;
+      if (run < runs.size() && runs[run].first <= iy) {
+        iy = runs[run].last;  // past the run
+        continue;
+      }
       const Vec2 p = grid_point(a, along_y[iy]);
       // The push's moment arm about the centre turns the box; distance along the push matters
       // less. So rank by the perpendicular offset first.
       const Vec2 offset = p - rect.center;
       const double score = std::abs(offset.x() * direction.y() - offset.y() * direction.x()) +
                            0.25 * std::abs(offset.dot(direction));
-      if (score >= best_score || !clear(p, p + distance * direction)) continue;
+      const bool better = score < best_score || (score == best_score && best &&
+                                                 (ix < best_ix || (ix == best_ix && iy < best_iy)));
+      if (!better || !clear(p, p + distance * direction)) continue;
       best = Vec3(p.x(), p.y(), top);
       best_score = score;
+      best_ix = ix;
+      best_iy = iy;
+    }
+  };
+  int left = nx / 2, right = nx / 2 + 1;
+  double left_floor = column_floor(grid_offset(left, nx, ax));
+  constexpr double kNone = std::numeric_limits<double>::infinity();
+  double right_floor = right <= nx ? column_floor(grid_offset(right, nx, ax)) : kNone;
+  while (true) {
+    const bool left_open = left >= 0 && left_floor <= best_score;
+    const bool right_open = right <= nx && right_floor <= best_score;
+    if (!left_open && !right_open) break;
+    if (left_open && (!right_open || left_floor <= right_floor)) {
+      scan_column(left--);
+      left_floor = left >= 0 ? column_floor(grid_offset(left, nx, ax)) : kNone;
+    } else {
+      scan_column(right++);
+      right_floor = right <= nx ? column_floor(grid_offset(right, nx, ax)) : kNone;
     }
   }
   return best;

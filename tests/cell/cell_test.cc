@@ -57,7 +57,8 @@ TEST(PressContactTest, PressesTheClearPointOfTheTopNearestThePushLine) {
 }
 
 // The press point by its definition: every point of the grid tested in order, the first of the
-// lowest score kept. PressContact skips the points an obstacle surely refuses.
+// lowest score kept. PressContact skips the points an obstacle surely refuses and the columns
+// that cannot beat the best point found.
 std::optional<Vec3> PressContactByDefinition(const core::State& state, const Vec2& direction,
                                              double distance, const std::optional<Vec3>& supporter,
                                              const HandsConfig& hands) {
