@@ -39,6 +39,8 @@ int UncoveringDirections(const core::State& state, double occlusion, double dist
   core::ShiftedOcclusionRatios(state, 0, shifts, kDirections, after);
   int count = 0;
   for (int d = 0; d < kDirections; ++d) {
+    // The margin is far beyond the rounding by which the shifted ratios may differ from
+    // OcclusionRatio's (1e-12), so both give the same answer.
     uncovering[d] = after[d] < occlusion - 1e-6;
     count += uncovering[d];
   }

@@ -142,9 +142,11 @@ TEST(StateTest, OcclusionRatioIsTheCoveredFractionOfTheTop) {
 
 TEST(StateTest, ShiftedOcclusionRatiosAreThoseOfTheMovedStates) {
   // Boxes strewn over and around the target at random heights; the target moved alone by each
-  // of 16 shifts, its occlusion computed from the moved state.
+  // of 16 shifts, its occlusion computed from the moved state. The shifted ratios are computed
+  // in the target's frame, so they agree to rounding, not bit for bit.
   Rng rng(5);
-  for (int trial = 0; trial < 200; ++trial) {
+  int partly = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
     State state;
     state.objects.push_back(
         {Vec3(0, 0, 0.02), rng.Uniform(-1.5, 1.5), Vec3(0.12, 0.08, 0.04), true});
@@ -162,9 +164,13 @@ TEST(StateTest, ShiftedOcclusionRatiosAreThoseOfTheMovedStates) {
     for (int d = 0; d < 16; ++d) {
       State moved = state;
       moved.objects[0].pos.head<2>() = state.objects[0].pos.head<2>() + shifts[d];
-      EXPECT_EQ(ratios[d], OcclusionRatio(moved)) << trial << " " << d;
+      const double exact = OcclusionRatio(moved);
+      ASSERT_NEAR(ratios[d], exact, 1e-12) << trial << " " << d;
+      partly += exact > 0.0 && exact < 1.0;
     }
   }
+  // Most shifts leave the target partly covered, by one box or several.
+  EXPECT_GT(partly, 10000);
 }
 
 }  // namespace

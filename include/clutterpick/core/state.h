@@ -44,7 +44,8 @@ double OcclusionRatio(const State& state);
 // The same for any present object of the state.
 double OcclusionRatio(const State& state, int object);
 // OcclusionRatio(moved, object) for each `shifts[i]`, where `moved` is `state` with only the
-// object moved by it on the table: the boxes above it are outlined once for all of them.
+// object moved by it on the table, to rounding (within 1e-12): computed in the object's frame,
+// where the covers' intersections are worked out once for all the shifts.
 void ShiftedOcclusionRatios(const State& state, int object, const Vec2* shifts, int count,
                             double* ratios);
 
