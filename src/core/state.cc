@@ -79,9 +79,9 @@ double BoxClipArea(const std::vector<Vec2>& polygon, const Vec2& lo, const Vec2&
 }
 
 // Inclusion-exclusion's terms for covers that stay put while an axis-aligned box moves: each
-// non-empty intersection of covers, with its sign, bounds and area, in depth-first order, so
-// that `skip` passes a term's supersets (which lie inside it) and `subtree` sums their signed
-// areas.
+// non-empty intersection of covers, with its sign, bounds and area, in depth-first order. The
+// terms below a term intersect it with further covers, so they lie inside it: `skip` passes
+// them, and `subtree` sums the signed areas of the term and of those below it.
 struct CoverTerm {
   std::vector<Vec2> polygon;
   double signed_area = 0.0, subtree = 0.0;
@@ -95,7 +95,8 @@ struct CoverTerms {
   std::vector<std::vector<Vec2>> levels;  // the region each depth intersects further
   std::vector<Vec2> scratch;
 
-  // Adds the terms of the subsets of covers[first, count) under `region` (depth covers in).
+  // Adds the terms that intersect levels[depth] (the intersection of `depth` covers) with
+  // further covers of covers[first, count).
   void Add(const std::vector<std::vector<Vec2>>& covers, size_t first, size_t count, size_t depth) {
     for (size_t i = first; i < count; ++i) {
       if (levels.size() <= depth + 1) levels.resize(depth + 2);
@@ -132,10 +133,10 @@ struct CoverTerms {
       const CoverTerm& term = terms[t];
       if (term.lo.x() >= hi.x() || term.hi.x() <= lo.x() || term.lo.y() >= hi.y() ||
           term.hi.y() <= lo.y()) {
-        t = term.skip;  // apart from the box, and so are its supersets
+        t = term.skip;  // apart from the box, and so are the terms below it
       } else if (term.lo.x() >= lo.x() && term.hi.x() <= hi.x() && term.lo.y() >= lo.y() &&
                  term.hi.y() <= hi.y()) {
-        area += term.subtree;  // inside the box, and so are its supersets
+        area += term.subtree;  // inside the box, and so are the terms below it
         t = term.skip;
       } else {
         const double clipped = BoxClipArea(term.polygon, lo, hi, buffers);
