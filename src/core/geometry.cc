@@ -301,6 +301,81 @@ double CoveredArea(const std::vector<Vec2>& base, const std::vector<std::vector<
   return CoveredArea(base, covers, covers.size());
 }
 
+void MovingBoxCoverage::Reset(const std::vector<std::vector<Vec2>>& covers, size_t count) {
+  used_ = 0;
+  Add(covers, 0, count, 0);
+}
+
+void MovingBoxCoverage::Add(const std::vector<std::vector<Vec2>>& covers, size_t first,
+                            size_t count, size_t depth) {
+  for (size_t i = first; i < count; ++i) {
+    if (levels_.size() <= depth + 1) levels_.resize(depth + 2);
+    std::vector<Vec2>& next = levels_[depth + 1];
+    if (depth == 0) {
+      next = covers[i];
+    } else {
+      ClipConvexInto(levels_[depth], covers[i], &next, &scratch_);
+    }
+    const double area = next.empty() ? 0.0 : PolygonArea(next);
+    if (!(area > 0.0)) continue;
+    const size_t index = used_++;
+    if (terms_.size() < used_) terms_.emplace_back();
+    Term& term = terms_[index];
+    term.polygon.assign(next.begin(), next.end());
+    term.signed_area = depth % 2 == 0 ? area : -area;
+    const Bounds bounds = BoundsOf(next);
+    term.lo = bounds.lo;
+    term.hi = bounds.hi;
+    Add(covers, i + 1, count, depth + 1);
+    terms_[index].skip = used_;
+    double subtree = 0.0;
+    for (size_t t = index; t < used_; ++t) subtree += terms_[t].signed_area;
+    terms_[index].subtree = subtree;
+  }
+}
+
+double MovingBoxCoverage::ClippedArea(const std::vector<Vec2>& polygon, const Vec2& lo,
+                                      const Vec2& hi) {
+  const Vec2 corners[4] = {lo, Vec2(hi.x(), lo.y()), hi, Vec2(lo.x(), hi.y())};
+  const Vec2* in = polygon.data();
+  int n = static_cast<int>(polygon.size());
+  for (int e = 0, current = 0; e < 4 && n > 0; ++e) {
+    std::vector<Vec2>& out = buffers_[current];
+    if (out.size() < 2 * static_cast<size_t>(n)) out.resize(2 * static_cast<size_t>(n));
+    if (sides_.size() < static_cast<size_t>(n)) sides_.resize(n);
+    const int count = ClipPass(in, n, corners[e], corners[(e + 1) % 4], sides_.data(), out.data());
+    if (count < 0) continue;  // unchanged
+    in = out.data();
+    n = count;
+    current = 1 - current;
+  }
+  return n < 3 ? 0.0 : std::max(0.0, 0.5 * TwiceArea(in, n));
+}
+
+double MovingBoxCoverage::Covered(const Vec2& lo, const Vec2& hi) {
+  double area = 0.0;
+  for (size_t t = 0; t < used_;) {
+    const Term& term = terms_[t];
+    if (term.lo.x() >= hi.x() || term.hi.x() <= lo.x() || term.lo.y() >= hi.y() ||
+        term.hi.y() <= lo.y()) {
+      t = term.skip;  // apart from the box, and so are the terms below it
+    } else if (term.lo.x() >= lo.x() && term.hi.x() <= hi.x() && term.lo.y() >= lo.y() &&
+               term.hi.y() <= hi.y()) {
+      area += term.subtree;  // inside the box, and so are the terms below it
+      t = term.skip;
+    } else {
+      const double clipped = ClippedArea(term.polygon, lo, hi);
+      if (clipped > 0.0) {
+        area += term.signed_area > 0.0 ? clipped : -clipped;
+        ++t;
+      } else {
+        t = term.skip;
+      }
+    }
+  }
+  return area;
+}
+
 namespace {
 
 template <typename Rect>

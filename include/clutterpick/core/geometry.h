@@ -122,6 +122,36 @@ double CoveredAreaOfClips(const std::vector<Vec2>& base,
                           const std::vector<std::vector<Vec2>>& covers,
                           const std::vector<std::vector<Vec2>>& clips, size_t count);
 
+// CoveredArea of an axis-aligned box that moves under covers that stay put, to rounding
+// (within 1e-12 of it): Reset works out the covers' intersections (inclusion-exclusion's terms)
+// once, and Covered clips only the terms a box cuts. For many positions of one box.
+class MovingBoxCoverage {
+ public:
+  // The first `count` of `covers`, convex counter-clockwise polygons.
+  void Reset(const std::vector<std::vector<Vec2>>& covers, size_t count);
+  // The area of the box [lo, hi] that the covers' union covers.
+  double Covered(const Vec2& lo, const Vec2& hi);
+
+ private:
+  // A non-empty intersection of covers, in depth-first order: the terms below it intersect it
+  // with further covers, so they lie inside it; `skip` passes them, and `subtree` sums the
+  // signed areas of the term and of those below it.
+  struct Term {
+    std::vector<Vec2> polygon;
+    double signed_area = 0.0, subtree = 0.0;
+    Vec2 lo = Vec2::Zero(), hi = Vec2::Zero();
+    size_t skip = 0;
+  };
+  void Add(const std::vector<std::vector<Vec2>>& covers, size_t first, size_t count, size_t depth);
+  double ClippedArea(const std::vector<Vec2>& polygon, const Vec2& lo, const Vec2& hi);
+
+  std::vector<Term> terms_;  // terms_[0, used_)
+  size_t used_ = 0;
+  std::vector<std::vector<Vec2>> levels_;  // the intersection each depth clips further
+  std::vector<Vec2> scratch_, buffers_[2];
+  std::vector<double> sides_;
+};
+
 // Convex hull of a point set, counter-clockwise, without collinear points (Andrew's monotone
 // chain). Fewer than three distinct points give what there is.
 std::vector<Vec2> ConvexHull(std::vector<Vec2> points);
