@@ -62,37 +62,57 @@ const model::MlpModel& ShippedNetwork() {
   return mlp;
 }
 
-const std::vector<float>& PlannerInputs() {
-  static const std::vector<float> inputs = [] {
-    std::vector<float> x;
-    std::vector<std::filesystem::path> files;
-    for (const auto& entry : std::filesystem::directory_iterator(CLUTTERPICK_SOURCE_DIR "/scenes"))
-      files.push_back(entry.path());
-    std::sort(files.begin(), files.end());
-    for (const auto& file : files) {
-      const core::State state = core::StateFromScene(core::LoadScene(file));
-      for (int support = -1; support < state.size(); ++support) {
-        if (support == 0 || (support > 0 && !cell::LiesAboveTarget(state, support))) continue;
-        const core::State slots =
-            model::ToSlots(state, model::SlotOrder(state, 0, std::max(support, -1)));
+// Piles in slot order and slides of the planner's kind: every shipped scene's target slid
+// `distance_m` in each of the 16 directions, holding nothing and holding each box that rests on
+// the target.
+struct PlannerSlides {
+  std::vector<core::State> slots;
+  std::vector<model::SlideAction> actions;
+};
+
+PlannerSlides PlannerSlidesOf(const std::vector<double>& distances_m) {
+  PlannerSlides out;
+  std::vector<std::filesystem::path> files;
+  for (const auto& entry : std::filesystem::directory_iterator(CLUTTERPICK_SOURCE_DIR "/scenes"))
+    files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& file : files) {
+    const core::State state = core::StateFromScene(core::LoadScene(file));
+    for (int support = -1; support < state.size(); ++support) {
+      if (support == 0 || (support > 0 && !cell::LiesAboveTarget(state, support))) continue;
+      const core::State slots =
+          model::ToSlots(state, model::SlotOrder(state, 0, std::max(support, -1)));
+      for (const double distance : distances_m) {
         for (int d = 0; d < core::kSlideDirections; ++d) {
-          const double angle = core::SlideDirectionAngle(d);
-          x.resize(x.size() + model::kInputSize);
-          model::EncodeInput(slots, {angle, 0.03, support > 0},
-                             x.data() + x.size() - model::kInputSize);
+          out.slots.push_back(slots);
+          out.actions.push_back({core::SlideDirectionAngle(d), distance, support > 0});
         }
       }
+    }
+  }
+  return out;
+}
+
+const std::vector<float>& PlannerInputs() {
+  static const std::vector<float> inputs = [] {
+    const PlannerSlides slides = PlannerSlidesOf({0.03});
+    std::vector<float> x(slides.slots.size() * model::kInputSize);
+    for (size_t i = 0; i < slides.slots.size(); ++i) {
+      model::EncodeInput(slides.slots[i], slides.actions[i], x.data() + i * model::kInputSize);
     }
     return x;
   }();
   return inputs;
 }
 
-// The shipped network on `batch` planner inputs at a time, cycling through all of them.
+// The shipped network on `batch` planner inputs at a time, cycling through all of them, on the
+// best kernels this CPU has (second argument 0) or on the AVX2 ones (1).
 void BM_ShippedNetwork(benchmark::State& state) {
   const model::MlpModel& mlp = ShippedNetwork();
   const std::vector<float>& all = PlannerInputs();
   const int batch = static_cast<int>(state.range(0));
+  const auto pass =
+      state.range(1) == 0 ? model::MlpModel::Pass::kPacked : model::MlpModel::Pass::kPackedAvx2;
   const int rows = static_cast<int>(all.size() / model::kInputSize);
   std::vector<std::vector<float>> batches;
   for (int first = 0; first + batch <= rows; first += batch) {
@@ -102,7 +122,7 @@ void BM_ShippedNetwork(benchmark::State& state) {
   }
   size_t next = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(mlp.Outputs(batches[next], false));
+    benchmark::DoNotOptimize(mlp.Outputs(batches[next], pass));
     next = (next + 1) % batches.size();
   }
   state.SetItemsProcessed(state.iterations() * batch);
@@ -111,7 +131,33 @@ void BM_ShippedNetwork(benchmark::State& state) {
       mlp.FlopsPerSample() * static_cast<double>(state.iterations() * batch) * 1e-9,
       benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_ShippedNetwork)->Arg(1)->Arg(16)->Arg(256)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ShippedNetwork)
+    ->ArgsProduct({{1, 16, 256}, {0, 1}})
+    ->ArgNames({"batch", "avx2"})
+    ->Unit(benchmark::kMicrosecond);
+
+// The shipped network's predictions with their input encoding, on `batch` of the planner's
+// slides at a time: four distances, so that at batch 1 the piles cycle through six times more
+// than the memo holds and nearly every call is computed.
+void BM_ShippedPrediction(benchmark::State& state) {
+  const model::MlpModel& mlp = ShippedNetwork();
+  static const PlannerSlides all = PlannerSlidesOf({0.02, 0.03, 0.04, 0.05});
+  const size_t batch = static_cast<size_t>(state.range(0));
+  std::vector<core::State> slots(batch), out;
+  std::vector<model::SlideAction> actions(batch);
+  size_t next = 0;
+  for (auto _ : state) {
+    for (size_t i = 0; i < batch; ++i, next = (next + 1) % all.slots.size()) {
+      slots[i] = all.slots[next];
+      actions[i] = all.actions[next];
+    }
+    mlp.PredictSlotsInto(slots, actions, nullptr, &out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(batch));
+  state.counters["piles"] = static_cast<double>(all.slots.size());
+}
+BENCHMARK(BM_ShippedPrediction)->Arg(1)->Arg(16)->Arg(256)->Unit(benchmark::kMicrosecond);
 
 // Predictions of `batch` piles at a time. A one-row prediction is memoised (a pile asked about
 // again costs a lookup), so at batch 1 the piles cycle through four times more than the memo
@@ -146,7 +192,7 @@ void BM_MlpMemoHit(benchmark::State& state) { RunBatch(state, Network(), 1, /*re
 BENCHMARK(BM_MlpMemoHit)->Unit(benchmark::kMicrosecond);
 
 // The network alone on encoded inputs: the packed pass that predictions use, and LibTorch's.
-void RunNetwork(benchmark::State& state, bool libtorch) {
+void RunNetwork(benchmark::State& state, model::MlpModel::Pass pass) {
   const model::MlpModel& mlp = Network();
   const int batch = static_cast<int>(state.range(0));
   core::Rng rng(2);
@@ -155,14 +201,18 @@ void RunNetwork(benchmark::State& state, bool libtorch) {
   for (int i = 0; i < batch; ++i) {
     model::EncodeInput(slots[i], {0.3, 0.03, true}, inputs.data() + i * model::kInputSize);
   }
-  for (auto _ : state) benchmark::DoNotOptimize(mlp.Outputs(inputs, libtorch));
+  for (auto _ : state) benchmark::DoNotOptimize(mlp.Outputs(inputs, pass));
   state.SetItemsProcessed(state.iterations() * batch);
   state.counters["gflops"] = benchmark::Counter(
       mlp.FlopsPerSample() * static_cast<double>(state.iterations() * batch) * 1e-9,
       benchmark::Counter::kIsRate);
 }
-void BM_NetworkPacked(benchmark::State& state) { RunNetwork(state, false); }
-void BM_NetworkLibTorch(benchmark::State& state) { RunNetwork(state, true); }
+void BM_NetworkPacked(benchmark::State& state) {
+  RunNetwork(state, model::MlpModel::Pass::kPacked);
+}
+void BM_NetworkLibTorch(benchmark::State& state) {
+  RunNetwork(state, model::MlpModel::Pass::kLibTorch);
+}
 BENCHMARK(BM_NetworkPacked)->Arg(1)->Arg(16)->Arg(256)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_NetworkLibTorch)->Arg(1)->Arg(16)->Arg(256)->Unit(benchmark::kMicrosecond);
 

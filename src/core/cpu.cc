@@ -12,4 +12,9 @@ bool CpuHasAvx2Fma() {
   return has;
 }
 
+bool CpuHasAvx512() {
+  static const bool has = CpuHasAvx2Fma() && __builtin_cpu_supports("avx512f");
+  return has;
+}
+
 }  // namespace clutterpick::core

@@ -3,7 +3,9 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <utility>
 
 #include "clutterpick/core/cpu.h"
 
@@ -12,6 +14,11 @@ namespace clutterpick::model {
 namespace {
 
 constexpr int kPanel = 16;
+// Panels per group of the by-input layout: 8 registers of sums in the one-sample AVX-512 pass.
+constexpr int kGroup = 8;
+
+// Outputs in group g of a layer of `panels` panels.
+int GroupWidth(int panels, int g) { return std::min(kGroup, panels - g * kGroup) * kPanel; }
 
 // Eight outputs: the sum plus the bias, through the ReLU where `relu`.
 __attribute__((target("avx2,fma"), always_inline)) inline void Store(__m256 sum, const float* bias,
@@ -133,6 +140,72 @@ __attribute__((target("avx2,fma"))) void KernelOneRowSparse(
   Store(b0, bias + 8, relu, y + 8);
 }
 
+// The AVX-512 forms of the kernels above: a panel's row of 16 weights is one register, and the
+// 32 registers hold the sums of P panels for S samples (up to 4 × 6). Each output's sum is the
+// same fused multiply-adds in the same order, so the results are the AVX2 kernels' bit for bit.
+__attribute__((target("avx512f"), always_inline)) inline void Store512(__m512 sum,
+                                                                       const float* bias, bool relu,
+                                                                       float* y) {
+  __m512 v = _mm512_add_ps(sum, _mm512_loadu_ps(bias));
+  // The zero-masked form: GCC 12's _mm512_max_ps warns of its own undefined register.
+  if (relu) v = _mm512_maskz_max_ps(0xFFFF, v, _mm512_setzero_ps());
+  _mm512_storeu_ps(y, v);
+}
+
+template <int S, int P>
+__attribute__((target("avx512f"))) void KernelRows512(const float* __restrict x, int x_stride,
+                                                      int in, const float* __restrict panel,
+                                                      const float* bias, bool relu, float* y,
+                                                      int y_stride) {
+  const size_t panel_stride = static_cast<size_t>(in) * kPanel;
+  __m512 acc[P][S];
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p) {
+#pragma GCC unroll 16
+    for (int s = 0; s < S; ++s) acc[p][s] = _mm512_setzero_ps();
+  }
+  for (int k = 0; k < in; ++k) {
+    __m512 w[P];
+#pragma GCC unroll 16
+    for (int p = 0; p < P; ++p) w[p] = _mm512_loadu_ps(panel + p * panel_stride + kPanel * k);
+#pragma GCC unroll 16
+    for (int s = 0; s < S; ++s) {
+      const __m512 v = _mm512_set1_ps(x[s * x_stride + k]);
+#pragma GCC unroll 16
+      for (int p = 0; p < P; ++p) acc[p][s] = _mm512_fmadd_ps(v, w[p], acc[p][s]);
+    }
+  }
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p) {
+#pragma GCC unroll 16
+    for (int s = 0; s < S; ++s) {
+      Store512(acc[p][s], bias + p * kPanel, relu, y + s * y_stride + p * kPanel);
+    }
+  }
+}
+
+// One sample and P panels over the inputs `nonzero` lists, on the by-input layout: a nonzero
+// input's weights for the P panels are one run of memory, which the one-sample pass (bound by
+// reading its weights) reads faster than P runs a panel apart.
+template <int P>
+__attribute__((target("avx512f"))) void KernelOneRowSparse512(
+    const float* __restrict x, const int* __restrict nonzero, int count,
+    const float* __restrict group, const float* bias, bool relu, float* y) {
+  __m512 acc[P];
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p) acc[p] = _mm512_setzero_ps();
+  for (int i = 0; i < count; ++i) {
+    const int k = nonzero[i];
+    const float* w = group + static_cast<size_t>(k) * P * kPanel;
+    const __m512 v = _mm512_set1_ps(x[k]);
+#pragma GCC unroll 16
+    for (int p = 0; p < P; ++p)
+      acc[p] = _mm512_fmadd_ps(v, _mm512_loadu_ps(w + p * kPanel), acc[p]);
+  }
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p) Store512(acc[p], bias + p * kPanel, relu, y + p * kPanel);
+}
+
 // The same arithmetic, one lane at a time.
 void KernelPortable(int samples, const float* x, int x_stride, int in, const float* packed,
                     const float* bias, bool relu, float* y, int y_stride) {
@@ -189,6 +262,54 @@ void Rows(int rows, const float* x, int x_stride, int in, const float* packed, c
   }
 }
 
+using Rows512Kernel = void (*)(const float*, int, int, const float*, const float*, bool, float*,
+                               int);
+
+template <int P, int... S>
+constexpr std::array<Rows512Kernel, sizeof...(S)> Rows512Table(std::integer_sequence<int, S...>) {
+  return {&KernelRows512<S + 1, P>...};
+}
+
+// Samples in blocks of up to 6 over four panels at a time.
+void Rows512(int n, const float* x, int x_stride, int in, const float* packed, const float* bias,
+             int panels, bool relu, float* y, int y_stride) {
+  static constexpr auto kOne = Rows512Table<1>(std::make_integer_sequence<int, 6>());
+  static constexpr auto kTwo = Rows512Table<2>(std::make_integer_sequence<int, 6>());
+  static constexpr auto kThree = Rows512Table<3>(std::make_integer_sequence<int, 6>());
+  static constexpr auto kFour = Rows512Table<4>(std::make_integer_sequence<int, 6>());
+  const size_t panel_stride = static_cast<size_t>(in) * kPanel;
+  for (int p = 0; p < panels; p += 4) {
+    const int m = std::min(4, panels - p);
+    const auto& kernels = m == 4 ? kFour : m == 3 ? kThree : m == 2 ? kTwo : kOne;
+    for (int s = 0; s < n; s += 6) {
+      kernels[std::min(6, n - s) - 1](x + static_cast<size_t>(s) * x_stride, x_stride, in,
+                                      packed + p * panel_stride, bias + p * kPanel, relu,
+                                      y + static_cast<size_t>(s) * y_stride + p * kPanel, y_stride);
+    }
+  }
+}
+
+using OneRow512Kernel = void (*)(const float*, const int*, int, const float*, const float*, bool,
+                                 float*);
+
+template <int... P>
+constexpr std::array<OneRow512Kernel, sizeof...(P)> OneRow512Table(
+    std::integer_sequence<int, P...>) {
+  return {&KernelOneRowSparse512<P + 1>...};
+}
+
+// One sample over the inputs `nonzero` lists, a group of panels at a time.
+void OneRowSparse512(const float* x, const int* nonzero, int count, int in, const float* by_input,
+                     const float* bias, int panels, bool relu, float* y) {
+  static constexpr auto kKernels = OneRow512Table(std::make_integer_sequence<int, kGroup>());
+  for (int g = 0; g * kGroup < panels; ++g) {
+    const int first = g * kGroup;
+    kKernels[GroupWidth(panels, g) / kPanel - 1](
+        x, nonzero, count, by_input + static_cast<size_t>(first) * kPanel * in,
+        bias + first * kPanel, relu, y + first * kPanel);
+  }
+}
+
 }  // namespace
 
 void DenseForward::AddLayer(const float* weight, const float* bias, int in, int out) {
@@ -205,13 +326,34 @@ void DenseForward::AddLayer(const float* weight, const float* bias, int in, int 
     }
     layer.bias[o] = bias[o];
   }
+  layer.by_input.assign(layer.packed.size(), 0.0f);
+  for (int g = 0; g * kGroup < layer.panels; ++g) {
+    const int first = g * kGroup, width = GroupWidth(layer.panels, g);
+    float* group = layer.by_input.data() + static_cast<size_t>(first) * kPanel * in;
+    for (int k = 0; k < in; ++k) {
+      for (int c = 0; c < width; ++c) {
+        const int panel = first + c / kPanel, lane = c % kPanel;
+        group[static_cast<size_t>(k) * width + c] =
+            layer.packed[(static_cast<size_t>(panel) * in + k) * kPanel + lane];
+      }
+    }
+  }
   layers_.push_back(std::move(layer));
 }
 
-void DenseForward::Forward(const float* x, int n, float* y) const {
+DenseForward::Kernels DenseForward::Available(Kernels wanted) {
+  if (wanted == Kernels::kBest || wanted == Kernels::kAvx512) {
+    if (core::CpuHasAvx512()) return Kernels::kAvx512;
+    wanted = Kernels::kAvx2;
+  }
+  if (wanted == Kernels::kAvx2 && core::CpuHasAvx2Fma()) return Kernels::kAvx2;
+  return Kernels::kPortable;
+}
+
+void DenseForward::Forward(const float* x, int n, float* y, Kernels kernels) const {
   if (layers_.empty() || n <= 0) return;
   thread_local std::vector<float> buffers[2];
-  const bool avx2 = core::CpuHasAvx2Fma();
+  const Kernels isa = Available(kernels);
   const float* in_rows = x;
   int in_stride = layers_.front().in;
   for (size_t l = 0; l < layers_.size(); ++l) {
@@ -221,7 +363,7 @@ void DenseForward::Forward(const float* x, int n, float* y) const {
     std::vector<float>& out = buffers[l % 2];
     if (out.size() < static_cast<size_t>(n) * out_stride)
       out.resize(static_cast<size_t>(n) * out_stride);
-    if (avx2 && n == 1) {
+    if (isa != Kernels::kPortable && n == 1) {
       // One sample (the planner's call): only the weights of its nonzero inputs. A padding
       // slot's features are zero, and so is about half of a hidden layer after its ReLU.
       thread_local std::vector<int> nonzero;
@@ -231,18 +373,26 @@ void DenseForward::Forward(const float* x, int n, float* y) const {
         nonzero[count] = k;
         count += in_rows[k] != 0.0f;
       }
-      const size_t panel_stride = static_cast<size_t>(layer.in) * kPanel;
-      int p = 0;
-      for (; p + 4 <= layer.panels; p += 4) {
-        KernelOneRowFourPanelsSparse(in_rows, nonzero.data(), count, layer.in,
-                                     layer.packed.data() + p * panel_stride,
-                                     layer.bias.data() + p * kPanel, relu, out.data() + p * kPanel);
+      if (isa == Kernels::kAvx512) {
+        OneRowSparse512(in_rows, nonzero.data(), count, layer.in, layer.by_input.data(),
+                        layer.bias.data(), layer.panels, relu, out.data());
+      } else {
+        const size_t panel_stride = static_cast<size_t>(layer.in) * kPanel;
+        int p = 0;
+        for (; p + 4 <= layer.panels; p += 4) {
+          KernelOneRowFourPanelsSparse(
+              in_rows, nonzero.data(), count, layer.in, layer.packed.data() + p * panel_stride,
+              layer.bias.data() + p * kPanel, relu, out.data() + p * kPanel);
+        }
+        for (; p < layer.panels; ++p) {
+          KernelOneRowSparse(in_rows, nonzero.data(), count, layer.packed.data() + p * panel_stride,
+                             layer.bias.data() + p * kPanel, relu, out.data() + p * kPanel);
+        }
       }
-      for (; p < layer.panels; ++p) {
-        KernelOneRowSparse(in_rows, nonzero.data(), count, layer.packed.data() + p * panel_stride,
-                           layer.bias.data() + p * kPanel, relu, out.data() + p * kPanel);
-      }
-    } else if (avx2) {
+    } else if (isa == Kernels::kAvx512) {
+      Rows512(n, in_rows, in_stride, layer.in, layer.packed.data(), layer.bias.data(), layer.panels,
+              relu, out.data(), out_stride);
+    } else if (isa == Kernels::kAvx2) {
       // Four panels of weights (up to 52 kB of the first layer) per pass over the samples.
       for (int p = 0; p < layer.panels; p += 4) {
         const int p_end = std::min(layer.panels, p + 4);

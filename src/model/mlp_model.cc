@@ -245,7 +245,8 @@ struct MlpModel::Impl {
   }
 
   // Rows of raw inputs in `x` (normalised in place) to rows of outputs in `y`, as Forward.
-  void ForwardPacked(std::vector<float>& x, int n, std::vector<float>& y) const {
+  void ForwardPacked(std::vector<float>& x, int n, std::vector<float>& y,
+                     DenseForward::Kernels kernels = DenseForward::Kernels::kBest) const {
     for (int i = 0; i < n; ++i) {
       float* row = x.data() + static_cast<size_t>(i) * kInputSize;
       for (int k = 0; k < kSlots; ++k) {
@@ -259,7 +260,7 @@ struct MlpModel::Impl {
       }
     }
     y.resize(static_cast<size_t>(n) * kOutputSize);
-    dense.Forward(x.data(), n, y.data());
+    dense.Forward(x.data(), n, y.data(), kernels);
     for (int i = 0; i < n; ++i) {
       float* row = y.data() + static_cast<size_t>(i) * kOutputSize;
       for (int j = 0; j < kOutputSize; ++j) {
@@ -289,15 +290,20 @@ double MlpModel::FlopsPerSample() const {
   return flops + 2.0 * width * kOutputSize;
 }
 
-std::vector<float> MlpModel::Outputs(const std::vector<float>& inputs, bool libtorch) const {
+std::vector<float> MlpModel::Outputs(const std::vector<float>& inputs, Pass pass) const {
   const int64_t n = static_cast<int64_t>(inputs.size()) / kInputSize;
-  if (libtorch) {
+  if (pass == Pass::kLibTorch) {
     const torch::Tensor x = torch::from_blob(const_cast<float*>(inputs.data()), {n, kInputSize});
     const torch::Tensor y = impl_->Forward(x).contiguous();
     return std::vector<float>(y.data_ptr<float>(), y.data_ptr<float>() + y.numel());
   }
+  using Kernels = DenseForward::Kernels;
+  const Kernels kernels = pass == Pass::kPackedAvx512     ? Kernels::kAvx512
+                          : pass == Pass::kPackedAvx2     ? Kernels::kAvx2
+                          : pass == Pass::kPackedPortable ? Kernels::kPortable
+                                                          : Kernels::kBest;
   std::vector<float> x = inputs, y;
-  impl_->ForwardPacked(x, static_cast<int>(n), y);
+  impl_->ForwardPacked(x, static_cast<int>(n), y, kernels);
   return y;
 }
 

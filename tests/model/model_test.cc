@@ -501,8 +501,8 @@ TEST(TransitionModelTest, ThePackedPassComputesWhatLibTorchComputes) {
       }
     }
   }
-  const std::vector<float> packed = mlp.Outputs(inputs, false);
-  const std::vector<float> reference = mlp.Outputs(inputs, true);
+  const std::vector<float> packed = mlp.Outputs(inputs);
+  const std::vector<float> reference = mlp.Outputs(inputs, MlpModel::Pass::kLibTorch);
   ASSERT_EQ(packed.size(), reference.size());
   double worst = 0.0;
   for (size_t j = 0; j < packed.size(); ++j) {
@@ -516,9 +516,40 @@ TEST(TransitionModelTest, ThePackedPassComputesWhatLibTorchComputes) {
   for (size_t r = 0; r < rows; ++r) {
     const std::vector<float> one(inputs.begin() + r * kInputSize,
                                  inputs.begin() + (r + 1) * kInputSize);
-    const std::vector<float> alone = mlp.Outputs(one, false);
+    const std::vector<float> alone = mlp.Outputs(one);
     for (int j = 0; j < kOutputSize; ++j) {
       EXPECT_EQ(alone[j], packed[r * kOutputSize + j]) << "row " << r << " output " << j;
+    }
+  }
+}
+
+TEST(TransitionModelTest, EveryKernelSetComputesTheSameBits) {
+  // The AVX-512, AVX2 and one-lane kernels sum each output in the same order, so the shipped
+  // network gives the same bits on each, alone and in batches of every remainder the kernels'
+  // blocks of 6 and 12 samples leave. A kernel set this CPU lacks runs as the next below it.
+  const MlpModel mlp = MlpModel::Load(fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt");
+  std::vector<float> inputs;
+  for (const Sample& s : SimSamples()) {
+    for (int d = 0; d < 16; d += 3) {
+      const SlideAction action{2.0 * std::numbers::pi * d / 16.0, 0.02 + 0.002 * d, d % 2 == 0};
+      std::vector<float> row(kInputSize);
+      EncodeInput(s.before, action, row.data());
+      inputs.insert(inputs.end(), row.begin(), row.end());
+    }
+  }
+  const size_t rows = inputs.size() / kInputSize;
+  ASSERT_GE(rows, 37u);
+  for (const size_t n : {size_t{1}, size_t{5}, size_t{13}, size_t{37}, rows}) {
+    const std::vector<float> batch(inputs.begin(), inputs.begin() + n * kInputSize);
+    const std::vector<float> portable = mlp.Outputs(batch, MlpModel::Pass::kPackedPortable);
+    for (const MlpModel::Pass pass :
+         {MlpModel::Pass::kPackedAvx2, MlpModel::Pass::kPackedAvx512, MlpModel::Pass::kPacked}) {
+      const std::vector<float> fast = mlp.Outputs(batch, pass);
+      ASSERT_EQ(fast.size(), portable.size());
+      for (size_t j = 0; j < fast.size(); ++j) {
+        ASSERT_EQ(fast[j], portable[j])
+            << "batch of " << n << ", pass " << static_cast<int>(pass) << ", output " << j;
+      }
     }
   }
 }

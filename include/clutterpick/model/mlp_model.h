@@ -81,10 +81,12 @@ class MlpModel final : public TransitionModel {
   const std::vector<int>& hidden() const;
   // Floating-point operations of one forward pass (multiply-adds count two).
   double FlopsPerSample() const;
-  // The network's outputs (motion, moved probability) for rows of encoded inputs, by the packed
-  // pass that predictions use, or by LibTorch (`libtorch`), against which the packed pass is
-  // checked.
-  std::vector<float> Outputs(const std::vector<float>& inputs, bool libtorch) const;
+  // Which pass computes `Outputs`: the packed pass that predictions use, on the best kernels this
+  // CPU has or on a given set of them (each falls back to the next below it where the CPU lacks
+  // it), or LibTorch's, against which the packed pass is checked.
+  enum class Pass { kPacked, kPackedAvx512, kPackedAvx2, kPackedPortable, kLibTorch };
+  // The network's outputs (motion, moved probability) for rows of encoded inputs.
+  std::vector<float> Outputs(const std::vector<float>& inputs, Pass pass = Pass::kPacked) const;
 
  private:
   struct Impl;
