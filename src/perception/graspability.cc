@@ -159,6 +159,31 @@ __attribute__((target("avx2"))) int MaskRowAvx2(int i, int i_end, const uint8_t*
   return i;
 }
 
+// The base map's cells [c, c_end] of one row, eight at a time: the object's own where it is the
+// highest box there, a collision where another box stands above `level`. Returns the first cell
+// not done.
+__attribute__((target("avx2"))) int ClassifyRowAvx2(int c, int c_end, const int* top_box,
+                                                    const float* height, int object, float level,
+                                                    uint8_t* base) {
+  const __m256i own_id = _mm256_set1_epi32(object);
+  const __m256 level_v = _mm256_set1_ps(level);
+  const __m256i object_bit = _mm256_set1_epi32(kCellObject);
+  const __m256i collision_bit = _mm256_set1_epi32(kCellCollision);
+  for (; c + 7 <= c_end; c += 8) {
+    const __m256i own = _mm256_cmpeq_epi32(LoadEight(top_box + c), own_id);
+    const __m256i above =
+        _mm256_castps_si256(_mm256_cmp_ps(_mm256_loadu_ps(height + c), level_v, _CMP_GT_OQ));
+    const __m256i cells =
+        _mm256_or_si256(_mm256_and_si256(own, object_bit),
+                        _mm256_andnot_si256(own, _mm256_and_si256(above, collision_bit)));
+    // Eight 32-bit values below 256 to eight bytes.
+    const __m128i words =
+        _mm_packs_epi32(_mm256_castsi256_si128(cells), _mm256_extracti128_si256(cells, 1));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(base + c), _mm_packus_epi16(words, words));
+  }
+  return c;
+}
+
 // Integral images of two bits of `map` at once, over rows [row_lo, row_hi] (the map is empty
 // elsewhere): rows up to the band's first are zero. The masks read no row past the band's, so
 // those rows are left as they were. Only columns [col_lo, col_hi] of the band hold cells, so
@@ -585,13 +610,15 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
           std::fill_n(row_blurred.begin() + j * ww + scored_i0, scored_i1 - scored_i0 + 1, 0.0f);
           continue;
         }
-        for (int i = scored_i0; i <= scored_i1; ++i) {
-          float acc = 0.0f;
-          for (int d = -blur_half; d <= blur_half; ++d) {
-            const int ii = i + d;
-            if (ii >= 0 && ii < ww) acc += kernel_[d + blur_half] * graspable_[j * ww + ii];
-          }
-          row_blurred[j * ww + i] = acc;
+        // Tap by tap over the row, so that the loop over cells vectorises; each cell still sums
+        // its taps in order.
+        float* __restrict out = row_blurred.data() + j * ww;
+        const float* __restrict row = graspable_.data() + j * ww;
+        std::fill(out + scored_i0, out + scored_i1 + 1, 0.0f);
+        for (int d = -blur_half; d <= blur_half; ++d) {
+          const float weight = kernel_[d + blur_half];
+          const int i0 = std::max(scored_i0, -d), i1 = std::min(scored_i1, ww - 1 - d);
+          for (int i = i0; i <= i1; ++i) out[i] += weight * row[i + d];
         }
       }
       blurred_.resize(graspable_.size());
@@ -602,13 +629,12 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
           std::fill_n(blurred_.begin() + j * ww + scored_i0, scored_i1 - scored_i0 + 1, 0.0f);
           continue;
         }
-        for (int i = scored_i0; i <= scored_i1; ++i) {
-          float acc = 0.0f;
-          for (int d = -blur_half; d <= blur_half; ++d) {
-            const int jj = j + d;
-            if (jj >= 0 && jj < wh) acc += kernel_[d + blur_half] * row_blurred[jj * ww + i];
-          }
-          blurred_[j * ww + i] = acc;
+        float* __restrict out = blurred_.data() + j * ww;
+        std::fill(out + scored_i0, out + scored_i1 + 1, 0.0f);
+        for (int d = std::max(-blur_half, -j); d <= std::min(blur_half, wh - 1 - j); ++d) {
+          const float weight = kernel_[d + blur_half];
+          const float* __restrict row = row_blurred.data() + (j + d) * ww;
+          for (int i = scored_i0; i <= scored_i1; ++i) out[i] += weight * row[i];
         }
       }
       // The best centre of this orientation and opening. Among nearly equal scores, the
@@ -745,9 +771,15 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
   float level_f = static_cast<float>(level);
   if (static_cast<double>(level_f) > level) level_f = std::nextafter(level_f, -1e30f);
   base_.assign(static_cast<size_t>(n_base) * n_base, 0);
+  const bool avx2 = config_.avx2 && core::CpuHasAvx2();
   for (int j = lo_cell; j <= hi_cell; ++j) {
     const int row = j * n_base;
-    for (int c = row + lo_cell; c <= row + hi_cell; ++c) {
+    int c = row + lo_cell;
+    if (avx2) {
+      c = ClassifyRowAvx2(c, row + hi_cell, top_box_.data(), height_.data(), object, level_f,
+                          base_.data());
+    }
+    for (; c <= row + hi_cell; ++c) {
       const bool own = top_box_[c] == object;
       base_[c] = static_cast<uint8_t>((own ? kCellObject : 0) |
                                       (!own && height_[c] > level_f ? kCellCollision : 0));
