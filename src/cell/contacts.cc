@@ -177,7 +177,12 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
         hi = std::min(hi, std::max(t0, t1));
       }
       if (lo > hi) continue;
-      const Run run{static_cast<int>(std::ceil(lo)), static_cast<int>(std::floor(hi))};
+      // 0 <= lo <= hi <= ny here, so truncation is the floor, and the ceiling one more where
+      // it fell short.
+      const int last = static_cast<int>(hi);
+      int first = static_cast<int>(lo);
+      first += first < lo;
+      const Run run{first, last};
       if (run.first <= run.last) runs.push_back(run);
     }
     std::sort(runs.begin(), runs.end(),
