@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <utility>
 
 #include "clutterpick/core/cpu.h"
@@ -26,6 +27,43 @@ __attribute__((target("avx2,fma"), always_inline)) inline void Store(__m256 sum,
   __m256 v = _mm256_add_ps(sum, _mm256_loadu_ps(bias));
   if (relu) v = _mm256_max_ps(v, _mm256_setzero_ps());
   _mm256_storeu_ps(y, v);
+}
+
+// For each 8-bit mask, the positions of its set bits in ascending order, and their count.
+struct SetBits {
+  uint8_t position[8];
+  uint8_t count;
+};
+constexpr std::array<SetBits, 256> MakeSetBits() {
+  std::array<SetBits, 256> table{};
+  for (int mask = 0; mask < 256; ++mask) {
+    for (int bit = 0; bit < 8; ++bit) {
+      if (mask >> bit & 1) table[mask].position[table[mask].count++] = static_cast<uint8_t>(bit);
+    }
+  }
+  return table;
+}
+constexpr std::array<SetBits, 256> kSetBits = MakeSetBits();
+
+// The indices k < n with x[k] != 0 (a NaN counts, as in `!=`), ascending, into `nonzero`, which
+// has room for n + 8; returns their count. Eight inputs at a time, without branches.
+__attribute__((target("avx2"))) int NonzeroIndices(const float* x, int n, int* nonzero) {
+  const __m256 zero = _mm256_setzero_ps();
+  int count = 0, k = 0;
+  for (; k + 8 <= n; k += 8) {
+    const int mask = _mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(x + k), zero, _CMP_NEQ_UQ));
+    const SetBits& bits = kSetBits[mask];
+    const __m256i positions =
+        _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(bits.position)));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(nonzero + count),
+                        _mm256_add_epi32(positions, _mm256_set1_epi32(k)));
+    count += bits.count;
+  }
+  for (; k < n; ++k) {
+    nonzero[count] = k;
+    count += x[k] != 0.0f;
+  }
+  return count;
 }
 
 // y = relu?(x W + b) for S samples (up to 6) and one panel of 16 outputs, each output summed
@@ -367,12 +405,8 @@ void DenseForward::Forward(const float* x, int n, float* y, Kernels kernels) con
       // One sample (the planner's call): only the weights of its nonzero inputs. A padding
       // slot's features are zero, and so is about half of a hidden layer after its ReLU.
       thread_local std::vector<int> nonzero;
-      nonzero.resize(layer.in);
-      int count = 0;
-      for (int k = 0; k < layer.in; ++k) {
-        nonzero[count] = k;
-        count += in_rows[k] != 0.0f;
-      }
+      nonzero.resize(static_cast<size_t>(layer.in) + 8);
+      const int count = NonzeroIndices(in_rows, layer.in, nonzero.data());
       if (isa == Kernels::kAvx512) {
         OneRowSparse512(in_rows, nonzero.data(), count, layer.in, layer.by_input.data(),
                         layer.bias.data(), layer.panels, relu, out.data());
