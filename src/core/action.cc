@@ -21,13 +21,40 @@ int IndexOf(const std::vector<std::string>& ids, const std::string& id, const st
 
 }  // namespace
 
-Vec2 SlideDirectionVector(int direction) {
+namespace {
+
+Vec2 ComputedDirectionVector(int direction) {
   const double angle = direction * (2.0 * std::numbers::pi / kSlideDirections);
   return {std::cos(angle), std::sin(angle)};
 }
 
+// The planner asks for these in its inner loop: the 16 directions' vectors and angles, computed
+// once.
+struct DirectionTable {
+  Vec2 vector[kSlideDirections];
+  double angle[kSlideDirections];
+  DirectionTable() {
+    for (int d = 0; d < kSlideDirections; ++d) {
+      vector[d] = ComputedDirectionVector(d);
+      angle[d] = std::atan2(vector[d].y(), vector[d].x());
+    }
+  }
+};
+const DirectionTable& Directions() {
+  static const DirectionTable table;
+  return table;
+}
+
+}  // namespace
+
+Vec2 SlideDirectionVector(int direction) {
+  if (direction >= 0 && direction < kSlideDirections) return Directions().vector[direction];
+  return ComputedDirectionVector(direction);
+}
+
 double SlideDirectionAngle(int direction) {
-  const Vec2 d = SlideDirectionVector(direction);
+  if (direction >= 0 && direction < kSlideDirections) return Directions().angle[direction];
+  const Vec2 d = ComputedDirectionVector(direction);
   return std::atan2(d.y(), d.x());
 }
 
