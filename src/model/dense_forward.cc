@@ -181,6 +181,7 @@ __attribute__((target("avx2,fma"))) void KernelOneRowSparse(
 // The AVX-512 forms of the kernels above: a panel's row of 16 weights is one register, and the
 // 32 registers hold the sums of P panels for S samples (up to 4 × 6). Each output's sum is the
 // same fused multiply-adds in the same order, so the results are the AVX2 kernels' bit for bit.
+// The loops over the arrays of sums are unrolled in full, so GCC keeps them in registers.
 __attribute__((target("avx512f"), always_inline)) inline void Store512(__m512 sum,
                                                                        const float* bias, bool relu,
                                                                        float* y) {
@@ -403,7 +404,7 @@ void DenseForward::Forward(const float* x, int n, float* y, Kernels kernels) con
       out.resize(static_cast<size_t>(n) * out_stride);
     if (isa != Kernels::kPortable && n == 1) {
       // One sample (the planner's call): only the weights of its nonzero inputs. A padding
-      // slot's features are zero, and so is about half of a hidden layer after its ReLU.
+      // slot's features are zero, and so is part of each hidden layer after its ReLU.
       thread_local std::vector<int> nonzero;
       nonzero.resize(static_cast<size_t>(layer.in) + 8);
       const int count = NonzeroIndices(in_rows, layer.in, nonzero.data());

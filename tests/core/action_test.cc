@@ -1,6 +1,7 @@
 #include "clutterpick/core/action.h"
 
 #include <cmath>
+#include <numbers>
 
 #include <gtest/gtest.h>
 
@@ -17,6 +18,19 @@ TEST(ActionTest, DirectionsAreMultiplesOf22AndAHalfDegrees) {
   EXPECT_NEAR(SlideDirectionVector(8).x(), -1.0, 1e-12);
   EXPECT_NEAR(SlideDirectionVector(2).x(), std::sqrt(0.5), 1e-12);
   EXPECT_NEAR(SlideDirectionVector(2).y(), std::sqrt(0.5), 1e-12);
+}
+
+TEST(ActionTest, EveryDirectionsVectorAndAngleAreItsTurnOfTheTable) {
+  // The 16 directions come from a table, others are computed: both are k * 22.5 degrees.
+  for (int k = -3; k <= 19; ++k) {
+    const double angle = k * std::numbers::pi / 8.0;
+    const Vec2 v = SlideDirectionVector(k);
+    EXPECT_NEAR(v.x(), std::cos(angle), 1e-15) << k;
+    EXPECT_NEAR(v.y(), std::sin(angle), 1e-15) << k;
+    EXPECT_NEAR(std::remainder(SlideDirectionAngle(k) - angle, 2.0 * std::numbers::pi), 0.0, 1e-12)
+        << k;
+    EXPECT_LE(std::abs(SlideDirectionAngle(k)), std::numbers::pi) << k;
+  }
 }
 
 TEST(ActionTest, TextFormRoundTrips) {
