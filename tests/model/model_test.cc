@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <numeric>
 #include <stdexcept>
 
 #include <gtest/gtest.h>
@@ -525,8 +526,9 @@ TEST(TransitionModelTest, ThePackedPassComputesWhatLibTorchComputes) {
 
 TEST(TransitionModelTest, EveryKernelSetComputesTheSameBits) {
   // The AVX-512, AVX2 and one-lane kernels sum each output in the same order, so the shipped
-  // network gives the same bits on each, alone and in batches of every remainder the kernels'
-  // blocks of 6 and 12 samples leave. A kernel set this CPU lacks runs as the next below it.
+  // network gives the same bits on each, alone and in batches of every size up to 13 (every
+  // remainder of the kernels' blocks of 6 samples) and of all the rows. A kernel set this CPU
+  // lacks runs as the next below it.
   const MlpModel mlp = MlpModel::Load(fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt");
   std::vector<float> inputs;
   for (const Sample& s : SimSamples()) {
@@ -538,8 +540,11 @@ TEST(TransitionModelTest, EveryKernelSetComputesTheSameBits) {
     }
   }
   const size_t rows = inputs.size() / kInputSize;
-  ASSERT_GE(rows, 37u);
-  for (const size_t n : {size_t{1}, size_t{5}, size_t{13}, size_t{37}, rows}) {
+  ASSERT_GE(rows, 14u);
+  std::vector<size_t> sizes(13);
+  std::iota(sizes.begin(), sizes.end(), size_t{1});
+  sizes.push_back(rows);
+  for (const size_t n : sizes) {
     const std::vector<float> batch(inputs.begin(), inputs.begin() + n * kInputSize);
     const std::vector<float> portable = mlp.Outputs(batch, MlpModel::Pass::kPackedPortable);
     for (const MlpModel::Pass pass :
