@@ -19,10 +19,6 @@ int IndexOf(const std::vector<std::string>& ids, const std::string& id, const st
   throw InputError(source, text, fmt::format("no object with id \"{}\"", id));
 }
 
-}  // namespace
-
-namespace {
-
 Vec2 ComputedDirectionVector(int direction) {
   const double angle = direction * (2.0 * std::numbers::pi / kSlideDirections);
   return {std::cos(angle), std::sin(angle)};
@@ -54,7 +50,7 @@ Vec2 SlideDirectionVector(int direction) {
 
 double SlideDirectionAngle(int direction) {
   if (direction >= 0 && direction < kSlideDirections) return Directions().angle[direction];
-  const Vec2 d = ComputedDirectionVector(direction);
+  const Vec2 d = SlideDirectionVector(direction);
   return std::atan2(d.y(), d.x());
 }
 

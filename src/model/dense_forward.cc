@@ -46,7 +46,8 @@ constexpr std::array<SetBits, 256> MakeSetBits() {
 constexpr std::array<SetBits, 256> kSetBits = MakeSetBits();
 
 // The indices k < n with x[k] != 0 (a NaN counts, as in `!=`), ascending, into `nonzero`, which
-// has room for n + 8; returns their count. Eight inputs at a time, without branches.
+// has room for n (a block's eight stores start at the count, at most its first index); returns
+// their count. Eight inputs at a time, without branches.
 __attribute__((target("avx2"))) int NonzeroIndices(const float* x, int n, int* nonzero) {
   const __m256 zero = _mm256_setzero_ps();
   int count = 0, k = 0;
@@ -406,7 +407,7 @@ void DenseForward::Forward(const float* x, int n, float* y, Kernels kernels) con
       // One sample (the planner's call): only the weights of its nonzero inputs. A padding
       // slot's features are zero, and so is part of each hidden layer after its ReLU.
       thread_local std::vector<int> nonzero;
-      nonzero.resize(static_cast<size_t>(layer.in) + 8);
+      nonzero.resize(layer.in);
       const int count = NonzeroIndices(in_rows, layer.in, nonzero.data());
       if (isa == Kernels::kAvx512) {
         OneRowSparse512(in_rows, nonzero.data(), count, layer.in, layer.by_input.data(),

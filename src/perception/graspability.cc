@@ -272,6 +272,8 @@ struct RowSpans {
 
 }  // namespace
 
+bool GraspabilityEvaluator::UseAvx2() const { return config_.avx2 && core::CpuHasAvx2(); }
+
 GraspabilityEvaluator::Reach GraspabilityEvaluator::ReachCells(double cell_m) const {
   Reach reach;
   reach.blur_half = static_cast<int>(std::ceil(3.0 * config_.blur_sigma_m / cell_m));
@@ -371,7 +373,7 @@ const int32_t* GraspabilityEvaluator::SampleTable(const Layout& layout, double y
   const int n_base = layout.n_base();
   const int cols = col_hi - col_lo + 1;
   entry.index.resize(static_cast<size_t>(row_hi - row_lo + 1) * cols);
-  const bool avx2 = config_.avx2 && core::CpuHasAvx2();
+  const bool avx2 = UseAvx2();
   for (int j = row_lo; j <= row_hi; ++j) {
     const Vec2 row = (j - layout.half_rotated) * ay;
     int32_t* out = entry.index.data() + static_cast<size_t>(j - row_lo) * cols;
@@ -459,7 +461,7 @@ GraspEvaluation GraspabilityEvaluator::Search(const Layout& layout,
   GraspEvaluation best;
   double best_rank = -1.0;
   std::vector<float>& row_blurred = row_blurred_;
-  const bool avx2 = config_.avx2 && core::CpuHasAvx2();
+  const bool avx2 = UseAvx2();
   for (size_t d = 0; d < yaws_.size(); ++d) {
     const double yaw = yaws_[d];
     const double slant_deg = slants_deg_[d];
@@ -771,7 +773,7 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
   float level_f = static_cast<float>(level);
   if (static_cast<double>(level_f) > level) level_f = std::nextafter(level_f, -1e30f);
   base_.assign(static_cast<size_t>(n_base) * n_base, 0);
-  const bool avx2 = config_.avx2 && core::CpuHasAvx2();
+  const bool avx2 = UseAvx2();
   for (int j = lo_cell; j <= hi_cell; ++j) {
     const int row = j * n_base;
     int c = row + lo_cell;

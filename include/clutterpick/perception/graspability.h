@@ -85,6 +85,8 @@ class GraspabilityEvaluator {
   const GraspabilityConfig& config() const { return config_; }
 
  private:
+  // Whether the hand-written AVX2 paths run: configured so and the CPU has AVX2.
+  bool UseAvx2() const;
   // The maps' geometry: an axis-aligned base map of (2 half_base + 1)^2 cells around `center`,
   // resampled per orientation into a rotated map of (2 half_rotated + 1)^2 cells.
   struct Layout {
