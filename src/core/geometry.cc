@@ -1,15 +1,49 @@
 #include "clutterpick/core/geometry.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <limits>
 #include <numbers>
 
 namespace clutterpick::core {
 
-Vec2 OrientedRect::AxisX() const { return {std::cos(yaw), std::sin(yaw)}; }
-Vec2 OrientedRect::AxisY() const { return {-std::sin(yaw), std::cos(yaw)}; }
+namespace {
+
+// The cosine and sine of an angle, remembered for the angles last asked in a small table: a
+// pile has a few yaws, and every footprint's corners and axes ask for them again and again.
+// The values are std::cos's and std::sin's.
+struct CosSin {
+  double c, s;
+};
+
+CosSin CosSinOf(double angle) {
+  struct Entry {
+    uint64_t bits;
+    bool known;
+    CosSin value;
+  };
+  constexpr int kBits = 6;
+  thread_local Entry table[1 << kBits] = {};
+  const uint64_t bits = std::bit_cast<uint64_t>(angle);
+  Entry& e = table[(bits * 0x9e3779b97f4a7c15ull) >> (64 - kBits)];
+  if (!e.known || e.bits != bits) e = {bits, true, {std::cos(angle), std::sin(angle)}};
+  return e.value;
+}
+
+}  // namespace
+
+Vec2 OrientedRect::AxisX() const {
+  const CosSin t = CosSinOf(yaw);
+  return {t.c, t.s};
+}
+
+Vec2 OrientedRect::AxisY() const {
+  const CosSin t = CosSinOf(yaw);
+  return {-t.s, t.c};
+}
 
 namespace {
 
@@ -24,7 +58,7 @@ std::array<Vec2, 4> OrientedRect::Corners() const { return RectCorners(*this).co
 
 RectCorners::RectCorners(const OrientedRect& r) : rect(r) {
   // AxisX() and AxisY() from one cosine and one sine.
-  const double c = std::cos(r.yaw), s = std::sin(r.yaw);
+  const auto [c, s] = CosSinOf(r.yaw);
   ex = Vec2(c, s) * r.half_extent.x();
   ey = Vec2(-s, c) * r.half_extent.y();
   corners = CornersAt(r.center, ex, ey);
@@ -57,15 +91,15 @@ double TwiceArea(const Vec2* p, size_t n) {
   return twice_area;
 }
 
-// One pass of Sutherland-Hodgman: the part of polygon in[0, n) on the inner (left) side of the
-// counter-clockwise edge from a to b, into out (room for 2n vertices; `sides` for n values).
-// Returns the count of vertices, or -1 with `out` untouched when every vertex is inside.
-inline __attribute__((always_inline)) int ClipPass(const Vec2* in, int n, const Vec2& a,
-                                                   const Vec2& b, double* sides, Vec2* out) {
-  const Vec2 edge = b - a;
+// One pass of Sutherland-Hodgman: the part of polygon in[0, n) where `side` (a vertex's side of
+// the clipping line, scaled) is not negative, into out (room for 2n vertices; `sides` for n
+// values). Returns the count of vertices, or -1 with `out` untouched when every vertex is inside.
+template <typename Side>
+inline __attribute__((always_inline)) int ClipPassBy(const Vec2* in, int n, const Side& side,
+                                                     double* sides, Vec2* out) {
   bool all_inside = true;
   for (int i = 0; i < n; ++i) {
-    sides[i] = edge.x() * (in[i].y() - a.y()) - edge.y() * (in[i].x() - a.x());
+    sides[i] = side(in[i]);
     all_inside = all_inside && sides[i] >= 0;
   }
   if (all_inside) return -1;
@@ -80,6 +114,15 @@ inline __attribute__((always_inline)) int ClipPass(const Vec2* in, int n, const 
     if ((sp >= 0) != (sq >= 0)) out[count++] = p + (q - p) * (sp / (sp - sq));
   }
   return count;
+}
+
+// The pass for the counter-clockwise edge from a to b: its inner side is the left.
+inline __attribute__((always_inline)) int ClipPass(const Vec2* in, int n, const Vec2& a,
+                                                   const Vec2& b, double* sides, Vec2* out) {
+  const Vec2 edge = b - a;
+  return ClipPassBy(
+      in, n, [&](const Vec2& p) { return edge.x() * (p.y() - a.y()) - edge.y() * (p.x() - a.x()); },
+      sides, out);
 }
 
 }  // namespace
@@ -334,20 +377,38 @@ void MovingBoxCoverage::Add(const std::vector<std::vector<Vec2>>& covers, size_t
   }
 }
 
-double MovingBoxCoverage::ClippedArea(const std::vector<Vec2>& polygon, const Vec2& lo,
-                                      const Vec2& hi) {
+double MovingBoxCoverage::ClippedArea(const Term& term, const Vec2& lo, const Vec2& hi) {
   const Vec2 corners[4] = {lo, Vec2(hi.x(), lo.y()), hi, Vec2(lo.x(), hi.y())};
-  const Vec2* in = polygon.data();
-  int n = static_cast<int>(polygon.size());
+  // Whether the term's bounds lie inside edge e's side (bottom, right, top, left): then every
+  // vertex of the term's own polygon is on the inner side, and the pass would leave it as is.
+  const bool inside[4] = {term.lo.y() >= lo.y(), term.hi.x() <= hi.x(), term.hi.y() <= hi.y(),
+                          term.lo.x() >= lo.x()};
+  const Vec2* in = term.polygon.data();
+  int n = static_cast<int>(term.polygon.size());
+  bool unclipped = true;
   for (int e = 0, current = 0; e < 4 && n > 0; ++e) {
+    if (unclipped && inside[e]) continue;
     std::vector<Vec2>& out = buffers_[current];
     if (out.size() < 2 * static_cast<size_t>(n)) out.resize(2 * static_cast<size_t>(n));
     if (sides_.size() < static_cast<size_t>(n)) sides_.resize(n);
-    const int count = ClipPass(in, n, corners[e], corners[(e + 1) % 4], sides_.data(), out.data());
+    // ClipPass's sides of the box's edges, whose one coordinate is zero: the same values but for
+    // the sign of a zero, which no vertex's side or position depends on.
+    const Vec2 &a = corners[e], &b = corners[(e + 1) % 4];
+    int count;
+    if (e % 2 == 0) {
+      const double dx = b.x() - a.x();
+      count = ClipPassBy(
+          in, n, [&](const Vec2& p) { return dx * (p.y() - a.y()); }, sides_.data(), out.data());
+    } else {
+      const double dy = b.y() - a.y();
+      count = ClipPassBy(
+          in, n, [&](const Vec2& p) { return -(dy * (p.x() - a.x())); }, sides_.data(), out.data());
+    }
     if (count < 0) continue;  // unchanged
     in = out.data();
     n = count;
     current = 1 - current;
+    unclipped = false;
   }
   return n < 3 ? 0.0 : std::max(0.0, 0.5 * TwiceArea(in, n));
 }
@@ -364,7 +425,7 @@ double MovingBoxCoverage::Covered(const Vec2& lo, const Vec2& hi) {
       area += term.subtree;  // inside the box, and so are the terms below it
       t = term.skip;
     } else {
-      const double clipped = ClippedArea(term.polygon, lo, hi);
+      const double clipped = ClippedArea(term, lo, hi);
       if (clipped > 0.0) {
         area += term.signed_area > 0.0 ? clipped : -clipped;
         ++t;

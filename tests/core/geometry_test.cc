@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -215,6 +216,27 @@ TEST(GeometryTest, SegmentAgainstRectangle) {
   EXPECT_FALSE(SegmentIntersectsRect(Vec2(2, 2), Vec2(3, 3), r, 0.0));
   EXPECT_NEAR(PointSegmentDistance(Vec2(0, 1), Vec2(-1, 0), Vec2(1, 0)), 1.0, 1e-12);
   EXPECT_NEAR(PointSegmentDistance(Vec2(3, 0), Vec2(-1, 0), Vec2(1, 0)), 2.0, 1e-12);
+}
+
+TEST(GeometryTest, AxesAndCornersAreTheLibrarysCosineAndSineBitForBit) {
+  // Angles asked again and again in a shuffled order, many more than the remembered ones, so
+  // that remembered angles are asked again, displaced and asked once more; and both zeros.
+  Rng rng(3);
+  std::vector<double> angles = {0.0, -0.0, kPi, -kPi, 0.5 * kPi};
+  for (int k = 0; k < 300; ++k) angles.push_back(rng.Uniform(-4.0, 4.0));
+  for (int ask = 0; ask < 20000; ++ask) {
+    const double yaw = angles[rng.UniformInt(static_cast<int>(angles.size()))];
+    const OrientedRect rect{Vec2(0.1, -0.2), yaw, Vec2(0.05, 0.03)};
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    ASSERT_EQ(rect.AxisX().x(), c) << yaw;
+    ASSERT_EQ(rect.AxisX().y(), s) << yaw;
+    ASSERT_EQ(rect.AxisY().x(), -s) << yaw;
+    ASSERT_EQ(rect.AxisY().y(), c) << yaw;
+    const RectCorners corners(rect);
+    ASSERT_EQ(corners.ex.x(), c * 0.05) << yaw;
+    ASSERT_EQ(corners.ey.y(), c * 0.03) << yaw;
+    ASSERT_EQ(std::signbit(corners.ex.y()), std::signbit(s)) << yaw;
+  }
 }
 
 TEST(GeometryTest, YawIsMeasuredModuloHalfTurn) {

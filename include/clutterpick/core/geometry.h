@@ -143,7 +143,8 @@ class MovingBoxCoverage {
     size_t skip = 0;
   };
   void Add(const std::vector<std::vector<Vec2>>& covers, size_t first, size_t count, size_t depth);
-  double ClippedArea(const std::vector<Vec2>& polygon, const Vec2& lo, const Vec2& hi);
+  // The area of the term's polygon inside the box [lo, hi].
+  double ClippedArea(const Term& term, const Vec2& lo, const Vec2& hi);
 
   std::vector<Term> terms_;  // terms_[0, used_)
   size_t used_ = 0;
