@@ -225,16 +225,21 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(const core::State& slots,
     out[k].carried = k != 0 && moving[k];
     if (k != 0) out[k].over_moved = core::RectOverlapArea(stay[k], stay[0]) / stay[k].rect.Area();
     if (boxes[k].Bottom() < rest_gap_m) continue;  // on the table
+    // Slot 0 moves under both hypotheses and a box that does not ride along stays under both:
+    // where k and all its supports are such, "carry" asks the margin "stay" has worked out.
+    bool same_footprints = k == 0 || !moving[k];
     supports_stay.clear();
     supports_carry.clear();
     for (int j = 0; j < kSlots; ++j) {
       if (resting[k][j] <= 0.0) continue;
       supports_stay.push_back(stay[j]);
       supports_carry.push_back(carry[j]);
+      same_footprints = same_footprints && (j == 0 || !moving[j]);
     }
     out[k].supported_after = core::CoveredArea(stay[k], supports_stay) / stay[k].rect.Area();
     out[k].margin_after = ClampedMargin(stay[k], supports_stay);
-    out[k].margin_carried = ClampedMargin(carry[k], supports_carry);
+    out[k].margin_carried =
+        same_footprints ? out[k].margin_after : ClampedMargin(carry[k], supports_carry);
   }
   return out;
 }
