@@ -15,7 +15,8 @@ namespace clutterpick::model {
 namespace {
 
 constexpr int kPanel = 16;
-// Panels per group of the by-input layout: 8 registers of sums in the one-sample AVX-512 pass.
+// Panels per group of the by-input layout: 8 registers of sums in the one-sample AVX-512 pass,
+// two halves of 8 in the AVX2 one.
 constexpr int kGroup = 8;
 
 // Outputs in group g of a layer of `panels` panels.
@@ -128,55 +129,55 @@ __attribute__((target("avx2,fma"))) void KernelRows(const float* __restrict x, i
     Store(a5, bias, relu, y + 5 * y_stride), Store(b5, bias + 8, relu, y + 5 * y_stride + 8);
 }
 
-// One sample and four panels (64 outputs) over only the inputs `nonzero` lists, in index order:
-// eight independent sums, enough to hide the fused multiply-add's latency when no other sample
-// shares the weights. A term whose input is zero adds +0 or -0 to a sum that started at +0,
-// which changes nothing, so the result equals a sum over every input bit for bit; the weights
-// of a zero input are not read at all.
-__attribute__((target("avx2,fma"))) void KernelOneRowFourPanelsSparse(
-    const float* __restrict x, const int* __restrict nonzero, int count, int in,
-    const float* __restrict panel, const float* bias, bool relu, float* y) {
-  __m256 a0 = _mm256_setzero_ps(), b0 = a0, a1 = a0, b1 = a0, a2 = a0, b2 = a0, a3 = a0, b3 = a0;
-  const size_t stride = static_cast<size_t>(in) * kPanel;
-  const float* p0 = panel;
-  const float* p1 = p0 + stride;
-  const float* p2 = p1 + stride;
-  const float* p3 = p2 + stride;
-  for (int i = 0; i < count; ++i) {
-    const int k = nonzero[i];
-    const __m256 v = _mm256_broadcast_ss(x + k);
-    a0 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p0 + kPanel * k), a0);
-    b0 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p0 + kPanel * k + 8), b0);
-    a1 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p1 + kPanel * k), a1);
-    b1 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p1 + kPanel * k + 8), b1);
-    a2 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p2 + kPanel * k), a2);
-    b2 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p2 + kPanel * k + 8), b2);
-    a3 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p3 + kPanel * k), a3);
-    b3 = _mm256_fmadd_ps(v, _mm256_loadu_ps(p3 + kPanel * k + 8), b3);
-  }
-  Store(a0, bias, relu, y);
-  Store(b0, bias + 8, relu, y + 8);
-  Store(a1, bias + 16, relu, y + 16);
-  Store(b1, bias + 24, relu, y + 24);
-  Store(a2, bias + 32, relu, y + 32);
-  Store(b2, bias + 40, relu, y + 40);
-  Store(a3, bias + 48, relu, y + 48);
-  Store(b3, bias + 56, relu, y + 56);
-}
-
-// One sample and one panel over the inputs `nonzero` lists (the layer's last panels).
+// One sample and P panels (up to 4, 8P sums: enough to hide the fused multiply-add's latency
+// when no other sample shares the weights) over only the inputs `nonzero` lists, in index order,
+// on the by-input layout: input k's weights for these panels start at group + k * width. A term
+// whose input is zero adds +0 or -0 to a sum that started at +0, which changes nothing, so the
+// result equals a sum over every input bit for bit; the weights of a zero input are not read.
+template <int P>
 __attribute__((target("avx2,fma"))) void KernelOneRowSparse(
     const float* __restrict x, const int* __restrict nonzero, int count,
-    const float* __restrict panel, const float* bias, bool relu, float* y) {
-  __m256 a0 = _mm256_setzero_ps(), b0 = a0;
+    const float* __restrict group, int width, const float* bias, bool relu, float* y) {
+  __m256 acc[2 * P];
+#pragma GCC unroll 8
+  for (int q = 0; q < 2 * P; ++q) acc[q] = _mm256_setzero_ps();
   for (int i = 0; i < count; ++i) {
     const int k = nonzero[i];
+    const float* w = group + static_cast<size_t>(k) * width;
     const __m256 v = _mm256_broadcast_ss(x + k);
-    a0 = _mm256_fmadd_ps(v, _mm256_loadu_ps(panel + kPanel * k), a0);
-    b0 = _mm256_fmadd_ps(v, _mm256_loadu_ps(panel + kPanel * k + 8), b0);
+#pragma GCC unroll 8
+    for (int q = 0; q < 2 * P; ++q) acc[q] = _mm256_fmadd_ps(v, _mm256_loadu_ps(w + 8 * q), acc[q]);
   }
-  Store(a0, bias, relu, y);
-  Store(b0, bias + 8, relu, y + 8);
+#pragma GCC unroll 8
+  for (int q = 0; q < 2 * P; ++q) Store(acc[q], bias + 8 * q, relu, y + 8 * q);
+}
+
+// One sample over the inputs `nonzero` lists, panels [begin, end) of a layer of `panels` (begin
+// a multiple of 4): each group of the by-input layout in halves of up to four panels.
+void OneRowSparseAvx2(const float* x, const int* nonzero, int count, int in, const float* by_input,
+                      const float* bias, int begin, int end, int panels, bool relu, float* y) {
+  for (int p = begin; p < end; p += 4) {
+    const int g = p / kGroup, m = std::min(4, end - p);
+    const float* half =
+        by_input + static_cast<size_t>(g) * kGroup * kPanel * in + (p - g * kGroup) * kPanel;
+    const int width = GroupWidth(panels, g);
+    const float* b = bias + p * kPanel;
+    float* out = y + p * kPanel;
+    switch (m) {
+      case 4:
+        KernelOneRowSparse<4>(x, nonzero, count, half, width, b, relu, out);
+        break;
+      case 3:
+        KernelOneRowSparse<3>(x, nonzero, count, half, width, b, relu, out);
+        break;
+      case 2:
+        KernelOneRowSparse<2>(x, nonzero, count, half, width, b, relu, out);
+        break;
+      default:
+        KernelOneRowSparse<1>(x, nonzero, count, half, width, b, relu, out);
+        break;
+    }
+  }
 }
 
 // The AVX-512 forms of the kernels above: a panel's row of 16 weights is one register, and the
@@ -262,20 +263,20 @@ void KernelPortable(int samples, const float* x, int x_stride, int in, const flo
   }
 }
 
-// Samples in blocks of up to 6 (12 accumulators) over panels [panel_begin, panel_end).
-void Rows(int rows, const float* x, int x_stride, int in, const float* packed, const float* bias,
-          int panel_begin, int panel_end, bool relu, float* y, int y_stride) {
+// Samples in blocks of up to 6 (12 accumulators) over panels [panel_begin, panel_end) of
+// `panels`; a block of one sample on the by-input layout.
+void Rows(int rows, const float* x, int x_stride, int in, const float* packed,
+          const float* by_input, const float* bias, int panel_begin, int panel_end, int panels,
+          bool relu, float* y, int y_stride) {
   const size_t panel_stride = static_cast<size_t>(in) * kPanel;
-  int p = panel_begin;
   if (rows == 1) {
     thread_local std::vector<int> every;  // 0, 1, ..., in - 1
     for (int k = static_cast<int>(every.size()); k < in; ++k) every.push_back(k);
-    for (; p + 4 <= panel_end; p += 4) {
-      KernelOneRowFourPanelsSparse(x, every.data(), in, in, packed + p * panel_stride,
-                                   bias + p * kPanel, relu, y + p * kPanel);
-    }
+    OneRowSparseAvx2(x, every.data(), in, in, by_input, bias, panel_begin, panel_end, panels, relu,
+                     y);
+    return;
   }
-  for (; p < panel_end; ++p) {
+  for (int p = panel_begin; p < panel_end; ++p) {
     const float* panel = packed + p * panel_stride;
     float* out = y + p * kPanel;
     const float* b = bias + p * kPanel;
@@ -413,17 +414,8 @@ void DenseForward::Forward(const float* x, int n, float* y, Kernels kernels) con
         OneRowSparse512(in_rows, nonzero.data(), count, layer.in, layer.by_input.data(),
                         layer.bias.data(), layer.panels, relu, out.data());
       } else {
-        const size_t panel_stride = static_cast<size_t>(layer.in) * kPanel;
-        int p = 0;
-        for (; p + 4 <= layer.panels; p += 4) {
-          KernelOneRowFourPanelsSparse(
-              in_rows, nonzero.data(), count, layer.in, layer.packed.data() + p * panel_stride,
-              layer.bias.data() + p * kPanel, relu, out.data() + p * kPanel);
-        }
-        for (; p < layer.panels; ++p) {
-          KernelOneRowSparse(in_rows, nonzero.data(), count, layer.packed.data() + p * panel_stride,
-                             layer.bias.data() + p * kPanel, relu, out.data() + p * kPanel);
-        }
+        OneRowSparseAvx2(in_rows, nonzero.data(), count, layer.in, layer.by_input.data(),
+                         layer.bias.data(), 0, layer.panels, layer.panels, relu, out.data());
       }
     } else if (isa == Kernels::kAvx512) {
       Rows512(n, in_rows, in_stride, layer.in, layer.packed.data(), layer.bias.data(), layer.panels,
@@ -434,8 +426,8 @@ void DenseForward::Forward(const float* x, int n, float* y, Kernels kernels) con
         const int p_end = std::min(layer.panels, p + 4);
         for (int s = 0; s < n; s += 6) {
           Rows(std::min(6, n - s), in_rows + static_cast<size_t>(s) * in_stride, in_stride,
-               layer.in, layer.packed.data(), layer.bias.data(), p, p_end, relu,
-               out.data() + static_cast<size_t>(s) * out_stride, out_stride);
+               layer.in, layer.packed.data(), layer.by_input.data(), layer.bias.data(), p, p_end,
+               layer.panels, relu, out.data() + static_cast<size_t>(s) * out_stride, out_stride);
         }
       }
     } else {

@@ -46,7 +46,7 @@ class DenseForward {
   struct Layer {
     int in = 0, out = 0, panels = 0;
     std::vector<float, CacheLineAllocator<float>> packed;  // [panel][in][16]
-    // The same weights for the one-sample AVX-512 pass, by input: in groups of up to 8 panels,
+    // The same weights for the one-sample pass, by input: in groups of up to 8 panels,
     // [group][in][16 × the group's panels], so a nonzero input's weights are contiguous.
     std::vector<float, CacheLineAllocator<float>> by_input;
     std::vector<float> bias;  // [panels * 16], zero past `out`
