@@ -1,6 +1,7 @@
 #include "clutterpick/perception/observation_model.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -38,6 +39,7 @@ struct Workspace {
   std::vector<std::vector<Vec2>> clips;  // the footprint clipped by each of those hulls
   size_t hull_count = 0;
   std::vector<std::vector<RowEdge>> edges;  // each hull's, for the rows of the visible grid
+  std::vector<std::array<int, 2>> rows;     // each hull's rows of the grid it may reach
   std::vector<std::pair<int, int>> hidden;  // one row's hidden cell ranges
   std::vector<Run> runs;
   std::vector<int> parent;
@@ -170,12 +172,28 @@ void PredictObservationInto(const core::State& state, const cell::CameraIntrinsi
     const Vec2 step = cx * ax;
     w.runs.clear();
     if (w.edges.size() < w.hull_count) w.edges.resize(w.hull_count);
-    for (size_t h = 0; h < w.hull_count; ++h) RowEdgesInto(hulls[h], step, &w.edges[h]);
+    w.rows.resize(w.hull_count);
+    for (size_t h = 0; h < w.hull_count; ++h) {
+      RowEdgesInto(hulls[h], step, &w.edges[h]);
+      // A row whose centre line passes a row or more beside the hull hides none of its cells
+      // (RowInterval finds nothing there): the rows within a row of the hull's extent along ay.
+      double v_lo = std::numeric_limits<double>::infinity(), v_hi = -v_lo;
+      for (const Vec2& p : hulls[h]) {
+        const double v = (p - rect.center).dot(ay);
+        v_lo = std::min(v_lo, v);
+        v_hi = std::max(v_hi, v);
+      }
+      const double from = (v_lo + 0.5 * size.y()) / cy - 0.5,
+                   to = (v_hi + 0.5 * size.y()) / cy - 0.5;
+      w.rows[h] = {from > ny ? ny : std::max(0, static_cast<int>(std::floor(from)) - 1),
+                   to < 0.0 ? -1 : std::min(ny - 1, static_cast<int>(std::ceil(to)) + 1)};
+    }
     for (int j = 0; j < ny; ++j) {
       const Vec2 q =
           rect.center - 0.5 * size.x() * ax + (-0.5 * size.y() + (j + 0.5) * cy) * ay + 0.5 * step;
       w.hidden.clear();
       for (size_t h = 0; h < w.hull_count; ++h) {
+        if (j < w.rows[h][0] || j > w.rows[h][1]) continue;
         int i0, i1;
         if (RowInterval(w.edges[h], q, nx, 1e-9, &i0, &i1)) w.hidden.emplace_back(i0, i1);
       }
