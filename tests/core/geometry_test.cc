@@ -239,6 +239,44 @@ TEST(GeometryTest, AxesAndCornersAreTheLibrarysCosineAndSineBitForBit) {
   }
 }
 
+TEST(GeometryTest, AMovingBoxUnderOneCoverIsClippedAsClipConvexClipsItBitForBit) {
+  // One cover (a rectangle, half of them axis-aligned on a 1 cm grid so that their edges and
+  // the box's coincide) and boxes at random places around it: the covered area is the area of
+  // ClipConvex of the cover by the box, bit for bit, wherever the box cuts the cover (the
+  // moving box skips the edges that cannot cut and drops their zero coordinate).
+  Rng rng(17);
+  MovingBoxCoverage coverage;
+  int cut = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const bool aligned = trial % 2 == 0;
+    auto grid = [&](double lo, double hi) {
+      return aligned ? 0.01 * std::round(rng.Uniform(lo, hi) / 0.01) : rng.Uniform(lo, hi);
+    };
+    const OrientedRect cover{Vec2(grid(-0.05, 0.05), grid(-0.05, 0.05)),
+                             aligned ? 0.0 : rng.Uniform(-1.6, 1.6),
+                             Vec2(grid(0.01, 0.06), grid(0.01, 0.06))};
+    std::vector<std::vector<Vec2>> covers(1);
+    RectPolygonInto(cover, &covers[0]);
+    coverage.Reset(covers, 1);
+    for (int box = 0; box < 8; ++box) {
+      const Vec2 centre(grid(-0.1, 0.1), grid(-0.1, 0.1));
+      const Vec2 half(grid(0.01, 0.06), grid(0.01, 0.06));
+      const Vec2 lo = centre - half, hi = centre + half;
+      const std::vector<Vec2> box_polygon = {lo, Vec2(hi.x(), lo.y()), hi, Vec2(lo.x(), hi.y())};
+      const std::vector<Vec2> clip = ClipConvex(covers[0], box_polygon);
+      const double expected = clip.size() < 3 ? 0.0 : std::max(0.0, PolygonArea(clip));
+      const double covered = coverage.Covered(lo, hi);
+      if (expected > 1e-12 && expected < cover.Area() - 1e-12) {
+        ++cut;
+        ASSERT_EQ(covered, expected) << "trial " << trial << " box " << box;
+      } else {
+        ASSERT_NEAR(covered, expected, 1e-15) << "trial " << trial << " box " << box;
+      }
+    }
+  }
+  EXPECT_GT(cut, 3000);  // most boxes cut the cover
+}
+
 TEST(GeometryTest, YawIsMeasuredModuloHalfTurn) {
   EXPECT_NEAR(WrapHalfTurn(kPi), 0.0, 1e-12);
   EXPECT_NEAR(WrapHalfTurn(0.75 * kPi), -0.25 * kPi, 1e-12);
