@@ -136,21 +136,26 @@ TEST_F(DistributedTest, AKilledDatasetOnTwoRanksResumesToTheRowsOfOneProcess) {
   const std::string args = "dataset --kind sim --samples 64 --seed 6 --threads 1 --out ";
   const fs::path whole = Temp("whole.h5"), killed = Temp("killed.h5");
   ASSERT_EQ(Run(args + whole.string(), 0, Temp("dw.log")), 0) << Slurp(Temp("dw.log"));
-  KillWhen(Mpirun(2) + std::string(CLUTTERPICK_CLI) + " " + args + killed.string(), killed.string(),
-           [&] {
-             // Once the progress line says a block is in the file.
-             return Slurp(Temp("killed.log")).find(": 8/64 samples") != std::string::npos;
-           });
-  // Killed between the first block and the last: some rows kept, not all.
-  // (The file's lock can outlive the killed processes for a moment.)
+  // Killed between the first block and the last: some rows kept, not all. On a loaded machine
+  // the ranks may finish before the kill lands; such a run is started again, up to three times.
   size_t kept = 0;
-  for (int attempt = 0;; ++attempt) {
-    try {
-      kept = clutterpick::model::LoadDataset(killed).samples.size();
-      break;
-    } catch (const std::exception&) {
-      ASSERT_LT(attempt, 100) << "the killed run's file cannot be opened";
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  for (int run = 0; run < 3 && (run == 0 || kept == 64u); ++run) {
+    fs::remove(killed);
+    fs::remove(Temp("killed.log"));
+    KillWhen(Mpirun(2) + std::string(CLUTTERPICK_CLI) + " " + args + killed.string(),
+             killed.string(), [&] {
+               // Once the progress line says a block is in the file.
+               return Slurp(Temp("killed.log")).find(": 8/64 samples") != std::string::npos;
+             });
+    // (The file's lock can outlive the killed processes for a moment.)
+    for (int attempt = 0;; ++attempt) {
+      try {
+        kept = clutterpick::model::LoadDataset(killed).samples.size();
+        break;
+      } catch (const std::exception&) {
+        ASSERT_LT(attempt, 100) << "the killed run's file cannot be opened";
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
     }
   }
   EXPECT_GT(kept, 0u);
