@@ -15,8 +15,8 @@ namespace clutterpick::model {
 namespace {
 
 constexpr int kPanel = 16;
-// Panels per group of the by-input layout: 8 registers of sums in the one-sample AVX-512 pass,
-// two halves of 8 in the AVX2 one.
+// Panels per group of the by-input layout: the one-sample AVX-512 pass holds a group's sums in 8
+// registers; the AVX2 one takes it in two halves of 4 panels, 8 registers each.
 constexpr int kGroup = 8;
 
 // Outputs in group g of a layer of `panels` panels.
