@@ -68,11 +68,42 @@ __attribute__((target("avx2"))) int NonzeroIndices(const float* x, int n, int* n
   return count;
 }
 
+// The indices k < n at which any of `rows` rows of x (`stride` apart) is nonzero, as
+// NonzeroIndices lists one row's.
+__attribute__((target("avx2"))) int NonzeroIndicesOfRows(const float* x, int rows, int stride,
+                                                         int n, int* nonzero) {
+  const __m256 zero = _mm256_setzero_ps();
+  int count = 0, k = 0;
+  for (; k + 8 <= n; k += 8) {
+    int mask = 0;
+    for (int r = 0; r < rows; ++r) {
+      mask |= _mm256_movemask_ps(_mm256_cmp_ps(
+          _mm256_loadu_ps(x + static_cast<size_t>(r) * stride + k), zero, _CMP_NEQ_UQ));
+    }
+    const SetBits& bits = kSetBits[mask];
+    const __m256i positions =
+        _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(bits.position)));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(nonzero + count),
+                        _mm256_add_epi32(positions, _mm256_set1_epi32(k)));
+    count += bits.count;
+  }
+  for (; k < n; ++k) {
+    bool any = false;
+    for (int r = 0; r < rows; ++r) any |= x[static_cast<size_t>(r) * stride + k] != 0.0f;
+    nonzero[count] = k;
+    count += any;
+  }
+  return count;
+}
+
 // y = relu?(x W + b) for S samples (up to 6) and one panel of 16 outputs, each output summed
-// over k in order with fused multiply-adds. The accumulators are named variables: GCC keeps an
-// array of them in memory, storing every one at every step.
+// over the inputs `nonzero` lists (those nonzero in some of the S samples) in order with fused
+// multiply-adds. An input zero in every sample adds +0 or -0 to each sum, which started at +0,
+// so skipping it changes no bit. The accumulators are named variables: GCC keeps an array of
+// them in memory, storing every one at every step.
 template <int S>
-__attribute__((target("avx2,fma"))) void KernelRows(const float* __restrict x, int x_stride, int in,
+__attribute__((target("avx2,fma"))) void KernelRows(const float* __restrict x, int x_stride,
+                                                    const int* __restrict nonzero, int count,
                                                     const float* __restrict panel,
                                                     const float* bias, bool relu, float* y,
                                                     int y_stride) {
@@ -83,7 +114,8 @@ __attribute__((target("avx2,fma"))) void KernelRows(const float* __restrict x, i
   const float* x3 = x2 + x_stride;
   const float* x4 = x3 + x_stride;
   const float* x5 = x4 + x_stride;
-  for (int k = 0; k < in; ++k) {
+  for (int i = 0; i < count; ++i) {
+    const int k = nonzero[i];
     const __m256 w0 = _mm256_loadu_ps(panel + kPanel * k);
     const __m256 w1 = _mm256_loadu_ps(panel + kPanel * k + 8);
     __m256 v = _mm256_broadcast_ss(x + k);
@@ -195,7 +227,8 @@ __attribute__((target("avx512f"), always_inline)) inline void Store512(__m512 su
 
 template <int S, int P>
 __attribute__((target("avx512f"))) void KernelRows512(const float* __restrict x, int x_stride,
-                                                      int in, const float* __restrict panel,
+                                                      int in, const int* __restrict nonzero,
+                                                      int count, const float* __restrict panel,
                                                       const float* bias, bool relu, float* y,
                                                       int y_stride) {
   const size_t panel_stride = static_cast<size_t>(in) * kPanel;
@@ -205,7 +238,8 @@ __attribute__((target("avx512f"))) void KernelRows512(const float* __restrict x,
 #pragma GCC unroll 16
     for (int s = 0; s < S; ++s) acc[p][s] = _mm512_setzero_ps();
   }
-  for (int k = 0; k < in; ++k) {
+  for (int i = 0; i < count; ++i) {
+    const int k = nonzero[i];
     __m512 w[P];
 #pragma GCC unroll 16
     for (int p = 0; p < P; ++p) w[p] = _mm512_loadu_ps(panel + p * panel_stride + kPanel * k);
@@ -263,16 +297,14 @@ void KernelPortable(int samples, const float* x, int x_stride, int in, const flo
   }
 }
 
-// Samples in blocks of up to 6 (12 accumulators) over panels [panel_begin, panel_end) of
-// `panels`; a block of one sample on the by-input layout.
-void Rows(int rows, const float* x, int x_stride, int in, const float* packed,
-          const float* by_input, const float* bias, int panel_begin, int panel_end, int panels,
-          bool relu, float* y, int y_stride) {
+// A block of up to 6 samples (12 accumulators) over the inputs `nonzero` lists, panels
+// [panel_begin, panel_end) of `panels`; a block of one sample on the by-input layout.
+void Rows(int rows, const float* x, int x_stride, const int* nonzero, int count, int in,
+          const float* packed, const float* by_input, const float* bias, int panel_begin,
+          int panel_end, int panels, bool relu, float* y, int y_stride) {
   const size_t panel_stride = static_cast<size_t>(in) * kPanel;
   if (rows == 1) {
-    thread_local std::vector<int> every;  // 0, 1, ..., in - 1
-    for (int k = static_cast<int>(every.size()); k < in; ++k) every.push_back(k);
-    OneRowSparseAvx2(x, every.data(), in, in, by_input, bias, panel_begin, panel_end, panels, relu,
+    OneRowSparseAvx2(x, nonzero, count, in, by_input, bias, panel_begin, panel_end, panels, relu,
                      y);
     return;
   }
@@ -282,38 +314,40 @@ void Rows(int rows, const float* x, int x_stride, int in, const float* packed,
     const float* b = bias + p * kPanel;
     switch (rows) {
       case 6:
-        KernelRows<6>(x, x_stride, in, panel, b, relu, out, y_stride);
+        KernelRows<6>(x, x_stride, nonzero, count, panel, b, relu, out, y_stride);
         break;
       case 5:
-        KernelRows<5>(x, x_stride, in, panel, b, relu, out, y_stride);
+        KernelRows<5>(x, x_stride, nonzero, count, panel, b, relu, out, y_stride);
         break;
       case 4:
-        KernelRows<4>(x, x_stride, in, panel, b, relu, out, y_stride);
+        KernelRows<4>(x, x_stride, nonzero, count, panel, b, relu, out, y_stride);
         break;
       case 3:
-        KernelRows<3>(x, x_stride, in, panel, b, relu, out, y_stride);
+        KernelRows<3>(x, x_stride, nonzero, count, panel, b, relu, out, y_stride);
         break;
       case 2:
-        KernelRows<2>(x, x_stride, in, panel, b, relu, out, y_stride);
+        KernelRows<2>(x, x_stride, nonzero, count, panel, b, relu, out, y_stride);
         break;
       default:
-        KernelRows<1>(x, x_stride, in, panel, b, relu, out, y_stride);
+        KernelRows<1>(x, x_stride, nonzero, count, panel, b, relu, out, y_stride);
         break;
     }
   }
 }
 
-using Rows512Kernel = void (*)(const float*, int, int, const float*, const float*, bool, float*,
-                               int);
+using Rows512Kernel = void (*)(const float*, int, int, const int*, int, const float*, const float*,
+                               bool, float*, int);
 
 template <int P, int... S>
 constexpr std::array<Rows512Kernel, sizeof...(S)> Rows512Table(std::integer_sequence<int, S...>) {
   return {&KernelRows512<S + 1, P>...};
 }
 
-// Samples in blocks of up to 6 over four panels at a time.
-void Rows512(int n, const float* x, int x_stride, int in, const float* packed, const float* bias,
-             int panels, bool relu, float* y, int y_stride) {
+// Samples in blocks of up to 6 over four panels at a time; block b's inputs are the `counts[b]`
+// that `lists` lists from b * in.
+void Rows512(int n, const float* x, int x_stride, int in, const int* lists, const int* counts,
+             const float* packed, const float* bias, int panels, bool relu, float* y,
+             int y_stride) {
   static constexpr auto kOne = Rows512Table<1>(std::make_integer_sequence<int, 6>());
   static constexpr auto kTwo = Rows512Table<2>(std::make_integer_sequence<int, 6>());
   static constexpr auto kThree = Rows512Table<3>(std::make_integer_sequence<int, 6>());
@@ -323,7 +357,9 @@ void Rows512(int n, const float* x, int x_stride, int in, const float* packed, c
     const int m = std::min(4, panels - p);
     const auto& kernels = m == 4 ? kFour : m == 3 ? kThree : m == 2 ? kTwo : kOne;
     for (int s = 0; s < n; s += 6) {
+      const int block = s / 6;
       kernels[std::min(6, n - s) - 1](x + static_cast<size_t>(s) * x_stride, x_stride, in,
+                                      lists + static_cast<size_t>(block) * in, counts[block],
                                       packed + p * panel_stride, bias + p * kPanel, relu,
                                       y + static_cast<size_t>(s) * y_stride + p * kPanel, y_stride);
     }
@@ -417,17 +453,32 @@ void DenseForward::Forward(const float* x, int n, float* y, Kernels kernels) con
         OneRowSparseAvx2(in_rows, nonzero.data(), count, layer.in, layer.by_input.data(),
                          layer.bias.data(), 0, layer.panels, layer.panels, relu, out.data());
       }
-    } else if (isa == Kernels::kAvx512) {
-      Rows512(n, in_rows, in_stride, layer.in, layer.packed.data(), layer.bias.data(), layer.panels,
-              relu, out.data(), out_stride);
-    } else if (isa == Kernels::kAvx2) {
-      // Four panels of weights (up to 52 kB of the first layer) per pass over the samples.
-      for (int p = 0; p < layer.panels; p += 4) {
-        const int p_end = std::min(layer.panels, p + 4);
-        for (int s = 0; s < n; s += 6) {
-          Rows(std::min(6, n - s), in_rows + static_cast<size_t>(s) * in_stride, in_stride,
-               layer.in, layer.packed.data(), layer.by_input.data(), layer.bias.data(), p, p_end,
-               layer.panels, relu, out.data() + static_cast<size_t>(s) * out_stride, out_stride);
+    } else if (isa != Kernels::kPortable) {
+      // A batch, in blocks of 6 samples: each block over the inputs nonzero in some sample of
+      // it. A block of one pile's slides shares its padding slots' zeros and many units' ReLU.
+      thread_local std::vector<int> lists, counts;
+      const int blocks = (n + 5) / 6;
+      lists.resize(static_cast<size_t>(blocks) * layer.in);
+      counts.resize(blocks);
+      for (int b = 0; b < blocks; ++b) {
+        counts[b] = NonzeroIndicesOfRows(in_rows + static_cast<size_t>(6 * b) * in_stride,
+                                         std::min(6, n - 6 * b), in_stride, layer.in,
+                                         lists.data() + static_cast<size_t>(b) * layer.in);
+      }
+      if (isa == Kernels::kAvx512) {
+        Rows512(n, in_rows, in_stride, layer.in, lists.data(), counts.data(), layer.packed.data(),
+                layer.bias.data(), layer.panels, relu, out.data(), out_stride);
+      } else {
+        // Four panels of weights (up to 52 kB of the first layer) per pass over the samples.
+        for (int p = 0; p < layer.panels; p += 4) {
+          const int p_end = std::min(layer.panels, p + 4);
+          for (int s = 0; s < n; s += 6) {
+            const size_t block = static_cast<size_t>(s / 6);
+            Rows(std::min(6, n - s), in_rows + static_cast<size_t>(s) * in_stride, in_stride,
+                 lists.data() + block * layer.in, counts[block], layer.in, layer.packed.data(),
+                 layer.by_input.data(), layer.bias.data(), p, p_end, layer.panels, relu,
+                 out.data() + static_cast<size_t>(s) * out_stride, out_stride);
+          }
         }
       }
     } else {

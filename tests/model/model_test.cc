@@ -512,7 +512,8 @@ TEST(TransitionModelTest, ThePackedPassComputesWhatLibTorchComputes) {
   // Only the order of float sums differs: micrometres of motion, a millionth of probability.
   EXPECT_LT(worst, 2e-6);
   // A row's outputs do not depend on the batch around it, bit for bit: alone, the pass reads
-  // only the weights of nonzero inputs, in a batch every weight.
+  // only the weights of its nonzero inputs, in a batch those of the inputs nonzero in some row
+  // of its block of 6.
   const size_t rows = inputs.size() / kInputSize;
   for (size_t r = 0; r < rows; ++r) {
     const std::vector<float> one(inputs.begin() + r * kInputSize,
