@@ -10,15 +10,7 @@
 
 namespace clutterpick::core {
 
-namespace {
-
-// The cosine and sine of an angle, remembered for the angles last asked in a small table: a
-// pile has a few yaws, and every footprint's corners and axes ask for them again and again.
-// The values are std::cos's and std::sin's.
-struct CosSin {
-  double c, s;
-};
-
+// Direct-mapped on a hash of the angle's bits; an entry holds what std::cos and std::sin gave.
 CosSin CosSinOf(double angle) {
   struct Entry {
     uint64_t bits;
@@ -32,8 +24,6 @@ CosSin CosSinOf(double angle) {
   if (!e.known || e.bits != bits) e = {bits, true, {std::cos(angle), std::sin(angle)}};
   return e.value;
 }
-
-}  // namespace
 
 Vec2 OrientedRect::AxisX() const {
   const CosSin t = CosSinOf(yaw);
@@ -216,14 +206,29 @@ double QuadOverlapArea(const std::array<Vec2, 4>& subject, const std::array<Vec2
   return count < 3 ? 0.0 : std::max(0.0, 0.5 * TwiceArea(polygon, count));
 }
 
+// Rectangles apart by more than kBeyondRoundingM along one of their four axes: their clip is
+// empty, as every point it keeps lies in both to rounding, so their overlap is the clip's 0.
+bool SeparatedOnAnAxis(const RectCorners& a, const RectCorners& b) {
+  const Vec2 d = b.rect.center - a.rect.center;
+  // Along u, a half-extent vector (its length the half extent), every distance is scaled by it.
+  auto apart = [&](const Vec2& u, double length) {
+    return std::abs(u.dot(d)) > std::abs(u.dot(a.ex)) + std::abs(u.dot(a.ey)) +
+                                    std::abs(u.dot(b.ex)) + std::abs(u.dot(b.ey)) +
+                                    kBeyondRoundingM * length;
+  };
+  return apart(a.ex, a.rect.half_extent.x()) || apart(a.ey, a.rect.half_extent.y()) ||
+         apart(b.ex, b.rect.half_extent.x()) || apart(b.ey, b.rect.half_extent.y());
+}
+
 }  // namespace
 
 double RectOverlapArea(const OrientedRect& a, const OrientedRect& b) {
-  return CirclesApart(a, b) ? 0.0 : QuadOverlapArea(a.Corners(), b.Corners());
+  return RectOverlapArea(RectCorners(a), RectCorners(b));
 }
 
 double RectOverlapArea(const RectCorners& a, const RectCorners& b) {
-  return CirclesApart(a.rect, b.rect) ? 0.0 : QuadOverlapArea(a.corners, b.corners);
+  if (CirclesApart(a.rect, b.rect) || SeparatedOnAnAxis(a, b)) return 0.0;
+  return QuadOverlapArea(a.corners, b.corners);
 }
 
 namespace {
@@ -545,6 +550,42 @@ double SupportMargin(const OrientedRect& footprint, const std::vector<OrientedRe
 
 double SupportMargin(const RectCorners& footprint, const std::vector<RectCorners>& supports) {
   return RectSupportMargin(footprint, supports, footprint.rect.center);
+}
+
+SupportCover CoverAndMargin(const RectCorners& footprint,
+                            const std::vector<RectCorners>& supports) {
+  // CoveredArea's first level and SupportMargin's overlaps are the same clips. SupportMargin
+  // takes every clip's vertices; CoveredArea keeps the clips of positive area of the covers
+  // whose bounds meet the footprint's, and clips no other.
+  thread_local std::vector<Vec2> base, hull, contact;
+  thread_local std::vector<std::vector<Vec2>> polygons, clips;
+  RectPolygonInto(footprint, &base);
+  if (polygons.size() < supports.size()) polygons.resize(supports.size());
+  if (clips.size() < supports.size()) clips.resize(supports.size());
+  CoverScratch& c = Scratch();
+  c.overlapping.clear();
+  c.bounds.clear();
+  c.first.clear();
+  c.clipped_area.clear();
+  contact.clear();
+  const Bounds base_bounds = BoundsOf(base);
+  for (size_t i = 0; i < supports.size(); ++i) {
+    RectPolygonInto(supports[i], &polygons[i]);
+    ClipConvexInto(base, polygons[i], &clips[i], &c.scratch);
+    contact.insert(contact.end(), clips[i].begin(), clips[i].end());
+    const Bounds bounds = BoundsOf(polygons[i]);
+    const double area = PolygonArea(clips[i]);
+    if (!base_bounds.Meets(bounds) || !(area > 0.0)) continue;
+    c.overlapping.push_back(&polygons[i]);
+    c.bounds.push_back(bounds);
+    c.first.push_back(&clips[i]);
+    c.clipped_area.push_back(area);
+  }
+  SupportCover out;
+  out.covered_area = SumCovers(c, base);
+  ConvexHullInto(&contact, &hull);
+  out.margin = SignedDistanceToConvex(hull, footprint.rect.center);
+  return out;
 }
 
 bool SegmentIntersection(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2& q1,

@@ -75,8 +75,11 @@ namespace {
 // slide instead of twelve (the absolute pose of slot 0 stays, for the table's edges).
 struct SlideFrame {
   Vec2 along, left;
-  explicit SlideFrame(double angle_rad)
-      : along(std::cos(angle_rad), std::sin(angle_rad)), left(-along.y(), along.x()) {}
+  explicit SlideFrame(double angle_rad) {
+    const core::CosSin t = core::CosSinOf(angle_rad);
+    along = Vec2(t.c, t.s);
+    left = Vec2(-along.y(), along.x());
+  }
   Vec2 ToFrame(const Vec2& v) const { return {v.dot(along), v.dot(left)}; }
   Vec2 ToTable(const Vec2& v) const { return v.x() * along + v.y() * left; }
 };
@@ -112,10 +115,7 @@ struct SlideGeometry {
   double margin_carried = kMarginClampM;  // "carry": support margin of the centre (clamped)
 };
 
-double ClampedMargin(const core::RectCorners& footprint,
-                     const std::vector<core::RectCorners>& supports) {
-  return std::clamp(core::SupportMargin(footprint, supports), -kMarginClampM, kMarginClampM);
-}
+double Clamped(double margin) { return std::clamp(margin, -kMarginClampM, kMarginClampM); }
 
 // The overlap areas of footprint pairs, each worked out once when first asked: the slide
 // geometry and the contact relations ask for the same pairs, the "carry" passes again and again.
@@ -214,16 +214,19 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(const core::State& slots,
     if (out[k].blocked) moving[k] = false;
   }
 
-  std::array<core::RectCorners, kSlots> stay = footprints, carry = footprints;
-  stay[0] = overlaps.Shifted(0);
+  // Each slot's footprint under "stay" and under "carry".
+  std::array<const core::RectCorners*, kSlots> stay, carry;
   for (int k = 0; k < kSlots; ++k) {
-    if (moving[k]) carry[k] = overlaps.Shifted(k);
+    stay[k] = k == 0 ? &overlaps.Shifted(0) : &footprints[k];
+    carry[k] = moving[k] ? &overlaps.Shifted(k) : &footprints[k];
   }
   thread_local std::vector<core::RectCorners> supports_stay, supports_carry;  // reused
   for (int k = 0; k < kSlots; ++k) {
     if (!slots.objects[k].present) continue;
     out[k].carried = k != 0 && moving[k];
-    if (k != 0) out[k].over_moved = core::RectOverlapArea(stay[k], stay[0]) / stay[k].rect.Area();
+    if (k != 0) {
+      out[k].over_moved = core::RectOverlapArea(*stay[k], *stay[0]) / stay[k]->rect.Area();
+    }
     if (boxes[k].Bottom() < rest_gap_m) continue;  // on the table
     // Slot 0 moves under both hypotheses and a box that does not ride along stays under both:
     // where k and all its supports are such, "carry" asks the margin "stay" has worked out.
@@ -232,14 +235,16 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(const core::State& slots,
     supports_carry.clear();
     for (int j = 0; j < kSlots; ++j) {
       if (resting[k][j] <= 0.0) continue;
-      supports_stay.push_back(stay[j]);
-      supports_carry.push_back(carry[j]);
+      supports_stay.push_back(*stay[j]);
+      supports_carry.push_back(*carry[j]);
       same_footprints = same_footprints && (j == 0 || !moving[j]);
     }
-    out[k].supported_after = core::CoveredArea(stay[k], supports_stay) / stay[k].rect.Area();
-    out[k].margin_after = ClampedMargin(stay[k], supports_stay);
-    out[k].margin_carried =
-        same_footprints ? out[k].margin_after : ClampedMargin(carry[k], supports_carry);
+    const core::SupportCover cover = core::CoverAndMargin(*stay[k], supports_stay);
+    out[k].supported_after = cover.covered_area / stay[k]->rect.Area();
+    out[k].margin_after = Clamped(cover.margin);
+    out[k].margin_carried = same_footprints
+                                ? out[k].margin_after
+                                : Clamped(core::SupportMargin(*carry[k], supports_carry));
   }
   return out;
 }
@@ -282,7 +287,7 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     }
     const Vec2 xy =
         k == 0 ? Vec2(o.pos.head<2>()) : frame.ToFrame(o.pos.head<2>() - origin.head<2>());
-    const double yaw = o.yaw - action.angle_rad;
+    const core::CosSin twice_yaw = core::CosSinOf(2 * (o.yaw - action.angle_rad));
     // Contact relations with the slid box (slot 0) and the held one (slot 1).
     double relation[4] = {0.0, 0.0, 0.0, 0.0};
     const core::RectCorners& footprint = footprints[k];
@@ -295,8 +300,8 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     const double values[kFeaturesPerSlot] = {xy.x(),
                                              xy.y(),
                                              o.pos.z(),
-                                             std::cos(2 * yaw),
-                                             std::sin(2 * yaw),
+                                             twice_yaw.c,
+                                             twice_yaw.s,
                                              o.size.x(),
                                              o.size.y(),
                                              o.size.z(),
@@ -314,8 +319,8 @@ void EncodeInput(const core::State& slots, const SlideAction& action, float* inp
     for (int j = 0; j < kFeaturesPerSlot; ++j) f[j] = static_cast<float>(values[j]);
   }
   float* a = input + kSlots * kFeaturesPerSlot;
-  a[0] = static_cast<float>(std::cos(action.angle_rad));
-  a[1] = static_cast<float>(std::sin(action.angle_rad));
+  a[0] = static_cast<float>(frame.along.x());
+  a[1] = static_cast<float>(frame.along.y());
   a[2] = static_cast<float>(action.distance_m);
   if (action.supported) {
     const Vec3& p = slots.objects[1].pos;

@@ -36,11 +36,12 @@ TEST(GeometryTest, OverlapOfSquareAndItsDiamondIsTheOctagon) {
 }
 
 TEST(GeometryTest, RectanglesApartClipToNothingAndOverlapIsTheClipsArea) {
-  // RectOverlapArea answers 0 without clipping when the circumscribed circles lie apart, and
-  // CoveredArea skips a cover whose bounding box lies clear of the base. Both rest on the clip
-  // of such rectangles being empty; near misses, touching edges and overlaps alike.
+  // RectOverlapArea answers 0 without clipping when the circumscribed circles lie apart or one
+  // of the four axes separates the rectangles by more than kBeyondRoundingM, and CoveredArea
+  // skips a cover whose bounding box lies clear of the base. All rest on the clip of such
+  // rectangles being empty; near misses, touching edges and overlaps alike.
   Rng rng(11);
-  int apart = 0;
+  int apart = 0, separated = 0;
   for (int i = 0; i < 20000; ++i) {
     const OrientedRect a =
         Rect(0.0, 0.0, rng.Uniform(-kPi, kPi), rng.Uniform(0.01, 0.2), rng.Uniform(0.01, 0.2));
@@ -57,11 +58,33 @@ TEST(GeometryTest, RectanglesApartClipToNothingAndOverlapIsTheClipsArea) {
     if ((a.center - b.center).norm() > a.half_extent.norm() + b.half_extent.norm()) {
       ++apart;
       EXPECT_EQ(clipped, 0.0) << i;
+    } else if (clipped == 0.0) {
+      ++separated;
     }
     const double covered = CoveredArea(a, {b});
     EXPECT_EQ(covered, std::clamp(clipped, 0.0, PolygonArea(pa))) << i;
   }
   EXPECT_GT(apart, 1000);
+  EXPECT_GT(separated, 1000);
+  // Boxes side by side, as a pile's are: the same yaw, a face's width apart plus a gap within
+  // rounding, at the separating test's margin and beyond it, and slid along the face.
+  for (int i = 0; i < 4000; ++i) {
+    const double yaw = rng.Uniform(-kPi, kPi);
+    const double wa = rng.Uniform(0.01, 0.2), wb = rng.Uniform(0.01, 0.2);
+    const double gaps[] = {-1e-3, 0.0, 1e-12, 1e-8, kBeyondRoundingM, 2e-7, 1e-5, 1e-3};
+    const double gap = gaps[i % 8];
+    const double along = 0.5 * (wa + wb) + gap, across = rng.Uniform(-0.1, 0.1);
+    const Vec2 axis(std::cos(yaw), std::sin(yaw)), normal(-axis.y(), axis.x());
+    const Vec2 c = along * axis + across * normal;
+    const OrientedRect a = Rect(0.0, 0.0, yaw, wa, rng.Uniform(0.01, 0.2));
+    const OrientedRect b = Rect(c.x(), c.y(), yaw + (i % 3 == 0 ? kPi / 2 : 0.0), wb, wb);
+    std::vector<Vec2> pa, pb;
+    RectPolygonInto(a, &pa);
+    RectPolygonInto(b, &pb);
+    const double clipped = std::max(0.0, PolygonArea(ClipConvex(pa, pb)));
+    EXPECT_EQ(RectOverlapArea(a, b), clipped) << "side by side " << i;
+    EXPECT_EQ(RectOverlapArea(RectCorners(a), RectCorners(b)), clipped) << "side by side " << i;
+  }
 }
 
 // Sutherland-Hodgman as the textbook writes it, every vertex tested against every edge.
@@ -134,6 +157,10 @@ TEST(GeometryTest, ClipsAndRectCornersGiveTheTextbooksAnswersBitForBit) {
     const double margin = SupportMargin(ca_moved, support_corners);
     const double expected = SupportMargin(a_moved, supports);
     EXPECT_TRUE(margin == expected || (std::isinf(margin) && std::isinf(expected))) << i;
+    // Both from one set of clips.
+    const SupportCover both = CoverAndMargin(ca_moved, support_corners);
+    EXPECT_EQ(both.covered_area, CoveredArea(ca_moved, support_corners)) << i;
+    EXPECT_TRUE(both.margin == margin || (std::isinf(both.margin) && std::isinf(margin))) << i;
   }
   EXPECT_GT(overlapping, 1000);
 }

@@ -88,6 +88,13 @@ void ClipConvexInto(const std::vector<Vec2>& subject, const std::vector<Vec2>& c
 // Area (m^2) of the overlap of two oriented rectangles.
 double RectOverlapArea(const OrientedRect& a, const OrientedRect& b);
 
+// std::cos(angle) and std::sin(angle), bit for bit, remembered per thread for the 64 angles
+// last asked: a pile has a few yaws, and every test of a state asks for them again.
+struct CosSin {
+  double c, s;
+};
+CosSin CosSinOf(double angle);
+
 // A rectangle with its corners worked out once, those of Corners() bit for bit: for one that
 // takes part in many overlaps, and for copies of it moved by a shift.
 struct RectCorners {
@@ -106,6 +113,14 @@ struct RectCorners {
 double RectOverlapArea(const RectCorners& a, const RectCorners& b);
 double CoveredArea(const RectCorners& base, const std::vector<RectCorners>& covers);
 double SupportMargin(const RectCorners& footprint, const std::vector<RectCorners>& supports);
+
+// CoveredArea(footprint, supports) and SupportMargin(footprint, supports) together, the same
+// values, from one clip of the footprint with each support (both clip the same pairs).
+struct SupportCover {
+  double covered_area;
+  double margin;
+};
+SupportCover CoverAndMargin(const RectCorners& footprint, const std::vector<RectCorners>& supports);
 
 // Area (m^2) of the part of `base` covered by the union of `covers`, exact (inclusion-exclusion
 // over the overlapping covers, pruned where an intersection is already empty).
