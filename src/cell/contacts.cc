@@ -1,7 +1,9 @@
 #include "clutterpick/cell/contacts.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -157,13 +159,18 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
       sure.push_back(s);
     }
   }
-  // The surely refused rows of column a, as runs ordered by their first row (they may overlap).
-  struct Run {
-    int first, last;
+  // The surely refused rows of column a: bit iy of `refused` (rows 0..ny, 64 to a word).
+  const int words = ny / 64 + 1;
+  thread_local std::vector<uint64_t> refused;
+  refused.resize(words);
+  auto refuse_rows = [&](int first, int last) {
+    for (int w = first / 64; w <= last / 64; ++w) {
+      const int lo = std::max(first - 64 * w, 0), hi = std::min(last - 64 * w, 63);
+      refused[w] |= (hi == 63 ? ~0ull : (1ull << (hi + 1)) - 1) & ~((1ull << lo) - 1);
+    }
   };
-  thread_local std::vector<Run> runs;
-  auto refused_runs = [&](double a) {
-    runs.clear();
+  auto refused_rows = [&](double a) {
+    std::fill(refused.begin(), refused.end(), 0ull);
     for (const Sure& s : sure) {
       double lo = 0.0, hi = ny;
       for (int k = 0; k < 2; ++k) {
@@ -182,11 +189,8 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
       const int last = static_cast<int>(hi);
       int first = static_cast<int>(lo);
       first += first < lo;
-      const Run run{first, last};
-      if (run.first <= run.last) runs.push_back(run);
+      if (first <= last) refuse_rows(first, last);
     }
-    std::sort(runs.begin(), runs.end(),
-              [](const Run& x, const Run& y) { return x.first < y.first; });
   };
   thread_local std::vector<double> along_y;
   along_y.resize(static_cast<size_t>(ny) + 1);
@@ -228,27 +232,28 @@ std::optional<Vec3> PressContact(const core::State& state, int s, const Vec2& di
   int best_ix = 0, best_iy = 0;
   auto scan_column = [&](int ix) {
     const double a = grid_offset(ix, nx, ax);
-    refused_runs(a);
-    size_t run = 0;
-    for (int iy = 0; iy <= ny; ++iy) {
-      while (run < runs.size() && runs[run].last < iy) ++run;
-      if (run < runs.size() && runs[run].first <= iy) {
-        iy = runs[run].last;  // past the run
-        continue;
+    refused_rows(a);
+    // The other rows, in order.
+    for (int w = 0; w < words; ++w) {
+      const int top_bit = std::min(ny - 64 * w, 63);
+      uint64_t open = ~refused[w] & (top_bit == 63 ? ~0ull : (1ull << (top_bit + 1)) - 1);
+      for (; open != 0; open &= open - 1) {
+        const int iy = 64 * w + std::countr_zero(open);
+        const Vec2 p = grid_point(a, along_y[iy]);
+        // The push's moment arm about the centre turns the box; distance along the push matters
+        // less. So rank by the perpendicular offset first.
+        const Vec2 offset = p - rect.center;
+        const double score = std::abs(offset.x() * direction.y() - offset.y() * direction.x()) +
+                             0.25 * std::abs(offset.dot(direction));
+        const bool better =
+            score < best_score ||
+            (score == best_score && best && (ix < best_ix || (ix == best_ix && iy < best_iy)));
+        if (!better || !clear(p, p + distance * direction)) continue;
+        best = Vec3(p.x(), p.y(), top);
+        best_score = score;
+        best_ix = ix;
+        best_iy = iy;
       }
-      const Vec2 p = grid_point(a, along_y[iy]);
-      // The push's moment arm about the centre turns the box; distance along the push matters
-      // less. So rank by the perpendicular offset first.
-      const Vec2 offset = p - rect.center;
-      const double score = std::abs(offset.x() * direction.y() - offset.y() * direction.x()) +
-                           0.25 * std::abs(offset.dot(direction));
-      const bool better = score < best_score || (score == best_score && best &&
-                                                 (ix < best_ix || (ix == best_ix && iy < best_iy)));
-      if (!better || !clear(p, p + distance * direction)) continue;
-      best = Vec3(p.x(), p.y(), top);
-      best_score = score;
-      best_ix = ix;
-      best_iy = iy;
     }
   };
   int left = nx / 2, right = nx / 2 + 1;

@@ -103,6 +103,7 @@ std::optional<Vec3> PressContactByDefinition(const core::State& state, const Vec
 TEST(PressContactTest, IsTheDefinitionsPointOnRandomPiles) {
   // Boxes over and beside a target, half of them axis-aligned on the 5 mm grid so that their
   // grown edges fall on grid points, where a skipped point would have to be exactly refused.
+  // One target in five is 30-40 cm long, so a column has more than 64 rows.
   core::Rng rng(11);
   const HandsConfig hands;
   int pressed = 0, off_centre = 0;
@@ -110,8 +111,8 @@ TEST(PressContactTest, IsTheDefinitionsPointOnRandomPiles) {
     core::State state;
     const bool aligned = trial % 2 == 0;
     const double yaw0 = aligned ? 0.0 : rng.Uniform(-1.6, 1.6);
-    state.objects.push_back(
-        Box(0.0, 0.0, 0.02, rng.Uniform(0.04, 0.2), rng.Uniform(0.04, 0.2), 0.04, yaw0));
+    const double long_side = trial % 5 == 4 ? rng.Uniform(0.3, 0.4) : rng.Uniform(0.04, 0.2);
+    state.objects.push_back(Box(0.0, 0.0, 0.02, rng.Uniform(0.04, 0.2), long_side, 0.04, yaw0));
     const int others = 1 + rng.UniformInt(5);
     for (int j = 0; j < others; ++j) {
       const double x = aligned ? 0.005 * (rng.UniformInt(41) - 20) : rng.Uniform(-0.1, 0.1);
