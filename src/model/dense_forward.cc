@@ -46,32 +46,14 @@ constexpr std::array<SetBits, 256> MakeSetBits() {
 }
 constexpr std::array<SetBits, 256> kSetBits = MakeSetBits();
 
-// The indices k < n with x[k] != 0 (a NaN counts, as in `!=`), ascending, into `nonzero`, which
-// has room for n (a block's eight stores start at the count, at most its first index); returns
-// their count. Eight inputs at a time, without branches.
-__attribute__((target("avx2"))) int NonzeroIndices(const float* x, int n, int* nonzero) {
-  const __m256 zero = _mm256_setzero_ps();
-  int count = 0, k = 0;
-  for (; k + 8 <= n; k += 8) {
-    const int mask = _mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(x + k), zero, _CMP_NEQ_UQ));
-    const SetBits& bits = kSetBits[mask];
-    const __m256i positions =
-        _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(bits.position)));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(nonzero + count),
-                        _mm256_add_epi32(positions, _mm256_set1_epi32(k)));
-    count += bits.count;
-  }
-  for (; k < n; ++k) {
-    nonzero[count] = k;
-    count += x[k] != 0.0f;
-  }
-  return count;
-}
-
-// The indices k < n at which any of `rows` rows of x (`stride` apart) is nonzero, as
-// NonzeroIndices lists one row's.
-__attribute__((target("avx2"))) int NonzeroIndicesOfRows(const float* x, int rows, int stride,
-                                                         int n, int* nonzero) {
+// The indices k < n at which any of `rows` rows of x (`stride` apart) is nonzero (a NaN
+// counts, as in `!=`), ascending, into `nonzero`, which has room for n (a block's eight stores
+// start at the count, at most its first index); returns their count. Eight inputs at a time,
+// without branches.
+__attribute__((target("avx2"), always_inline)) inline int NonzeroIndicesOfRows(const float* x,
+                                                                               int rows, int stride,
+                                                                               int n,
+                                                                               int* nonzero) {
   const __m256 zero = _mm256_setzero_ps();
   int count = 0, k = 0;
   for (; k + 8 <= n; k += 8) {
@@ -94,6 +76,17 @@ __attribute__((target("avx2"))) int NonzeroIndicesOfRows(const float* x, int row
     count += any;
   }
   return count;
+}
+
+// One sample's nonzero inputs (the one-sample pass's list).
+__attribute__((target("avx2"))) int NonzeroIndices(const float* x, int n, int* nonzero) {
+  return NonzeroIndicesOfRows(x, 1, 0, n, nonzero);
+}
+
+// A block's (up to 6 samples, `stride` apart) inputs nonzero in some sample of it.
+__attribute__((target("avx2"))) int NonzeroIndicesOfBlock(const float* x, int rows, int stride,
+                                                          int n, int* nonzero) {
+  return NonzeroIndicesOfRows(x, rows, stride, n, nonzero);
 }
 
 // y = relu?(x W + b) for S samples (up to 6) and one panel of 16 outputs, each output summed
@@ -461,9 +454,9 @@ void DenseForward::Forward(const float* x, int n, float* y, Kernels kernels) con
       lists.resize(static_cast<size_t>(blocks) * layer.in);
       counts.resize(blocks);
       for (int b = 0; b < blocks; ++b) {
-        counts[b] = NonzeroIndicesOfRows(in_rows + static_cast<size_t>(6 * b) * in_stride,
-                                         std::min(6, n - 6 * b), in_stride, layer.in,
-                                         lists.data() + static_cast<size_t>(b) * layer.in);
+        counts[b] = NonzeroIndicesOfBlock(in_rows + static_cast<size_t>(6 * b) * in_stride,
+                                          std::min(6, n - 6 * b), in_stride, layer.in,
+                                          lists.data() + static_cast<size_t>(b) * layer.in);
       }
       if (isa == Kernels::kAvx512) {
         Rows512(n, in_rows, in_stride, layer.in, lists.data(), counts.data(), layer.packed.data(),
