@@ -220,15 +220,19 @@ bool SeparatedOnAnAxis(const RectCorners& a, const RectCorners& b) {
          apart(b.ex, b.rect.half_extent.x()) || apart(b.ey, b.rect.half_extent.y());
 }
 
+// The overlap of rectangles whose circumscribed circles meet.
+double OverlapOfMeeting(const RectCorners& a, const RectCorners& b) {
+  return SeparatedOnAnAxis(a, b) ? 0.0 : QuadOverlapArea(a.corners, b.corners);
+}
+
 }  // namespace
 
 double RectOverlapArea(const OrientedRect& a, const OrientedRect& b) {
-  return RectOverlapArea(RectCorners(a), RectCorners(b));
+  return CirclesApart(a, b) ? 0.0 : OverlapOfMeeting(RectCorners(a), RectCorners(b));
 }
 
 double RectOverlapArea(const RectCorners& a, const RectCorners& b) {
-  if (CirclesApart(a.rect, b.rect) || SeparatedOnAnAxis(a, b)) return 0.0;
-  return QuadOverlapArea(a.corners, b.corners);
+  return CirclesApart(a.rect, b.rect) ? 0.0 : OverlapOfMeeting(a, b);
 }
 
 namespace {
@@ -472,10 +476,6 @@ double RectSupportMargin(const Rect& footprint, const std::vector<Rect>& support
 }  // namespace
 
 double CoveredArea(const OrientedRect& base, const std::vector<OrientedRect>& covers) {
-  return CoveredRectArea(base, covers);
-}
-
-double CoveredArea(const RectCorners& base, const std::vector<RectCorners>& covers) {
   return CoveredRectArea(base, covers);
 }
 

@@ -78,14 +78,11 @@ __attribute__((target("avx2"), always_inline)) inline int NonzeroIndicesOfRows(c
   return count;
 }
 
-// One sample's nonzero inputs (the one-sample pass's list).
-__attribute__((target("avx2"))) int NonzeroIndices(const float* x, int n, int* nonzero) {
-  return NonzeroIndicesOfRows(x, 1, 0, n, nonzero);
-}
-
-// A block's (up to 6 samples, `stride` apart) inputs nonzero in some sample of it.
+// A block's (up to 6 samples, `stride` apart) inputs nonzero in some sample of it; a block of
+// one sample (the planner's call) without the loop over rows.
 __attribute__((target("avx2"))) int NonzeroIndicesOfBlock(const float* x, int rows, int stride,
                                                           int n, int* nonzero) {
+  if (rows == 1) return NonzeroIndicesOfRows(x, 1, 0, n, nonzero);
   return NonzeroIndicesOfRows(x, rows, stride, n, nonzero);
 }
 
@@ -433,22 +430,10 @@ void DenseForward::Forward(const float* x, int n, float* y, Kernels kernels) con
     std::vector<float>& out = buffers[l % 2];
     if (out.size() < static_cast<size_t>(n) * out_stride)
       out.resize(static_cast<size_t>(n) * out_stride);
-    if (isa != Kernels::kPortable && n == 1) {
-      // One sample (the planner's call): only the weights of its nonzero inputs. A padding
-      // slot's features are zero, and so is part of each hidden layer after its ReLU.
-      thread_local std::vector<int> nonzero;
-      nonzero.resize(layer.in);
-      const int count = NonzeroIndices(in_rows, layer.in, nonzero.data());
-      if (isa == Kernels::kAvx512) {
-        OneRowSparse512(in_rows, nonzero.data(), count, layer.in, layer.by_input.data(),
-                        layer.bias.data(), layer.panels, relu, out.data());
-      } else {
-        OneRowSparseAvx2(in_rows, nonzero.data(), count, layer.in, layer.by_input.data(),
-                         layer.bias.data(), 0, layer.panels, layer.panels, relu, out.data());
-      }
-    } else if (isa != Kernels::kPortable) {
-      // A batch, in blocks of 6 samples: each block over the inputs nonzero in some sample of
-      // it. A block of one pile's slides shares its padding slots' zeros and many units' ReLU.
+    if (isa != Kernels::kPortable) {
+      // In blocks of 6 samples, each over the inputs nonzero in some sample of it: a padding
+      // slot's features are zero, and so is part of each hidden layer after its ReLU, and a
+      // block of one pile's slides shares many of those zeros.
       thread_local std::vector<int> lists, counts;
       const int blocks = (n + 5) / 6;
       lists.resize(static_cast<size_t>(blocks) * layer.in);
@@ -458,7 +443,16 @@ void DenseForward::Forward(const float* x, int n, float* y, Kernels kernels) con
                                           std::min(6, n - 6 * b), in_stride, layer.in,
                                           lists.data() + static_cast<size_t>(b) * layer.in);
       }
-      if (isa == Kernels::kAvx512) {
+      if (n == 1) {
+        // One sample (the planner's call): only the weights of its nonzero inputs, by input.
+        if (isa == Kernels::kAvx512) {
+          OneRowSparse512(in_rows, lists.data(), counts[0], layer.in, layer.by_input.data(),
+                          layer.bias.data(), layer.panels, relu, out.data());
+        } else {
+          OneRowSparseAvx2(in_rows, lists.data(), counts[0], layer.in, layer.by_input.data(),
+                           layer.bias.data(), 0, layer.panels, layer.panels, relu, out.data());
+        }
+      } else if (isa == Kernels::kAvx512) {
         Rows512(n, in_rows, in_stride, layer.in, lists.data(), counts.data(), layer.packed.data(),
                 layer.bias.data(), layer.panels, relu, out.data(), out_stride);
       } else {

@@ -142,7 +142,6 @@ TEST(GeometryTest, ClipsAndRectCornersGiveTheTextbooksAnswersBitForBit) {
     overlapping += area > 0.0;
     EXPECT_EQ(RectOverlapArea(a_moved, b), area) << i;
     EXPECT_EQ(RectOverlapArea(ca_moved, support_corners.front()), area) << i;
-    EXPECT_EQ(CoveredArea(ca_moved, support_corners), CoveredArea(a_moved, supports)) << i;
     // A caller's own clips stand for the first level (the predicted observation's).
     std::vector<std::vector<Vec2>> covers, clips;
     for (const OrientedRect& s : supports) {
@@ -157,9 +156,9 @@ TEST(GeometryTest, ClipsAndRectCornersGiveTheTextbooksAnswersBitForBit) {
     const double margin = SupportMargin(ca_moved, support_corners);
     const double expected = SupportMargin(a_moved, supports);
     EXPECT_TRUE(margin == expected || (std::isinf(margin) && std::isinf(expected))) << i;
-    // Both from one set of clips.
+    // The covered area and the margin from one set of clips.
     const SupportCover both = CoverAndMargin(ca_moved, support_corners);
-    EXPECT_EQ(both.covered_area, CoveredArea(ca_moved, support_corners)) << i;
+    EXPECT_EQ(both.covered_area, CoveredArea(a_moved, supports)) << i;
     EXPECT_TRUE(both.margin == margin || (std::isinf(both.margin) && std::isinf(margin))) << i;
   }
   EXPECT_GT(overlapping, 1000);

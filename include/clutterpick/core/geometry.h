@@ -109,9 +109,8 @@ struct RectCorners {
   RectCorners Shifted(const Vec2& shift) const;
 };
 
-// RectOverlapArea, CoveredArea and SupportMargin of the same rectangles, the same values.
+// RectOverlapArea and SupportMargin of the same rectangles, the same values.
 double RectOverlapArea(const RectCorners& a, const RectCorners& b);
-double CoveredArea(const RectCorners& base, const std::vector<RectCorners>& covers);
 double SupportMargin(const RectCorners& footprint, const std::vector<RectCorners>& supports);
 
 // CoveredArea(footprint, supports) and SupportMargin(footprint, supports) together, the same
