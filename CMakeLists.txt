@@ -173,32 +173,54 @@ foreach(module IN ITEMS clutterpick_cell clutterpick_perception clutterpick_mode
   clutterpick_forbid_link(${module} clutterpick_world)
 endforeach()
 
-# --- eval: scene generation and episodes -------------------------------------------------------
+# --- scenario: scenes and datasets made in the world (piles, the slide suite, stability) -----
+add_library(clutterpick_scenario
+  src/scenario/data_generation.cc
+  src/scenario/scene_generator.cc
+  src/scenario/scripted_slide.cc
+  src/scenario/slide_scenes.cc
+  src/scenario/stability.cc
+)
+add_library(clutterpick::scenario ALIAS clutterpick_scenario)
+target_link_libraries(clutterpick_scenario
+  PUBLIC clutterpick_world clutterpick_perception clutterpick_model
+  PRIVATE $<BUILD_INTERFACE:clutterpick_warnings>)
+
+# --- eval: episodes (an agent against the world), their records and studies -----------------
 add_library(clutterpick_eval
-  src/eval/data_generation.cc
   src/eval/episode.cc
+  src/eval/episode_json.cc
   src/eval/episode_record.cc
-  src/eval/report.cc
-  src/eval/plots.cc
-  src/eval/scene_generator.cc
-  src/eval/slide_scenes.cc
-  src/eval/stability.cc
   src/eval/study.cc
-  src/eval/scripted_slide.cc
-  src/eval/top_down_picture.cc
   src/eval/world_json.cc
 )
 add_library(clutterpick::eval ALIAS clutterpick_eval)
 target_link_libraries(clutterpick_eval
-  PUBLIC clutterpick_world clutterpick_physics clutterpick_agent
+  PUBLIC clutterpick_world clutterpick_agent
+  PRIVATE $<BUILD_INTERFACE:clutterpick_warnings>)
+
+# --- report: tables, the HTML report and pictures of episodes (cairo) ------------------------
+add_library(clutterpick_report
+  src/report/plots.cc
+  src/report/report.cc
+  src/report/top_down_picture.cc
+)
+add_library(clutterpick::report ALIAS clutterpick_report)
+target_link_libraries(clutterpick_report
+  PUBLIC clutterpick_eval
   PRIVATE PkgConfig::CAIRO $<BUILD_INTERFACE:clutterpick_warnings>)
+
+# Scenes and datasets need no episodes, and episodes no reports: reports read the episodes'
+# records, never the other way round.
+clutterpick_module_order(clutterpick_agent clutterpick_scenario clutterpick_eval
+  clutterpick_report)
 
 # One target for users of the whole library.
 add_library(clutterpick INTERFACE)
 add_library(clutterpick::clutterpick ALIAS clutterpick)
 target_link_libraries(clutterpick INTERFACE clutterpick_core clutterpick_cell clutterpick_world
   clutterpick_pomdp clutterpick_perception clutterpick_model clutterpick_physics
-  clutterpick_planner clutterpick_agent clutterpick_eval)
+  clutterpick_planner clutterpick_agent clutterpick_scenario clutterpick_eval clutterpick_report)
 
 # --- the command-line program ------------------------------------------------------------------
 add_executable(clutterpick_cli

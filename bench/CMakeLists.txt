@@ -1,12 +1,12 @@
 find_package(benchmark REQUIRED)
 
 add_executable(world_bench world_bench.cc)
-target_link_libraries(world_bench PRIVATE clutterpick::world clutterpick::eval benchmark::benchmark
+target_link_libraries(world_bench PRIVATE clutterpick::world clutterpick::scenario benchmark::benchmark
   clutterpick_warnings)
 target_compile_definitions(world_bench PRIVATE CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(perception_bench perception_bench.cc)
-target_link_libraries(perception_bench PRIVATE clutterpick::perception clutterpick::eval
+target_link_libraries(perception_bench PRIVATE clutterpick::perception clutterpick::scenario
   benchmark::benchmark clutterpick_warnings)
 target_compile_definitions(perception_bench PRIVATE
   CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -26,7 +26,7 @@ target_link_libraries(grasp_calibration PRIVATE clutterpick::planner clutterpick
 
 # Not a Google Benchmark: the world's stillness study behind the table top (docs/decisions.md).
 add_executable(stability_study stability_study.cc)
-target_link_libraries(stability_study PRIVATE clutterpick::eval fmt::fmt clutterpick_warnings)
+target_link_libraries(stability_study PRIVATE clutterpick::scenario fmt::fmt clutterpick_warnings)
 
 add_executable(planner_bench planner_bench.cc)
 target_link_libraries(planner_bench PRIVATE clutterpick::agent clutterpick::world

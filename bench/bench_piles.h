@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "clutterpick/core/scene.h"
-#include "clutterpick/eval/scene_generator.h"
+#include "clutterpick/scenario/scene_generator.h"
 
 namespace clutterpick::bench {
 
@@ -31,9 +31,9 @@ inline const core::Scene& TenBoxPile() {
     }
     std::vector<int> order(pile.objects.size());
     for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
-    eval::DropBoxes(pile, order);
+    scenario::DropBoxes(pile, order);
     core::ValidateSceneGeometry(pile, pile.name);
-    if (!eval::CheckStability(pile).stable)
+    if (!scenario::CheckStability(pile).stable)
       throw std::runtime_error("the 10-box bench pile is unstable");
     return pile;
   }();

@@ -20,8 +20,8 @@
 
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
-#include "clutterpick/eval/scene_generator.h"
-#include "clutterpick/eval/stability.h"
+#include "clutterpick/scenario/scene_generator.h"
+#include "clutterpick/scenario/stability.h"
 
 namespace {
 
@@ -35,21 +35,22 @@ struct Family {
   std::function<core::Scene(int)> scene;  // scene k of the family
 };
 
-bool Over(const Family& family, const eval::Drift& d) {
+bool Over(const Family& family, const scenario::Drift& d) {
   return d.fault || d.max_shift_m > family.shift_limit_m || d.max_tilt_deg > family.tilt_limit_deg;
 }
 
 // Leaves every scene of the family alone on every core; the drifts come back in order.
-std::vector<eval::Drift> Run(const Family& family, double seconds, const world::WorldConfig& config,
-                             const std::string& save_dir, double save_over_m) {
-  std::vector<eval::Drift> results(family.count);
+std::vector<scenario::Drift> Run(const Family& family, double seconds,
+                                 const world::WorldConfig& config, const std::string& save_dir,
+                                 double save_over_m) {
+  std::vector<scenario::Drift> results(family.count);
   std::atomic<int> next{0};
   std::vector<std::thread> threads;
   for (unsigned t = 0; t < std::max(1u, std::thread::hardware_concurrency()); ++t) {
     threads.emplace_back([&] {
       for (int k = next++; k < family.count; k = next++) {
         const core::Scene scene = family.scene(k);
-        results[k] = eval::LeaveAlone(scene, seconds, config);
+        results[k] = scenario::LeaveAlone(scene, seconds, config);
         if (!save_dir.empty() &&
             (Over(family, results[k]) || results[k].max_shift_m > save_over_m)) {
           core::SaveScene(scene, save_dir + "/" + scene.name + ".json");
@@ -61,13 +62,13 @@ std::vector<eval::Drift> Run(const Family& family, double seconds, const world::
   return results;
 }
 
-void Summarise(const Family& family, const std::vector<eval::Drift>& drifts) {
+void Summarise(const Family& family, const std::vector<scenario::Drift>& drifts) {
   if (drifts.empty()) return;
   std::vector<double> shifts;
   int over = 0, faults = 0, worst = 0;
   double max_tilt = 0.0;
   for (size_t k = 0; k < drifts.size(); ++k) {
-    const eval::Drift& d = drifts[k];
+    const scenario::Drift& d = drifts[k];
     shifts.push_back(d.max_shift_m);
     if (Over(family, d)) ++over;
     faults += d.fault;
@@ -128,19 +129,19 @@ int main(int argc, char** argv) {
       {"lone", lone, 0.001, 1.0,
        [](int k) {
          core::Rng rng(10000 + k);
-         return eval::LoneBox(rng, fmt::format("lone{}", k));
+         return scenario::LoneBox(rng, fmt::format("lone{}", k));
        }},
       {"piles", piles, 0.005, 5.0,
        [&](int k) {
          core::Rng rng = pile_rng.Fork(static_cast<uint64_t>(k));
-         eval::PileConfig piles;
+         scenario::PileConfig piles;
          piles.world = config;
-         return eval::RandomPile(piles, rng, fmt::format("pile_{:03d}", k + 1));
+         return scenario::RandomPile(piles, rng, fmt::format("pile_{:03d}", k + 1));
        }},
       {"boards", boards, 0.001, 1.0,
        [](int k) {
          core::Rng rng(20000 + k);
-         return eval::BoardAcrossTwo(rng, fmt::format("board{}", k));
+         return scenario::BoardAcrossTwo(rng, fmt::format("board{}", k));
        }},
   };
   for (const Family& family : families)

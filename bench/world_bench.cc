@@ -4,8 +4,8 @@
 #include "bench_piles.h"
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
-#include "clutterpick/eval/scene_generator.h"
-#include "clutterpick/eval/scripted_slide.h"
+#include "clutterpick/scenario/scene_generator.h"
+#include "clutterpick/scenario/scripted_slide.h"
 #include "clutterpick/world/world.h"
 
 namespace {
@@ -27,7 +27,7 @@ BENCHMARK(BM_MujocoSteps)->Unit(benchmark::kMillisecond);
 void BM_SupportedSlide(benchmark::State& state) {
   world::World settled(bench::TenBoxPile());
   settled.Settle();
-  const core::Slide slide = eval::ScriptedSupportedSlides(settled.TrueState()).front();
+  const core::Slide slide = scenario::ScriptedSupportedSlides(settled.TrueState()).front();
   for (auto _ : state) {
     state.PauseTiming();
     world::World world(bench::TenBoxPile());

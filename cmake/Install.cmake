@@ -7,7 +7,7 @@ include(CMakePackageConfigHelpers)
 
 set(_clutterpick_libraries clutterpick_core clutterpick_cell clutterpick_world
   clutterpick_perception clutterpick_model clutterpick_physics clutterpick_pomdp
-  clutterpick_planner clutterpick_agent clutterpick_eval)
+  clutterpick_planner clutterpick_agent clutterpick_scenario clutterpick_eval clutterpick_report)
 # Exported as clutterpick::core, clutterpick::world, ..., as the build tree's aliases.
 foreach(library IN LISTS _clutterpick_libraries)
   string(REPLACE "clutterpick_" "" short ${library})

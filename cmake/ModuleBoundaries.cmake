@@ -1,5 +1,7 @@
-# Module boundaries: clutterpick_forbid_link(TARGET FORBIDDEN) fails the configuration when
-# TARGET links FORBIDDEN, directly or through any library it links.
+# Module boundaries, checked when the project is configured:
+# - clutterpick_forbid_link(TARGET FORBIDDEN [REASON text]) fails the configuration when TARGET
+#   links FORBIDDEN, directly or through any library it links;
+# - clutterpick_module_order(FIRST SECOND ...) fails it when a module links one listed after it.
 
 # Every target TARGET links, transitively, into the variable named by OUT.
 function(_clutterpick_link_closure target out)
@@ -37,9 +39,25 @@ function(_clutterpick_link_closure target out)
 endfunction()
 
 function(clutterpick_forbid_link target forbidden)
+  cmake_parse_arguments(ARG "" "REASON" "" ${ARGN})
+  if(NOT ARG_REASON)
+    set(ARG_REASON
+      "the modules that reason about the pile must not link the simulator (docs/architecture.md)")
+  endif()
   _clutterpick_link_closure(${target} closure)
   if(forbidden IN_LIST closure)
-    message(FATAL_ERROR "${target} links ${forbidden}: the modules that reason about the pile "
-                        "must not link the simulator (docs/architecture.md)")
+    message(FATAL_ERROR "${target} links ${forbidden}: ${ARG_REASON}")
   endif()
+endfunction()
+
+function(clutterpick_module_order)
+  list(JOIN ARGN " -> " order)
+  set(later ${ARGN})
+  foreach(module IN LISTS ARGN)
+    list(POP_FRONT later)
+    foreach(after IN LISTS later)
+      clutterpick_forbid_link(${module} ${after} REASON
+        "a module links only the modules before it (${order})")
+    endforeach()
+  endforeach()
 endfunction()

@@ -22,10 +22,13 @@ clutterpick_add_test(cell_test
 clutterpick_add_test(world_test
   SOURCES world/camera_test.cc world/world_test.cc
   LIBS clutterpick::world)
+clutterpick_add_test(scenario_test
+  SOURCES scenario/scene_generator_test.cc scenario/benchmark_scenes_test.cc
+    scenario/stability_test.cc scenario/slide_scenes_test.cc
+  LIBS clutterpick::scenario)
 clutterpick_add_test(eval_test
-  SOURCES eval/scene_generator_test.cc eval/benchmark_scenes_test.cc eval/stability_test.cc
-    eval/slide_scenes_test.cc eval/replay_test.cc eval/episode_record_test.cc
-  LIBS clutterpick::eval)
+  SOURCES eval/replay_test.cc eval/episode_record_test.cc
+  LIBS clutterpick::eval clutterpick::scenario clutterpick::report)
 clutterpick_add_test(cli_test
   SOURCES apps/cli_test.cc apps/cli_mistakes_test.cc apps/getting_started_test.cc
   LIBS clutterpick::core)
@@ -37,10 +40,11 @@ add_dependencies(distributed_test clutterpick_cli)
 clutterpick_add_test(perception_test
   SOURCES perception/perception_test.cc perception/graspability_test.cc
     perception/observation_model_test.cc
-  LIBS clutterpick::perception clutterpick::eval)
+  LIBS clutterpick::perception clutterpick::scenario)
 clutterpick_add_test(model_test
   SOURCES model/model_test.cc
-  LIBS clutterpick::model clutterpick::eval ${TORCH_LIBRARIES} ${HDF5_C_LIBRARIES})
+  LIBS clutterpick::model clutterpick::physics clutterpick::scenario ${TORCH_LIBRARIES}
+    ${HDF5_C_LIBRARIES})
 target_include_directories(model_test PRIVATE ${HDF5_INCLUDE_DIRS})
 clutterpick_add_test(pomdp_test
   SOURCES pomdp/pomcp_test.cc

@@ -23,15 +23,10 @@
 #include "clutterpick/core/files.h"
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
-#include "clutterpick/eval/data_generation.h"
 #include "clutterpick/eval/episode.h"
+#include "clutterpick/eval/episode_json.h"
 #include "clutterpick/eval/episode_record.h"
-#include "clutterpick/eval/plots.h"
-#include "clutterpick/eval/report.h"
-#include "clutterpick/eval/scene_generator.h"
-#include "clutterpick/eval/slide_scenes.h"
 #include "clutterpick/eval/study.h"
-#include "clutterpick/eval/top_down_picture.h"
 #include "clutterpick/eval/world_json.h"
 #include "clutterpick/model/dataset.h"
 #include "clutterpick/model/mlp_model.h"
@@ -43,6 +38,12 @@
 #include "clutterpick/pomdp/episode.h"
 #include "clutterpick/pomdp/rocksample.h"
 #include "clutterpick/pomdp/tiger.h"
+#include "clutterpick/report/plots.h"
+#include "clutterpick/report/report.h"
+#include "clutterpick/report/top_down_picture.h"
+#include "clutterpick/scenario/data_generation.h"
+#include "clutterpick/scenario/scene_generator.h"
+#include "clutterpick/scenario/slide_scenes.h"
 #include "clutterpick/world/world.h"
 #include "distributed.h"
 #include "paths.h"
@@ -116,7 +117,7 @@ int Validate(const ValidateOptions& options) {
     try {
       const core::Scene scene = core::LoadScene(file);
       const std::string verdict =
-          eval::StabilityVerdict(scene, file, options.settle, options.allow_unstable);
+          scenario::StabilityVerdict(scene, file, options.settle, options.allow_unstable);
       std::printf("%s: %s: %zu boxes, target \"%s\"\n", file.c_str(), verdict.c_str(),
                   scene.objects.size(), scene.target.c_str());
     } catch (const core::InputError& e) {
@@ -189,9 +190,9 @@ int Generate(const GenerateOptions& options) {
                            "only \"generate perturb\" moves the boxes of a base scene");
   }
   // The slide suite's families: one, or all three in turn.
-  std::vector<eval::SlideFamily> families;
-  for (const eval::SlideFamily family : eval::kSlideFamilies) {
-    if (options.kind == "slide" || options.kind == eval::SlideFamilyName(family))
+  std::vector<scenario::SlideFamily> families;
+  for (const scenario::SlideFamily family : scenario::kSlideFamilies) {
+    if (options.kind == "slide" || options.kind == scenario::SlideFamilyName(family))
       families.push_back(family);
   }
   const std::string prefix = !options.prefix.empty() ? options.prefix
@@ -205,18 +206,18 @@ int Generate(const GenerateOptions& options) {
     core::Rng scene_rng = rng.Fork(static_cast<uint64_t>(k));
     std::string name = fmt::format("{}_{:03d}", prefix, k + 1);
     if (!families.empty()) {
-      const eval::SlideFamily family = families[k % families.size()];
-      name = fmt::format("{}_{}_{:03d}", prefix, eval::SlideFamilyName(family),
+      const scenario::SlideFamily family = families[k % families.size()];
+      name = fmt::format("{}_{}_{:03d}", prefix, scenario::SlideFamilyName(family),
                          k / families.size() + 1);
     }
     if (base) {
-      scenes.push_back(eval::PerturbScene(*base, options.shift_m, options.turn_deg * M_PI / 180.0,
-                                          scene_rng, name));
+      scenes.push_back(scenario::PerturbScene(*base, options.shift_m,
+                                              options.turn_deg * M_PI / 180.0, scene_rng, name));
     } else if (!families.empty()) {
-      scenes.push_back(
-          eval::SlidePile(families[k % families.size()], eval::PileConfig{}, scene_rng, name));
+      scenes.push_back(scenario::SlidePile(families[k % families.size()], scenario::PileConfig{},
+                                           scene_rng, name));
     } else {
-      scenes.push_back(eval::RandomPile(eval::PileConfig{}, scene_rng, name));
+      scenes.push_back(scenario::RandomPile(scenario::PileConfig{}, scene_rng, name));
     }
     progress.Update(k + 1, name);
   }
@@ -259,17 +260,18 @@ int Observe(const ObserveOptions& options) {
   const fs::path out(options.out_dir);
   fs::create_directories(out);
   perception::WriteDepthPng(image, out / "depth.png");
-  core::WriteTextAtomically(out / "depth_preview.png", eval::DepthPreviewPngBytes(image, 1));
+  core::WriteTextAtomically(out / "depth_preview.png", report::DepthPreviewPngBytes(image, 1));
   perception::WriteSegmentsPng(seen.segmentation, image.width(), image.height(),
                                out / "segments.png");
-  eval::TopDownPicture picture = eval::PictureOfState(world.TrueState(), world.ids(), scene.table);
+  report::TopDownPicture picture =
+      report::PictureOfState(world.TrueState(), world.ids(), scene.table);
   for (const perception::RegionBox& box : seen.boxes) picture.outlines.push_back(box.rect);
   const core::Observation& o = seen.observation;
   picture.caption = fmt::format(
       "{}: {} boxes seen (dashed), target occlusion {:.2f}, "
       "graspability {:.2f}",
       scene.name, o.boxes.size(), o.target_occlusion, o.target_graspability);
-  eval::WriteTopDownPng(picture, out / "scene.png");
+  report::WriteTopDownPng(picture, out / "scene.png");
   core::WriteTextAtomically(out / "observation.json",
                             perception::ObservationToJson(o, world.ids()).dump(2) + "\n");
   core::WriteTextAtomically(out / "belief.json",
@@ -319,7 +321,7 @@ void UnpackPiles(const std::vector<uint8_t>& bytes,
 }  // namespace
 
 int Dataset(const DatasetOptions& options) {
-  eval::GenerationConfig config;
+  scenario::GenerationConfig config;
   config.kind = options.kind;
   config.samples = options.samples;
   config.seed = options.seed;
@@ -334,7 +336,7 @@ int Dataset(const DatasetOptions& options) {
       const int count = order[1].get<int>();
       if (count == 0) return 0;
       const auto [first, share] = ShareOfBlock(order[0].get<long>(), count, per_rank, ranks.rank());
-      ranks.GatherToRoot(PackPiles(share > 0 ? eval::MakePiles(config, first, share)
+      ranks.GatherToRoot(PackPiles(share > 0 ? scenario::MakePiles(config, first, share)
                                              : std::vector<std::optional<model::Sample>>{}));
     }
   }
@@ -342,18 +344,18 @@ int Dataset(const DatasetOptions& options) {
   Stopwatch clock;
   {
     Progress progress("dataset " + options.out, "samples", options.samples, options.quiet);
-    eval::PileBlockMaker make_block;
+    scenario::PileBlockMaker make_block;
     if (ranks.size() > 1) {
       make_block = [&](long first, int count) {
         ranks.BroadcastFromRoot(ordered_json::to_cbor(ordered_json::array({first, count})));
         const auto [mine, share] = ShareOfBlock(first, count, per_rank, 0);
-        std::vector<std::optional<model::Sample>> block = eval::MakePiles(config, mine, share);
+        std::vector<std::optional<model::Sample>> block = scenario::MakePiles(config, mine, share);
         const std::vector<std::vector<uint8_t>> parts = ranks.GatherToRoot(PackPiles({}));
         for (size_t r = 1; r < parts.size(); ++r) UnpackPiles(parts[r], &block);
         return block;
       };
     }
-    eval::GenerateDataset(
+    scenario::GenerateDataset(
         config, options.out, [&](long rows, long /*total*/) { progress.Update(rows); },
         ranks.size() * per_rank, make_block);
     if (ranks.size() > 1) {
@@ -405,7 +407,7 @@ int Train(const TrainOptions& options) {
   for (const model::EpochLoss& e : history) {
     if (e.validation < kept.validation) kept = e;
   }
-  eval::WriteLinePlot(
+  report::WriteLinePlot(
       epochs, {{"train", train_loss}, {"validation", validation_loss}},
       fmt::format("{} loss on normalised outputs, {} samples", config.loss, samples.size()),
       "epoch", out.string() + ".loss.png");
@@ -662,12 +664,12 @@ int Run(const RunOptions& options) {
   const core::Scene scene = core::LoadScene(options.scene);
   const std::unique_ptr<model::TransitionModel> model = LoadPlannerModel(options.planning.model);
   eval::EpisodeConfig config = EpisodeConfigFor(options.method, options.planning, "--method");
-  config.keep_images = !options.report_dir.empty();
+  if (!options.report_dir.empty()) KeepStepPictures(config);
   eval::EpisodeResult episode = eval::RunSceneEpisode(options.scene, scene, *model, config);
   episode.suite = eval::SuiteOf(scene.name, fs::path(options.scene).stem().string());
   if (!options.report_dir.empty()) {
-    eval::WriteResults({episode}, options.report_dir, "clutterpick run: " + scene.name,
-                       model->name());
+    report::WriteResults({episode}, options.report_dir, "clutterpick run: " + scene.name,
+                         model->name());
   }
   const ordered_json out = eval::EpisodeJson(episode, true);
   if (options.json) {
@@ -703,9 +705,9 @@ int Evaluate(const EvaluateOptions& options) {
       StudyEpisodes(files, scenes, set_names, methods, options.repeats, options.planning, *model,
                     options.threads, options.pictures, options.quiet, options.out_dir);
   if (!Ranks::Get().root()) return 0;
-  eval::WriteResults(episodes, options.out_dir, "clutterpick evaluation", model->name());
+  report::WriteResults(episodes, options.out_dir, "clutterpick evaluation", model->name());
   FinishStudy(options.out_dir);
-  std::cout << eval::TablesMarkdown(eval::Summarise(episodes));
+  std::cout << report::TablesMarkdown(report::Summarise(episodes));
   std::cout << fmt::format("\nwrote {}\n", (fs::path(options.out_dir) / "report.html").string());
   return 0;
 }
@@ -741,10 +743,10 @@ int Demo(const DemoOptions& options) {
       files, scenes, {}, {"proposed", "single-arm", "simple", "simple-target"}, 1, options.planning,
       *model, options.threads, "auto", options.quiet, options.out_dir);
   if (!ranks.root()) return 0;
-  const std::vector<eval::MethodSummary> summary =
-      eval::WriteResults(episodes, options.out_dir, "clutterpick demo", model->name());
+  const std::vector<report::MethodSummary> summary =
+      report::WriteResults(episodes, options.out_dir, "clutterpick demo", model->name());
   FinishStudy(options.out_dir);
-  std::cout << eval::TablesMarkdown(summary);
+  std::cout << report::TablesMarkdown(summary);
   std::printf("\n%zu episodes in %.0f s; wrote %s\n", episodes.size(), clock.Lap() / 1e3,
               (fs::path(options.out_dir) / "report.html").c_str());
   return 0;

@@ -12,9 +12,9 @@
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/sha256.h"
 #include "clutterpick/eval/episode_record.h"
-#include "clutterpick/eval/report.h"
 #include "clutterpick/eval/study.h"
 #include "clutterpick/planner/planner.h"
+#include "clutterpick/report/top_down_picture.h"
 #include "distributed.h"
 #include "paths.h"
 #include "progress.h"
@@ -47,6 +47,12 @@ eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOp
   config.agent.reuse_tree = options.reuse_tree;
   config.allow_unstable = options.allow_unstable;
   return config;
+}
+
+void KeepStepPictures(eval::EpisodeConfig& config) {
+  config.depth_picture = [](const cell::RgbdImage& image) {
+    return report::DepthPreviewPngBytes(image, 2);
+  };
 }
 
 namespace {
@@ -147,8 +153,9 @@ std::vector<eval::EpisodeResult> RunEpisodes(
       for (const std::string& method : methods) {
         eval::EpisodeConfig config = EpisodeConfigFor(method, planning, "--methods");
         config.agent.seed = seed;
-        config.keep_images =
-            pictures == "all" || (pictures == "auto" && suites[s] != "random piles");
+        if (pictures == "all" || (pictures == "auto" && suites[s] != "random piles")) {
+          KeepStepPictures(config);
+        }
         jobs.push_back({files[s], &scenes[s], config});
         job_suites.push_back(suites[s]);
       }

@@ -17,6 +17,9 @@ namespace clutterpick::app {
 eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOptions& options,
                                      const std::string& source);
 
+// Keeps each step's depth frame, as report.html shows it.
+void KeepStepPictures(eval::EpisodeConfig& config);
+
 // The episodes of the scenes (from `files`, tabled under `set_names` where not shipped) with
 // every method and repeat, in that order, whatever the ranks and threads. Episodes finished by
 // an interrupted run of the same study in `out_dir` are kept; each new one is kept there as

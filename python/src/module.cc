@@ -24,9 +24,7 @@
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
 #include "clutterpick/eval/episode.h"
-#include "clutterpick/eval/report.h"
-#include "clutterpick/eval/scene_generator.h"
-#include "clutterpick/eval/slide_scenes.h"
+#include "clutterpick/eval/episode_json.h"
 #include "clutterpick/eval/study.h"
 #include "clutterpick/eval/world_json.h"
 #include "clutterpick/model/mlp_model.h"
@@ -36,6 +34,8 @@
 #include "clutterpick/perception/perception_io.h"
 #include "clutterpick/physics/physics_model.h"
 #include "clutterpick/planner/planner.h"
+#include "clutterpick/scenario/scene_generator.h"
+#include "clutterpick/scenario/slide_scenes.h"
 #include "clutterpick/world/world.h"
 
 namespace py = pybind11;
@@ -333,8 +333,8 @@ PYBIND11_MODULE(_clutterpick, m) {
   m.def(
       "validate_scene",
       [](const py::object& scene, const std::string& source, bool settle, bool allow_unstable) {
-        return eval::StabilityVerdict(SceneFromPython(scene, source), source, settle,
-                                      allow_unstable);
+        return scenario::StabilityVerdict(SceneFromPython(scene, source), source, settle,
+                                          allow_unstable);
       },
       py::arg("scene"), py::arg("source") = "scene", py::arg("settle") = true,
       py::arg("allow_unstable") = false,
@@ -351,10 +351,10 @@ PYBIND11_MODULE(_clutterpick, m) {
       "generate_scene",
       [](const std::string& kind, uint64_t seed, const std::string& name) {
         core::Rng rng = core::Rng(seed).Fork(0);  // the first scene `generate` writes
-        if (kind == "random") return ToPython(SceneJson(eval::RandomPile({}, rng, name)));
-        for (const eval::SlideFamily family : eval::kSlideFamilies) {
-          if (kind == eval::SlideFamilyName(family)) {
-            return ToPython(SceneJson(eval::SlidePile(family, {}, rng, name)));
+        if (kind == "random") return ToPython(SceneJson(scenario::RandomPile({}, rng, name)));
+        for (const scenario::SlideFamily family : scenario::kSlideFamilies) {
+          if (kind == scenario::SlideFamilyName(family)) {
+            return ToPython(SceneJson(scenario::SlidePile(family, {}, rng, name)));
           }
         }
         throw core::InputError("kind", kind, "expected random, board, edge or stack");
@@ -369,7 +369,7 @@ PYBIND11_MODULE(_clutterpick, m) {
          const std::string& name) {
         core::Rng rng = core::Rng(seed).Fork(0);  // the first scene `generate perturb` writes
         return ToPython(SceneJson(
-            eval::PerturbScene(SceneFromPython(scene, "scene"), shift_m, turn_rad, rng, name)));
+            scenario::PerturbScene(SceneFromPython(scene, "scene"), shift_m, turn_rad, rng, name)));
       },
       py::arg("scene"), py::arg("seed") = 0, py::arg("shift_m") = 0.015,
       py::arg("turn_rad") = 10.0 * M_PI / 180.0, py::arg("name") = "perturbed",

@@ -3,7 +3,6 @@
 #include <algorithm>
 
 #include "clutterpick/cell/scripted_action.h"
-#include "clutterpick/eval/top_down_picture.h"
 #include "clutterpick/perception/perception.h"
 #include "clutterpick/world/world.h"
 
@@ -70,7 +69,7 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
     for (const perception::RegionBox& box : seen.boxes) record.perceived.push_back(box.rect);
     record.occlusion = seen.observation.target_occlusion;
     record.graspability = seen.observation.target_graspability;
-    if (config.keep_images) record.depth_png = DepthPreviewPngBytes(image, 2);
+    if (config.depth_picture) record.depth_png = config.depth_picture(image);
     record.belief_rebuilt = robot.belief_rebuilt();
     record.belief_particles = static_cast<int>(robot.particles().size());
     const std::vector<int> to_world =
@@ -137,6 +136,18 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
   }
   episode.final_state = world.TrueState();
   return episode;
+}
+
+bool CleanSuccess(const EpisodeResult& episode) {
+  return episode.success && std::none_of(episode.steps.begin(), episode.steps.end(),
+                                         [](const EpisodeStep& s) { return s.collapse; });
+}
+
+bool HeldASlide(const EpisodeResult& episode) {
+  return std::any_of(episode.steps.begin(), episode.steps.end(), [](const EpisodeStep& s) {
+    const auto* slide = std::get_if<core::Slide>(&s.world_action);
+    return s.ok && slide && slide->support != core::kNoSupport;
+  });
 }
 
 }  // namespace clutterpick::eval

@@ -1,22 +1,14 @@
 #include "clutterpick/eval/study.h"
 
-#include <algorithm>
 #include <atomic>
-#include <cmath>
 #include <exception>
 #include <mutex>
 #include <thread>
 
-#include <nlohmann/json.hpp>
-
 #include "clutterpick/core/error.h"
-#include "clutterpick/core/files.h"
 #include "clutterpick/model/mlp_model.h"
 
 namespace clutterpick::eval {
-
-namespace fs = std::filesystem;
-using nlohmann::ordered_json;
 
 EpisodeResult RunSceneEpisode(const std::string& file, const core::Scene& scene,
                               const model::TransitionModel& model, const EpisodeConfig& config) {
@@ -60,50 +52,17 @@ std::vector<EpisodeResult> RunStudy(const std::vector<StudyJob>& jobs,
   return results;
 }
 
-double Percentile(std::vector<double> values, double q) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const double position = q * static_cast<double>(values.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(position));
-  const size_t hi = std::min(values.size() - 1, lo + 1);
-  return values[lo] + (position - static_cast<double>(lo)) * (values[hi] - values[lo]);
+std::string SuiteOf(const std::string& scene_name, const std::string& set_name) {
+  if (scene_name.rfind("pattern", 0) == 0) return "patterns";
+  if (scene_name.rfind("sceneA", 0) == 0) return "Scene A";
+  if (scene_name.rfind("sceneB", 0) == 0) return "Scene B";
+  if (scene_name.rfind("slide", 0) == 0) return "slide suite";
+  if (scene_name.rfind("pile_", 0) == 0 || set_name.empty()) return "random piles";
+  return set_name;
 }
 
-std::vector<MethodSummary> WriteResults(const std::vector<EpisodeResult>& episodes,
-                                        const fs::path& out, const std::string& title,
-                                        const std::string& model_name) {
-  fs::create_directories(out);
-  ordered_json list = ordered_json::array();
-  ordered_json timing = ordered_json::array();
-  std::vector<double> plan_ms, model_calls;
-  for (const EpisodeResult& e : episodes) {
-    list.push_back(EpisodeJson(e, false));
-    ordered_json steps = ordered_json::array();
-    for (const EpisodeStep& s : e.steps) {
-      steps.push_back(RoundDecimals(s.plan_ms, 1));
-      if (e.method != "simple" && e.method != "simple-target") {
-        plan_ms.push_back(s.plan_ms);
-        model_calls.push_back(static_cast<double>(s.model_calls));
-      }
-    }
-    timing.push_back({{"scene", e.scene}, {"method", e.method}, {"plan_ms", steps}});
-  }
-  const std::vector<MethodSummary> summary = Summarise(episodes);
-  core::WriteTextAtomically(out / "results.json",
-                            ordered_json{{"model", model_name}, {"episodes", list}}.dump(1) + "\n");
-  core::WriteTextAtomically(
-      out / "timing.json",
-      ordered_json{{"decisions", plan_ms.size()},
-                   {"plan_ms_median", RoundDecimals(Percentile(plan_ms, 0.5), 1)},
-                   {"plan_ms_p90", RoundDecimals(Percentile(plan_ms, 0.9), 1)},
-                   {"model_calls_median", RoundDecimals(Percentile(model_calls, 0.5), 1)},
-                   {"episodes", timing}}
-              .dump(1) +
-          "\n");
-  core::WriteTextAtomically(out / "table.md", TablesMarkdown(summary));
-  core::WriteTextAtomically(out / "table.csv", TablesCsv(summary));
-  core::WriteTextAtomically(out / "report.html", ReportHtml(episodes, summary, title));
-  return summary;
+std::string SuiteOfEpisode(const EpisodeResult& episode) {
+  return episode.suite.empty() ? SuiteOf(episode.scene) : episode.suite;
 }
 
 }  // namespace clutterpick::eval

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "clutterpick/eval/report.h"
+#include "clutterpick/eval/episode_json.h"
 
 namespace clutterpick::eval {
 

@@ -7,9 +7,11 @@
 #include <gtest/gtest.h>
 
 #include "clutterpick/core/scene.h"
-#include "clutterpick/eval/data_generation.h"
-#include "clutterpick/eval/report.h"
+#include "clutterpick/eval/episode_json.h"
 #include "clutterpick/model/transition_model.h"
+#include "clutterpick/report/report.h"
+#include "clutterpick/report/top_down_picture.h"
+#include "clutterpick/scenario/data_generation.h"
 
 namespace clutterpick::eval {
 namespace {
@@ -22,7 +24,9 @@ TEST(EpisodeRecordTest, AnEpisodeReadBackGivesTheSameResultsAndReport) {
   EpisodeConfig config;
   config.agent.planner.simulations = 60;
   config.agent.method = planner::Method::kSingleArm;  // slides, with their arrows and pictures
-  config.keep_images = true;
+  config.depth_picture = [](const cell::RgbdImage& image) {
+    return report::DepthPreviewPngBytes(image, 2);
+  };
   EpisodeResult episode = RunEpisode(scene, model::StaticModel(), config);
   episode.suite = "slide suite";
   ASSERT_GE(episode.steps.size(), 1u);
@@ -30,8 +34,8 @@ TEST(EpisodeRecordTest, AnEpisodeReadBackGivesTheSameResultsAndReport) {
 
   const EpisodeResult back = EpisodeFromBytes(EpisodeToBytes(episode));
   EXPECT_EQ(EpisodeJson(back, true).dump(), EpisodeJson(episode, true).dump());
-  EXPECT_EQ(ReportHtml({back}, Summarise({back}), "t"),
-            ReportHtml({episode}, Summarise({episode}), "t"));
+  EXPECT_EQ(report::ReportHtml({back}, report::Summarise({back}), "t"),
+            report::ReportHtml({episode}, report::Summarise({episode}), "t"));
   EXPECT_TRUE(back.final_state == episode.final_state);
   for (size_t k = 0; k < episode.steps.size(); ++k) {
     EXPECT_TRUE(back.steps[k].true_before == episode.steps[k].true_before);
@@ -42,8 +46,8 @@ TEST(EpisodeRecordTest, AnEpisodeReadBackGivesTheSameResultsAndReport) {
 }
 
 TEST(EpisodeRecordTest, ADatasetRowReadBackIsTheSameRow) {
-  GenerationConfig config;
-  const std::optional<model::Sample> sample = SimSample(config, 3);
+  const scenario::GenerationConfig config;
+  const std::optional<model::Sample> sample = scenario::SimSample(config, 3);
   ASSERT_TRUE(sample.has_value());
   const model::Sample back = SampleFromBytes(SampleToBytes(*sample));
   EXPECT_TRUE(back.before == sample->before);

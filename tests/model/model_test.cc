@@ -11,12 +11,12 @@
 #include <gtest/gtest.h>
 
 #include "clutterpick/core/error.h"
-#include "clutterpick/eval/data_generation.h"
 #include "clutterpick/model/dataset.h"
 #include "clutterpick/model/mlp_model.h"
 #include "clutterpick/model/model_eval.h"
 #include "clutterpick/model/transition_model.h"
 #include "clutterpick/physics/physics_model.h"
+#include "clutterpick/scenario/data_generation.h"
 
 namespace clutterpick::model {
 namespace {
@@ -27,8 +27,8 @@ using core::Vec3;
 
 fs::path TempFile(const std::string& name) { return fs::path(::testing::TempDir()) / name; }
 
-eval::GenerationConfig SmallSim(long samples, unsigned long seed) {
-  eval::GenerationConfig config;
+scenario::GenerationConfig SmallSim(long samples, unsigned long seed) {
+  scenario::GenerationConfig config;
   config.samples = samples;
   config.seed = seed;
   return config;
@@ -37,9 +37,9 @@ eval::GenerationConfig SmallSim(long samples, unsigned long seed) {
 // A few simulated samples, made once for the whole program.
 const std::vector<Sample>& SimSamples() {
   static const std::vector<Sample> samples = [] {
-    const eval::GenerationConfig config = SmallSim(8, 11);
+    const scenario::GenerationConfig config = SmallSim(8, 11);
     std::vector<Sample> out;
-    for (long i = 0; i < config.samples; ++i) out.push_back(*eval::SimSample(config, i));
+    for (long i = 0; i < config.samples; ++i) out.push_back(*scenario::SimSample(config, i));
     return out;
   }();
   return samples;
@@ -105,12 +105,12 @@ TEST(DatasetTest, RoundTripsThroughHdf5Unchanged) {
 }
 
 TEST(DatasetTest, GenerationResumesAnInterruptedFileWithoutDuplicatingRows) {
-  const eval::GenerationConfig config = SmallSim(5, 21);
+  const scenario::GenerationConfig config = SmallSim(5, 21);
   const fs::path whole = TempFile("whole.h5");
   const fs::path resumed = TempFile("resumed.h5");
   fs::remove(whole);
   fs::remove(resumed);
-  eval::GenerateDataset(config, whole);
+  scenario::GenerateDataset(config, whole);
   // An interrupted run: two complete rows, then half-written rows past the count.
   {
     DatasetWriter writer(resumed, config.Attributes());
@@ -125,7 +125,7 @@ TEST(DatasetTest, GenerationResumesAnInterruptedFileWithoutDuplicatingRows) {
     H5Dclose(set);
     H5Fclose(file);
   }
-  eval::GenerateDataset(config, resumed);
+  scenario::GenerateDataset(config, resumed);
   const Dataset a = LoadDataset(whole);
   const Dataset b = LoadDataset(resumed);
   ASSERT_EQ(b.samples.size(), 5u);
@@ -134,10 +134,10 @@ TEST(DatasetTest, GenerationResumesAnInterruptedFileWithoutDuplicatingRows) {
     ExpectSameState(b.samples[i].after, a.samples[i].after, 0.0);
   }
   // Resuming with other parameters is refused, naming the parameter.
-  eval::GenerationConfig other = config;
+  scenario::GenerationConfig other = config;
   other.seed = 22;
   try {
-    eval::GenerateDataset(other, resumed);
+    scenario::GenerateDataset(other, resumed);
     FAIL() << "a file of another seed was resumed";
   } catch (const core::InputError& e) {
     EXPECT_EQ(e.path(), "seed");
@@ -179,8 +179,8 @@ TEST(DatasetTest, ATransformedSampleObeysPhysicsInvariance) {
   const physics::PhysicsModel physics;
   const core::State after = physics.PredictSlots({pile}, {action}, nullptr).front();
   const Sample recorded{pile, after, action};
-  const Sample turned = eval::Transformed(recorded, 0.5 * std::numbers::pi, Vec2(0.03, -0.02));
-  ASSERT_TRUE(eval::InsideTable(turned, Vec2(0.6, 0.5)));
+  const Sample turned = scenario::Transformed(recorded, 0.5 * std::numbers::pi, Vec2(0.03, -0.02));
+  ASSERT_TRUE(scenario::InsideTable(turned, Vec2(0.6, 0.5)));
   const core::State replayed =
       physics.PredictSlots({turned.before}, {turned.action}, nullptr).front();
   for (int k = 0; k < 3; ++k) {
@@ -195,7 +195,7 @@ TEST(DatasetTest, ATransformedSampleObeysPhysicsInvariance) {
 // the columns that say where on the table it is (slot 0's x and y, the direction's cos and sin).
 TEST(TransitionModelTest, FeaturesAndTargetsDoNotChangeWhenTheSceneTurns) {
   const Sample& s = SimSamples()[1];
-  const Sample turned = eval::Transformed(s, 1.1, Vec2(0.02, -0.01));
+  const Sample turned = scenario::Transformed(s, 1.1, Vec2(0.02, -0.01));
   float a[kInputSize], b[kInputSize], out_a[kOutputSize], out_b[kOutputSize];
   EncodeInput(s.before, s.action, a);
   EncodeInput(turned.before, turned.action, b);

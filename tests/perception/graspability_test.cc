@@ -9,8 +9,8 @@
 
 #include <fmt/format.h>
 
-#include "clutterpick/eval/scene_generator.h"
 #include "clutterpick/perception/perception.h"
+#include "clutterpick/scenario/scene_generator.h"
 #include "pile_fixture.h"
 
 namespace clutterpick::perception {
@@ -215,7 +215,7 @@ TEST(GraspabilityTest, UncoveredTargetsOfRandomPilesGetAGraspThatLiftsThem) {
   for (int i = 0; i < count; ++i) {
     core::Rng rng(2000 + i);
     const core::Scene scene = WithoutWhatCoversTheTarget(
-        eval::RandomPile(eval::PileConfig{}, rng, fmt::format("pile{:02d}", i)));
+        scenario::RandomPile(scenario::PileConfig{}, rng, fmt::format("pile{:02d}", i)));
     const ObservedPile pile = ObservePile(scene, 9);
     if (core::OcclusionRatio(pile.truth, 0) >= 0.1) continue;  // a box slid onto it
     ++uncovered;
@@ -324,7 +324,7 @@ TEST(GraspabilityTest, ThePlannersSearchOnAStateIsTheWholeMapsSearch) {
     core::State state;
     if (i < 12) {
       state = core::StateFromScene(
-          eval::RandomPile(eval::PileConfig{}, rng, fmt::format("pile{:02d}", i)));
+          scenario::RandomPile(scenario::PileConfig{}, rng, fmt::format("pile{:02d}", i)));
     } else {
       const core::Vec3 size(rng.Uniform(0.04, 0.12), rng.Uniform(0.04, 0.12), 0.04);
       state.objects.push_back({core::Vec3(0, 0, 0.02), rng.Uniform(-1.5, 1.5), size, true});

@@ -12,9 +12,9 @@
 #include <gtest/gtest.h>
 
 #include "clutterpick/core/geometry.h"
-#include "clutterpick/eval/scene_generator.h"
 #include "clutterpick/perception/belief.h"
 #include "clutterpick/perception/observation_model.h"
+#include "clutterpick/scenario/scene_generator.h"
 #include "pile_fixture.h"
 
 namespace clutterpick::perception {
@@ -39,7 +39,8 @@ std::vector<core::Scene> RandomPiles(int count) {
   std::vector<core::Scene> scenes;
   for (int i = 0; i < count; ++i) {
     core::Rng rng(1000 + i);
-    scenes.push_back(eval::RandomPile(eval::PileConfig{}, rng, fmt::format("pile{:02d}", i)));
+    scenes.push_back(
+        scenario::RandomPile(scenario::PileConfig{}, rng, fmt::format("pile{:02d}", i)));
   }
   return scenes;
 }

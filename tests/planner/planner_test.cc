@@ -9,7 +9,6 @@
 
 #include "clutterpick/core/scene.h"
 #include "clutterpick/eval/episode.h"
-#include "clutterpick/eval/report.h"
 #include "clutterpick/model/mlp_model.h"
 #include "clutterpick/planner/clutter_problem.h"
 #include "clutterpick/planner/planner.h"

@@ -1,12 +1,14 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "clutterpick/agent/agent.h"
+#include "clutterpick/cell/camera.h"
 #include "clutterpick/cell/hands.h"
 #include "clutterpick/core/action.h"
 #include "clutterpick/core/geometry.h"
@@ -31,7 +33,9 @@ struct EpisodeConfig {
   // Stop at the first decision without carrying it out (`plan`): the episode's one step holds
   // the agent's choice.
   bool decide_only = false;
-  bool keep_images = false;  // keep a preview of each step's depth frame (for reports)
+  // Keeps a picture of each step's depth frame (for reports: report::DepthPreviewPngBytes);
+  // none when empty. The episode stores the bytes it returns and never reads them.
+  std::function<std::string(const cell::RgbdImage&)> depth_picture;
   // Run a scene that does not settle stably; otherwise RunEpisode throws UnstableScene.
   bool allow_unstable = false;
 };
@@ -68,7 +72,7 @@ struct EpisodeStep {
   std::vector<planner::RootAction> root;  // the search's root (planning methods)
   core::State true_before;                // for pictures and checks, never for the planner
   std::vector<core::OrientedRect> perceived;  // what perception fitted
-  std::string depth_png;  // with keep_images: a small preview of the camera's depth frame
+  std::string depth_png;  // with depth_picture: its picture of the camera's depth frame
 };
 
 struct EpisodeResult {
@@ -93,5 +97,11 @@ struct EpisodeResult {
 
 EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel& model,
                          const EpisodeConfig& config);
+
+// Whether an episode succeeded with nothing collapsing at any step, the grasp's included (the
+// paper's success forgives a collapse at the final grasp).
+bool CleanSuccess(const EpisodeResult& episode);
+// Whether an episode carried out a slide that held a box.
+bool HeldASlide(const EpisodeResult& episode);
 
 }  // namespace clutterpick::eval

@@ -1,14 +1,12 @@
 #pragma once
 
 #include <cstddef>
-#include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "clutterpick/core/scene.h"
 #include "clutterpick/eval/episode.h"
-#include "clutterpick/eval/report.h"
 #include "clutterpick/model/transition_model.h"
 
 namespace clutterpick::eval {
@@ -35,13 +33,12 @@ std::vector<EpisodeResult> RunStudy(const std::vector<StudyJob>& jobs,
                                     const model::TransitionModel& model, int threads,
                                     const StudyProgress& progress = {});
 
-// The q-quantile (0..1) of `values` by linear interpolation; 0 for none.
-double Percentile(std::vector<double> values, double q);
-
-// Writes results.json (no wall-clock fields: the same seed gives the same file), timing.json,
-// table.md, table.csv and report.html into `out`; returns the summary.
-std::vector<MethodSummary> WriteResults(const std::vector<EpisodeResult>& episodes,
-                                        const std::filesystem::path& out, const std::string& title,
-                                        const std::string& model_name);
+// Which table a scene belongs to, by its name: "patterns" (pattern01-10: the paper's Table I),
+// "Scene A", "Scene B" (Table II), "slide suite", "random piles" (pile_*, the generator's
+// names: the large study); any other scene is counted under `set_name`, the folder or name of
+// the set it came in, and under "random piles" when that is empty.
+std::string SuiteOf(const std::string& scene_name, const std::string& set_name = "");
+// An episode's suite: its own label when set, else SuiteOf its scene's name.
+std::string SuiteOfEpisode(const EpisodeResult& episode);
 
 }  // namespace clutterpick::eval

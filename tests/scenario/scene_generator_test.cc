@@ -1,12 +1,12 @@
-#include "clutterpick/eval/scene_generator.h"
+#include "clutterpick/scenario/scene_generator.h"
 
 #include <gtest/gtest.h>
 
 #include "clutterpick/core/error.h"
 #include "clutterpick/core/state.h"
-#include "clutterpick/eval/scripted_slide.h"
+#include "clutterpick/scenario/scripted_slide.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 namespace {
 
 TEST(SceneGeneratorTest, RandomPilesAreValidStableAndReproducible) {
@@ -66,4 +66,4 @@ TEST(ScriptedSlideTest, SupportsTheBoxOnTheTargetAndUncoversIt) {
 }
 
 }  // namespace
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

@@ -5,9 +5,9 @@
 
 #include "clutterpick/core/scene.h"
 #include "clutterpick/core/state.h"
-#include "clutterpick/eval/scene_generator.h"
+#include "clutterpick/scenario/scene_generator.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 namespace {
 
 namespace fs = std::filesystem;
@@ -62,4 +62,4 @@ TEST_P(BenchmarkSceneTest, ValidatesAndSettlesStably) {
 INSTANTIATE_TEST_SUITE_P(Shipped, BenchmarkSceneTest, testing::ValuesIn(BenchmarkScenes()));
 
 }  // namespace
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

@@ -1,5 +1,5 @@
 // The slide suite's piles: what each family promises, checked on the scene and in the world.
-#include "clutterpick/eval/slide_scenes.h"
+#include "clutterpick/scenario/slide_scenes.h"
 
 #include <filesystem>
 
@@ -10,7 +10,7 @@
 #include "clutterpick/core/state.h"
 #include "clutterpick/world/world.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 namespace {
 
 namespace fs = std::filesystem;
@@ -92,4 +92,4 @@ TEST(SlideScenesTest, TheShippedSuiteIsWhatGenerateMakes) {
 }
 
 }  // namespace
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

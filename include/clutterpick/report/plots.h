@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace clutterpick::eval {
+namespace clutterpick::report {
 
 // A line plot of one or more series over the same x values (log scale on y when every value is
 // positive), written as a PNG. Throws std::runtime_error when the file cannot be written.
@@ -16,4 +16,4 @@ void WriteLinePlot(const std::vector<double>& x, const std::vector<Series>& seri
                    const std::string& title, const std::string& x_label,
                    const std::filesystem::path& path);
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::report

@@ -6,10 +6,10 @@
 #include <optional>
 #include <string>
 
-#include "clutterpick/eval/scene_generator.h"
 #include "clutterpick/model/dataset.h"
+#include "clutterpick/scenario/scene_generator.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 
 using model::Sample;
 
@@ -45,7 +45,7 @@ struct GenerationConfig {
 // sim: a random pile, one box moved 3 cm in one of 12 directions while another is held (or
 // not), states read from the simulator. Deterministic in (seed, index).
 std::optional<Sample> SimSample(const GenerationConfig& config, long index);
-// slide: a slide-suite pile (eval::SlidePile, the families in turn), the target moved 3 cm in
+// slide: a slide-suite pile (SlidePile, the families in turn), the target moved 3 cm in
 // one of the planner's 16 directions while a box over it is held (in four fifths of the held
 // share), another box is held, or none; states read from the simulator.
 std::optional<Sample> SlideSuiteSample(const GenerationConfig& config, long index);
@@ -78,4 +78,4 @@ void GenerateDataset(const GenerationConfig& config, const std::filesystem::path
                      const std::function<void(long, long)>& progress = {}, int piles_per_block = 0,
                      const PileBlockMaker& make_block = {});
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

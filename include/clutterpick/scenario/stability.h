@@ -6,7 +6,7 @@
 #include "clutterpick/core/scene.h"
 #include "clutterpick/world/world.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 
 // How far the boxes of a scene left alone in the world moved from the scene's poses.
 struct Drift {
@@ -29,4 +29,4 @@ core::Scene LoneBox(core::Rng& rng, const std::string& name, const core::Table& 
 // other end on the target "t".
 core::Scene BoardAcrossTwo(core::Rng& rng, const std::string& name);
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

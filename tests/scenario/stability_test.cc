@@ -1,6 +1,6 @@
 // The world keeps still what stands still: seeded lone boxes, random piles and boards across two
 // boxes left alone for 5 s (bench/stability_study runs the full counts).
-#include "clutterpick/eval/stability.h"
+#include "clutterpick/scenario/stability.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,9 +9,9 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include "clutterpick/eval/scene_generator.h"
+#include "clutterpick/scenario/scene_generator.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 namespace {
 
 TEST(StabilityTest, LoneBoxesLieWhollyOnTheTableAndRestOnIt) {
@@ -68,4 +68,4 @@ TEST(StabilityTest, BoardsAcrossTwoBoxesStayWithinAMillimetre) {
 }
 
 }  // namespace
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

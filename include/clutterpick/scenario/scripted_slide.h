@@ -5,7 +5,7 @@
 #include "clutterpick/core/action.h"
 #include "clutterpick/core/state.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 
 // A one-step rule for a supported slide, used by the demo until the planner exists and as a
 // reference in tests: support the box lying most on the target (else the nearest box), and slide
@@ -15,4 +15,4 @@ namespace clutterpick::eval {
 std::vector<core::Slide> ScriptedSupportedSlides(const core::State& state,
                                                  double distance_m = core::kDefaultSlideDistanceM);
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

@@ -7,7 +7,7 @@
 #include "clutterpick/core/scene.h"
 #include "clutterpick/world/world.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 
 // Parameters of the random pile generator used for large studies.
 struct PileConfig {
@@ -65,4 +65,4 @@ core::Scene PerturbScene(const core::Scene& base, double shift_m, double turn_ra
 // z becomes the highest top under its footprint plus half its height.
 void DropBoxes(core::Scene& scene, const std::vector<int>& order);
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

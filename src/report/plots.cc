@@ -1,4 +1,4 @@
-#include "clutterpick/eval/plots.h"
+#include "clutterpick/report/plots.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <cairo.h>
 #include <fmt/format.h>
 
-namespace clutterpick::eval {
+namespace clutterpick::report {
 
 void WriteLinePlot(const std::vector<double>& x, const std::vector<Series>& series,
                    const std::string& title, const std::string& x_label,
@@ -82,4 +82,4 @@ void WriteLinePlot(const std::vector<double>& x, const std::vector<Series>& seri
   }
 }
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::report

@@ -1,4 +1,4 @@
-#include "clutterpick/eval/data_generation.h"
+#include "clutterpick/scenario/data_generation.h"
 
 #include <atomic>
 #include <cmath>
@@ -11,13 +11,13 @@
 
 #include "clutterpick/cell/rules.h"
 #include "clutterpick/core/error.h"
-#include "clutterpick/eval/slide_scenes.h"
 #include "clutterpick/model/transition_model.h"
 #include "clutterpick/perception/belief.h"
 #include "clutterpick/perception/perception.h"
+#include "clutterpick/scenario/slide_scenes.h"
 #include "clutterpick/world/world.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 
 using core::Vec2;
 using core::Vec3;
@@ -309,4 +309,4 @@ void GenerateDataset(const GenerationConfig& config, const std::filesystem::path
   }
 }
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

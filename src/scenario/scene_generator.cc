@@ -1,4 +1,4 @@
-#include "clutterpick/eval/scene_generator.h"
+#include "clutterpick/scenario/scene_generator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 
 #include "clutterpick/core/error.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 namespace {
 
 const std::string kTargetId = "t";
@@ -249,4 +249,4 @@ std::string StabilityVerdict(const core::Scene& scene, const std::string& source
   return "ok (unstable, allowed): " + problem;
 }
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

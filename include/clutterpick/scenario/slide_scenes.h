@@ -4,9 +4,9 @@
 
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
-#include "clutterpick/eval/scene_generator.h"
+#include "clutterpick/scenario/scene_generator.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 
 // Piles where a held slide should beat removing (the slide suite): the target on the table with
 // a neighbour of its height beside it, and across the gap between them:
@@ -30,4 +30,4 @@ std::string SlideFamilyName(SlideFamily family);  // board | edge | stack
 core::Scene SlidePile(SlideFamily family, const PileConfig& config, core::Rng& rng,
                       const std::string& name);
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

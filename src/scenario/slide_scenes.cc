@@ -1,4 +1,4 @@
-#include "clutterpick/eval/slide_scenes.h"
+#include "clutterpick/scenario/slide_scenes.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 
 #include "clutterpick/core/state.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 
 namespace {
 
@@ -210,4 +210,4 @@ core::Scene SlidePile(SlideFamily family, const PileConfig& config, core::Rng& r
                                        SlideFamilyName(family), config.max_attempts));
 }
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

@@ -11,7 +11,7 @@
 #include "clutterpick/core/scene.h"
 #include "clutterpick/core/state.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::report {
 
 // A top-down picture of a pile in the style of the paper's figures: the target red, the other
 // boxes grey and darker the higher they are, a supported box blue, ids written on the boxes, a
@@ -64,4 +64,4 @@ std::string TopDownPngBytes(const TopDownPicture& picture, double pixels_per_m =
 // dark red), for reports.
 std::string DepthPreviewPngBytes(const cell::RgbdImage& image, int every = 2);
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::report

@@ -1,10 +1,10 @@
-#include "clutterpick/eval/stability.h"
+#include "clutterpick/scenario/stability.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 namespace {
 
 core::Box MakeBox(const std::string& id, const core::Vec3& size, const core::Vec3& pos, double yaw,
@@ -92,4 +92,4 @@ core::Scene BoardAcrossTwo(core::Rng& rng, const std::string& name) {
   return scene;
 }
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

@@ -1,4 +1,4 @@
-#include "clutterpick/eval/top_down_picture.h"
+#include "clutterpick/report/top_down_picture.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +11,7 @@
 
 #include "clutterpick/perception/observation_model.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::report {
 
 using core::Vec2;
 
@@ -236,4 +236,4 @@ std::string TopDownPngBytes(const TopDownPicture& picture, double pixels_per_m) 
   return EncodePng(surface);
 }
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::report

@@ -1,9 +1,9 @@
-#include "clutterpick/eval/scripted_slide.h"
+#include "clutterpick/scenario/scripted_slide.h"
 
 #include <algorithm>
 #include <limits>
 
-namespace clutterpick::eval {
+namespace clutterpick::scenario {
 
 std::vector<core::Slide> ScriptedSupportedSlides(const core::State& state, double distance_m) {
   core::Slide slide;
@@ -54,4 +54,4 @@ std::vector<core::Slide> ScriptedSupportedSlides(const core::State& state, doubl
   return slides;
 }
 
-}  // namespace clutterpick::eval
+}  // namespace clutterpick::scenario

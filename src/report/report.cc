@@ -1,20 +1,26 @@
-#include "clutterpick/eval/report.h"
+#include "clutterpick/report/report.h"
 
 #include <algorithm>
 #include <cmath>
 #include <map>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
-#include "clutterpick/eval/top_down_picture.h"
+#include "clutterpick/core/files.h"
+#include "clutterpick/eval/episode_json.h"
+#include "clutterpick/eval/study.h"
+#include "clutterpick/report/top_down_picture.h"
 
-namespace clutterpick::eval {
+namespace clutterpick::report {
 
-namespace {
-
+namespace fs = std::filesystem;
+using eval::EpisodeResult;
+using eval::EpisodeStep;
+using eval::RoundDecimals;
 using nlohmann::ordered_json;
 
-double Round(double x, int decimals) { return RoundDecimals(x, decimals); }
+namespace {
 
 // Wilson's score interval at 95%.
 std::pair<double, double> WilsonInterval(int successes, int n) {
@@ -101,76 +107,9 @@ std::string MeanText(const MethodSummary& s, double mean, double ci, int decimal
 
 }  // namespace
 
-double RoundDecimals(double x, int decimals) {
-  const double scale = std::pow(10.0, decimals);
-  const double rounded = std::round(x * scale) / scale;
-  return rounded == 0.0 ? 0.0 : rounded;
-}
-
-ordered_json EpisodeJson(const EpisodeResult& episode, bool with_timing) {
-  ordered_json steps = ordered_json::array();
-  for (const EpisodeStep& s : episode.steps) {
-    ordered_json step;
-    step["action"] = s.action;
-    step["do"] = s.replay;
-    step["ok"] = s.ok;
-    step["moving_amount_mm"] = Round(s.moving_amount_mm, 1);
-    if (with_timing) step["plan_ms"] = Round(s.plan_ms, 1);
-    step["model_calls"] = s.model_calls;
-    step["simulations"] = s.simulations;
-    step["value"] = Round(s.value, 3);
-    step["occlusion"] = Round(s.occlusion, 3);
-    step["graspability"] = Round(s.graspability, 3);
-    step["belief_particles"] = s.belief_particles;
-    step["belief_rebuilt"] = s.belief_rebuilt;
-    step["refused"] = s.refused;
-    step["refusals"] = s.refusals;
-    step["collapse"] = s.collapse;
-    steps.push_back(step);
-  }
-  ordered_json out;
-  out["scene"] = episode.scene;
-  out["suite"] = SuiteOfEpisode(episode);
-  out["method"] = episode.method;
-  out["stable"] = episode.stable;
-  if (!episode.stable) out["instability"] = episode.instability;
-  out["success"] = episode.success;
-  out["clean"] = CleanSuccess(episode);
-  out["failure"] = episode.failure.empty() ? ordered_json(nullptr) : ordered_json(episode.failure);
-  out["steps"] = steps;
-  out["action_steps"] = episode.action_steps;
-  out["moving_amount_mm"] = Round(episode.moving_amount_mm, 1);
-  return out;
-}
-
-std::string SuiteOf(const std::string& scene_name, const std::string& set_name) {
-  if (scene_name.rfind("pattern", 0) == 0) return "patterns";
-  if (scene_name.rfind("sceneA", 0) == 0) return "Scene A";
-  if (scene_name.rfind("sceneB", 0) == 0) return "Scene B";
-  if (scene_name.rfind("slide", 0) == 0) return "slide suite";
-  if (scene_name.rfind("pile_", 0) == 0 || set_name.empty()) return "random piles";
-  return set_name;
-}
-
-std::string SuiteOfEpisode(const EpisodeResult& episode) {
-  return episode.suite.empty() ? SuiteOf(episode.scene) : episode.suite;
-}
-
-bool CleanSuccess(const EpisodeResult& episode) {
-  return episode.success && std::none_of(episode.steps.begin(), episode.steps.end(),
-                                         [](const EpisodeStep& s) { return s.collapse; });
-}
-
-bool HeldASlide(const EpisodeResult& episode) {
-  return std::any_of(episode.steps.begin(), episode.steps.end(), [](const EpisodeStep& s) {
-    const auto* slide = std::get_if<core::Slide>(&s.world_action);
-    return s.ok && slide && slide->support != core::kNoSupport;
-  });
-}
-
 std::vector<MethodSummary> Summarise(const std::vector<EpisodeResult>& episodes) {
   std::map<std::pair<std::string, std::string>, std::vector<const EpisodeResult*>> groups;
-  for (const EpisodeResult& e : episodes) groups[{SuiteOfEpisode(e), e.method}].push_back(&e);
+  for (const EpisodeResult& e : episodes) groups[{eval::SuiteOfEpisode(e), e.method}].push_back(&e);
   std::vector<MethodSummary> out;
   for (const auto& [key, members] : groups) {
     MethodSummary s;
@@ -181,8 +120,8 @@ std::vector<MethodSummary> Summarise(const std::vector<EpisodeResult>& episodes)
       ++s.episodes;
       if (e->success) {
         ++s.successes;
-        s.clean += CleanSuccess(*e);
-        s.held_slide += HeldASlide(*e);
+        s.clean += eval::CleanSuccess(*e);
+        s.held_slide += eval::HeldASlide(*e);
         steps.push_back(e->action_steps);
         moving.push_back(e->moving_amount_mm);
       }
@@ -347,4 +286,50 @@ std::string ReportHtml(const std::vector<EpisodeResult>& episodes,
   return html;
 }
 
-}  // namespace clutterpick::eval
+double Percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const double position = q * static_cast<double>(values.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(position));
+  const size_t hi = std::min(values.size() - 1, lo + 1);
+  return values[lo] + (position - static_cast<double>(lo)) * (values[hi] - values[lo]);
+}
+
+std::vector<MethodSummary> WriteResults(const std::vector<EpisodeResult>& episodes,
+                                        const fs::path& out, const std::string& title,
+                                        const std::string& model_name) {
+  fs::create_directories(out);
+  ordered_json list = ordered_json::array();
+  ordered_json timing = ordered_json::array();
+  std::vector<double> plan_ms, model_calls;
+  for (const EpisodeResult& e : episodes) {
+    list.push_back(eval::EpisodeJson(e, false));
+    ordered_json steps = ordered_json::array();
+    for (const EpisodeStep& s : e.steps) {
+      steps.push_back(RoundDecimals(s.plan_ms, 1));
+      if (e.method != "simple" && e.method != "simple-target") {
+        plan_ms.push_back(s.plan_ms);
+        model_calls.push_back(static_cast<double>(s.model_calls));
+      }
+    }
+    timing.push_back({{"scene", e.scene}, {"method", e.method}, {"plan_ms", steps}});
+  }
+  const std::vector<MethodSummary> summary = Summarise(episodes);
+  core::WriteTextAtomically(out / "results.json",
+                            ordered_json{{"model", model_name}, {"episodes", list}}.dump(1) + "\n");
+  core::WriteTextAtomically(
+      out / "timing.json",
+      ordered_json{{"decisions", plan_ms.size()},
+                   {"plan_ms_median", RoundDecimals(Percentile(plan_ms, 0.5), 1)},
+                   {"plan_ms_p90", RoundDecimals(Percentile(plan_ms, 0.9), 1)},
+                   {"model_calls_median", RoundDecimals(Percentile(model_calls, 0.5), 1)},
+                   {"episodes", timing}}
+              .dump(1) +
+          "\n");
+  core::WriteTextAtomically(out / "table.md", TablesMarkdown(summary));
+  core::WriteTextAtomically(out / "table.csv", TablesCsv(summary));
+  core::WriteTextAtomically(out / "report.html", ReportHtml(episodes, summary, title));
+  return summary;
+}
+
+}  // namespace clutterpick::report
