@@ -226,11 +226,15 @@ target_link_libraries(clutterpick INTERFACE clutterpick_core clutterpick_cell cl
 add_executable(clutterpick_cli
   apps/clutterpick/main.cc
   apps/clutterpick/cli_text.cc
-  apps/clutterpick/commands.cc
+  apps/clutterpick/command_support.cc
   apps/clutterpick/distributed.cc
+  apps/clutterpick/model_commands.cc
   apps/clutterpick/paths.cc
+  apps/clutterpick/planning_commands.cc
   apps/clutterpick/progress.cc
+  apps/clutterpick/scene_commands.cc
   apps/clutterpick/studies.cc
+  apps/clutterpick/study_commands.cc
 )
 set_target_properties(clutterpick_cli PROPERTIES OUTPUT_NAME clutterpick
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -14,7 +14,6 @@
 #include "clutterpick/eval/episode_record.h"
 #include "clutterpick/eval/study.h"
 #include "clutterpick/planner/planner.h"
-#include "clutterpick/report/top_down_picture.h"
 #include "distributed.h"
 #include "paths.h"
 #include "progress.h"
@@ -23,37 +22,6 @@ namespace clutterpick::app {
 
 namespace fs = std::filesystem;
 using nlohmann::ordered_json;
-
-eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOptions& options,
-                                     const std::string& source) {
-  eval::EpisodeConfig config;
-  config.agent.method = planner::ParseMethod(method, source);
-  config.agent.planner.simulations = options.simulations;
-  config.agent.planner.clutter.collapse_penalty = options.collapse_penalty;
-  if (options.exploration >= 0.0) config.agent.planner.clutter.exploration = options.exploration;
-  if (!options.slide_lengths_m.empty()) {
-    for (size_t i = 0; i < options.slide_lengths_m.size(); ++i) {
-      for (size_t j = 0; j < i; ++j) {
-        if (options.slide_lengths_m[i] == options.slide_lengths_m[j]) {
-          throw core::InputError("--slide-lengths", fmt::format("{}", options.slide_lengths_m[i]),
-                                 "is given twice");
-        }
-      }
-    }
-    config.agent.planner.clutter.slide_distances_m = options.slide_lengths_m;
-    config.agent.planner.clutter.single_arm_slide_distances_m = options.slide_lengths_m;
-  }
-  config.agent.seed = options.seed;
-  config.agent.reuse_tree = options.reuse_tree;
-  config.allow_unstable = options.allow_unstable;
-  return config;
-}
-
-void KeepStepPictures(eval::EpisodeConfig& config) {
-  config.depth_picture = [](const cell::RgbdImage& image) {
-    return report::DepthPreviewPngBytes(image, 2);
-  };
-}
 
 namespace {
 
@@ -130,20 +98,21 @@ std::map<size_t, eval::EpisodeResult> ResumableEpisodes(const fs::path& partial,
   return done;
 }
 
-// Every episode of scenes x methods x repeats on `threads` workers; the same seed gives the same
-// episodes in the same order however they are scheduled (each has its own seed).
-std::vector<eval::EpisodeResult> RunEpisodes(
-    const std::vector<std::string>& files, const std::vector<core::Scene>& scenes,
-    const std::vector<std::string>& set_names, const std::vector<std::string>& methods, int repeats,
-    const PlanningOptions& planning, const model::TransitionModel& model, int threads,
-    const std::string& pictures, bool quiet, const std::string& out_dir,
-    const std::string& fingerprint) {
+// A study's episodes in job order: scenes x repeats x methods, each with its suite.
+struct StudyPlan {
+  std::vector<eval::StudyJob> jobs;
+  std::vector<std::string> suites;  // the table each job's episode is counted in
+};
+
+StudyPlan PlanStudy(const std::vector<std::string>& files, const std::vector<core::Scene>& scenes,
+                    const std::vector<std::string>& set_names,
+                    const std::vector<std::string>& methods, int repeats,
+                    const PlanningOptions& planning, const std::string& pictures) {
   std::vector<std::string> suites;
   for (size_t s = 0; s < scenes.size(); ++s) {
     suites.push_back(eval::SuiteOf(scenes[s].name, set_names.empty() ? "" : set_names[s]));
   }
-  std::vector<eval::StudyJob> jobs;
-  std::vector<std::string> job_suites;
+  StudyPlan plan;
   const core::Rng root(planning.seed);
   for (size_t s = 0; s < scenes.size(); ++s) {
     for (int r = 0; r < repeats; ++r) {
@@ -156,66 +125,87 @@ std::vector<eval::EpisodeResult> RunEpisodes(
         if (pictures == "all" || (pictures == "auto" && suites[s] != "random piles")) {
           KeepStepPictures(config);
         }
-        jobs.push_back({files[s], &scenes[s], config});
-        job_suites.push_back(suites[s]);
+        plan.jobs.push_back({files[s], &scenes[s], config});
+        plan.suites.push_back(suites[s]);
       }
     }
   }
-  // Episodes already in the output folder (an interrupted run of the same study) are kept; the
-  // rest are shared out over the ranks.
-  const Ranks& ranks = Ranks::Get();
-  const fs::path partial = fs::path(out_dir) / "episodes.partial";
-  std::vector<eval::EpisodeResult> results(jobs.size());
-  std::vector<char> done(jobs.size(), 0);
-  {
-    ordered_json verdict;  // rank 0's: the jobs found done, or why the folder cannot be used
-    if (ranks.root()) {
-      try {
-        verdict["done"] = ordered_json::array();
-        for (auto& [job, episode] : ResumableEpisodes(partial, fingerprint, jobs.size())) {
-          verdict["done"].push_back(job);
-          results[job] = std::move(episode);
-        }
-      } catch (const core::InputError& e) {
-        verdict["error"] = ErrorJson(e);
-      }
-    }
-    verdict = ordered_json::from_cbor(ranks.BroadcastFromRoot(ordered_json::to_cbor(verdict)));
-    if (verdict.contains("error")) throw ErrorFrom(verdict["error"]);
-    for (const auto& i : verdict["done"]) done[i.get<size_t>()] = 1;
-  }
-  // The jobs this rank runs: the k-th job still to do goes to rank (k + k / size) mod size, so
-  // that each rank gets every method in turn (methods alternate in the job list).
-  std::vector<size_t> mine;
-  {
-    const size_t size = static_cast<size_t>(ranks.size());
-    size_t k = 0;
-    for (size_t i = 0; i < jobs.size(); ++i) {
-      if (done[i]) continue;
-      if ((k + k / size) % size == static_cast<size_t>(ranks.rank())) mine.push_back(i);
-      ++k;
-    }
-  }
-  std::vector<eval::StudyJob> my_jobs;
-  for (size_t i : mine) my_jobs.push_back(jobs[i]);
+  return plan;
+}
 
+// Which jobs an interrupted run of the same study finished, by job, on every rank; rank 0 also
+// reads their episodes into `results`. Throws (on every rank) rank 0's InputError when the
+// folder cannot be used.
+std::vector<char> ResumedJobs(const fs::path& partial, const std::string& fingerprint,
+                              std::vector<eval::EpisodeResult>& results) {
+  const Ranks& ranks = Ranks::Get();
+  ordered_json verdict;  // rank 0's: the jobs found done, or why the folder cannot be used
+  if (ranks.root()) {
+    try {
+      verdict["done"] = ordered_json::array();
+      for (auto& [job, episode] : ResumableEpisodes(partial, fingerprint, results.size())) {
+        verdict["done"].push_back(job);
+        results[job] = std::move(episode);
+      }
+    } catch (const core::InputError& e) {
+      verdict["error"] = ErrorJson(e);
+    }
+  }
+  verdict = ordered_json::from_cbor(ranks.BroadcastFromRoot(ordered_json::to_cbor(verdict)));
+  if (verdict.contains("error")) throw ErrorFrom(verdict["error"]);
+  std::vector<char> done(results.size(), 0);
+  for (const auto& i : verdict["done"]) done[i.get<size_t>()] = 1;
+  return done;
+}
+
+// The jobs this rank runs: the k-th job still to do goes to rank (k + k / size) mod size, so
+// that each rank gets every method in turn (methods alternate in the job list).
+std::vector<size_t> JobsOfThisRank(const std::vector<char>& done) {
+  const Ranks& ranks = Ranks::Get();
+  const size_t size = static_cast<size_t>(ranks.size());
+  std::vector<size_t> mine;
+  size_t k = 0;
+  for (size_t i = 0; i < done.size(); ++i) {
+    if (done[i]) continue;
+    if ((k + k / size) % size == static_cast<size_t>(ranks.rank())) mine.push_back(i);
+    ++k;
+  }
+  return mine;
+}
+
+// What one rank ran: its episodes (by position in its job list) and their records, or the
+// input error that stopped it.
+struct RankEpisodes {
+  std::vector<eval::EpisodeResult> ran;
+  std::vector<std::vector<uint8_t>> records;  // as kept, sent to rank 0 (several ranks only)
+  std::optional<core::InputError> failure;
+};
+
+// Runs the jobs `mine` of `plan` on `threads` workers, keeping each episode in `partial` as
+// soon as it is done and showing the running success of each method.
+RankEpisodes RunJobsOfThisRank(const StudyPlan& plan, const std::vector<size_t>& mine,
+                               const std::vector<std::string>& methods,
+                               const model::TransitionModel& model, int threads, bool quiet,
+                               const fs::path& partial) {
+  const Ranks& ranks = Ranks::Get();
+  std::vector<eval::StudyJob> my_jobs;
+  for (size_t i : mine) my_jobs.push_back(plan.jobs[i]);
   // The running success of each method, in the order given.
   std::vector<int> successes(methods.size(), 0), finished(methods.size(), 0);
   Progress progress(ranks.size() > 1
                         ? fmt::format("rank {}/{}: episodes", ranks.rank(), ranks.size())
                         : "episodes",
                     "done", static_cast<long>(my_jobs.size()), quiet);
-  std::optional<core::InputError> failure;  // this rank's, reported by rank 0
-  std::vector<eval::EpisodeResult> ran;
-  std::vector<std::vector<uint8_t>> records(mine.size());  // as kept, sent to rank 0 as they are
+  RankEpisodes out;
+  out.records.resize(mine.size());
   auto report = [&](size_t count, size_t /*total*/, size_t k, const eval::EpisodeResult& episode) {
     // Kept at once, so that a killed run loses only the episodes in flight.
     eval::EpisodeResult labelled = episode;
-    labelled.suite = job_suites[mine[k]];
-    records[k] = eval::EpisodeToBytes(labelled);
+    labelled.suite = plan.suites[mine[k]];
+    out.records[k] = eval::EpisodeToBytes(labelled);
     core::WriteTextAtomically(EpisodeFile(partial, mine[k]),
-                              std::string(records[k].begin(), records[k].end()));
-    if (ranks.size() == 1) records[k].clear();  // only the file needs it
+                              std::string(out.records[k].begin(), out.records[k].end()));
+    if (ranks.size() == 1) out.records[k].clear();  // only the file needs it
     std::string detail;
     for (size_t m = 0; m < methods.size(); ++m) {
       if (episode.method == methods[m]) {
@@ -228,33 +218,33 @@ std::vector<eval::EpisodeResult> RunEpisodes(
     progress.Update(static_cast<long>(count), detail);
   };
   try {
-    ran = eval::RunStudy(my_jobs, model, threads, report);
+    out.ran = eval::RunStudy(my_jobs, model, threads, report);
   } catch (const core::InputError& e) {
-    failure = e;
+    out.failure = e;
   }
+  return out;
+}
 
-  if (ranks.size() == 1) {
-    if (failure) throw *failure;
-    for (size_t k = 0; k < ran.size(); ++k) {
-      ran[k].suite = job_suites[mine[k]];
-      results[mine[k]] = std::move(ran[k]);
-    }
-    return results;
-  }
-  // Every rank's episodes (or its error) to rank 0, which puts them in job order.
+// Every rank's episodes (or its error) to rank 0, which puts them into `results` in job order
+// and returns them; the other ranks return nothing. Throws the first rank's error.
+std::vector<eval::EpisodeResult> GatherAtRoot(RankEpisodes& mine_ran,
+                                              const std::vector<size_t>& mine,
+                                              std::vector<eval::EpisodeResult> results) {
+  const Ranks& ranks = Ranks::Get();
   ordered_json payload;
-  if (failure) {
-    payload["error"] = ErrorJson(*failure);
+  if (mine_ran.failure) {
+    payload["error"] = ErrorJson(*mine_ran.failure);
   } else {
     payload["episodes"] = ordered_json::array();
     for (size_t k = 0; k < mine.size(); ++k) {
-      payload["episodes"].push_back({mine[k], ordered_json::binary(std::move(records[k]))});
+      payload["episodes"].push_back(
+          {mine[k], ordered_json::binary(std::move(mine_ran.records[k]))});
     }
   }
   const std::vector<std::vector<uint8_t>> gathered =
       ranks.GatherToRoot(ordered_json::to_cbor(payload));
   if (!ranks.root()) {
-    if (failure) throw *failure;
+    if (mine_ran.failure) throw *mine_ran.failure;
     return {};
   }
   for (const std::vector<uint8_t>& bytes : gathered) {
@@ -263,6 +253,30 @@ std::vector<eval::EpisodeResult> RunEpisodes(
     for (const auto& entry : part["episodes"]) {
       results[entry[0].get<size_t>()] = eval::EpisodeFromBytes(entry[1].get_binary());
     }
+  }
+  return results;
+}
+
+// Every episode of scenes x methods x repeats on `threads` workers; the same seed gives the same
+// episodes in the same order however they are scheduled (each has its own seed). Episodes
+// already in the output folder (an interrupted run of the same study) are kept; the rest are
+// shared out over the ranks.
+std::vector<eval::EpisodeResult> RunEpisodes(
+    const std::vector<std::string>& files, const std::vector<core::Scene>& scenes,
+    const std::vector<std::string>& set_names, const std::vector<std::string>& methods, int repeats,
+    const PlanningOptions& planning, const model::TransitionModel& model, int threads,
+    const std::string& pictures, bool quiet, const std::string& out_dir,
+    const std::string& fingerprint) {
+  const StudyPlan plan = PlanStudy(files, scenes, set_names, methods, repeats, planning, pictures);
+  const fs::path partial = fs::path(out_dir) / "episodes.partial";
+  std::vector<eval::EpisodeResult> results(plan.jobs.size());
+  const std::vector<size_t> mine = JobsOfThisRank(ResumedJobs(partial, fingerprint, results));
+  RankEpisodes ran = RunJobsOfThisRank(plan, mine, methods, model, threads, quiet, partial);
+  if (Ranks::Get().size() > 1) return GatherAtRoot(ran, mine, std::move(results));
+  if (ran.failure) throw *ran.failure;
+  for (size_t k = 0; k < ran.ran.size(); ++k) {
+    ran.ran[k].suite = plan.suites[mine[k]];
+    results[mine[k]] = std::move(ran.ran[k]);
   }
   return results;
 }

@@ -6,19 +6,11 @@
 #include "clutterpick/core/scene.h"
 #include "clutterpick/eval/episode.h"
 #include "clutterpick/model/transition_model.h"
-#include "commands.h"
+#include "planning_commands.h"
 
 // Studies as evaluate and demo run them: every scene x method x repeat, resumable in the
 // output folder and shared out over the MPI ranks (docs/cluster.md).
 namespace clutterpick::app {
-
-// One episode's configuration for `method` under the planner's flags; `source` names the flag
-// that gave the method, for errors.
-eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOptions& options,
-                                     const std::string& source);
-
-// Keeps each step's depth frame, as report.html shows it.
-void KeepStepPictures(eval::EpisodeConfig& config);
 
 // The episodes of the scenes (from `files`, tabled under `set_names` where not shipped) with
 // every method and repeat, in that order, whatever the ranks and threads. Episodes finished by
