@@ -32,6 +32,102 @@ core::Action ToWorld(const core::Action& action, const std::vector<int>& map) {
   return action;
 }
 
+// Settles the scene's world and records how it stood. Throws UnstableScene when it did not
+// stand as written and that is not allowed; false when the simulation faulted (the episode
+// then ends as a fault).
+bool SettleScene(world::World& world, const EpisodeConfig& config, EpisodeResult& episode) {
+  const world::SettleReport settle = world.Settle();
+  episode.stable = settle.stable;
+  episode.instability = world::DescribeInstability(settle, world.ids());
+  if (!settle.stable && !settle.fault && !config.allow_unstable) {
+    throw UnstableScene(episode.instability);
+  }
+  if (settle.fault) {
+    episode.failure = "sim_fault";
+    episode.final_state = world.TrueState();
+    return false;
+  }
+  return true;
+}
+
+// A step as the robot begins it: the true state (for pictures and checks), what perception
+// made of the frame, and the belief.
+EpisodeStep ObservedStep(const agent::Agent& robot, const world::World& world,
+                         const cell::RgbdImage& image, const EpisodeConfig& config) {
+  const perception::Perception& seen = robot.perception();
+  EpisodeStep record;
+  record.true_before = world.TrueState();
+  for (const perception::RegionBox& box : seen.boxes) record.perceived.push_back(box.rect);
+  record.occlusion = seen.observation.target_occlusion;
+  record.graspability = seen.observation.target_graspability;
+  if (config.depth_picture) record.depth_png = config.depth_picture(image);
+  record.belief_rebuilt = robot.belief_rebuilt();
+  record.belief_particles = static_cast<int>(robot.particles().size());
+  return record;
+}
+
+// The agent's last command of a step and what the world did with it.
+struct Attempt {
+  agent::Command command;
+  world::ActionResult result;
+};
+
+// Decides and, unless config.decide_only, acts; an action the world refuses before anything
+// moves is decided again without it, at most config.max_refusals times. The action and the
+// refusals go into `record`.
+Attempt DecideAndAct(agent::Agent& robot, world::World& world, const std::vector<int>& to_world,
+                     bool last_chance, const EpisodeConfig& config,
+                     const std::vector<std::string>& ids, EpisodeStep& record) {
+  Attempt attempt;
+  for (int tries = 0; tries <= config.max_refusals; ++tries) {
+    attempt.command = robot.Decide(last_chance);
+    if (!attempt.command.give_up.empty()) break;
+    const core::Action action = ToWorld(attempt.command.action, to_world);
+    record.action = core::FormatAction(action, ids);
+    record.world_action = action;
+    record.pose = attempt.command.pose;
+    record.replay = cell::FormatScriptedAction({action, attempt.command.pose}, ids);
+    if (config.decide_only) break;
+    attempt.result = world.Execute(action, attempt.command.pose);
+    if (!attempt.result.rejected) break;
+    ++record.refused;
+    record.refusals.push_back(record.action + ": " + attempt.result.reason);
+    robot.Refused(attempt.command);
+  }
+  return attempt;
+}
+
+// The decision's figures (its root in the world's indices) and the world's outcome.
+void RecordOutcome(const planner::Decision& decision, const world::ActionResult& result,
+                   const std::vector<int>& to_world, EpisodeStep& record) {
+  record.ok = result.ok;
+  record.reason = result.reason;
+  record.collapse = result.collapse;
+  record.plan_ms = decision.plan_ms;
+  record.model_calls = decision.model_calls;
+  record.simulations = decision.simulations;
+  record.value = decision.value;
+  record.root = decision.root;
+  for (planner::RootAction& a : record.root) a.action = ToWorld(a.action, to_world);
+  if (std::holds_alternative<core::Slide>(record.world_action)) {
+    record.moving_amount_mm = result.moving_amount_m * 1e3;
+  }
+}
+
+// Whether the episode ends with the action just carried out: a fault, a grasp (its success
+// set) or a collapse, with the failure set.
+bool EndsTheEpisode(const world::ActionResult& result, bool is_grasp, EpisodeResult& episode) {
+  if (result.fault) {
+    episode.failure = "sim_fault";
+  } else if (is_grasp) {
+    episode.success = result.ok && result.lifted_object == 0;
+    if (!episode.success) episode.failure = "grasp_failed";
+  } else if (result.collapse) {
+    episode.failure = "collapse";
+  }
+  return result.fault || is_grasp || result.collapse;
+}
+
 }  // namespace
 
 EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel& model,
@@ -42,17 +138,7 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
   episode.table = scene.table;
   world::World world(scene);
   episode.ids = world.ids();
-  const world::SettleReport settle = world.Settle();
-  episode.stable = settle.stable;
-  episode.instability = world::DescribeInstability(settle, world.ids());
-  if (!settle.stable && !settle.fault && !config.allow_unstable) {
-    throw UnstableScene(episode.instability);
-  }
-  if (settle.fault) {
-    episode.failure = "sim_fault";
-    episode.final_state = world.TrueState();
-    return episode;
-  }
+  if (!SettleScene(world, config, episode)) return episode;
   const core::Rng rng(config.agent.seed);
   // The target is a known product: the robot knows its size from the catalogue (the scene).
   const core::Vec3 target_size = scene.objects[scene.TargetIndex()].size;
@@ -62,74 +148,25 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
     core::Rng camera_rng = rng.Fork(4 * static_cast<uint64_t>(step));
     const cell::RgbdImage image = world.Render(camera_rng);
     robot.Observe(image);
-    const perception::Perception& seen = robot.perception();
-
-    EpisodeStep record;
-    record.true_before = world.TrueState();
-    for (const perception::RegionBox& box : seen.boxes) record.perceived.push_back(box.rect);
-    record.occlusion = seen.observation.target_occlusion;
-    record.graspability = seen.observation.target_graspability;
-    if (config.depth_picture) record.depth_png = config.depth_picture(image);
-    record.belief_rebuilt = robot.belief_rebuilt();
-    record.belief_particles = static_cast<int>(robot.particles().size());
+    EpisodeStep record = ObservedStep(robot, world, image, config);
     const std::vector<int> to_world =
         WorldIndices(robot.colors(), static_cast<int>(episode.ids.size()));
 
-    // Plan; a refused action is planned again without it.
     const bool last_chance = config.grasp_on_last_action && step + 1 == config.max_actions;
-    agent::Command command;
-    world::ActionResult result;
-    for (int attempt = 0; attempt <= config.max_refusals; ++attempt) {
-      command = robot.Decide(last_chance);
-      if (!command.give_up.empty()) break;
-      const core::Action action = ToWorld(command.action, to_world);
-      record.action = core::FormatAction(action, episode.ids);
-      record.world_action = action;
-      record.pose = command.pose;
-      record.replay = cell::FormatScriptedAction({action, command.pose}, episode.ids);
-      if (config.decide_only) break;
-      result = world.Execute(action, command.pose);
-      if (!result.rejected) break;
-      ++record.refused;
-      record.refusals.push_back(record.action + ": " + result.reason);
-      robot.Refused(command);
-    }
-    if (!command.give_up.empty()) {
-      episode.failure = command.give_up;
+    const Attempt attempt =
+        DecideAndAct(robot, world, to_world, last_chance, config, episode.ids, record);
+    if (!attempt.command.give_up.empty()) {
+      episode.failure = attempt.command.give_up;
       break;
     }
-    const planner::Decision& decision = command.decision;
-    record.ok = result.ok;
-    record.reason = result.reason;
-    record.collapse = result.collapse;
-    record.plan_ms = decision.plan_ms;
-    record.model_calls = decision.model_calls;
-    record.simulations = decision.simulations;
-    record.value = decision.value;
-    record.root = decision.root;
-    for (planner::RootAction& a : record.root) a.action = ToWorld(a.action, to_world);
-    const bool is_slide = std::holds_alternative<core::Slide>(record.world_action);
+    RecordOutcome(attempt.command.decision, attempt.result, to_world, record);
     const bool is_grasp = std::holds_alternative<core::Grasp>(record.world_action);
-    if (is_slide) record.moving_amount_mm = result.moving_amount_m * 1e3;
     episode.moving_amount_mm += record.moving_amount_mm;
     episode.steps.push_back(std::move(record));
     if (config.decide_only) break;
     ++episode.action_steps;
-
-    if (result.fault) {
-      episode.failure = "sim_fault";
-      break;
-    }
-    if (is_grasp) {
-      episode.success = result.ok && result.lifted_object == 0;
-      if (!episode.success) episode.failure = "grasp_failed";
-      break;
-    }
-    if (result.collapse) {
-      episode.failure = "collapse";
-      break;
-    }
-    robot.Record(command, result.ok);
+    if (EndsTheEpisode(attempt.result, is_grasp, episode)) break;
+    robot.Record(attempt.command, attempt.result.ok);
   }
   if (!episode.success && episode.failure.empty() && !config.decide_only) {
     episode.failure = "step_limit";

@@ -187,9 +187,11 @@ std::string TablesCsv(const std::vector<MethodSummary>& summary) {
   return out;
 }
 
-std::string ReportHtml(const std::vector<EpisodeResult>& episodes,
-                       const std::vector<MethodSummary>& summary, const std::string& title) {
-  std::string html = fmt::format(
+namespace {
+
+// The page's head, its style and its title.
+std::string PageHead(const std::string& title) {
+  return fmt::format(
       "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{0}</title>\n"
       "<style>body{{font-family:sans-serif;margin:2em;max-width:1400px}}"
       "table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #bbb;padding:3px "
@@ -199,8 +201,11 @@ std::string ReportHtml(const std::vector<EpisodeResult>& episodes,
       ".ok{{color:#070}}.bad{{color:#b00}}.bar{{background:#4a7;height:14px}}</style></head>"
       "<body>\n<h1>{0}</h1>\n",
       Escape(title));
+}
 
-  // Tables and a success chart per suite.
+// A table per suite, a row per method with a bar of its success rate.
+std::string SummaryTablesHtml(const std::vector<MethodSummary>& summary) {
+  std::string html;
   std::string suite;
   for (const MethodSummary& s : summary) {
     if (s.suite != suite) {
@@ -224,9 +229,12 @@ std::string ReportHtml(const std::vector<EpisodeResult>& episodes,
         s.step_limit, s.sim_fault);
   }
   if (!suite.empty()) html += "</table>\n";
+  return html;
+}
 
-  // Episodes.
-  html +=
+// One row per episode: its scene, method, result, action steps and moving amount.
+std::string EpisodeTableHtml(const std::vector<EpisodeResult>& episodes) {
+  std::string html =
       "<h2>Episodes</h2>\n<table><tr><th>scene</th><th>method</th><th>result</th>"
       "<th>action steps</th><th>moving amount (mm)</th></tr>\n";
   for (const EpisodeResult& e : episodes) {
@@ -235,46 +243,72 @@ std::string ReportHtml(const std::vector<EpisodeResult>& episodes,
         Escape(e.scene), Escape(e.method), e.success ? "ok" : "bad",
         e.success ? "success" : Escape(e.failure), e.action_steps, e.moving_amount_mm);
   }
-  html += "</table>\n";
+  return html + "</table>\n";
+}
+
+// The pile before a step from above, what perception saw dashed, and the step's action: a
+// slide's arrow and held box, or a remove's or grasp's gripper.
+TopDownPicture StepPicture(const EpisodeResult& e, const EpisodeStep& s) {
+  TopDownPicture picture = PictureOfState(s.true_before, e.ids, e.table);
+  picture.outlines = s.perceived;
+  if (const auto* slide = std::get_if<core::Slide>(&s.world_action)) {
+    const core::Vec2 from = s.true_before.objects[0].pos.head<2>();
+    picture.arrow = PictureArrow{
+        from, from + 2.0 * slide->distance_m * core::SlideDirectionVector(slide->direction)};
+    for (PictureBox& box : picture.boxes) {
+      box.supported = slide->support >= 0 && box.label == e.ids[slide->support];
+    }
+  } else if (s.pose) {
+    const cell::GripperConfig gripper;
+    picture.gripper = PictureGripper{s.pose->center, s.pose->closing_yaw, s.pose->opening_m,
+                                     gripper.finger_thickness_m, gripper.pad_width_m};
+  }
+  return picture;
+}
+
+// Step k (from 0) of an episode: its pictures and figures.
+std::string StepHtml(const EpisodeResult& e, size_t k) {
+  const EpisodeStep& s = e.steps[k];
+  std::string removed;
+  for (int i = 1; i < s.true_before.size(); ++i) {
+    if (!s.true_before.objects[i].present) removed += (removed.empty() ? "" : ", ") + e.ids[i];
+  }
+  std::string html = "<div class=\"step\">";
+  html += ImageTag(TopDownPngBytes(StepPicture(e, s), 550.0), "step " + std::to_string(k + 1));
+  html += ImageTag(s.depth_png, "depth " + std::to_string(k + 1));
+  html += fmt::format(
+      "<b>{}. {}</b> {}<br>value {:.2f} · {} simulations · {} model calls · {:.0f} ms<br>"
+      "occlusion {:.2f} · graspability {:.2f} · {} particles{} · moved {:.1f} mm{}{}</div>\n",
+      k + 1, Escape(s.action), s.ok ? "" : "(" + Escape(s.reason) + ")", s.value, s.simulations,
+      s.model_calls, s.plan_ms, s.occlusion, s.graspability, s.belief_particles,
+      s.belief_rebuilt ? " (prior rebuilt)" : "", s.moving_amount_mm,
+      removed.empty() ? "" : "<br>removed before: " + Escape(removed),
+      s.collapse ? " · <span class=\"bad\">collapse</span>" : "");
+  return html;
+}
+
+// Every step of each episode that kept its images.
+std::string EpisodeStepsHtml(const std::vector<EpisodeResult>& episodes) {
+  std::string html;
   for (const EpisodeResult& e : episodes) {
     if (e.steps.empty() || e.steps.front().depth_png.empty()) continue;
     html += fmt::format("<h3>{} — {}: <span class=\"{}\">{}</span></h3>\n<div class=\"steps\">\n",
                         Escape(e.scene), Escape(e.method), e.success ? "ok" : "bad",
                         e.success ? "success" : Escape(e.failure));
-    for (size_t k = 0; k < e.steps.size(); ++k) {
-      const EpisodeStep& s = e.steps[k];
-      TopDownPicture picture = PictureOfState(s.true_before, e.ids, e.table);
-      picture.outlines = s.perceived;
-      std::string removed;
-      for (int i = 1; i < s.true_before.size(); ++i) {
-        if (!s.true_before.objects[i].present) removed += (removed.empty() ? "" : ", ") + e.ids[i];
-      }
-      if (const auto* slide = std::get_if<core::Slide>(&s.world_action)) {
-        const core::Vec2 from = s.true_before.objects[0].pos.head<2>();
-        picture.arrow = PictureArrow{
-            from, from + 2.0 * slide->distance_m * core::SlideDirectionVector(slide->direction)};
-        for (PictureBox& box : picture.boxes) {
-          box.supported = slide->support >= 0 && box.label == e.ids[slide->support];
-        }
-      } else if (s.pose) {
-        const cell::GripperConfig gripper;
-        picture.gripper = PictureGripper{s.pose->center, s.pose->closing_yaw, s.pose->opening_m,
-                                         gripper.finger_thickness_m, gripper.pad_width_m};
-      }
-      html += "<div class=\"step\">";
-      html += ImageTag(TopDownPngBytes(picture, 550.0), "step " + std::to_string(k + 1));
-      html += ImageTag(s.depth_png, "depth " + std::to_string(k + 1));
-      html += fmt::format(
-          "<b>{}. {}</b> {}<br>value {:.2f} · {} simulations · {} model calls · {:.0f} ms<br>"
-          "occlusion {:.2f} · graspability {:.2f} · {} particles{} · moved {:.1f} mm{}{}</div>\n",
-          k + 1, Escape(s.action), s.ok ? "" : "(" + Escape(s.reason) + ")", s.value, s.simulations,
-          s.model_calls, s.plan_ms, s.occlusion, s.graspability, s.belief_particles,
-          s.belief_rebuilt ? " (prior rebuilt)" : "", s.moving_amount_mm,
-          removed.empty() ? "" : "<br>removed before: " + Escape(removed),
-          s.collapse ? " · <span class=\"bad\">collapse</span>" : "");
-    }
+    for (size_t k = 0; k < e.steps.size(); ++k) html += StepHtml(e, k);
     html += "</div>\n";
   }
+  return html;
+}
+
+}  // namespace
+
+std::string ReportHtml(const std::vector<EpisodeResult>& episodes,
+                       const std::vector<MethodSummary>& summary, const std::string& title) {
+  std::string html = PageHead(title);
+  html += SummaryTablesHtml(summary);
+  html += EpisodeTableHtml(episodes);
+  html += EpisodeStepsHtml(episodes);
   // The page checks its own pictures once loaded (scripts/check_report.sh reads the verdict
   // from a headless browser's DOM).
   html +=

@@ -114,35 +114,20 @@ std::string DepthPreviewPngBytes(const cell::RgbdImage& image, int every) {
   return EncodePng(surface);
 }
 
-std::string TopDownPngBytes(const TopDownPicture& picture, double pixels_per_m) {
-  const Vec2 extent = picture.table_size + Vec2::Constant(2.0 * kMarginM);
-  const int width = static_cast<int>(std::ceil(extent.x() * pixels_per_m));
-  const int caption_px = picture.caption.empty() ? 0 : 28;
-  const int height = static_cast<int>(std::ceil(extent.y() * pixels_per_m)) + caption_px;
-  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, width, height);
-  cairo_t* cr = cairo_create(surface);
-  cairo_set_source_rgb(cr, 1, 1, 1);
-  cairo_paint(cr);
+namespace {
 
-  // Table frame: metres, x to the right, y up the picture, origin at the table's centre.
-  cairo_save(cr);
-  cairo_translate(cr, 0.5 * width, 0.5 * (height - caption_px));
-  cairo_scale(cr, pixels_per_m, -pixels_per_m);
-  const double px = 1.0 / pixels_per_m;  // one pixel, in metres
-  cairo_rectangle(cr, -0.5 * picture.table_size.x(), -0.5 * picture.table_size.y(),
-                  picture.table_size.x(), picture.table_size.y());
+// The table top, in the table frame (metres, origin at its centre).
+void DrawTable(cairo_t* cr, const Vec2& table_size) {
+  cairo_rectangle(cr, -0.5 * table_size.x(), -0.5 * table_size.y(), table_size.x(), table_size.y());
   cairo_set_source_rgb(cr, 0.93, 0.91, 0.86);
   cairo_fill(cr);
+}
 
-  // Lowest first, so that what is on top is drawn on top.
-  std::vector<const PictureBox*> boxes;
-  double highest = 0.01;
-  for (const PictureBox& b : picture.boxes) {
-    boxes.push_back(&b);
-    highest = std::max(highest, b.top_z);
-  }
-  std::stable_sort(boxes.begin(), boxes.end(),
-                   [](const PictureBox* a, const PictureBox* b) { return a->top_z < b->top_z; });
+// The boxes, lowest first (so that what is on top is drawn on top): the target red, a
+// supported box blue, the others grey and darker the higher they are. `px` is one pixel in
+// metres.
+void DrawBoxes(cairo_t* cr, const std::vector<const PictureBox*>& boxes, double highest,
+               double px) {
   for (const PictureBox* b : boxes) {
     Polygon(cr, b->footprint);
     if (b->is_target) {
@@ -158,8 +143,11 @@ std::string TopDownPngBytes(const TopDownPicture& picture, double pixels_per_m) 
     cairo_set_line_width(cr, 1.5 * px);
     cairo_stroke(cr);
   }
+}
 
-  for (const core::OrientedRect& outline : picture.outlines) {
+// What perception made of the image, dashed green.
+void DrawOutlines(cairo_t* cr, const std::vector<core::OrientedRect>& outlines, double px) {
+  for (const core::OrientedRect& outline : outlines) {
     Polygon(cr, outline);
     const double dash[] = {6 * px, 4 * px};
     cairo_set_dash(cr, dash, 2, 0);
@@ -168,56 +156,61 @@ std::string TopDownPngBytes(const TopDownPicture& picture, double pixels_per_m) 
     cairo_stroke(cr);
     cairo_set_dash(cr, nullptr, 0, 0);
   }
+}
 
-  if (picture.arrow) {
-    const Vec2 from = picture.arrow->from;
-    const Vec2 to = picture.arrow->to;
-    const Vec2 d = (to - from).normalized();
-    const Vec2 n(-d.y(), d.x());
-    const double head = 0.012;
-    cairo_set_source_rgb(cr, 0.95, 0.75, 0.05);
-    cairo_set_line_width(cr, 4 * px);
-    cairo_move_to(cr, from.x(), from.y());
-    cairo_line_to(cr, (to - head * d).x(), (to - head * d).y());
-    cairo_stroke(cr);
-    const Vec2 a = to - head * d + 0.5 * head * n;
-    const Vec2 b = to - head * d - 0.5 * head * n;
-    cairo_move_to(cr, to.x(), to.y());
-    cairo_line_to(cr, a.x(), a.y());
-    cairo_line_to(cr, b.x(), b.y());
+// A slide's arrow, yellow, its head at `to`.
+void DrawArrow(cairo_t* cr, const PictureArrow& arrow, double px) {
+  const Vec2 from = arrow.from;
+  const Vec2 to = arrow.to;
+  const Vec2 d = (to - from).normalized();
+  const Vec2 n(-d.y(), d.x());
+  const double head = 0.012;
+  cairo_set_source_rgb(cr, 0.95, 0.75, 0.05);
+  cairo_set_line_width(cr, 4 * px);
+  cairo_move_to(cr, from.x(), from.y());
+  cairo_line_to(cr, (to - head * d).x(), (to - head * d).y());
+  cairo_stroke(cr);
+  const Vec2 a = to - head * d + 0.5 * head * n;
+  const Vec2 b = to - head * d - 0.5 * head * n;
+  cairo_move_to(cr, to.x(), to.y());
+  cairo_line_to(cr, a.x(), a.y());
+  cairo_line_to(cr, b.x(), b.y());
+  cairo_close_path(cr);
+  cairo_fill(cr);
+}
+
+// The gripper: each pad a rectangle outside the opening, joined by the line the jaws close
+// along.
+void DrawGripper(cairo_t* cr, const PictureGripper& g, double px) {
+  const Vec2 d(std::cos(g.closing_yaw), std::sin(g.closing_yaw));
+  const Vec2 n(-d.y(), d.x());
+  const double reach = 0.5 * g.opening_m + 0.5 * g.finger_thickness_m;
+  cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+  cairo_set_line_width(cr, 2 * px);
+  cairo_move_to(cr, (g.center - reach * d).x(), (g.center - reach * d).y());
+  cairo_line_to(cr, (g.center + reach * d).x(), (g.center + reach * d).y());
+  cairo_stroke(cr);
+  for (const double side : {-1.0, 1.0}) {
+    const Vec2 c = g.center + side * reach * d;
+    const Vec2 a = 0.5 * g.finger_thickness_m * d, b = 0.5 * g.pad_width_m * n;
+    cairo_move_to(cr, (c - a - b).x(), (c - a - b).y());
+    cairo_line_to(cr, (c + a - b).x(), (c + a - b).y());
+    cairo_line_to(cr, (c + a + b).x(), (c + a + b).y());
+    cairo_line_to(cr, (c - a + b).x(), (c - a + b).y());
     cairo_close_path(cr);
     cairo_fill(cr);
   }
-  if (picture.gripper) {
-    // Each pad a rectangle outside the opening, joined by the line the jaws close along.
-    const PictureGripper& g = *picture.gripper;
-    const Vec2 d(std::cos(g.closing_yaw), std::sin(g.closing_yaw));
-    const Vec2 n(-d.y(), d.x());
-    const double reach = 0.5 * g.opening_m + 0.5 * g.finger_thickness_m;
-    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
-    cairo_set_line_width(cr, 2 * px);
-    cairo_move_to(cr, (g.center - reach * d).x(), (g.center - reach * d).y());
-    cairo_line_to(cr, (g.center + reach * d).x(), (g.center + reach * d).y());
-    cairo_stroke(cr);
-    for (const double side : {-1.0, 1.0}) {
-      const Vec2 c = g.center + side * reach * d;
-      const Vec2 a = 0.5 * g.finger_thickness_m * d, b = 0.5 * g.pad_width_m * n;
-      cairo_move_to(cr, (c - a - b).x(), (c - a - b).y());
-      cairo_line_to(cr, (c + a - b).x(), (c + a - b).y());
-      cairo_line_to(cr, (c + a + b).x(), (c + a + b).y());
-      cairo_line_to(cr, (c - a + b).x(), (c - a + b).y());
-      cairo_close_path(cr);
-      cairo_fill(cr);
-    }
-  }
-  cairo_restore(cr);
+}
 
-  // Labels in pixel coordinates, so that text is upright.
+// The boxes' labels in pixel coordinates, so that text is upright: white on dark boxes.
+// `centre` is the table centre's pixel.
+void DrawLabels(cairo_t* cr, const std::vector<const PictureBox*>& boxes, double highest,
+                const Vec2& centre, double pixels_per_m) {
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
   cairo_set_font_size(cr, 13);
   for (const PictureBox* b : boxes) {
-    const double x = 0.5 * width + b->label_at.x() * pixels_per_m;
-    const double y = 0.5 * (height - caption_px) - b->label_at.y() * pixels_per_m;
+    const double x = centre.x() + b->label_at.x() * pixels_per_m;
+    const double y = centre.y() - b->label_at.y() * pixels_per_m;
     cairo_text_extents_t ext;
     cairo_text_extents(cr, b->label.c_str(), &ext);
     const bool dark = b->is_target || b->supported || b->top_z / highest > 0.5;
@@ -225,13 +218,50 @@ std::string TopDownPngBytes(const TopDownPicture& picture, double pixels_per_m) 
     cairo_move_to(cr, x - 0.5 * ext.width - ext.x_bearing, y - 0.5 * ext.height - ext.y_bearing);
     cairo_show_text(cr, b->label.c_str());
   }
+}
+
+}  // namespace
+
+std::string TopDownPngBytes(const TopDownPicture& picture, double pixels_per_m) {
+  const Vec2 extent = picture.table_size + Vec2::Constant(2.0 * kMarginM);
+  const int width = static_cast<int>(std::ceil(extent.x() * pixels_per_m));
+  const int caption_px = picture.caption.empty() ? 0 : 28;
+  const int height = static_cast<int>(std::ceil(extent.y() * pixels_per_m)) + caption_px;
+  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, width, height);
+  cairo_t* cr = cairo_create(surface);
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+
+  // Lowest first, so that what is on top is drawn on top.
+  std::vector<const PictureBox*> boxes;
+  double highest = 0.01;
+  for (const PictureBox& b : picture.boxes) {
+    boxes.push_back(&b);
+    highest = std::max(highest, b.top_z);
+  }
+  std::stable_sort(boxes.begin(), boxes.end(),
+                   [](const PictureBox* a, const PictureBox* b) { return a->top_z < b->top_z; });
+
+  // Table frame: metres, x to the right, y up the picture, origin at the table's centre.
+  const Vec2 centre(0.5 * width, 0.5 * (height - caption_px));
+  cairo_save(cr);
+  cairo_translate(cr, centre.x(), centre.y());
+  cairo_scale(cr, pixels_per_m, -pixels_per_m);
+  const double px = 1.0 / pixels_per_m;  // one pixel, in metres
+  DrawTable(cr, picture.table_size);
+  DrawBoxes(cr, boxes, highest, px);
+  DrawOutlines(cr, picture.outlines, px);
+  if (picture.arrow) DrawArrow(cr, *picture.arrow, px);
+  if (picture.gripper) DrawGripper(cr, *picture.gripper, px);
+  cairo_restore(cr);
+
+  DrawLabels(cr, boxes, highest, centre, pixels_per_m);
   if (!picture.caption.empty()) {
     cairo_set_source_rgb(cr, 0, 0, 0);
     cairo_set_font_size(cr, 14);
     cairo_move_to(cr, 8, height - 9);
     cairo_show_text(cr, picture.caption.c_str());
   }
-
   cairo_destroy(cr);
   return EncodePng(surface);
 }
