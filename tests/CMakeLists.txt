@@ -60,9 +60,10 @@ clutterpick_add_test(planner_test
   SOURCES planner/planner_test.cc
   LIBS clutterpick::planner clutterpick::eval)
 
-# The module-boundary check itself: it refuses a link through an intermediate library and
-# accepts a clean graph (the real graph is checked when the project is configured).
-foreach(graph IN ITEMS link_through link_clean)
+# The module-boundary check itself: it refuses a link through an intermediate library and a
+# link to a module later in the order, and accepts a clean graph (the real graph is checked when
+# the project is configured).
+foreach(graph IN ITEMS link_through order_violation link_clean)
   add_test(NAME ModuleBoundaries.${graph}
     COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/cmake/${graph}
             -B ${CMAKE_CURRENT_BINARY_DIR}/boundaries/${graph}
@@ -70,6 +71,8 @@ foreach(graph IN ITEMS link_through link_clean)
 endforeach()
 set_tests_properties(ModuleBoundaries.link_through PROPERTIES
   PASS_REGULAR_EXPRESSION "planner links world: the modules that reason about the pile")
+set_tests_properties(ModuleBoundaries.order_violation PROPERTIES
+  PASS_REGULAR_EXPRESSION "eval links report: a module links only the modules before it")
 
 # cmake --install to a prefix that is then moved: the program, the package and the data still
 # work from there. Not under the sanitizers: an outside project does not link their runtime.
