@@ -149,8 +149,11 @@ target_link_libraries(clutterpick_pomdp
 
 # --- planner: the clutter POMDP on the engine, and the baselines ------------------------------
 add_library(clutterpick_planner
+  src/planner/belief.cc
   src/planner/clutter_problem.cc
   src/planner/planner.cc
+  src/planner/pomcp_planner.cc
+  src/planner/simple_planner.cc
 )
 add_library(clutterpick::planner ALIAS clutterpick_planner)
 target_link_libraries(clutterpick_planner

@@ -17,12 +17,14 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "clutterpick/agent/agent.h"
 #include "clutterpick/cell/scripted_action.h"
 #include "clutterpick/core/action.h"
 #include "clutterpick/core/error.h"
 #include "clutterpick/core/files.h"
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
+#include "clutterpick/core/streams.h"
 #include "clutterpick/eval/data_generation.h"
 #include "clutterpick/eval/episode.h"
 #include "clutterpick/eval/episode_record.h"
@@ -242,19 +244,22 @@ int Observe(const ObserveOptions& options) {
   if (settle.fault) throw std::runtime_error(world::DescribeInstability(settle, world.ids()));
 
   Stopwatch clock;
-  const core::Rng rng(options.seed);
-  core::Rng camera_rng = rng.Fork(0);  // the frame plan and run see first with this seed
+  // The first frame and belief of an episode of this seed (run, plan), as its agent sees and
+  // builds them.
+  core::Rng camera_rng = core::StepStream(options.seed, 0, core::EpisodeStream::kCamera);
   const cell::RgbdImage image = world.Render(camera_rng);
   const double render_ms = clock.Lap();
-  const perception::DepthView view(image, world.config().cell.camera.noise_sigma_at_1m_m);
   // The robot knows the target's size, as it knows its printed colour: nothing else of the
-  // scene reaches perception.
-  const core::Vec3 target_size = world.TrueState().target().size;
-  const perception::Perception seen = perception::Perceive(view, target_size);
+  // scene reaches perception. The first observation never predicts a slide, so no model is
+  // loaded.
+  const model::StaticModel unused_model;
+  agent::AgentConfig config;
+  config.seed = options.seed;
+  agent::Agent robot(world.TrueState().target().size, unused_model, config, world.config().cell);
+  robot.Observe(image);
   const double perceive_ms = clock.Lap();
-  core::Rng belief_rng = rng.Fork(2);
-  const perception::Belief belief = perception::PriorBelief(seen, belief_rng);
-  const double belief_ms = clock.Lap();
+  const perception::Perception& seen = robot.perception();
+  const perception::Belief& belief = robot.belief().prior();
 
   const fs::path out(options.out_dir);
   fs::create_directories(out);
@@ -278,12 +283,11 @@ int Observe(const ObserveOptions& options) {
   std::cout << fmt::format(
       "{}: {} boxes seen; target {}, occlusion {:.3f} (exact {:.3f}), graspability {:.2f}\n"
       "belief: {} particles from {:.0f} combinations ({} target poses)\n"
-      "time: render {:.0f} ms, perception {:.0f} ms, belief {:.0f} ms\n"
+      "time: render {:.0f} ms, perception and belief {:.0f} ms\n"
       "wrote {}\n",
       scene.name, o.boxes.size(), o.target >= 0 ? "visible" : "not visible", o.target_occlusion,
       core::OcclusionRatio(world.TrueState()), o.target_graspability, belief.particles.size(),
-      belief.combinations, seen.target_poses.size(), render_ms, perceive_ms, belief_ms,
-      out.string());
+      belief.combinations, seen.target_poses.size(), render_ms, perceive_ms, out.string());
   return 0;
 }
 

@@ -44,7 +44,7 @@ eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOp
     config.agent.planner.clutter.single_arm_slide_distances_m = options.slide_lengths_m;
   }
   config.agent.seed = options.seed;
-  config.agent.reuse_tree = options.reuse_tree;
+  config.agent.planner.reuse_tree = options.reuse_tree;
   config.allow_unstable = options.allow_unstable;
   return config;
 }

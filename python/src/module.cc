@@ -23,6 +23,7 @@
 #include "clutterpick/core/error.h"
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
+#include "clutterpick/core/streams.h"
 #include "clutterpick/eval/episode.h"
 #include "clutterpick/eval/report.h"
 #include "clutterpick/eval/scene_generator.h"
@@ -172,7 +173,7 @@ class PyWorld {
 
   py::tuple Render(uint64_t seed, int step) const {
     // The stream an episode of this seed draws its camera noise from at that step.
-    core::Rng rng = core::Rng(seed).Fork(4 * static_cast<uint64_t>(step));
+    core::Rng rng = core::StepStream(seed, step, core::EpisodeStream::kCamera);
     return FrameToArrays(world_.Render(rng));
   }
 
@@ -436,12 +437,14 @@ PYBIND11_MODULE(_clutterpick, m) {
   m.def(
       "prior_belief",
       [](const PyPerception& seen, uint64_t seed) {
-        core::Rng rng(seed);
+        // The stream an episode of this seed builds its first belief from.
+        core::Rng rng = core::StepStream(seed, 0, core::EpisodeStream::kBelief);
         return ToPython(
             perception::BeliefToJson(perception::PriorBelief(seen.seen, rng), seen.ids));
       },
       py::arg("perception"), py::arg("seed") = 0,
-      "The prior belief over what the camera cannot see, as belief.json's document.");
+      "The prior belief over what the camera cannot see, as belief.json's document: the "
+      "belief an episode of this seed starts from.");
 
   py::class_<PyAgent>(m, "Agent",
                       "The robot's side of an episode: observe a frame, decide, record what the "

@@ -1,9 +1,8 @@
 #include "clutterpick/agent/agent.h"
 
 #include <algorithm>
-#include <chrono>
 
-#include "clutterpick/perception/belief.h"
+#include "clutterpick/core/streams.h"
 
 namespace clutterpick::agent {
 
@@ -17,10 +16,6 @@ perception::PerceptionConfig PerceptionFor(const cell::CellConfig& cell) {
   return config;
 }
 
-bool IsSimple(planner::Method method) {
-  return method == planner::Method::kSimple || method == planner::Method::kSimpleTarget;
-}
-
 }  // namespace
 
 Agent::Agent(const core::Vec3& target_size, const model::TransitionModel& model,
@@ -29,53 +24,38 @@ Agent::Agent(const core::Vec3& target_size, const model::TransitionModel& model,
       model_(model),
       config_(config),
       cell_(cell),
-      clutter_(planner::ConfigFor(config.method, config.planner.clutter)),
-      perception_config_(PerceptionFor(cell)),
+      perception_config_(PerceptionFor(cell_)),
       image_grasp_(perception_config_.graspability),
-      rng_(config.seed) {
-  clutter_.cell = cell;
-}
-
-bool Agent::target_graspable() const {
-  const core::Observation& o = seen_.observation;
-  return o.target >= 0 && cell_.grasp.Graspable(o.target_graspability, o.target_occlusion);
-}
+      belief_(config.planner.belief, cell_),
+      planner_(planner::MakePlanner(config.method, model, config.planner, cell_)) {}
 
 void Agent::Observe(const cell::RgbdImage& image) {
   view_.reset();
   image_ = image;
   view_.emplace(*image_, cell_.camera.noise_sigma_at_1m_m);
   seen_ = perception::Perceive(*view_, target_size_, perception_config_);
-
-  rebuilt_ = false;
-  core::Rng belief_rng = rng_.Fork(4 * static_cast<uint64_t>(step_) + 1);
-  if (have_last_ && !particles_.empty()) {
-    particles_ = planner::UpdateBelief(particles_, last_effect_, model_, seen_.observation, colors_,
-                                       image.intrinsics, config_.planner.belief_tolerance_m,
-                                       config_.planner.belief_particles, belief_rng);
+  core::Rng rng = core::StepStream(config_.seed, step_, core::EpisodeStream::kBelief);
+  if (step_ == 0) {
+    belief_.Reestimate(seen_, rng);
+  } else {
+    belief_.Update(last_effect_, seen_, image.intrinsics, model_, rng);
   }
-  if (particles_.empty()) {
-    perception::BeliefConfig belief_config;
-    belief_config.particles = config_.planner.belief_particles;
-    belief_config.support = cell_.support;
-    const perception::Belief prior = perception::PriorBelief(seen_, belief_rng, belief_config);
-    for (const perception::Particle& p : prior.particles) particles_.push_back(p.state);
-    colors_ = prior.colors;
-    rebuilt_ = true;
-  }
+  ExcludeForStep();
+}
 
+void Agent::ExcludeForStep() {
   excluded_.clear();
   refusals_ = 0;
   // The image decides whether grasping now can work at all: where perception finds no grasp on
   // the target, or only one far below the rule's threshold, the gripper has no pose to use that
   // lifts it, whatever the particles say.
-  if ((!seen_.target_grasp ||
-       seen_.observation.target_graspability < config_.min_image_grasp_score) &&
-      !IsSimple(config_.method)) {
+  if (!seen_.target_grasp ||
+      seen_.observation.target_graspability < config_.min_image_grasp_score) {
     excluded_.push_back(core::Grasp{});
   }
-  for (size_t i = 0; i < colors_.size(); ++i) {
-    if (std::find(failed_removes_.begin(), failed_removes_.end(), colors_[i]) !=
+  const std::vector<core::Rgb>& colors = belief_.colors();
+  for (size_t i = 0; i < colors.size(); ++i) {
+    if (std::find(failed_removes_.begin(), failed_removes_.end(), colors[i]) !=
         failed_removes_.end()) {
       excluded_.push_back(core::Remove{static_cast<int>(i)});
     }
@@ -84,17 +64,16 @@ void Agent::Observe(const cell::RgbdImage& image) {
 
 Command Agent::Decide(bool last_chance) {
   Command command;
-  if (particles_.empty()) {
+  if (belief_.empty()) {
     // Nothing to plan on: the target cannot be placed. Only a grasp at a pose the image itself
     // offers is left.
-  } else if ((target_graspable() || last_chance) && refusals_ == 0) {
+  } else if ((belief_.target_graspable() || last_chance) && refusals_ == 0) {
     // The paper's rule (section III-D), taken in the real loop too: grasp as soon as the target
     // is graspable. On the last action allowed, nothing else can succeed at all.
-  } else if (IsSimple(config_.method)) {
-    command.decision = planner::PlanSimple(config_.method, particles_.front(), target_graspable(),
-                                           clutter_, excluded_);
   } else {
-    command.decision = Search();
+    const uint64_t seed =
+        core::StepStream(config_.seed, step_, core::EpisodeStream::kSearch).NextU64();
+    command.decision = planner_->Decide(belief_, excluded_, seed);
   }
   command.action = command.decision.action;
   command.pose = GripperPose(command.action);
@@ -114,17 +93,17 @@ std::optional<cell::GraspPose> Agent::GripperPose(const core::Action& action) {
     gripped = remove->object;
     const std::vector<core::ObservedBox>& boxes = seen_.observation.boxes;
     for (size_t b = 0; b < boxes.size(); ++b) {
-      if (boxes[b].color == colors_[gripped]) {
+      if (boxes[b].color == belief_.colors()[gripped]) {
         pose = perception::EvaluateGraspabilityOnImage(image_grasp_, *view_, seen_,
                                                        static_cast<int>(b), perception_config_)
                    .pose;
       }
     }
   }
-  if (gripped >= 0 && !pose && !particles_.empty()) {
+  if (gripped >= 0 && !pose && !belief_.empty()) {
     // Perception found no grasp: the gripper closes across the box as the belief estimates it,
     // fully open if nothing narrower fits.
-    const core::ObjectState& estimate = particles_.front().objects[gripped];
+    const core::ObjectState& estimate = belief_.particles().front().objects[gripped];
     pose = cell::NominalGraspPoseOf(estimate, cell_.hands.gripper);
     if (!pose) {
       pose =
@@ -132,42 +111,6 @@ std::optional<cell::GraspPose> Agent::GripperPose(const core::Action& action) {
     }
   }
   return pose;
-}
-
-planner::Decision Agent::Search() {
-  const auto start = std::chrono::steady_clock::now();
-  if (!tree_ || tree_step_ != step_) {
-    // This step's search: on the last step's subtree where the belief allows (the same
-    // particles' history, the action carried out and the observation seen), else afresh.
-    const bool reused =
-        tree_ && config_.reuse_tree && !rebuilt_ && tree_action_ >= 0 &&
-        tree_->Update(tree_action_, problem_->ObservationKeyOf(seen_.observation, colors_));
-    if (reused) {
-      problem_->SetRoot(particles_, removing_, tree_->history().size());
-      tree_->ReplaceRootBelief(particles_);
-    } else {
-      tree_.reset();  // it refers to the problem
-      problem_ = std::make_unique<planner::ClutterProblem>(particles_, model_, clutter_, removing_);
-      tree_ = std::make_unique<pomdp::Pomcp<core::State>>(
-          *problem_, planner::SearchConfigFor(
-                         clutter_, rng_.Fork(4 * static_cast<uint64_t>(step_) + 2).NextU64()));
-      tree_->SetRootParticles(particles_);
-    }
-    const long calls_before = problem_->model_calls();
-    searched_.simulations = tree_->Search({config_.planner.simulations, 0.0}).simulations;
-    searched_.model_calls = problem_->model_calls() - calls_before;
-    tree_step_ = step_;
-    tree_action_ = -1;
-  }
-  // A refused action is chosen again from the same search: the search does not depend on what
-  // is excluded, only the choice does.
-  planner::Decision decision =
-      planner::ChooseAtRoot(tree_->RootStats(), problem_->actions(), excluded_);
-  decision.simulations = searched_.simulations;
-  decision.model_calls = searched_.model_calls;
-  decision.plan_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  return decision;
 }
 
 void Agent::Refused(const Command& command) {
@@ -179,16 +122,12 @@ void Agent::Record(const Command& command, bool ok) {
   // What the belief update replays: a slide as commanded; a remove only if the box went.
   last_effect_ = command.action;
   if (const auto* remove = std::get_if<core::Remove>(&command.action); remove && !ok) {
-    last_effect_ = core::Grasp{};  // nothing was lifted
-    failed_removes_.push_back(colors_[remove->object]);
+    last_effect_.reset();  // nothing was lifted
+    failed_removes_.push_back(belief_.colors()[remove->object]);
   } else if (ok) {
     failed_removes_.clear();  // the pile changed: a remove that failed may work now
-    if (remove) removing_ = true;
   }
-  have_last_ = true;
-  if (tree_ && tree_step_ == step_ && command.decision.simulations > 0) {
-    tree_action_ = problem_->actions().Encode(command.action);
-  }
+  planner_->Carried(command.action);
   ++step_;
 }
 

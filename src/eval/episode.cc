@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "clutterpick/cell/scripted_action.h"
+#include "clutterpick/core/streams.h"
 #include "clutterpick/eval/top_down_picture.h"
 #include "clutterpick/perception/perception.h"
 #include "clutterpick/world/world.h"
@@ -54,13 +55,12 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
     episode.final_state = world.TrueState();
     return episode;
   }
-  const core::Rng rng(config.agent.seed);
   // The target is a known product: the robot knows its size from the catalogue (the scene).
   const core::Vec3 target_size = scene.objects[scene.TargetIndex()].size;
   agent::Agent robot(target_size, model, config.agent, world.config().cell);
 
   for (int step = 0; step < config.max_actions; ++step) {
-    core::Rng camera_rng = rng.Fork(4 * static_cast<uint64_t>(step));
+    core::Rng camera_rng = core::StepStream(config.agent.seed, step, core::EpisodeStream::kCamera);
     const cell::RgbdImage image = world.Render(camera_rng);
     robot.Observe(image);
     const perception::Perception& seen = robot.perception();

@@ -67,11 +67,39 @@ uint64_t StateHash(const core::State& state, int object) {
   return hash;
 }
 
+// The grasp cache's size: a direct-mapped table of this many evaluations per workspace.
+constexpr size_t kGraspCacheSlots = 4096;
+
+// How many predictions a slide of `distance_m` takes of a model covering at most `max_step_m`
+// at once (TransitionModel::Predict steps a longer slide).
+long PredictionSteps(double distance_m, double max_step_m) {
+  if (!(distance_m > max_step_m * (1.0 + 1e-9))) return 1;
+  return static_cast<long>(std::ceil(distance_m / max_step_m - 1e-9));
+}
+
+// The box lying over the target that covers most of it (the one a slide would drag along), or
+// core::kNoSupport.
+int MostCoveringBox(const core::State& state) {
+  int chosen = core::kNoSupport;
+  double best = 0.0;
+  const core::OrientedRect target = state.objects[0].Geometry().Footprint();
+  for (int k = 1; k < state.size(); ++k) {
+    if (!cell::LiesAboveTarget(state, k)) continue;
+    const double overlap = core::RectOverlapArea(state.objects[k].Geometry().Footprint(), target);
+    if (overlap > best) {
+      best = overlap;
+      chosen = k;
+    }
+  }
+  return chosen;
+}
+
 // The state graspability's search, with the cell's gripper and grasp rule.
-perception::GraspabilityConfig GraspabilityOf(const ClutterConfig& config) {
+perception::GraspabilityConfig GraspabilityOf(const ClutterConfig& config,
+                                              const cell::CellConfig& cell) {
   perception::GraspabilityConfig graspability = config.graspability;
-  graspability.gripper = config.cell.hands.gripper;
-  graspability.rule = config.cell.grasp;
+  graspability.gripper = cell.hands.gripper;
+  graspability.rule = cell.grasp;
   return graspability;
 }
 
@@ -137,36 +165,29 @@ core::Action ActionSpace::Decode(int index) const {
   return core::Grasp{};
 }
 
-std::vector<core::State> CountingModel::PredictSlots(const std::vector<core::State>& slots,
-                                                     const std::vector<model::SlideAction>& actions,
-                                                     core::Rng* noise) const {
-  calls_ += static_cast<long>(slots.size());
-  return inner_.PredictSlots(slots, actions, noise);
-}
-
-void CountingModel::PredictSlotsInto(const std::vector<core::State>& slots,
-                                     const std::vector<model::SlideAction>& actions,
-                                     core::Rng* noise, std::vector<core::State>* out) const {
-  calls_ += static_cast<long>(slots.size());
-  inner_.PredictSlotsInto(slots, actions, noise, out);
-}
+ClutterWorkspace::ClutterWorkspace(const perception::GraspabilityConfig& graspability)
+    : grasp(graspability), grasp_cache(kGraspCacheSlots) {}
 
 ClutterProblem::ClutterProblem(std::vector<core::State> particles,
                                const model::TransitionModel& model, const ClutterConfig& config,
-                               bool removing)
+                               const cell::CellConfig& cell, bool removing)
     : particles_(std::move(particles)),
       model_(model),
       config_(config),
+      cell_(cell),
       removing_(removing),
       actions_(particles_.empty() ? 1 : particles_.front().size(), config.slide_distances_m),
-      camera_(cell::CameraIntrinsics::FromConfig(config.cell.camera)),
-      grasp_(GraspabilityOf(config)) {
+      camera_(cell::CameraIntrinsics::FromConfig(cell.camera)) {
   if (particles_.empty()) throw core::InputError("planner", "belief", "has no particles");
   for (const core::State& p : particles_) {
     if (p.size() != actions_.objects()) {
       throw core::InputError("planner", "belief", "particles differ in their number of objects");
     }
   }
+}
+
+ClutterWorkspace ClutterProblem::NewWorkspace() const {
+  return ClutterWorkspace(GraspabilityOf(config_, cell_));
 }
 
 double ClutterProblem::RewardRange() const {
@@ -187,14 +208,14 @@ bool ClutterProblem::Removing(const pomdp::History& history) const {
          });
 }
 
-ClutterProblem::CachedGrasp& ClutterProblem::GraspSlot(const core::State& state, int object) const {
-  constexpr size_t kCacheSlots = 4096;
-  if (grasp_cache_.empty()) grasp_cache_.resize(kCacheSlots);
-  CachedGrasp& slot = grasp_cache_[StateHash(state, object) % kCacheSlots];
+ClutterWorkspace::CachedGrasp& ClutterProblem::GraspSlot(ClutterWorkspace& ws,
+                                                         const core::State& state,
+                                                         int object) const {
+  ClutterWorkspace::CachedGrasp& slot = ws.grasp_cache[StateHash(state, object) % kGraspCacheSlots];
   if (slot.object != object || !(slot.state == state)) {
-    slot.evaluation =
-        grasp_.EvaluateOnState(state, object, /*decide_only=*/true,
-                               object == 0 ? std::optional(TargetOcclusion(state)) : std::nullopt);
+    const std::optional<double> occlusion =
+        object == 0 ? std::optional(TargetOcclusion(ws, state)) : std::nullopt;
+    slot.evaluation = ws.grasp.EvaluateOnState(state, object, /*decide_only=*/true, occlusion);
     slot.object = object;
     slot.state = state;
     slot.drops.reset();
@@ -202,36 +223,33 @@ ClutterProblem::CachedGrasp& ClutterProblem::GraspSlot(const core::State& state,
   return slot;
 }
 
-const perception::GraspEvaluation& ClutterProblem::EvaluateGrasp(const core::State& state,
-                                                                 int object) const {
-  return GraspSlot(state, object).evaluation;
-}
-
-bool ClutterProblem::LiftingDrops(const core::State& state, int object) const {
-  CachedGrasp& slot = GraspSlot(state, object);
+bool ClutterProblem::LiftingDrops(ClutterWorkspace& ws, const core::State& state,
+                                  int object) const {
+  ClutterWorkspace::CachedGrasp& slot = GraspSlot(ws, state, object);
   if (!slot.drops) {
-    slot.drops = !cell::ToppledByRemoving(state, object, config_.cell.support).empty();
+    slot.drops = !cell::ToppledByRemoving(state, object, cell_.support).empty();
   }
   return *slot.drops;
 }
 
-double ClutterProblem::TargetOcclusion(const core::State& state) const {
-  if (!(occlusion_memo_.state == state)) {
-    occlusion_memo_.state = state;
-    occlusion_memo_.occlusion = core::OcclusionRatio(state);
+double ClutterProblem::TargetOcclusion(ClutterWorkspace& ws, const core::State& state) const {
+  if (!(ws.occlusion_state == state)) {
+    ws.occlusion_state = state;
+    ws.occlusion = core::OcclusionRatio(state);
   }
-  return occlusion_memo_.occlusion;
+  return ws.occlusion;
 }
 
-bool ClutterProblem::Graspable(const core::State& state, int object) const {
-  return state.objects[object].present && EvaluateGrasp(state, object).graspable;
+bool ClutterProblem::Graspable(ClutterWorkspace& ws, const core::State& state, int object) const {
+  return state.objects[object].present && GraspSlot(ws, state, object).evaluation.graspable;
 }
 
-double ClutterProblem::GraspSuccess(const core::State& state, int object) const {
+double ClutterProblem::GraspSuccess(ClutterWorkspace& ws, const core::State& state,
+                                    int object) const {
   if (!state.objects[object].present) return 0.0;
-  const perception::GraspEvaluation& grasp = EvaluateGrasp(state, object);
+  const perception::GraspEvaluation& grasp = GraspSlot(ws, state, object).evaluation;
   if (grasp.graspable) return 1.0;
-  if (!config_.graded_grasp || grasp.occlusion >= config_.cell.grasp.max_occlusion) return 0.0;
+  if (!config_.graded_grasp || grasp.occlusion >= cell_.grasp.max_occlusion) return 0.0;
   return std::clamp((grasp.score - config_.graded_from_score) /
                         (config_.graded_sure_score - config_.graded_from_score),
                     0.0, 1.0);
@@ -241,11 +259,11 @@ bool ClutterProblem::SlideFeasible(const core::State& state, const core::Slide& 
   const core::Vec2 direction = core::SlideDirectionVector(slide.direction);
   std::optional<core::Vec3> supporter;
   if (slide.support != core::kNoSupport) {
-    const auto contact = cell::SupportContact(state, slide.support, direction, config_.cell.hands);
+    const auto contact = cell::SupportContact(state, slide.support, direction, cell_.hands);
     if (!contact) return false;
     supporter = contact->first;
   }
-  return cell::PressContact(state, 0, direction, slide.distance_m, supporter, config_.cell.hands)
+  return cell::PressContact(state, 0, direction, slide.distance_m, supporter, cell_.hands)
       .has_value();
 }
 
@@ -256,7 +274,7 @@ bool Grippable(const core::State& state, int k, const cell::GripperConfig& gripp
 }
 
 bool ClutterProblem::Removable(const core::State& state, int k) const {
-  return Grippable(state, k, config_.cell.hands.gripper, config_.removable_max_occlusion);
+  return Grippable(state, k, cell_.hands.gripper, config_.removable_max_occlusion);
 }
 
 bool ClutterProblem::FeasibleOnBelief(const core::Slide& slide) const {
@@ -288,181 +306,202 @@ uint64_t ClutterProblem::ObservationKeyOf(const core::Observation& observation,
   return hash;
 }
 
-uint64_t ClutterProblem::ObservationKey(const core::State& state) const {
-  thread_local std::vector<perception::PredictedBox> seen;
-  perception::PredictObservationInto(state, camera_, &seen);
+uint64_t ClutterProblem::ObservationKey(ClutterWorkspace& ws, const core::State& state) const {
+  perception::PredictObservationInto(state, camera_, &ws.seen);
   uint64_t hash = kKeySeed;
-  for (const perception::PredictedBox& box : seen) {
+  for (const perception::PredictedBox& box : ws.seen) {
     hash = MixSeen(hash, box.visible, box.center, box.yaw, config_.grid);
   }
   return hash;
 }
 
-pomdp::StepResult ClutterProblem::Step(core::State& state, int action, core::Rng& rng) const {
-  return StepObserving(state, action, rng, /*observe=*/true);
+pomdp::StepResult ClutterProblem::Step(ClutterWorkspace& ws, core::State& state, int action,
+                                       core::Rng& rng) const {
+  return StepObserving(ws, state, action, rng, /*observe=*/true);
 }
 
-pomdp::StepResult ClutterProblem::RolloutStep(core::State& state, int action,
+pomdp::StepResult ClutterProblem::RolloutStep(ClutterWorkspace& ws, core::State& state, int action,
                                               core::Rng& rng) const {
-  return StepObserving(state, action, rng, /*observe=*/false);
+  return StepObserving(ws, state, action, rng, /*observe=*/false);
 }
 
-pomdp::StepResult ClutterProblem::StepObserving(core::State& state, int action, core::Rng& rng,
-                                                bool observe) const {
+pomdp::StepResult ClutterProblem::StepObserving(ClutterWorkspace& ws, core::State& state,
+                                                int action, core::Rng& rng, bool observe) const {
   pomdp::StepResult result;
-  if (actions_.IsGrasp(action)) {
-    // The expected reward (exact, so no sampling noise enters the search).
-    const double success = GraspSuccess(state);
-    result.reward = success * config_.grasp_reward - (1.0 - success) * config_.failure_penalty;
-    // Beyond the paper, whose success forgives it: lifting the target from under a box that
-    // rests on it drops that box, a collapse like a remove's.
-    if (config_.clean_grasp && success > 0.0 && LiftingDrops(state, 0)) {
-      result.reward -= success * config_.collapse_penalty;
-    }
-    result.terminal = true;
-    return result;
-  }
+  if (actions_.IsGrasp(action)) return StepGrasp(ws, state);
   if (actions_.IsRemove(action)) {
-    const int object = std::get<core::Remove>(actions_.Decode(action)).object;
-    // Graded as the grasp is, but sampled: a failed remove leaves the box where it was, and the
-    // search branches on which happened.
-    const double success = GraspSuccess(state, object);
-    if (success >= 1.0 || (success > 0.0 && rng.Bernoulli(success))) {
-      // A box resting on the one lifted away, or balanced by it, falls: a collapse.
-      const bool drops = LiftingDrops(state, object);
-      state.objects[object].present = false;
-      if (drops && config_.collapse_penalty > 0.0) {
-        result.reward = -config_.collapse_penalty;
-        result.terminal = true;
-        return result;
-      }
-    } else {
-      result.reward = -config_.failure_penalty;
-    }
-    if (observe) result.observation = ObservationKey(state);
+    result = StepRemove(ws, state, std::get<core::Remove>(actions_.Decode(action)).object, rng);
+  } else {
+    result = StepSlide(ws, state, std::get<core::Slide>(actions_.Decode(action)), rng);
+  }
+  if (observe && !result.terminal) result.observation = ObservationKey(ws, state);
+  return result;
+}
+
+pomdp::StepResult ClutterProblem::StepGrasp(ClutterWorkspace& ws, const core::State& state) const {
+  pomdp::StepResult result;
+  // The expected reward (exact, so no sampling noise enters the search).
+  const double success = GraspSuccess(ws, state);
+  result.reward = success * config_.grasp_reward - (1.0 - success) * config_.failure_penalty;
+  // Beyond the paper, whose success forgives it: lifting the target from under a box that
+  // rests on it drops that box, a collapse like a remove's.
+  if (config_.clean_grasp && success > 0.0 && LiftingDrops(ws, state, 0)) {
+    result.reward -= success * config_.collapse_penalty;
+  }
+  result.terminal = true;
+  return result;
+}
+
+pomdp::StepResult ClutterProblem::StepRemove(ClutterWorkspace& ws, core::State& state, int object,
+                                             core::Rng& rng) const {
+  pomdp::StepResult result;
+  // Graded as the grasp is, but sampled: a failed remove leaves the box where it was, and the
+  // search branches on which happened.
+  const double success = GraspSuccess(ws, state, object);
+  if (!(success >= 1.0 || (success > 0.0 && rng.Bernoulli(success)))) {
+    result.reward = -config_.failure_penalty;
     return result;
   }
-  const core::Slide slide = std::get<core::Slide>(actions_.Decode(action));
-  const double occlusion_before = TargetOcclusion(state);
-  // Per thread, so that the state's buffers are reused (the engine's hot loop allocates nothing).
-  thread_local core::State next;
-  model_.PredictInto(state, slide, &rng, &next);
+  // A box resting on the one lifted away, or balanced by it, falls: a collapse.
+  const bool drops = LiftingDrops(ws, state, object);
+  state.objects[object].present = false;
+  if (drops && config_.collapse_penalty > 0.0) {
+    result.reward = -config_.collapse_penalty;
+    result.terminal = true;
+  }
+  return result;
+}
+
+pomdp::StepResult ClutterProblem::StepSlide(ClutterWorkspace& ws, core::State& state,
+                                            const core::Slide& slide, core::Rng& rng) const {
+  pomdp::StepResult result;
+  const double occlusion_before = TargetOcclusion(ws, state);
+  model_.PredictInto(state, slide, &rng, &ws.next);
+  ws.model_calls += PredictionSteps(slide.distance_m, model_.max_step_m());
   double moved = 0.0;
-  bool collapse = false;
   for (int k = 1; k < state.size(); ++k) {
-    if (!state.objects[k].present) continue;
-    const core::Vec3 shift = next.objects[k].pos - state.objects[k].pos;
-    moved += shift.norm();
-    if (-shift.z() > config_.cell.collapse.drop_m) collapse = true;
+    if (state.objects[k].present) moved += (ws.next.objects[k].pos - state.objects[k].pos).norm();
+  }
+  const double occlusion_after = TargetOcclusion(ws, ws.next);
+  const double occlusion_reward = std::clamp(
+      (occlusion_before - occlusion_after) / std::max(occlusion_before, 0.01) - 1.0, -1.0, 0.0);
+  const double moving_reward = -std::min(1.0, moved / config_.moving_scale_m);
+  result.reward = config_.occlusion_weight * occlusion_reward + moving_reward;
+  // Only worth the margins when a collapse costs something.
+  if (config_.collapse_penalty > 0.0 && SlideCollapses(state, ws.next, slide)) {
+    result.reward -= config_.collapse_penalty;
+    result.terminal = true;
+  }
+  std::swap(state, ws.next);
+  return result;
+}
+
+bool ClutterProblem::SlideCollapses(const core::State& state, const core::State& next,
+                                    const core::Slide& slide) const {
+  for (int k = 1; k < state.size(); ++k) {
+    if (state.objects[k].present &&
+        state.objects[k].pos.z() - next.objects[k].pos.z() > cell_.collapse.drop_m) {
+      return true;
+    }
   }
   // The network predicts a box's median outcome, and a fall is the minority outcome of almost
   // every situation it is in (docs/model.md): a box predicted to stay where physics cannot keep
   // it is one that falls. So a predicted state in which the slide has brought a box's load over
   // its tipping line is a collapse too, by the same test as a remove's.
-  // Only worth the margins when a collapse costs something.
-  for (int k = 1; k < state.size() && !collapse && config_.collapse_penalty > 0.0; ++k) {
-    if (state.objects[k].present && next.objects[k].present) {
-      // The held box is not dragged: the hand keeps it still, as a remove leaves the others.
-      const double line = k == slide.support ? config_.cell.support.remove_topple_line_m
-                                             : config_.cell.support.slide_topple_line_m;
-      collapse = cell::BroughtPastTippingLine(state, next, k, line, config_.cell.support);
-    }
+  for (int k = 1; k < state.size(); ++k) {
+    if (!state.objects[k].present || !next.objects[k].present) continue;
+    // The held box is not dragged: the hand keeps it still, as a remove leaves the others.
+    const double line =
+        k == slide.support ? cell_.support.remove_topple_line_m : cell_.support.slide_topple_line_m;
+    if (cell::BroughtPastTippingLine(state, next, k, line, cell_.support)) return true;
   }
-  const double occlusion_after = TargetOcclusion(next);
-  const double occlusion_reward = std::clamp(
-      (occlusion_before - occlusion_after) / std::max(occlusion_before, 0.01) - 1.0, -1.0, 0.0);
-  const double moving_reward = -std::min(1.0, moved / config_.moving_scale_m);
-  result.reward = config_.occlusion_weight * occlusion_reward + moving_reward;
-  if (collapse && config_.collapse_penalty > 0.0) {
-    result.reward -= config_.collapse_penalty;
-    result.terminal = true;
-  }
-  std::swap(state, next);
-  if (observe && !result.terminal) result.observation = ObservationKey(state);
-  return result;
+  return false;
 }
 
-void ClutterProblem::LegalActions(const core::State& state, const pomdp::History& history,
+bool ClutterProblem::RelevantSupport(const core::State& state, int k, bool at_root) const {
+  // At the root a box lying over the target, riding on such a box, or within nearby_m of the
+  // target (it may be pushed); below it, one lying over the target.
+  if (cell::LiesAboveTarget(state, k)) return true;
+  if (!at_root) return false;
+  if (RelevantRemove(state, k)) return true;
+  for (int j = 1; j < state.size(); ++j) {
+    if (j != k && cell::LiesAboveTarget(state, j) && cell::RestsOn(state, k, j, cell_.support)) {
+      return true;
+    }
+  }
+  return false;
+}
+
+bool ClutterProblem::RelevantRemove(const core::State& state, int k) const {
+  core::OrientedRect around = state.objects[0].Geometry().Footprint();
+  around.half_extent += core::Vec2::Constant(config_.nearby_m);
+  return core::RectOverlapArea(state.objects[k].Geometry().Footprint(), around) > 0.0;
+}
+
+void ClutterProblem::AppendSlides(ClutterWorkspace& ws, const core::State& state, bool at_root,
                                   std::vector<int>* actions) const {
+  // The pusher presses on the target's visible top.
+  const double occlusion = TargetOcclusion(ws, state);
+  if (occlusion >= 0.999) return;
   const int n = state.size();
+  for (const double distance : config_.slide_distances_m) {
+    // The root offers every direction; below it, only those that uncover the target (all of
+    // them when none does).
+    bool uncovering[kDirections];
+    const int uncovering_count =
+        at_root ? 0 : UncoveringDirections(state, occlusion, distance, uncovering);
+    for (int support = -1; support < n; ++support) {
+      if (support == 0) continue;
+      if (support > 0 && (!config_.allow_support || !state.objects[support].present ||
+                          !RelevantSupport(state, support, at_root))) {
+        continue;
+      }
+      for (int direction = 0; direction < kDirections; ++direction) {
+        if (uncovering_count > 0 && !uncovering[direction]) continue;
+        const core::Slide slide{direction, distance, support};
+        if (at_root && !FeasibleOnBelief(slide)) continue;
+        actions->push_back(actions_.Encode(slide));
+      }
+    }
+  }
+}
+
+void ClutterProblem::AppendRemoves(ClutterWorkspace& ws, const core::State& state, bool at_root,
+                                   std::vector<int>* actions) const {
+  if (!config_.allow_remove) return;
+  for (int k = 1; k < state.size(); ++k) {
+    // At the root, also only boxes some grasp fits (the fingers find room beside them).
+    if (state.objects[k].present && RelevantRemove(state, k) && Removable(state, k) &&
+        (!at_root || GraspSuccess(ws, state, k) > 0.0)) {
+      actions->push_back(actions_.Encode(core::Remove{k}));
+    }
+  }
+}
+
+void ClutterProblem::LegalActions(ClutterWorkspace& ws, const core::State& state,
+                                  const pomdp::History& history, std::vector<int>* actions) const {
   if (!state.objects[0].present) return;
   const bool at_root = history.size() == root_steps_;
   // Below the root the paper's rule holds in the tree as in the real loop: a graspable target
   // is grasped (the agent grasps without searching), so nothing else is worth a visit there.
-  if (!at_root && Graspable(state, 0)) {
+  if (!at_root && Graspable(ws, state, 0)) {
     actions->push_back(actions_.Encode(core::Grasp{}));
     return;
   }
   // Below the root only the actions that can matter (a search of 1000 simulations tries every
   // action of a node once before it repeats any, so 17 n + 1 of them would leave the tree one
-  // level deep): slides that uncover the target, holding nothing or a box lying on it, and
-  // removes of boxes on or beside it.
-  const core::OrientedRect target = state.objects[0].Geometry().Footprint();
-  core::OrientedRect around = target;
-  around.half_extent += core::Vec2::Constant(config_.nearby_m);
-  // Holding matters only for a box the slide can move: at the root one lying over the target,
-  // riding on such a box, or within nearby_m of the target (it may be pushed); below it, one
-  // lying over the target.
-  auto relevant_support = [&](int k) {
-    if (cell::LiesAboveTarget(state, k)) return true;
-    if (!at_root) return false;
-    if (core::RectOverlapArea(state.objects[k].Geometry().Footprint(), around) > 0.0) return true;
-    for (int j = 1; j < n; ++j) {
-      if (j != k && cell::LiesAboveTarget(state, j) &&
-          cell::RestsOn(state, k, j, config_.cell.support)) {
-        return true;
-      }
-    }
-    return false;
-  };
-  // Removes only of boxes on or beside the target, at the root too: taking a box away from
-  // elsewhere changes nothing for the target, and a remove costs nothing in the paper's rewards.
-  auto relevant_remove = [&](int k) {
-    return core::RectOverlapArea(state.objects[k].Geometry().Footprint(), around) > 0.0;
-  };
-  // After a remove, only removes or the grasp (the paper's rule, in the tree as in rollouts).
-  const bool removing = Removing(history);
-  // The pusher presses on the target's visible top.
-  const double occlusion = TargetOcclusion(state);
-  if (occlusion < 0.999 && !removing) {
-    // The root offers every direction; below it, only those that uncover the target (all of
-    // them when none does).
-    for (const double distance : config_.slide_distances_m) {
-      bool uncovering[kDirections];
-      const int uncovering_count =
-          at_root ? 0 : UncoveringDirections(state, occlusion, distance, uncovering);
-      for (int support = -1; support < n; ++support) {
-        if (support == 0) continue;
-        if (support > 0 && (!config_.allow_support || !state.objects[support].present ||
-                            !relevant_support(support))) {
-          continue;
-        }
-        for (int direction = 0; direction < kDirections; ++direction) {
-          // Nothing covers the target: any direction may free it from its neighbours.
-          if (uncovering_count > 0 && !uncovering[direction]) continue;
-          const core::Slide slide{direction, distance, support};
-          if (at_root && !FeasibleOnBelief(slide)) continue;
-          actions->push_back(actions_.Encode(slide));
-        }
-      }
-    }
-  }
-  if (config_.allow_remove) {
-    for (int k = 1; k < n; ++k) {
-      // At the root, also only boxes some grasp fits (the fingers find room beside them).
-      if (state.objects[k].present && relevant_remove(k) && Removable(state, k) &&
-          (!at_root || GraspSuccess(state, k) > 0.0)) {
-        actions->push_back(actions_.Encode(core::Remove{k}));
-      }
-    }
-  }
+  // level deep). After a remove, only removes or the grasp (the paper's rule, in the tree as in
+  // rollouts).
+  if (!Removing(history)) AppendSlides(ws, state, at_root, actions);
+  AppendRemoves(ws, state, at_root, actions);
   actions->push_back(actions_.Encode(core::Grasp{}));
 }
 
-void ClutterProblem::PreferredActions(const core::State& state, const pomdp::History& history,
+void ClutterProblem::PreferredActions(ClutterWorkspace& ws, const core::State& state,
+                                      const pomdp::History& history,
                                       std::vector<int>* actions) const {
   (void)history;
-  if (Graspable(state, 0)) {
+  if (Graspable(ws, state, 0)) {
     actions->push_back(actions_.Encode(core::Grasp{}));
     return;
   }
@@ -474,14 +513,13 @@ void ClutterProblem::PreferredActions(const core::State& state, const pomdp::His
   if (highest > 0) actions->push_back(actions_.Encode(core::Remove{highest}));
 }
 
-int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History& history,
-                                  core::Rng& rng) const {
+int ClutterProblem::RolloutAction(ClutterWorkspace& ws, const core::State& state,
+                                  const pomdp::History& history, core::Rng& rng) const {
   if (!state.objects[0].present) return -1;
   const int grasp = actions_.Encode(core::Grasp{});
   // Graspable, or (graded) uncovered with some grasp that fits: nothing a rollout's random
   // slide does is worth more than trying.
-  if (GraspSuccess(state) > 0.0) return grasp;
-  const int n = state.size();
+  if (GraspSuccess(ws, state) > 0.0) return grasp;
   if (Removing(history)) {
     // Only removes of boxes above the target, or the grasp (the paper's rule); of the removes,
     // the highest box's, as the simple baseline takes them: chosen uniformly, a rollout lifted a
@@ -489,7 +527,7 @@ int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History
     const int chosen = HighestBoxOverTarget(state, [&](int k) { return Removable(state, k); });
     return chosen > 0 ? actions_.Encode(core::Remove{chosen}) : grasp;
   }
-  const double occlusion = TargetOcclusion(state);
+  const double occlusion = TargetOcclusion(ws, state);
   if (occlusion >= 0.999) return grasp;
   // A direction that uncovers some of the target, uniformly among them.
   bool uncovering[kDirections];
@@ -503,18 +541,7 @@ int ClutterProblem::RolloutAction(const core::State& state, const pomdp::History
   // Hold, half of the time, the box above the target that covers most of it (the one a slide
   // would drag along).
   int support = core::kNoSupport;
-  if (config_.allow_support && rng.Bernoulli(0.5)) {
-    double best = 0.0;
-    const core::OrientedRect target = state.objects[0].Geometry().Footprint();
-    for (int k = 1; k < n; ++k) {
-      if (!cell::LiesAboveTarget(state, k)) continue;
-      const double overlap = core::RectOverlapArea(state.objects[k].Geometry().Footprint(), target);
-      if (overlap > best) {
-        best = overlap;
-        support = k;
-      }
-    }
-  }
+  if (config_.allow_support && rng.Bernoulli(0.5)) support = MostCoveringBox(state);
   return actions_.Encode(core::Slide{direction, distance, support});
 }
 

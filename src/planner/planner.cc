@@ -7,7 +7,8 @@
 #include <fmt/format.h>
 
 #include "clutterpick/core/error.h"
-#include "clutterpick/perception/observation_model.h"
+#include "clutterpick/planner/pomcp_planner.h"
+#include "clutterpick/planner/simple_planner.h"
 
 namespace clutterpick::planner {
 
@@ -94,74 +95,18 @@ Decision ChooseAtRoot(const std::vector<pomdp::ActionStats>& root_stats, const A
   return decision;
 }
 
-Decision PlanWithPomcp(const std::vector<core::State>& particles,
-                       const model::TransitionModel& model, const ClutterConfig& config,
-                       long simulations, uint64_t seed, const std::vector<core::Action>& excluded,
-                       bool removing) {
-  const auto start = std::chrono::steady_clock::now();
-  ClutterProblem problem(particles, model, config, removing);
-  pomdp::Pomcp<core::State> pomcp(problem, SearchConfigFor(config, seed));
-  pomcp.SetRootParticles(particles);
-  const pomdp::SearchReport report = pomcp.Search({simulations, 0.0});
-  Decision decision = ChooseAtRoot(pomcp.RootStats(), problem.actions(), excluded);
-  decision.simulations = report.simulations;
-  decision.model_calls = problem.model_calls();
-  decision.plan_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  return decision;
-}
-
-Decision PlanSimple(Method method, const core::State& estimate, bool target_graspable,
-                    const ClutterConfig& config, const std::vector<core::Action>& excluded) {
-  const auto start = std::chrono::steady_clock::now();
-  Decision decision;
-  decision.action = core::Grasp{};
-  if (!target_graspable) {
-    auto allowed = [&](int k) {
-      return Grippable(estimate, k, config.cell.hands.gripper, config.removable_max_occlusion) &&
-             !Contains(excluded, core::Action{core::Remove{k}});
-    };
-    const int highest = method == Method::kSimpleTarget ? HighestBoxOverTarget(estimate, allowed)
-                                                        : HighestBox(estimate, allowed);
-    if (highest > 0) decision.action = core::Remove{highest};
+std::unique_ptr<Planner> MakePlanner(Method method, const model::TransitionModel& model,
+                                     const PlannerConfig& config, const cell::CellConfig& cell) {
+  switch (method) {
+    case Method::kProposed:
+    case Method::kSingleArm:
+      return std::make_unique<PomcpPlanner>(MethodName(method), model,
+                                            ConfigFor(method, config.clutter), config, cell);
+    case Method::kSimple:
+    case Method::kSimpleTarget:
+      return std::make_unique<SimplePlanner>(method, config.clutter, cell);
   }
-  decision.plan_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  return decision;
-}
-
-std::vector<core::State> UpdateBelief(const std::vector<core::State>& particles,
-                                      const core::Action& action,
-                                      const model::TransitionModel& model,
-                                      const core::Observation& observation,
-                                      const std::vector<core::Rgb>& colors,
-                                      const cell::CameraIntrinsics& camera, double tolerance_m,
-                                      int particles_wanted, core::Rng& rng) {
-  // A box the belief does not hold has come into view (it lay hidden under one that moved or
-  // went): no particle can explain it, and a belief without it would plan as if the target
-  // were free of it.
-  for (const core::ObservedBox& box : observation.boxes) {
-    if (std::find(colors.begin(), colors.end(), box.color) == colors.end()) return {};
-  }
-  std::vector<core::State> moved = particles;
-  if (const auto* slide = std::get_if<core::Slide>(&action)) {
-    const std::vector<core::Slide> slides(particles.size(), *slide);
-    moved = model.PredictBatch(particles, slides, &rng);
-  } else if (const auto* remove = std::get_if<core::Remove>(&action)) {
-    for (core::State& state : moved) state.objects[remove->object].present = false;
-  }
-  std::vector<core::State> survivors;
-  for (core::State& state : moved) {
-    const double error = perception::ObservationError(perception::PredictObservation(state, camera),
-                                                      colors, observation);
-    if (error <= tolerance_m) survivors.push_back(std::move(state));
-  }
-  if (survivors.empty()) return survivors;
-  const size_t kept = survivors.size();
-  while (static_cast<int>(survivors.size()) < particles_wanted) {
-    survivors.push_back(survivors[rng.UniformInt(static_cast<int>(kept))]);
-  }
-  return survivors;
+  throw core::InputError("planner", "method", "is not a method");
 }
 
 }  // namespace clutterpick::planner

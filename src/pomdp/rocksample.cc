@@ -63,7 +63,7 @@ uint64_t RockSample::Report(const RockSampleState& state, int rock, core::Rng& r
   return good == right ? kGood : kBad;
 }
 
-StepResult RockSample::Step(RockSampleState& s, int action, core::Rng& rng) const {
+StepResult RockSample::Step(Workspace&, RockSampleState& s, int action, core::Rng& rng) const {
   StepResult r;
   switch (action) {
     case kEast:
@@ -110,7 +110,7 @@ StepResult RockSample::Step(RockSampleState& s, int action, core::Rng& rng) cons
   return r;
 }
 
-void RockSample::LegalActions(const RockSampleState& s, const History&,
+void RockSample::LegalActions(Workspace&, const RockSampleState& s, const History&,
                               std::vector<int>* actions) const {
   if (s.y + 1 < size_) actions->push_back(kNorth);
   actions->push_back(kEast);
@@ -123,7 +123,7 @@ void RockSample::LegalActions(const RockSampleState& s, const History&,
   }
 }
 
-void RockSample::PreferredActions(const RockSampleState& s, const History&,
+void RockSample::PreferredActions(Workspace&, const RockSampleState& s, const History&,
                                   std::vector<int>* actions) const {
   const int here = RockAt(s.x, s.y);
   if (here >= 0 && !((s.collected >> here) & 1u) && s.reports[here] > 0) {
@@ -155,16 +155,16 @@ void RockSample::PreferredActions(const RockSampleState& s, const History&,
   }
 }
 
-int RockSample::RolloutAction(const RockSampleState& s, const History& history,
+int RockSample::RolloutAction(Workspace& ws, const RockSampleState& s, const History& history,
                               core::Rng& rng) const {
-  thread_local std::vector<int> choices;
+  std::vector<int>& choices = ws.legal_actions;
   choices.clear();
-  PreferredActions(s, history, &choices);
-  if (choices.empty()) LegalActions(s, history, &choices);
+  PreferredActions(ws, s, history, &choices);
+  if (choices.empty()) LegalActions(ws, s, history, &choices);
   return choices[rng.UniformInt(static_cast<int>(choices.size()))];
 }
 
-bool RockSample::Reinvigorate(RockSampleState* s, uint64_t simulated_observation,
+bool RockSample::Reinvigorate(Workspace&, RockSampleState* s, uint64_t simulated_observation,
                               const History& history, core::Rng& rng) const {
   if (rocks() > 0) s->good ^= 1u << rng.UniformInt(rocks());
   const HistoryEntry& last = history.back();

@@ -4,7 +4,7 @@ namespace clutterpick::pomdp {
 
 TigerState Tiger::SampleStartState(core::Rng& rng) const { return {rng.Bernoulli(0.5)}; }
 
-StepResult Tiger::Step(TigerState& state, int action, core::Rng& rng) const {
+StepResult Tiger::Step(Workspace&, TigerState& state, int action, core::Rng& rng) const {
   if (action == kListen) {
     const bool hear_left = rng.Bernoulli(kListenAccuracy) == state.tiger_left;
     return {hear_left ? kHearLeft : kHearRight, -1.0, false};

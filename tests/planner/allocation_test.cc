@@ -55,11 +55,12 @@ core::State Pile() {
 long SlideStepAllocations(const ClutterProblem& problem, const core::State& pile, int repeats) {
   core::Rng rng(7);
   core::State state = pile;
+  ClutterWorkspace ws = problem.NewWorkspace();
   auto pass = [&] {
     for (int a = 0; a < problem.NumActions(); ++a) {
       if (!problem.actions().IsSlide(a)) continue;
       state = pile;  // assignment reuses the state's buffer
-      problem.Step(state, a, rng);
+      problem.Step(ws, state, a, rng);
     }
   };
   pass();
@@ -75,7 +76,8 @@ TEST(AllocationTest, ASlideStepAllocatesNothingOnceWarm) {
   // order and encoding, the occlusion, the support graph, the predicted observation).
   const core::State pile = Pile();
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{});
+  const cell::CellConfig cell;
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, cell);
   EXPECT_EQ(SlideStepAllocations(problem, pile, 3), 0);
 }
 
@@ -86,7 +88,8 @@ TEST(AllocationTest, WithTheNetworkASlideStepAllocatesNothingOnceWarm) {
   const auto network = model::MlpModel::Load(std::filesystem::path(CLUTTERPICK_SOURCE_DIR) /
                                              "models" / "default.pt");
   const core::State pile = Pile();
-  const ClutterProblem problem({pile}, network, ClutterConfig{});
+  const cell::CellConfig cell;
+  const ClutterProblem problem({pile}, network, ClutterConfig{}, cell);
   std::vector<core::State> slots(1, model::ToSlots(pile, model::SlotOrder(pile, 0, 1)));
   std::vector<model::SlideAction> actions{{0.0, 0.03, true}};
   std::vector<core::State> out;

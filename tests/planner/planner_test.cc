@@ -13,6 +13,8 @@
 #include "clutterpick/model/mlp_model.h"
 #include "clutterpick/planner/clutter_problem.h"
 #include "clutterpick/planner/planner.h"
+#include "clutterpick/planner/pomcp_planner.h"
+#include "clutterpick/planner/simple_planner.h"
 #include "clutterpick/world/world.h"
 
 namespace clutterpick::planner {
@@ -20,7 +22,32 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const cell::SupportTolerances kSupport = ClutterConfig{}.cell.support;
+// The robot cell the tests plan in (the default one).
+const cell::CellConfig& Cell() {
+  static const cell::CellConfig cell;
+  return cell;
+}
+
+// Runs `f` on `problem` with a fresh workspace of its own.
+template <typename F>
+auto OnWorkspace(const ClutterProblem& problem, F f) {
+  ClutterWorkspace ws = problem.NewWorkspace();
+  return f(problem, ws);
+}
+
+// A decision of the POMCP planner (configured by `clutter`) on a belief of `particles`, as the
+// agent asks for one.
+Decision Plan(const std::vector<core::State>& particles, const model::TransitionModel& model,
+              const ClutterConfig& clutter, long simulations, uint64_t seed) {
+  PlannerConfig config;
+  config.simulations = simulations;
+  Belief belief(config.belief, Cell());
+  belief.Assume(particles);
+  PomcpPlanner planner("proposed", model, clutter, config, Cell());
+  return planner.Decide(belief, {}, seed);
+}
+
+const cell::SupportTolerances kSupport = cell::CellConfig{}.support;
 
 core::ObjectState Box(double x, double y, double z, double sx, double sy, double sz) {
   core::ObjectState o;
@@ -90,7 +117,7 @@ TEST(PlannerTest, ATargetGraspableAtOnceIsGraspedAtOnce) {
   // A lone box of 12 x 8 cm: the gripper closes across it, nothing in the way.
   const core::State alone{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04)}};
   const model::StaticModel model;
-  const Decision decision = PlanWithPomcp({alone}, model, ClutterConfig{}, 300, 1);
+  const Decision decision = Plan({alone}, model, ClutterConfig{}, 300, 1);
   EXPECT_TRUE(std::holds_alternative<core::Grasp>(decision.action));
   EXPECT_GT(decision.value, 9.0);  // +10, nothing before it
 }
@@ -104,10 +131,11 @@ TEST(PlannerTest, AnUncoveredTargetThatOnlyJustFitsTheGripperIsGraspedNotSlidAro
   const core::State alone{{Box(0.0, 0.0, 0.02, 0.136, 0.138, 0.04)}};
   const model::StaticModel model;
   const ClutterConfig graded;
-  const ClutterProblem problem({alone}, model, graded);
-  const double success = problem.GraspSuccess(alone);
+  const ClutterProblem problem({alone}, model, graded, Cell());
+  ClutterWorkspace problem_ws = problem.NewWorkspace();
+  const double success = problem.GraspSuccess(problem_ws, alone);
   EXPECT_EQ(success, 1.0);
-  EXPECT_FALSE(problem.Graspable(alone, 0));
+  EXPECT_FALSE(problem.Graspable(problem_ws, alone, 0));
   // Within the ramp, the success is where the score lies along it.
   const double score = perception::GraspabilityEvaluator(graded.graspability)
                            .EvaluateOnState(alone, 0, /*decide_only=*/true)
@@ -115,16 +143,24 @@ TEST(PlannerTest, AnUncoveredTargetThatOnlyJustFitsTheGripperIsGraspedNotSlidAro
   ClutterConfig ramp = graded;
   ramp.graded_from_score = score - 0.1;
   ramp.graded_sure_score = score + 0.3;
-  EXPECT_NEAR(ClutterProblem({alone}, model, ramp).GraspSuccess(alone), 0.25, 1e-9);
-  const Decision decision = PlanWithPomcp({alone}, model, graded, 300, 1);
+  EXPECT_NEAR(OnWorkspace(ClutterProblem({alone}, model, ramp, Cell()),
+                          [&](const ClutterProblem& p, ClutterWorkspace& ws) {
+                            return p.GraspSuccess(ws, alone);
+                          }),
+              0.25, 1e-9);
+  const Decision decision = Plan({alone}, model, graded, 300, 1);
   EXPECT_TRUE(std::holds_alternative<core::Grasp>(decision.action));
   // The expected reward, 10 p - 10 (1 - p), nothing before it.
   EXPECT_NEAR(decision.value, 20.0 * success - 10.0, 1e-6);
 
   ClutterConfig hard;
   hard.graded_grasp = false;
-  EXPECT_EQ(ClutterProblem({alone}, model, hard).GraspSuccess(alone), 0.0);
-  const Decision paper = PlanWithPomcp({alone}, model, hard, 300, 1);
+  EXPECT_EQ(OnWorkspace(ClutterProblem({alone}, model, hard, Cell()),
+                        [&](const ClutterProblem& p, ClutterWorkspace& ws) {
+                          return p.GraspSuccess(ws, alone);
+                        }),
+            0.0);
+  const Decision paper = Plan({alone}, model, hard, 300, 1);
   EXPECT_FALSE(std::holds_alternative<core::Grasp>(paper.action));
 }
 
@@ -136,17 +172,18 @@ TEST(PlannerTest, TheKeptGraspEvaluationIsTheOneOfTheStateAskedAbout) {
   core::State covered = alone;
   covered.objects.push_back(Box(0.0, 0.0, 0.06, 0.10, 0.10, 0.04));
   const model::StaticModel model;
-  const ClutterProblem problem({alone}, model, ClutterConfig{});
-  EXPECT_TRUE(problem.Graspable(alone, 0));
-  EXPECT_EQ(problem.GraspSuccess(alone), 1.0);
-  EXPECT_FALSE(problem.Graspable(covered, 0));
-  EXPECT_EQ(problem.GraspSuccess(covered), 0.0);
-  EXPECT_TRUE(problem.Graspable(covered, 1));
-  EXPECT_FALSE(problem.Graspable(covered, 0));
+  const ClutterProblem problem({alone}, model, ClutterConfig{}, Cell());
+  ClutterWorkspace problem_ws = problem.NewWorkspace();
+  EXPECT_TRUE(problem.Graspable(problem_ws, alone, 0));
+  EXPECT_EQ(problem.GraspSuccess(problem_ws, alone), 1.0);
+  EXPECT_FALSE(problem.Graspable(problem_ws, covered, 0));
+  EXPECT_EQ(problem.GraspSuccess(problem_ws, covered), 0.0);
+  EXPECT_TRUE(problem.Graspable(problem_ws, covered, 1));
+  EXPECT_FALSE(problem.Graspable(problem_ws, covered, 0));
   core::State moved = covered;
   moved.objects[1].pos.x() += 0.2;  // off the target: uncovered again
-  EXPECT_TRUE(problem.Graspable(moved, 0));
-  EXPECT_FALSE(problem.Graspable(covered, 0));
+  EXPECT_TRUE(problem.Graspable(problem_ws, moved, 0));
+  EXPECT_FALSE(problem.Graspable(problem_ws, covered, 0));
 }
 
 TEST(PlannerTest, WhereOnlyASupportedSlideAvoidsCollapseThePlannerHoldsTheBox) {
@@ -158,24 +195,25 @@ TEST(PlannerTest, WhereOnlyASupportedSlideAvoidsCollapseThePlannerHoldsTheBox) {
   ASSERT_NEAR(core::OcclusionRatio(pile), 0.5, 1e-6);
   const CollapseUnlessHeld model;
   for (uint64_t seed : {1u, 2u, 3u}) {
-    const Decision decision = PlanWithPomcp({pile}, model, ClutterConfig{}, 1000, seed);
+    const Decision decision = Plan({pile}, model, ClutterConfig{}, 1000, seed);
     const auto* slide = std::get_if<core::Slide>(&decision.action);
     ASSERT_NE(slide, nullptr) << "seed " << seed;
     EXPECT_EQ(slide->support, 1) << "seed " << seed;
   }
   // The same pile for the single-arm planner, which may not hold anything: it does not slide.
-  const Decision single = PlanWithPomcp({pile}, model, ConfigFor(Method::kSingleArm, {}), 1000, 1);
+  const Decision single = Plan({pile}, model, ConfigFor(Method::kSingleArm, {}), 1000, 1);
   EXPECT_FALSE(std::holds_alternative<core::Slide>(single.action));
 }
 
 // Removing `box` from `pile` ends the planner's simulation with the collapse penalty.
 void ExpectRemoveCollapses(const core::State& pile, int box) {
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{});
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+  ClutterWorkspace problem_ws = problem.NewWorkspace();
   core::Rng rng(1);
   core::State state = pile;
   const pomdp::StepResult result =
-      problem.Step(state, problem.actions().Encode(core::Remove{box}), rng);
+      problem.Step(problem_ws, state, problem.actions().Encode(core::Remove{box}), rng);
   EXPECT_TRUE(result.terminal);
   EXPECT_EQ(result.reward, -ClutterConfig{}.collapse_penalty);
 }
@@ -188,16 +226,17 @@ TEST(PlannerTest, ASlideThatLeavesABoxBeyondItsTippingLineIsACollapse) {
   const core::State pile{
       {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.035, 0.0, 0.06, 0.06, 0.06, 0.04)}};
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{});
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+  ClutterWorkspace problem_ws = problem.NewWorkspace();
   core::Rng rng(1);
   core::State away = pile;
-  const pomdp::StepResult tipped =
-      problem.Step(away, problem.actions().Encode(core::Slide{8, 0.03, core::kNoSupport}), rng);
+  const pomdp::StepResult tipped = problem.Step(
+      problem_ws, away, problem.actions().Encode(core::Slide{8, 0.03, core::kNoSupport}), rng);
   EXPECT_TRUE(tipped.terminal);
   EXPECT_LE(tipped.reward, -ClutterConfig{}.collapse_penalty);
   core::State along = pile;
-  const pomdp::StepResult kept =
-      problem.Step(along, problem.actions().Encode(core::Slide{0, 0.03, core::kNoSupport}), rng);
+  const pomdp::StepResult kept = problem.Step(
+      problem_ws, along, problem.actions().Encode(core::Slide{0, 0.03, core::kNoSupport}), rng);
   EXPECT_FALSE(kept.terminal);
   EXPECT_GT(kept.reward, -ClutterConfig{}.collapse_penalty);
 }
@@ -218,15 +257,16 @@ TEST(PlannerTest, ASlideThatLeavesABoxOnItsTippingLineIsACollapse) {
     EXPECT_NEAR(cell::LoadedSupportMargin(pile, 2, kSupport), 0.03, 1e-9);
     EXPECT_NEAR(cell::LoadedSupportMargin(slid, 2, kSupport), inside, 1e-9);
     const model::StaticModel model;
-    const ClutterProblem problem({pile}, model, ClutterConfig{});
+    const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+    ClutterWorkspace problem_ws = problem.NewWorkspace();
     core::Rng rng(1);
     core::State state = pile;
-    const pomdp::StepResult result =
-        problem.Step(state, problem.actions().Encode(core::Slide{8, 0.06, core::kNoSupport}), rng);
+    const pomdp::StepResult result = problem.Step(
+        problem_ws, state, problem.actions().Encode(core::Slide{8, 0.06, core::kNoSupport}), rng);
     EXPECT_EQ(result.terminal, inside < kSupport.slide_topple_line_m) << inside;
     core::State held = pile;
     const pomdp::StepResult kept =
-        problem.Step(held, problem.actions().Encode(core::Slide{8, 0.06, 2}), rng);
+        problem.Step(problem_ws, held, problem.actions().Encode(core::Slide{8, 0.06, 2}), rng);
     EXPECT_FALSE(kept.terminal) << inside;
   }
 }
@@ -244,13 +284,14 @@ TEST(PlannerTest, AGraspThatDropsABoxRestingOnTheTargetCostsACollapse) {
   ClutterConfig paper;
   paper.clean_grasp = false;
   for (const ClutterConfig& config : {clean, paper}) {
-    const ClutterProblem problem({pile}, model, config);
-    const double p = problem.GraspSuccess(pile);
+    const ClutterProblem problem({pile}, model, config, Cell());
+    ClutterWorkspace problem_ws = problem.NewWorkspace();
+    const double p = problem.GraspSuccess(problem_ws, pile);
     ASSERT_GT(p, 0.0);
     core::Rng rng(1);
     core::State state = pile;
     const pomdp::StepResult result =
-        problem.Step(state, problem.actions().Encode(core::Grasp{}), rng);
+        problem.Step(problem_ws, state, problem.actions().Encode(core::Grasp{}), rng);
     EXPECT_TRUE(result.terminal);
     const double expected = 20.0 * p - 10.0 - (config.clean_grasp ? 10.0 * p : 0.0);
     EXPECT_NEAR(result.reward, expected, 1e-9) << config.clean_grasp;
@@ -271,15 +312,17 @@ TEST(PlannerTest, RemovingABoxAnotherRestsOnIsACollapse) {
   EXPECT_FALSE(cell::RestsOn(pile, 1, 2, kSupport));
   EXPECT_FALSE(cell::RestsOn(pile, 0, 1, kSupport));  // side by side on the table
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{});
-  ASSERT_TRUE(problem.Graspable(pile, 1));
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+  ClutterWorkspace problem_ws = problem.NewWorkspace();
+  ASSERT_TRUE(problem.Graspable(problem_ws, pile, 1));
   ExpectRemoveCollapses(pile, 1);
   // Box 2 first, then box 1: nothing rests on either when it goes.
   core::Rng rng(1);
   core::State state = pile;
-  EXPECT_EQ(problem.Step(state, problem.actions().Encode(core::Remove{2}), rng).reward, 0.0);
+  EXPECT_EQ(problem.Step(problem_ws, state, problem.actions().Encode(core::Remove{2}), rng).reward,
+            0.0);
   const pomdp::StepResult clean =
-      problem.Step(state, problem.actions().Encode(core::Remove{1}), rng);
+      problem.Step(problem_ws, state, problem.actions().Encode(core::Remove{1}), rng);
   EXPECT_FALSE(clean.terminal);
   EXPECT_EQ(clean.reward, 0.0);
 
@@ -349,9 +392,10 @@ TEST(PlannerTest, AfterARemoveOnlyRemovesAndTheGraspAreOffered) {
   const model::StaticModel model;
   auto offered = [&](const ClutterConfig& config, const pomdp::History& history,
                      bool removing = false) {
-    const ClutterProblem problem({pile}, model, config, removing);
+    const ClutterProblem problem({pile}, model, config, Cell(), removing);
+    ClutterWorkspace problem_ws = problem.NewWorkspace();
     std::vector<int> actions;
-    problem.LegalActions(pile, history, &actions);
+    problem.LegalActions(problem_ws, pile, history, &actions);
     int slides = 0, removes = 0, grasps = 0;
     for (int a : actions) {
       slides += problem.actions().IsSlide(a);
@@ -365,7 +409,8 @@ TEST(PlannerTest, AfterARemoveOnlyRemovesAndTheGraspAreOffered) {
   EXPECT_GT(at_first[0], 0);
   EXPECT_EQ(at_first[1], 1);
   EXPECT_EQ(at_first[2], 1);
-  const ClutterProblem problem({pile}, model, fresh);
+  const ClutterProblem problem({pile}, model, fresh, Cell());
+  ClutterWorkspace problem_ws = problem.NewWorkspace();
   const pomdp::History after_remove{{problem.actions().Encode(core::Remove{2}), 0}};
   EXPECT_EQ(offered(fresh, after_remove), (std::array<int, 3>{0, 1, 1}));
   EXPECT_EQ(offered(fresh, {}, /*removing=*/true), (std::array<int, 3>{0, 1, 1}));
@@ -379,15 +424,17 @@ TEST(PlannerTest, AKeptTreesNewRootOffersWhatAFreshRootOffers) {
                           Box(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
                           Box(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
   const model::StaticModel model;
-  const ClutterProblem fresh({pile}, model, ClutterConfig{});
+  const ClutterProblem fresh({pile}, model, ClutterConfig{}, Cell());
+  ClutterWorkspace fresh_ws = fresh.NewWorkspace();
   std::vector<int> at_fresh_root;
-  fresh.LegalActions(pile, {}, &at_fresh_root);
-  ClutterProblem kept({pile}, model, ClutterConfig{});
+  fresh.LegalActions(fresh_ws, pile, {}, &at_fresh_root);
+  ClutterProblem kept({pile}, model, ClutterConfig{}, Cell());
+  ClutterWorkspace kept_ws = kept.NewWorkspace();
   // The real step was a remove that failed: the pile is unchanged and nothing was lifted.
   const pomdp::History real{{kept.actions().Encode(core::Remove{2}), 7}};
   kept.SetRoot({pile}, /*removing=*/false, real.size());
   std::vector<int> at_kept_root;
-  kept.LegalActions(pile, real, &at_kept_root);
+  kept.LegalActions(kept_ws, pile, real, &at_kept_root);
   EXPECT_EQ(at_kept_root, at_fresh_root);
   EXPECT_FALSE(kept.Removing(real));
   pomdp::History below = real;
@@ -403,12 +450,13 @@ TEST(PlannerTest, SimpleTargetRemovesTheHighestBoxOverTheTargetThenGrasps) {
        Box(0.035, 0.0, 0.065, 0.05, 0.05, 0.05), Box(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
   const ClutterConfig config;
   const Method method = Method::kSimpleTarget;
-  EXPECT_EQ(PlanSimple(method, pile, false, config).action, core::Action(core::Remove{2}));
-  EXPECT_EQ(PlanSimple(method, pile, false, config, {core::Remove{2}}).action,
+  EXPECT_EQ(PlanSimple(method, pile, false, config, Cell()).action, core::Action(core::Remove{2}));
+  EXPECT_EQ(PlanSimple(method, pile, false, config, Cell(), {core::Remove{2}}).action,
             core::Action(core::Remove{1}));
-  EXPECT_EQ(PlanSimple(method, pile, false, config, {core::Remove{1}, core::Remove{2}}).action,
-            core::Action(core::Grasp{}));
-  EXPECT_EQ(PlanSimple(method, pile, true, config).action, core::Action(core::Grasp{}));
+  EXPECT_EQ(
+      PlanSimple(method, pile, false, config, Cell(), {core::Remove{1}, core::Remove{2}}).action,
+      core::Action(core::Grasp{}));
+  EXPECT_EQ(PlanSimple(method, pile, true, config, Cell()).action, core::Action(core::Grasp{}));
 }
 
 TEST(PlannerTest, ThePapersSimpleTakesTheClutterHighestBoxFirst) {
@@ -418,17 +466,21 @@ TEST(PlannerTest, ThePapersSimpleTakesTheClutterHighestBoxFirst) {
                     Box(0.035, 0.0, 0.065, 0.05, 0.05, 0.05),
                     Box(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
   const ClutterConfig config;
-  EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config).action, core::Action(core::Remove{3}));
+  EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config, Cell()).action,
+            core::Action(core::Remove{3}));
   pile.objects[3].present = false;
-  EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config).action, core::Action(core::Remove{2}));
+  EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config, Cell()).action,
+            core::Action(core::Remove{2}));
   // A board too wide for the jaws either way (16 x 15 cm) is the highest: the next highest box
   // the gripper can take goes first.
   pile.objects[3] = Box(-0.20, 0.0, 0.20, 0.16, 0.15, 0.02);
-  ASSERT_FALSE(cell::FitsJaws(pile.objects[3], config.cell.hands.gripper));
-  EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config).action, core::Action(core::Remove{2}));
+  ASSERT_FALSE(cell::FitsJaws(pile.objects[3], Cell().hands.gripper));
+  EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config, Cell()).action,
+            core::Action(core::Remove{2}));
   // A box 13.9 cm across fits the 14 cm jaws.
   pile.objects[3].size.x() = 0.139;
-  EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config).action, core::Action(core::Remove{3}));
+  EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config, Cell()).action,
+            core::Action(core::Remove{3}));
 }
 
 TEST(PlannerTest, TheSearchNeverOffersTheRemoveOfABoxTooWideForTheJaws) {
@@ -437,17 +489,18 @@ TEST(PlannerTest, TheSearchNeverOffersTheRemoveOfABoxTooWideForTheJaws) {
                           Box(0.0, 0.10, 0.05, 0.16, 0.15, 0.02),
                           Box(-0.03, -0.02, 0.06, 0.05, 0.04, 0.04)}};
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{});
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+  ClutterWorkspace problem_ws = problem.NewWorkspace();
   EXPECT_FALSE(problem.Removable(pile, 1));
   EXPECT_TRUE(problem.Removable(pile, 2));
   for (const pomdp::History& history : {pomdp::History{}, pomdp::History{{0, 1}}}) {
     std::vector<int> legal;
-    problem.LegalActions(pile, history, &legal);
+    problem.LegalActions(problem_ws, pile, history, &legal);
     EXPECT_EQ(std::count(legal.begin(), legal.end(), problem.actions().Encode(core::Remove{1})), 0);
     EXPECT_EQ(std::count(legal.begin(), legal.end(), problem.actions().Encode(core::Remove{2})), 1);
   }
   for (uint64_t seed : {1u, 2u}) {
-    const Decision decision = PlanWithPomcp({pile}, model, ClutterConfig{}, 300, seed);
+    const Decision decision = Plan({pile}, model, ClutterConfig{}, 300, seed);
     for (const RootAction& a : decision.root) EXPECT_NE(a.action, core::Action(core::Remove{1}));
   }
 }
@@ -461,9 +514,10 @@ TEST(PlannerTest, TheRootHoldsAndRemovesOnlyBoxesThatCanMatter) {
       {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
        Box(0.0, 0.22, 0.03, 0.06, 0.06, 0.06), Box(0.0, -0.08, 0.02, 0.06, 0.04, 0.04)}};
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{});
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+  ClutterWorkspace problem_ws = problem.NewWorkspace();
   std::vector<int> legal;
-  problem.LegalActions(pile, {}, &legal);
+  problem.LegalActions(problem_ws, pile, {}, &legal);
   std::array<int, 4> held{}, removed{};
   for (int a : legal) {
     const core::Action action = problem.actions().Decode(a);
@@ -475,7 +529,7 @@ TEST(PlannerTest, TheRootHoldsAndRemovesOnlyBoxesThatCanMatter) {
   EXPECT_GT(held[1], 0);
   EXPECT_EQ(held[2], 0);
   EXPECT_GT(held[3], 0);
-  EXPECT_GT(problem.GraspSuccess(pile, 2), 0.0);  // the gripper could take it
+  EXPECT_GT(problem.GraspSuccess(problem_ws, pile, 2), 0.0);  // the gripper could take it
   EXPECT_EQ(removed[2], 0);
   EXPECT_EQ(removed[3], 1);
 }
@@ -488,31 +542,35 @@ TEST(PlannerTest, TheSearchPrefersSimplesRemoveOrTheGrasp) {
       {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.03, 0.0, 0.06, 0.05, 0.05, 0.04),
        Box(0.03, 0.0, 0.10, 0.05, 0.05, 0.04), Box(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{});
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+  ClutterWorkspace problem_ws = problem.NewWorkspace();
   std::vector<int> preferred;
-  problem.PreferredActions(pile, {}, &preferred);
+  problem.PreferredActions(problem_ws, pile, {}, &preferred);
   EXPECT_EQ(preferred, std::vector<int>{problem.actions().Encode(core::Remove{2})});
   const core::State alone{{pile.objects[0]}};
   preferred.clear();
-  const ClutterProblem lone({alone}, model, ClutterConfig{});
-  lone.PreferredActions(alone, {}, &preferred);
+  const ClutterProblem lone({alone}, model, ClutterConfig{}, Cell());
+  ClutterWorkspace lone_ws = lone.NewWorkspace();
+  lone.PreferredActions(lone_ws, alone, {}, &preferred);
   EXPECT_EQ(preferred, std::vector<int>{lone.actions().Encode(core::Grasp{})});
   preferred.clear();
-  ClutterProblem({pile}, model, ConfigFor(Method::kSingleArm, {}))
-      .PreferredActions(pile, {}, &preferred);
+  OnWorkspace(ClutterProblem({pile}, model, ConfigFor(Method::kSingleArm, {}), Cell()),
+              [&](const ClutterProblem& p, ClutterWorkspace& ws) {
+                return p.PreferredActions(ws, pile, {}, &preferred);
+              });
   EXPECT_TRUE(preferred.empty());
 }
 
 TEST(BeliefUpdateTest, KeepsTheParticlesThatPredictTheObservationAndDropsTheOthers) {
   // Two hypotheses of a half-hidden box's extent; the observation after a slide tells them
   // apart only through where the target went: both survive a matching observation, none a
-  // far one.
+  // far one, and then the belief is estimated again from the frame.
   const core::State a{
       {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
   const model::StaticModel model;
   const cell::CameraIntrinsics camera = cell::CameraIntrinsics::FromConfig({});
   const std::vector<core::Rgb> colors = {cell::kTargetColor, cell::ObjectColor(1)};
-  core::Observation seen;
+  perception::Perception seen;
   core::ObservedBox target;
   target.center = core::Vec2(0.03, 0.0);
   target.size = core::Vec2(0.12, 0.08);
@@ -522,23 +580,35 @@ TEST(BeliefUpdateTest, KeepsTheParticlesThatPredictTheObservationAndDropsTheOthe
   other.center = core::Vec2(0.15, 0.0);
   other.size = core::Vec2(0.06, 0.06);
   other.color = colors[1];
-  seen.boxes = {target, other};
-  seen.target = 0;
+  seen.observation.boxes = {target, other};
+  seen.observation.target = 0;
+  // Its regions and boxes as perception would list them; no pose of the target fits (none is
+  // listed), so a prior of this frame is empty.
+  seen.segmentation.regions.resize(3);
+  seen.boxes.resize(3);
   core::Rng rng(5);
+  BeliefConfig config;
+  config.particles = 8;
+  auto updated = [&](const core::Slide& slide) {
+    Belief belief(config, Cell());
+    belief.Assume({a}, colors);
+    belief.Update(slide, seen, camera, model, rng);
+    return belief;
+  };
   const core::Slide east{0, 0.03, core::kNoSupport};
-  const std::vector<core::State> kept =
-      UpdateBelief({a}, east, model, seen, colors, camera, 0.02, 8, rng);
-  ASSERT_EQ(kept.size(), 8u);  // resampled up to the belief's size
-  EXPECT_NEAR(kept.front().objects[0].pos.x(), 0.03, 1e-9);
+  const Belief kept = updated(east);
+  EXPECT_FALSE(kept.rebuilt());
+  ASSERT_EQ(kept.particles().size(), 8u);  // resampled up to the belief's size
+  EXPECT_NEAR(kept.particles().front().objects[0].pos.x(), 0.03, 1e-9);
   const core::Slide north{4, 0.03, core::kNoSupport};  // 3 cm off the observed place
-  EXPECT_TRUE(UpdateBelief({a}, north, model, seen, colors, camera, 0.02, 8, rng).empty());
+  EXPECT_TRUE(updated(north).rebuilt());
   // A third box comes into view (it lay under one that went): the belief, which never held it,
   // is dropped for a fresh prior, however well its particles match the other boxes.
   core::ObservedBox newcomer = other;
   newcomer.center = core::Vec2(-0.15, 0.0);
   newcomer.color = cell::ObjectColor(2);
-  seen.boxes.push_back(newcomer);
-  EXPECT_TRUE(UpdateBelief({a}, east, model, seen, colors, camera, 0.02, 8, rng).empty());
+  seen.observation.boxes.push_back(newcomer);
+  EXPECT_TRUE(updated(east).rebuilt());
 }
 
 // The closed loop against the world, with the shipped model.

@@ -49,7 +49,7 @@ class TwoArmedBandit final : public Problem<Pull> {
   double Discount() const override { return 0.95; }
   double RewardRange() const override { return 1.0; }
   Pull SampleStartState(core::Rng&) const override { return {}; }
-  StepResult Step(Pull&, int action, core::Rng& rng) const override {
+  StepResult Step(Workspace&, Pull&, int action, core::Rng& rng) const override {
     return {0, rng.Bernoulli(action == 0 ? 0.4 : 0.6) ? 1.0 : 0.0, true};
   }
 };
@@ -81,7 +81,8 @@ Summary TigerHandPolicyReturn(int episodes) {
     double total = 0.0, weight = 1.0;
     for (int step = 0; step < 100; ++step) {
       const int action = TigerHandPolicy(history);
-      const StepResult r = tiger.Step(truth, action, world);
+      BaseWorkspace ws;
+      const StepResult r = tiger.Step(ws, truth, action, world);
       total += weight * r.reward;
       weight *= tiger.Discount();
       if (r.terminal) break;
@@ -157,7 +158,8 @@ TEST(PomcpTest, AFixedSeedGivesIdenticalTrajectories) {
       for (int step = 0; step < 12; ++step) {
         planner.Search({.simulations = 2000});
         actions.push_back(planner.BestAction());
-        const StepResult r = problem.Step(truth, actions.back(), world);
+        BaseWorkspace ws;
+        const StepResult r = problem.Step(ws, truth, actions.back(), world);
         if (r.terminal) break;
         planner.Update(actions.back(), r.observation);
       }
@@ -270,18 +272,19 @@ TEST(RockSampleTest, FollowsThePomcpDefinition) {
   s.y = 1;  // on rock 1
   s.good = 1u << 1;
   core::Rng rng(0);
+  BaseWorkspace ws;
   // The sensor is exact on the rock's own cell and half right far away: 2^(-d/20).
   EXPECT_DOUBLE_EQ(problem.CheckAccuracy(s, 1), 1.0);
   EXPECT_NEAR(problem.CheckAccuracy(s, 3), 0.5 * (1 + std::pow(2.0, -std::hypot(6, 2) / 20)),
               1e-12);
-  EXPECT_EQ(problem.Step(s, RockSample::kFirstCheck + 1, rng).observation, RockSample::kGood);
-  StepResult r = problem.Step(s, RockSample::kSample, rng);
+  EXPECT_EQ(problem.Step(ws, s, RockSample::kFirstCheck + 1, rng).observation, RockSample::kGood);
+  StepResult r = problem.Step(ws, s, RockSample::kSample, rng);
   EXPECT_EQ(r.reward, 10.0);
-  EXPECT_EQ(problem.Step(s, RockSample::kSample, rng).reward, -100.0);  // already sampled
-  r = problem.Step(s, RockSample::kWest, rng);                          // into the west wall
+  EXPECT_EQ(problem.Step(ws, s, RockSample::kSample, rng).reward, -100.0);  // already sampled
+  r = problem.Step(ws, s, RockSample::kWest, rng);                          // into the west wall
   EXPECT_EQ(r.reward, -100.0);
   s.x = 6;
-  r = problem.Step(s, RockSample::kEast, rng);
+  r = problem.Step(ws, s, RockSample::kEast, rng);
   EXPECT_EQ(r.reward, 10.0);
   EXPECT_TRUE(r.terminal);
 }

@@ -14,9 +14,8 @@
 #include "clutterpick/perception/depth_view.h"
 #include "clutterpick/perception/graspability.h"
 #include "clutterpick/perception/perception.h"
-#include "clutterpick/planner/clutter_problem.h"
+#include "clutterpick/planner/belief.h"
 #include "clutterpick/planner/planner.h"
-#include "clutterpick/pomdp/pomcp.h"
 
 namespace clutterpick::agent {
 
@@ -27,11 +26,7 @@ struct AgentConfig {
   // The planners may grasp only where the image offers a pose scoring at least this: the
   // gripper goes to that pose (docs/decisions.md, "The image's minimum").
   double min_image_grasp_score = 0.05;
-  // Keep the search tree from one decision to the next (the engine's Update): the subtree below
-  // the action taken and the observation seen becomes the next root, searched on with the new
-  // belief. Off: every decision searches a fresh tree.
-  bool reuse_tree = false;
-  uint64_t seed = 0;
+  uint64_t seed = 0;  // the episode's: its streams (core::StepStream) give each step's draws
 };
 
 // One command for the robot, in the agent's numbering of the boxes (belief order: the target,
@@ -48,13 +43,16 @@ struct Command {
 };
 
 // A closed-loop agent: observe a frame, decide, record what the action did, and again. It sees
-// the world only through camera frames and the outcome of its own commands.
+// the world only through camera frames and the outcome of its own commands. It owns one belief
+// and one planner, and the cell's configuration they both read.
 class Agent {
  public:
   // `target_size` is the known product's [sx, sy, sz] (m); `model` predicts slides and must
-  // outlive the agent.
+  // outlive the agent; `cell` is the robot cell as the robot knows it (copied).
   Agent(const core::Vec3& target_size, const model::TransitionModel& model,
         const AgentConfig& config, const cell::CellConfig& cell = {});
+  Agent(const Agent&) = delete;  // its belief and planner refer to its own cell
+  Agent& operator=(const Agent&) = delete;
 
   // Perceives one frame and updates the belief with what the last action did (or rebuilds it
   // from the frame when no particle explains it). Call once before each decision.
@@ -68,51 +66,41 @@ class Agent {
   void Record(const Command& command, bool ok);
 
   const perception::Perception& perception() const { return seen_; }
-  const std::vector<core::State>& particles() const { return particles_; }
+  const planner::Belief& belief() const { return belief_; }
+  const std::vector<core::State>& particles() const { return belief_.particles(); }
   // Per belief object: the colour by which the camera knows it.
-  const std::vector<core::Rgb>& colors() const { return colors_; }
-  bool belief_rebuilt() const { return rebuilt_; }
+  const std::vector<core::Rgb>& colors() const { return belief_.colors(); }
+  bool belief_rebuilt() const { return belief_.rebuilt(); }
   // Perception's verdict on the image: the target graspable by the grasp rule.
-  bool target_graspable() const;
+  bool target_graspable() const { return belief_.target_graspable(); }
   int step() const { return step_; }
 
  private:
   std::optional<cell::GraspPose> GripperPose(const core::Action& action);
-  // The POMCP decision: a search (on a fresh tree, or on the kept one moved to the new root),
-  // or after a refusal the next choice of the same search.
-  planner::Decision Search();
+  // The actions not to be chosen at this step: the grasp where the image offers no pose for it,
+  // and removes that failed on this pile.
+  void ExcludeForStep();
 
   core::Vec3 target_size_;
   const model::TransitionModel& model_;
   AgentConfig config_;
-  cell::CellConfig cell_;
-  planner::ClutterConfig clutter_;
+  cell::CellConfig cell_;  // read by everything below
   perception::PerceptionConfig perception_config_;
   perception::GraspabilityEvaluator image_grasp_;
-  core::Rng rng_;
+  planner::Belief belief_;
+  std::unique_ptr<planner::Planner> planner_;
   int step_ = 0;
 
   std::optional<cell::RgbdImage> image_;
   std::optional<perception::DepthView> view_;
   perception::Perception seen_;
-  std::vector<core::State> particles_;
-  std::vector<core::Rgb> colors_;
-  bool rebuilt_ = false;
-  bool removing_ = false;                     // a box has been lifted away
-  core::Action last_effect_ = core::Grasp{};  // what the last action did to the pile
-  bool have_last_ = false;
+  // What the last action did to the pile, for the belief update: none before the first.
+  std::optional<core::Action> last_effect_;
   std::vector<core::Action> excluded_;  // not to be chosen at this step
   int refusals_ = 0;                    // at this step
   // Boxes (by colour: a rebuilt belief renumbers them) the gripper failed to remove since the
   // pile last changed: the same pose on the same pile fails the same way.
   std::vector<core::Rgb> failed_removes_;
-
-  // The last search, kept for a refusal's second choice and for tree reuse.
-  std::unique_ptr<planner::ClutterProblem> problem_;
-  std::unique_ptr<pomdp::Pomcp<core::State>> tree_;
-  planner::Decision searched_;  // what that search reported
-  int tree_step_ = -1;          // the step it was made at
-  int tree_action_ = -1;        // the action index carried out from its root, or -1
 };
 
 }  // namespace clutterpick::agent

@@ -11,6 +11,7 @@
 #include "clutterpick/core/state.h"
 #include "clutterpick/model/transition_model.h"
 #include "clutterpick/perception/graspability.h"
+#include "clutterpick/perception/observation_model.h"
 #include "clutterpick/pomdp/problem.h"
 
 namespace clutterpick::planner {
@@ -55,7 +56,6 @@ struct ClutterConfig {
   double removable_max_occlusion = 0.1;  // a box may be removed with at most this share covered
   double nearby_m = 0.03;                // removes only of boxes this near the target
   int feasibility_particles = 16;        // a root slide must be feasible on this many particles
-  cell::CellConfig cell;                 // the hands, the camera and the pile's rules
   core::ObservationGrid grid;            // the discrete observation the search branches on
   // Graspability on predicted states: their boxes are exact rectangles, so the fingers keep no
   // margin against a neighbour's edge.
@@ -100,43 +100,53 @@ class ActionSpace {
   std::vector<double> distances_m_;
 };
 
-// Counts the calls to a transition model (the planner's cost, reported per decision).
-class CountingModel final : public model::TransitionModel {
- public:
-  explicit CountingModel(const model::TransitionModel& inner) : inner_(inner) {}
-  std::string name() const override { return inner_.name(); }
-  double max_step_m() const override { return inner_.max_step_m(); }
-  std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
-                                        const std::vector<model::SlideAction>& actions,
-                                        core::Rng* noise) const override;
-  void PredictSlotsInto(const std::vector<core::State>& slots,
-                        const std::vector<model::SlideAction>& actions, core::Rng* noise,
-                        std::vector<core::State>* out) const override;
-  long calls() const { return calls_; }
+// What one clutter search writes (the engine's workspace): one per search thread, so that the
+// problem itself stays constant and trees on several threads may share it.
+struct ClutterWorkspace : pomdp::BaseWorkspace {
+  explicit ClutterWorkspace(const perception::GraspabilityConfig& graspability);
 
- private:
-  const model::TransitionModel& inner_;
-  mutable long calls_ = 0;
+  perception::GraspabilityEvaluator grasp;  // graspability on predicted states, with its buffers
+  // Grasp evaluations by the state and object they are of, direct-mapped on a hash of both: the
+  // belief holds few distinct particles, and removes add no noise, so the same states recur from
+  // one simulation to the next.
+  struct CachedGrasp {
+    int object = -1;
+    core::State state;
+    perception::GraspEvaluation evaluation;
+    std::optional<bool> drops;  // whether lifting the object drops another, once asked
+  };
+  std::vector<CachedGrasp> grasp_cache;
+  // The target's occlusion of the last state asked about: a slide's reward, the next node's
+  // actions, the rollout and the grasp evaluation ask about the same state in turn.
+  core::State occlusion_state;
+  double occlusion = 0.0;
+  core::State next;                            // a slide's predicted state
+  std::vector<perception::PredictedBox> seen;  // a predicted observation
+  long model_calls = 0;                        // the transition model's predictions
 };
 
 // The clutter POMDP on the generic engine. States are particle states of the belief (target
-// first, then the boxes perception saw). Not thread-safe: one search at a time (it owns
-// graspability buffers and counts model calls).
-class ClutterProblem final : public pomdp::Problem<core::State> {
+// first, then the boxes perception saw). Constant during a search: what a search writes lives
+// in its ClutterWorkspace.
+class ClutterProblem final : public pomdp::Problem<core::State, ClutterWorkspace> {
  public:
-  // `particles` are the root belief; `model` predicts slides. `removing`: the episode has
-  // lifted a box away, and from the root on only removes and the grasp are offered (the paper's
-  // rule, section III-D).
+  // `particles` are the root belief; `model` predicts slides; `cell` is the robot cell (the
+  // hands, the camera and the pile's rules). `model` and `cell` must outlive the problem.
+  // `removing`: the episode has lifted a box away, and from the root on only removes and the
+  // grasp are offered (the paper's rule, section III-D).
   ClutterProblem(std::vector<core::State> particles, const model::TransitionModel& model,
-                 const ClutterConfig& config, bool removing = false);
+                 const ClutterConfig& config, const cell::CellConfig& cell, bool removing = false);
 
   int NumActions() const override { return actions_.size(); }
   double Discount() const override { return config_.discount; }
   double RewardRange() const override;
   core::State SampleStartState(core::Rng& rng) const override;
-  pomdp::StepResult Step(core::State& state, int action, core::Rng& rng) const override;
+  ClutterWorkspace NewWorkspace() const override;
+  pomdp::StepResult Step(ClutterWorkspace& ws, core::State& state, int action,
+                         core::Rng& rng) const override;
   // Step without the predicted observation, which only the tree uses.
-  pomdp::StepResult RolloutStep(core::State& state, int action, core::Rng& rng) const override;
+  pomdp::StepResult RolloutStep(ClutterWorkspace& ws, core::State& state, int action,
+                                core::Rng& rng) const override;
   // At the root (empty history) a slide must be one the hands can carry out on the belief: a
   // free press point and, when held, a free side face (cell::PressContact, SupportContact);
   // it holds nothing or a box the slide can move (lying over the target, riding on such a box,
@@ -145,41 +155,40 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   // graspable; else slides that uncover the target (any direction when nothing covers it),
   // holding nothing or a box lying on it; removes of boxes within nearby_m of it; grasp. A box
   // too wide for the jaws is never removed.
-  void LegalActions(const core::State& state, const pomdp::History& history,
+  void LegalActions(ClutterWorkspace& ws, const core::State& state, const pomdp::History& history,
                     std::vector<int>* actions) const override;
   // POMCP's preferred actions (prior visits and an optimistic value): the grasp when the target
   // is graspable, else the remove of the highest removable box over it.
-  void PreferredActions(const core::State& state, const pomdp::History& history,
-                        std::vector<int>* actions) const override;
+  void PreferredActions(ClutterWorkspace& ws, const core::State& state,
+                        const pomdp::History& history, std::vector<int>* actions) const override;
   // The paper's rollout rules (section III-D): grasp as soon as the target is graspable (graded:
-  // as soon as some grasp fits the uncovered target); after a
-  // remove, only removes (of boxes above the target) or grasp; otherwise a slide in a direction
-  // that lowers the target's occlusion.
-  int RolloutAction(const core::State& state, const pomdp::History& history,
+  // as soon as some grasp fits the uncovered target); after a remove, only removes (of boxes
+  // above the target) or grasp; otherwise a slide in a direction that lowers the target's
+  // occlusion.
+  int RolloutAction(ClutterWorkspace& ws, const core::State& state, const pomdp::History& history,
                     core::Rng& rng) const override;
 
   const ActionSpace& actions() const { return actions_; }
   const std::vector<core::State>& particles() const { return particles_; }
-  long model_calls() const { return model_.calls(); }
 
   // The discrete observation of a state (docs/perception.md, docs/planner.md): per object whether
   // its top is seen and, if so, the grid cell of its visible centre and its yaw bin.
-  uint64_t ObservationKey(const core::State& state) const;
+  uint64_t ObservationKey(ClutterWorkspace& ws, const core::State& state) const;
   // The same key of a real camera frame's observation, the belief's objects known by `colors`.
   uint64_t ObservationKeyOf(const core::Observation& observation,
                             const std::vector<core::Rgb>& colors) const;
-  // A new root after real steps, for a search that keeps its tree: the belief, whether a box
-  // has been lifted away, and how many real steps the engine's history holds (the root's
-  // actions are offered to a history of that length).
+  // A new root after real steps, for a search that keeps its tree (not during a search): the
+  // belief, whether a box has been lifted away, and how many real steps the engine's history
+  // holds (the root's actions are offered to a history of that length).
   void SetRoot(std::vector<core::State> particles, bool removing, size_t root_steps);
-  bool Graspable(const core::State& state, int object) const;
+  bool Graspable(ClutterWorkspace& ws, const core::State& state, int object) const;
   // Whether boxes are being taken away: the episode lifted one (the constructor's `removing`) or
   // the search's history below the root holds a remove.
   bool Removing(const pomdp::History& history) const;
   // The chance that grasping `object` (the target by default) in `state` lifts it: 1 when
   // graspable, 0 when covered or when no grasp fits; with graded_grasp, the ramp from
   // graded_from_score to graded_sure_score in between.
-  double GraspSuccess(const core::State& state, int object = 0) const;
+  double GraspSuccess(ClutterWorkspace& ws, const core::State& state, int object = 0) const;
   // Whether the hands can carry out `slide` on `state` (cell::PressContact, SupportContact).
   bool SlideFeasible(const core::State& state, const core::Slide& slide) const;
   // The same on particles spread over the root belief (ClutterConfig::feasibility_particles).
@@ -188,42 +197,43 @@ class ClutterProblem final : public pomdp::Problem<core::State> {
   bool Removable(const core::State& state, int k) const;
 
  private:
-  pomdp::StepResult StepObserving(core::State& state, int action, core::Rng& rng,
-                                  bool observe) const;
+  pomdp::StepResult StepObserving(ClutterWorkspace& ws, core::State& state, int action,
+                                  core::Rng& rng, bool observe) const;
+  pomdp::StepResult StepGrasp(ClutterWorkspace& ws, const core::State& state) const;
+  pomdp::StepResult StepRemove(ClutterWorkspace& ws, core::State& state, int object,
+                               core::Rng& rng) const;
+  pomdp::StepResult StepSlide(ClutterWorkspace& ws, core::State& state, const core::Slide& slide,
+                              core::Rng& rng) const;
+  // Whether the predicted `next` of a slide is a collapse: a box dropped, or one (not the held
+  // one) brought past its tipping line.
+  bool SlideCollapses(const core::State& state, const core::State& next,
+                      const core::Slide& slide) const;
+  // Holding box k matters only where the slide can move it (LegalActions).
+  bool RelevantSupport(const core::State& state, int k, bool at_root) const;
+  // A remove matters only for a box on or beside the target.
+  bool RelevantRemove(const core::State& state, int k) const;
+  void AppendSlides(ClutterWorkspace& ws, const core::State& state, bool at_root,
+                    std::vector<int>* actions) const;
+  void AppendRemoves(ClutterWorkspace& ws, const core::State& state, bool at_root,
+                     std::vector<int>* actions) const;
+  double TargetOcclusion(ClutterWorkspace& ws, const core::State& state) const;
+  // The grasp evaluation of `object` in `state` (decide only), the search's costliest call: a
+  // new node's preferred actions, the rollout's first action and a grasp's reward ask for it on
+  // the same state one after another, and other simulations on the same states again.
+  ClutterWorkspace::CachedGrasp& GraspSlot(ClutterWorkspace& ws, const core::State& state,
+                                           int object) const;
+  // Whether lifting `object` out of `state` drops another box (cell::ToppledByRemoving), kept
+  // beside the grasp evaluation: a lifted remove or grasp asks it of a state just evaluated.
+  bool LiftingDrops(ClutterWorkspace& ws, const core::State& state, int object) const;
+
   std::vector<core::State> particles_;
-  CountingModel model_;
+  const model::TransitionModel& model_;
   ClutterConfig config_;
+  const cell::CellConfig& cell_;
   bool removing_;
   size_t root_steps_ = 0;
   ActionSpace actions_;
   cell::CameraIntrinsics camera_;
-  mutable perception::GraspabilityEvaluator grasp_;
-  // Grasp evaluations (EvaluateGrasp) by the state and object they are of, direct-mapped on a
-  // hash of both: the belief holds few distinct particles, and removes add no noise, so the
-  // same states recur from one simulation to the next.
-  struct CachedGrasp {
-    int object = -1;
-    core::State state;
-    perception::GraspEvaluation evaluation;
-    std::optional<bool> drops;  // LiftingDrops, once asked
-  };
-  mutable std::vector<CachedGrasp> grasp_cache_;
-  // The target's occlusion of the last state asked about: a slide's reward, the next node's
-  // actions, the rollout and the grasp evaluation all ask about the same state in turn.
-  struct OcclusionMemo {
-    core::State state;
-    double occlusion = 0.0;
-  };
-  mutable OcclusionMemo occlusion_memo_;
-  double TargetOcclusion(const core::State& state) const;
-  // The grasp evaluation of `object` in `state` (decide only), the search's costliest call: a
-  // new node's preferred actions, the rollout's first action and a grasp's reward ask for it on
-  // the same state one after another, and other simulations on the same states again.
-  const perception::GraspEvaluation& EvaluateGrasp(const core::State& state, int object) const;
-  // Whether lifting `object` out of `state` drops another box (cell::ToppledByRemoving), kept
-  // beside the grasp evaluation: a lifted remove or grasp asks it of a state just evaluated.
-  bool LiftingDrops(const core::State& state, int object) const;
-  CachedGrasp& GraspSlot(const core::State& state, int object) const;
 };
 
 }  // namespace clutterpick::planner

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -9,6 +10,7 @@
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/state.h"
 #include "clutterpick/model/transition_model.h"
+#include "clutterpick/planner/belief.h"
 #include "clutterpick/planner/clutter_problem.h"
 #include "clutterpick/pomdp/pomcp.h"
 
@@ -31,8 +33,15 @@ Method ParseMethod(const std::string& text, const std::string& source);
 struct PlannerConfig {
   ClutterConfig clutter;
   long simulations = 1000;
-  double belief_tolerance_m = 0.02;  // a particle survives within this of every observed box
-  int belief_particles = 256;        // K
+  BeliefConfig belief;
+  // Root-parallel search: this many trees, each on a thread of its own with its own workspace,
+  // the simulations shared between them (pomdp::ParallelPomcp). 1: one tree, on the caller's
+  // thread.
+  int search_threads = 1;
+  // Keep the search tree from one decision to the next (the engine's Update): the subtree below
+  // the action taken and the observation seen becomes the next root, searched on with the new
+  // belief. Off: every decision searches a fresh tree.
+  bool reuse_tree = false;
 };
 
 // The problem's configuration for a method (single-arm: no support, no remove).
@@ -55,45 +64,31 @@ struct Decision {
   int legal_actions = 0;
 };
 
-// POMCP over the particles (proposed or single-arm, as `config` allows), `simulations` from a
-// fresh root, deterministic for `seed`. Actions in `excluded` (refused by the world before) are
-// never chosen. The choice is the highest value among the root's actions with at least a tenth
-// of the most visits, so that a lucky action tried twice does not win over one the search
-// settled on.
+// A planner decides the next action on the agent's belief (OMPL's Planner::solve, DESPOT's
+// Solver): one required method. Decide may be called again on the same belief with more actions
+// refused (the robot could not carry out the last choice): it then continues the same decision.
+class Planner {
+ public:
+  virtual ~Planner() = default;
+  virtual std::string name() const = 0;
+  // The next action on `belief`, never one in `refused`. `seed` is the step's search stream.
+  virtual Decision Decide(const Belief& belief, const std::vector<core::Action>& refused,
+                          uint64_t seed) = 0;
+  // The robot carried out `action`; the next Decide is on the belief after it. Default: nothing.
+  virtual void Carried(const core::Action& action) { (void)action; }
+};
+
+// The planner of `method`: POMCP for proposed and single-arm (ConfigFor), the rule for simple
+// and simple-target. `model` and `cell` must outlive it.
+std::unique_ptr<Planner> MakePlanner(Method method, const model::TransitionModel& model,
+                                     const PlannerConfig& config, const cell::CellConfig& cell);
+
 // The engine's parameters for a clutter search.
 pomdp::PomcpConfig SearchConfigFor(const ClutterConfig& config, uint64_t seed);
 // The decision from a search's root statistics: the highest value among the actions with at
-// least a tenth of the most visits, never one in `excluded` (a grasp when nothing is left).
+// least a tenth of the most visits (a lucky action tried twice does not win over one the search
+// settled on), never one in `excluded` (a grasp when nothing is left).
 Decision ChooseAtRoot(const std::vector<pomdp::ActionStats>& stats, const ActionSpace& actions,
                       const std::vector<core::Action>& excluded);
-
-// `removing`: the episode has lifted a box away (ClutterProblem's).
-Decision PlanWithPomcp(const std::vector<core::State>& particles,
-                       const model::TransitionModel& model, const ClutterConfig& config,
-                       long simulations, uint64_t seed,
-                       const std::vector<core::Action>& excluded = {}, bool removing = false);
-
-// A simple baseline on a state estimate: grasp when `target_graspable` (perception's verdict
-// on the image), else remove the highest box the gripper can take (Grippable with the config's
-// removable_max_occlusion; a board too wide for the jaws is passed over for the next highest):
-// of the whole clutter (kSimple) or of the boxes over the target (kSimpleTarget); grasp when
-// there is none.
-Decision PlanSimple(Method method, const core::State& estimate, bool target_graspable,
-                    const ClutterConfig& config, const std::vector<core::Action>& excluded = {});
-
-// The belief update (docs/planner.md): every particle moved by the real action (a slide
-// through the model with its noise, a remove takes the box away), then kept only if its
-// predicted observation is within `tolerance_m` of the real one for every box both show
-// (perception::ObservationError, boxes matched by colour). Returns the survivors, resampled
-// with replacement to `particles` when fewer; empty when none survive, or when the image shows a
-// box the belief does not hold (one that lay hidden under a box that moved or went); the caller
-// then rebuilds the prior from the image.
-std::vector<core::State> UpdateBelief(const std::vector<core::State>& particles,
-                                      const core::Action& action,
-                                      const model::TransitionModel& model,
-                                      const core::Observation& observation,
-                                      const std::vector<core::Rgb>& colors,
-                                      const cell::CameraIntrinsics& camera, double tolerance_m,
-                                      int particles_wanted, core::Rng& rng);
 
 }  // namespace clutterpick::planner

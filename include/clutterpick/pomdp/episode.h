@@ -20,12 +20,13 @@ struct EpisodeResult {
 // world's randomness is separate from the planner's): plan, act, observe, update, until a
 // terminal step or `max_steps`. A belief that runs out is restarted from the start
 // distribution, and counted.
-template <typename State>
-EpisodeResult RunEpisode(const Problem<State>& problem, const PomcpConfig& config,
+template <typename State, typename Workspace>
+EpisodeResult RunEpisode(const Problem<State, Workspace>& problem, const PomcpConfig& config,
                          const Budget& budget, int threads, uint64_t world_seed, int max_steps) {
   core::Rng world(world_seed);
   State truth = problem.SampleStartState(world);
-  ParallelPomcp<State> planner(problem, config, threads);
+  Workspace world_workspace = problem.NewWorkspace();  // the real steps' own
+  ParallelPomcp<State, Workspace> planner(problem, config, threads);
   EpisodeResult result;
   double weight = 1.0;
   for (int step = 0; step < max_steps; ++step) {
@@ -33,7 +34,7 @@ EpisodeResult RunEpisode(const Problem<State>& problem, const PomcpConfig& confi
     result.simulations += report.simulations;
     result.search_seconds += report.seconds;
     const int action = planner.BestAction();
-    const StepResult outcome = problem.Step(truth, action, world);
+    const StepResult outcome = problem.Step(world_workspace, truth, action, world);
     result.discounted_return += weight * outcome.reward;
     result.undiscounted_return += outcome.reward;
     weight *= problem.Discount();
@@ -43,7 +44,7 @@ EpisodeResult RunEpisode(const Problem<State>& problem, const PomcpConfig& confi
       ++result.belief_resets;
       PomcpConfig fresh = config;
       fresh.seed = config.seed + 7919 * static_cast<uint64_t>(step + 1);
-      planner = ParallelPomcp<State>(problem, fresh, threads);
+      planner = ParallelPomcp<State, Workspace>(problem, fresh, threads);
     }
   }
   return result;

@@ -76,12 +76,14 @@ inline void ValidateBudget(const Budget& budget) {
 // The search tree and its particle beliefs for one problem. Nodes live in two contiguous
 // arrays addressed by index; a search reserves room for its simulations first, so that the hot
 // loop allocates nothing. Search() can be called again to continue; Update() moves the root
-// after a real step and keeps the subtree below it.
-template <typename State>
+// after a real step and keeps the subtree below it. The tree owns the problem's workspace for its
+// searches: the problem is only read, so trees on several threads may share it.
+template <typename State, typename Workspace = BaseWorkspace>
 class Pomcp {
  public:
+  using ProblemType = Problem<State, Workspace>;
   // Throws core::InputError naming the bad parameter.
-  Pomcp(const Problem<State>& problem, const PomcpConfig& config);
+  Pomcp(const ProblemType& problem, const PomcpConfig& config);
 
   // Runs simulations from the current root until the budget is spent.
   SearchReport Search(const Budget& budget);
@@ -101,6 +103,8 @@ class Pomcp {
 
   const std::vector<State>& root_particles() const { return root_particles_; }
   const History& history() const { return history_; }
+  // What the searches wrote: the problem's caches and counters.
+  const Workspace& workspace() const { return workspace_; }
   long tree_nodes() const { return static_cast<long>(observation_nodes_.size()); }
   static constexpr size_t kBytesPerObservationNode = 24;  // checked below
   static constexpr size_t kBytesPerActionNode = 24;
@@ -132,7 +136,8 @@ class Pomcp {
   double Rollout(State& state, int depth);
   void AddParticle(int node, const State& state);
 
-  const Problem<State>& problem_;
+  const ProblemType& problem_;
+  Workspace workspace_;
   PomcpConfig config_;
   double discount_;  // the problem's, asked once: it is used at every simulated step
   double exploration_;
@@ -154,28 +159,33 @@ class Pomcp {
 };
 
 // Root parallelism: independent trees, one per thread, each from its own stream of the seed,
-// merged at the root (visits summed, values averaged by visits). The result depends on the seed
-// and the number of threads only.
-template <typename State>
+// merged at the root (visits summed, values averaged by visits, with and without the prior). The
+// result depends on the seed and the number of threads only.
+template <typename State, typename Workspace = BaseWorkspace>
 class ParallelPomcp {
  public:
-  ParallelPomcp(const Problem<State>& problem, const PomcpConfig& config, int threads);
+  using Tree = Pomcp<State, Workspace>;
+  ParallelPomcp(const Problem<State, Workspace>& problem, const PomcpConfig& config, int threads);
   // A simulation budget is split between the trees; a time budget is given to each.
   SearchReport Search(const Budget& budget);
   int BestAction() const;
   std::vector<ActionStats> RootStats() const;
   bool Update(int action, uint64_t observation);
+  // Every tree's: a fresh root on `particles`, or the same root with a new belief.
+  void SetRootParticles(const std::vector<State>& particles);
+  void ReplaceRootBelief(const std::vector<State>& particles);
   int threads() const { return static_cast<int>(trees_.size()); }
+  const Tree& tree(int t) const { return trees_[t]; }
 
  private:
-  std::vector<Pomcp<State>> trees_;
+  std::vector<Tree> trees_;
 };
 
 // --- Implementation ------------------------------------------------------------------------
 
-template <typename State>
-Pomcp<State>::Pomcp(const Problem<State>& problem, const PomcpConfig& config)
-    : problem_(problem), config_(config), rng_(config.seed) {
+template <typename State, typename Workspace>
+Pomcp<State, Workspace>::Pomcp(const ProblemType& problem, const PomcpConfig& config)
+    : problem_(problem), workspace_(problem.NewWorkspace()), config_(config), rng_(config.seed) {
   if (config.exploration && !(*config.exploration >= 0.0)) {
     throw core::InputError(
         "pomcp", "exploration",
@@ -209,8 +219,8 @@ Pomcp<State>::Pomcp(const Problem<State>& problem, const PomcpConfig& config)
   SetRootParticles(std::move(particles));
 }
 
-template <typename State>
-void Pomcp<State>::SetRootParticles(std::vector<State> particles) {
+template <typename State, typename Workspace>
+void Pomcp<State, Workspace>::SetRootParticles(std::vector<State> particles) {
   observation_nodes_.clear();
   action_nodes_.clear();
   next_particles_.clear();
@@ -219,15 +229,15 @@ void Pomcp<State>::SetRootParticles(std::vector<State> particles) {
   root_ = root_particles_.empty() ? -1 : NewObservationNode(0, root_particles_.front());
 }
 
-template <typename State>
-int Pomcp<State>::NewObservationNode(uint64_t observation, const State& state) {
+template <typename State, typename Workspace>
+int Pomcp<State, Workspace>::NewObservationNode(uint64_t observation, const State& state) {
   ObservationNode node;
   node.observation = observation;
   node.first_action = static_cast<int32_t>(action_nodes_.size());
   scratch_actions_.clear();
-  problem_.LegalActions(state, history_, &scratch_actions_);
+  problem_.LegalActions(workspace_, state, history_, &scratch_actions_);
   scratch_preferred_.clear();
-  problem_.PreferredActions(state, history_, &scratch_preferred_);
+  problem_.PreferredActions(workspace_, state, history_, &scratch_preferred_);
   for (int a : scratch_actions_) {
     ActionNode action;
     action.action = a;
@@ -244,8 +254,8 @@ int Pomcp<State>::NewObservationNode(uint64_t observation, const State& state) {
   return static_cast<int>(observation_nodes_.size()) - 1;
 }
 
-template <typename State>
-int Pomcp<State>::FindChild(int action_node, uint64_t observation) const {
+template <typename State, typename Workspace>
+int Pomcp<State, Workspace>::FindChild(int action_node, uint64_t observation) const {
   for (int c = action_nodes_[action_node].first_child; c >= 0;
        c = observation_nodes_[c].next_sibling) {
     if (observation_nodes_[c].observation == observation) return c;
@@ -253,8 +263,8 @@ int Pomcp<State>::FindChild(int action_node, uint64_t observation) const {
   return -1;
 }
 
-template <typename State>
-int Pomcp<State>::SelectAction(int node) {
+template <typename State, typename Workspace>
+int Pomcp<State, Workspace>::SelectAction(int node) {
   const ObservationNode& v = observation_nodes_[node];
   // An action never tried comes first; ties are broken at random so no index is favoured.
   const double log_visits = std::log(std::max(1, v.visits));
@@ -275,18 +285,18 @@ int Pomcp<State>::SelectAction(int node) {
              : scratch_best_[rng_.UniformInt(static_cast<int>(scratch_best_.size()))];
 }
 
-template <typename State>
-void Pomcp<State>::AddParticle(int node, const State& state) {
+template <typename State, typename Workspace>
+void Pomcp<State, Workspace>::AddParticle(int node, const State& state) {
   next_particles_.emplace_back(static_cast<int32_t>(node), state);
 }
 
-template <typename State>
-double Pomcp<State>::Simulate(int node, State& state, int depth) {
+template <typename State, typename Workspace>
+double Pomcp<State, Workspace>::Simulate(int node, State& state, int depth) {
   // A history with no legal action ends the simulation, as a terminal state would.
   if (depth >= max_depth_ || observation_nodes_[node].num_actions == 0) return 0.0;
   const int chosen = SelectAction(node);
   const int action = action_nodes_[chosen].action;
-  const StepResult step = problem_.Step(state, action, rng_);
+  const StepResult step = problem_.Step(workspace_, state, action, rng_);
   history_.push_back({action, step.observation});
   double total = step.reward;
   if (!step.terminal) {
@@ -310,14 +320,14 @@ double Pomcp<State>::Simulate(int node, State& state, int depth) {
   return total;
 }
 
-template <typename State>
-double Pomcp<State>::Rollout(State& state, int depth) {
+template <typename State, typename Workspace>
+double Pomcp<State, Workspace>::Rollout(State& state, int depth) {
   const size_t mark = history_.size();
   double total = 0.0, weight = 1.0;
   for (; depth < max_depth_; ++depth) {
-    const int action = problem_.RolloutAction(state, history_, rng_);
+    const int action = problem_.RolloutAction(workspace_, state, history_, rng_);
     if (action < 0) break;
-    const StepResult step = problem_.RolloutStep(state, action, rng_);
+    const StepResult step = problem_.RolloutStep(workspace_, state, action, rng_);
     total += weight * step.reward;
     if (step.terminal) break;
     history_.push_back({action, step.observation});
@@ -327,8 +337,8 @@ double Pomcp<State>::Rollout(State& state, int depth) {
   return total;
 }
 
-template <typename State>
-SearchReport Pomcp<State>::Search(const Budget& budget) {
+template <typename State, typename Workspace>
+SearchReport Pomcp<State, Workspace>::Search(const Budget& budget) {
   ValidateBudget(budget);
   SearchReport report;
   if (root_ < 0) return report;
@@ -354,8 +364,8 @@ SearchReport Pomcp<State>::Search(const Budget& budget) {
   return report;
 }
 
-template <typename State>
-std::vector<ActionStats> Pomcp<State>::RootStats() const {
+template <typename State, typename Workspace>
+std::vector<ActionStats> Pomcp<State, Workspace>::RootStats() const {
   std::vector<ActionStats> stats;
   if (root_ < 0) return stats;
   const ObservationNode& v = observation_nodes_[root_];
@@ -383,13 +393,13 @@ inline int BestOf(const std::vector<ActionStats>& stats) {
   return best < 0 ? -1 : stats[best].action;
 }
 
-template <typename State>
-int Pomcp<State>::BestAction() const {
+template <typename State, typename Workspace>
+int Pomcp<State, Workspace>::BestAction() const {
   return BestOf(RootStats());
 }
 
-template <typename State>
-bool Pomcp<State>::Update(int action, uint64_t observation) {
+template <typename State, typename Workspace>
+bool Pomcp<State, Workspace>::Update(int action, uint64_t observation) {
   history_.resize(real_history_);
   history_.push_back({action, observation});
   real_history_ = history_.size();
@@ -413,8 +423,8 @@ bool Pomcp<State>::Update(int action, uint64_t observation) {
                           static_cast<int>(particles.size()) < wanted;
          ++attempt) {
       State state = root_particles_[rng_.UniformInt(static_cast<int>(root_particles_.size()))];
-      const StepResult step = problem_.Step(state, action, rng_);
-      if (problem_.Reinvigorate(&state, step.observation, history_, rng_)) {
+      const StepResult step = problem_.Step(workspace_, state, action, rng_);
+      if (problem_.Reinvigorate(workspace_, &state, step.observation, history_, rng_)) {
         particles.push_back(std::move(state));
       }
     }
@@ -469,9 +479,9 @@ bool Pomcp<State>::Update(int action, uint64_t observation) {
   return true;
 }
 
-template <typename State>
-ParallelPomcp<State>::ParallelPomcp(const Problem<State>& problem, const PomcpConfig& config,
-                                    int threads) {
+template <typename State, typename Workspace>
+ParallelPomcp<State, Workspace>::ParallelPomcp(const Problem<State, Workspace>& problem,
+                                               const PomcpConfig& config, int threads) {
   if (threads < 1) throw core::InputError("pomcp", "threads", "must be at least 1");
   core::Rng seeds(config.seed);
   for (int t = 0; t < threads; ++t) {
@@ -481,10 +491,11 @@ ParallelPomcp<State>::ParallelPomcp(const Problem<State>& problem, const PomcpCo
   }
 }
 
-template <typename State>
-SearchReport ParallelPomcp<State>::Search(const Budget& budget) {
+template <typename State, typename Workspace>
+SearchReport ParallelPomcp<State, Workspace>::Search(const Budget& budget) {
   ValidateBudget(budget);
   const int n = threads();
+  if (n == 1) return trees_.front().Search(budget);  // on the caller's thread
   std::vector<SearchReport> reports(n);
   std::vector<std::thread> workers;
   const auto start = std::chrono::steady_clock::now();
@@ -502,10 +513,10 @@ SearchReport ParallelPomcp<State>::Search(const Budget& budget) {
   return total;
 }
 
-template <typename State>
-std::vector<ActionStats> ParallelPomcp<State>::RootStats() const {
+template <typename State, typename Workspace>
+std::vector<ActionStats> ParallelPomcp<State, Workspace>::RootStats() const {
   std::vector<ActionStats> merged;
-  for (const Pomcp<State>& tree : trees_) {
+  for (const Tree& tree : trees_) {
     for (const ActionStats& s : tree.RootStats()) {
       auto it = std::find_if(merged.begin(), merged.end(),
                              [&](const ActionStats& m) { return m.action == s.action; });
@@ -517,18 +528,34 @@ std::vector<ActionStats> ParallelPomcp<State>::RootStats() const {
         it->value = (it->value * it->visits + s.value * s.visits) / (it->visits + s.visits);
         it->visits += s.visits;
       }
+      if (s.sampled_visits > 0) {
+        it->sampled_value =
+            (it->sampled_value * it->sampled_visits + s.sampled_value * s.sampled_visits) /
+            (it->sampled_visits + s.sampled_visits);
+        it->sampled_visits += s.sampled_visits;
+      }
     }
   }
   return merged;
 }
 
-template <typename State>
-int ParallelPomcp<State>::BestAction() const {
+template <typename State, typename Workspace>
+int ParallelPomcp<State, Workspace>::BestAction() const {
   return BestOf(RootStats());
 }
 
-template <typename State>
-bool ParallelPomcp<State>::Update(int action, uint64_t observation) {
+template <typename State, typename Workspace>
+void ParallelPomcp<State, Workspace>::SetRootParticles(const std::vector<State>& particles) {
+  for (Tree& tree : trees_) tree.SetRootParticles(particles);
+}
+
+template <typename State, typename Workspace>
+void ParallelPomcp<State, Workspace>::ReplaceRootBelief(const std::vector<State>& particles) {
+  for (Tree& tree : trees_) tree.ReplaceRootBelief(particles);
+}
+
+template <typename State, typename Workspace>
+bool ParallelPomcp<State, Workspace>::Update(int action, uint64_t observation) {
   std::vector<char> ok(trees_.size());
   for (size_t t = 0; t < trees_.size(); ++t) ok[t] = trees_[t].Update(action, observation);
   // A tree whose belief ran out borrows another's.

@@ -1,6 +1,8 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdlib>
+#include <type_traits>
 #include <vector>
 
 #include "clutterpick/core/rng.h"
@@ -21,13 +23,25 @@ struct HistoryEntry {
 };
 using History = std::vector<HistoryEntry>;
 
+// What one search writes while it asks a problem: caches, buffers and counters. The problem
+// itself stays constant during a search, so that trees on several threads share it, each with
+// a workspace of its own (MuJoCo's mjModel beside its mjData). A problem with buffers of its own
+// derives its workspace from this one.
+struct BaseWorkspace {
+  std::vector<int> legal_actions;  // the default rollout policy's
+};
+
 // A POMDP as the search sees it: a generative model, no probabilities. Actions are integers in
 // [0, NumActions()). `State` is a value type the engine copies (particles, the simulated state).
-// The required methods are pure; the optional ones have the defaults described.
-template <typename StateT>
+// Every method is const and writes only the workspace it is given. The required methods are
+// pure; the optional ones have the defaults described.
+template <typename StateT, typename WorkspaceT = BaseWorkspace>
 class Problem {
+  static_assert(std::is_base_of_v<BaseWorkspace, WorkspaceT>);
+
  public:
   using State = StateT;
+  using Workspace = WorkspaceT;
   virtual ~Problem() = default;
 
   // --- Required -------------------------------------------------------------------------------
@@ -39,19 +53,29 @@ class Problem {
   virtual State SampleStartState(core::Rng& rng) const = 0;
   // Advances `state` by `action`. Deterministic given the generator's state: every random choice
   // comes from `rng`.
-  virtual StepResult Step(State& state, int action, core::Rng& rng) const = 0;
+  virtual StepResult Step(Workspace& ws, State& state, int action, core::Rng& rng) const = 0;
 
   // --- Optional -------------------------------------------------------------------------------
+  // A workspace for one search thread. Default: a default-constructed one; a problem whose
+  // workspace needs arguments must override this.
+  virtual Workspace NewWorkspace() const {
+    if constexpr (std::is_default_constructible_v<Workspace>) {
+      return Workspace();
+    } else {
+      std::abort();
+    }
+  }
   // Step inside a rollout, where no tree node is looked up: a problem whose observation is
   // costly may leave it 0, as long as the state, reward, terminal flag and every draw from
   // `rng` are Step's. Default: Step.
-  virtual StepResult RolloutStep(State& state, int action, core::Rng& rng) const {
-    return Step(state, action, rng);
+  virtual StepResult RolloutStep(Workspace& ws, State& state, int action, core::Rng& rng) const {
+    return Step(ws, state, action, rng);
   }
   // The actions allowed after `history` in `state` (appended to `actions`); none ends a
   // simulation there. Default: all.
-  virtual void LegalActions(const State& state, const History& history,
+  virtual void LegalActions(Workspace& ws, const State& state, const History& history,
                             std::vector<int>* actions) const {
+    (void)ws;
     (void)state;
     (void)history;
     for (int a = 0; a < NumActions(); ++a) actions->push_back(a);
@@ -59,18 +83,20 @@ class Problem {
   // Domain knowledge: legal actions worth trying first (appended to `actions`). A new tree node
   // starts them with the search's prior visits and value (POMCP's "smart" knowledge). Default:
   // none.
-  virtual void PreferredActions(const State& state, const History& history,
+  virtual void PreferredActions(Workspace& ws, const State& state, const History& history,
                                 std::vector<int>* actions) const {
+    (void)ws;
     (void)state;
     (void)history;
     (void)actions;
   }
   // The rollout (default) policy; -1 where no action is legal ends the rollout. Default: a
   // uniformly random legal action.
-  virtual int RolloutAction(const State& state, const History& history, core::Rng& rng) const {
-    thread_local std::vector<int> legal;  // reused: a rollout allocates nothing once warm
+  virtual int RolloutAction(Workspace& ws, const State& state, const History& history,
+                            core::Rng& rng) const {
+    std::vector<int>& legal = ws.legal_actions;  // reused: a rollout allocates nothing once warm
     legal.clear();
-    LegalActions(state, history, &legal);
+    LegalActions(ws, state, history, &legal);
     return legal.empty() ? -1 : legal[rng.UniformInt(static_cast<int>(legal.size()))];
   }
   // Particle reinvigoration (POMCP's local transformations). `state` is a particle of the last
@@ -78,8 +104,9 @@ class Problem {
   // the real action and observation. Turn it into a state consistent with the history and
   // return true, or return false to drop it. Default: keep it when the observations agree
   // (rejection sampling).
-  virtual bool Reinvigorate(State* state, uint64_t simulated_observation, const History& history,
-                            core::Rng& rng) const {
+  virtual bool Reinvigorate(Workspace& ws, State* state, uint64_t simulated_observation,
+                            const History& history, core::Rng& rng) const {
+    (void)ws;
     (void)state;
     (void)rng;
     return simulated_observation == history.back().observation;

@@ -52,21 +52,21 @@ class RockSample final : public Problem<RockSampleState> {
   double Discount() const override { return 0.95; }
   double RewardRange() const override { return 20.0; }
   RockSampleState SampleStartState(core::Rng& rng) const override;
-  StepResult Step(RockSampleState& state, int action, core::Rng& rng) const override;
-  void LegalActions(const RockSampleState& state, const History& history,
+  StepResult Step(Workspace& ws, RockSampleState& state, int action, core::Rng& rng) const override;
+  void LegalActions(Workspace& ws, const RockSampleState& state, const History& history,
                     std::vector<int>* actions) const override;
   // POMCP's knowledge: sample a rock reported good more often than bad; head east once every
   // remaining rock looks bad; otherwise move towards rocks not yet looking bad, and check rocks
   // that are still uncertain (fewer than 5 checks, reports within one of even).
-  void PreferredActions(const RockSampleState& state, const History& history,
+  void PreferredActions(Workspace& ws, const RockSampleState& state, const History& history,
                         std::vector<int>* actions) const override;
   // A random preferred action, or a random legal one when there is none.
-  int RolloutAction(const RockSampleState& state, const History& history,
+  int RolloutAction(Workspace& ws, const RockSampleState& state, const History& history,
                     core::Rng& rng) const override;
   // POMCP's local transformation: turn one random rock's type, and keep the state only if it
   // then gives the real report of a check just made.
-  bool Reinvigorate(RockSampleState* state, uint64_t simulated_observation, const History& history,
-                    core::Rng& rng) const override;
+  bool Reinvigorate(Workspace& ws, RockSampleState* state, uint64_t simulated_observation,
+                    const History& history, core::Rng& rng) const override;
 
  private:
   int RockAt(int x, int y) const { return grid_[static_cast<size_t>(y) * size_ + x]; }

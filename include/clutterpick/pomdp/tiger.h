@@ -22,7 +22,7 @@ class Tiger final : public Problem<TigerState> {
   double Discount() const override { return 0.95; }
   double RewardRange() const override { return 110.0; }  // +10 down to -100
   TigerState SampleStartState(core::Rng& rng) const override;
-  StepResult Step(TigerState& state, int action, core::Rng& rng) const override;
+  StepResult Step(Workspace& ws, TigerState& state, int action, core::Rng& rng) const override;
 };
 
 // The hand policy: listen until one side has been heard two times more than the other, then
