@@ -102,6 +102,7 @@ struct PlanningOptions {
   unsigned long seed = 0;
   bool allow_unstable = false;  // run a scene that does not settle stably
   bool reuse_tree = false;      // keep the search tree from one decision to the next
+  int search_threads = 1;       // root-parallel search trees, one thread each
 };
 
 struct PlanOptions {

@@ -254,6 +254,11 @@ int main(int argc, char** argv) {
     cmd->add_flag("--reuse-tree", planning.reuse_tree,
                   "Keep the search tree from one decision to the next: the subtree below the "
                   "action taken and the observation seen is searched on");
+    cmd->add_option("--search-threads", planning.search_threads,
+                    "Search trees per decision, each on a thread of its own, the simulations "
+                    "shared between them (root parallelism)")
+        ->default_val(1)
+        ->check(CLI::Range(1, 64));
   };
   const auto methods = CLI::IsMember({"proposed", "single-arm", "simple", "simple-target"});
 

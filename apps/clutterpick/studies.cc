@@ -45,6 +45,7 @@ eval::EpisodeConfig EpisodeConfigFor(const std::string& method, const PlanningOp
   }
   config.agent.seed = options.seed;
   config.agent.planner.reuse_tree = options.reuse_tree;
+  config.agent.planner.search_threads = options.search_threads;
   config.allow_unstable = options.allow_unstable;
   return config;
 }
@@ -88,6 +89,7 @@ std::string StudyFingerprint(const std::vector<std::string>& files,
   study["seed"] = planning.seed;
   study["allow_unstable"] = planning.allow_unstable;
   study["reuse_tree"] = planning.reuse_tree;
+  study["search_threads"] = planning.search_threads;
   study["pictures"] = pictures;
   return study.dump(1) + "\n";
 }

@@ -205,6 +205,33 @@ TEST(PlannerTest, WhereOnlyASupportedSlideAvoidsCollapseThePlannerHoldsTheBox) {
   EXPECT_FALSE(std::holds_alternative<core::Slide>(single.action));
 }
 
+TEST(PlannerTest, TreesOnSeveralThreadsShareTheProblemAndAgreeWithOneTree) {
+  // The board pile again, searched by two trees on two threads, each with its own workspace:
+  // the answer is the one a single tree gives (the held slide), the simulations are all spent,
+  // and the same seed gives the same decision.
+  const core::State pile{
+      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.0, 0.10, 0.055, 0.20, 0.20, 0.03)}};
+  const CollapseUnlessHeld model;
+  PlannerConfig config;
+  config.simulations = 1000;
+  config.search_threads = 2;
+  Belief belief(config.belief, Cell());
+  belief.Assume({pile});
+  auto decide = [&](uint64_t seed) {
+    PomcpPlanner planner("proposed", model, ClutterConfig{}, config, Cell());
+    return planner.Decide(belief, {}, seed);
+  };
+  const Decision first = decide(4);
+  const auto* slide = std::get_if<core::Slide>(&first.action);
+  ASSERT_NE(slide, nullptr);
+  EXPECT_EQ(slide->support, 1);
+  EXPECT_EQ(first.simulations, 1000);
+  const Decision again = decide(4);
+  EXPECT_EQ(again.action, first.action);
+  EXPECT_EQ(again.value, first.value);
+  EXPECT_EQ(again.model_calls, first.model_calls);
+}
+
 // Removing `box` from `pile` ends the planner's simulation with the collapse penalty.
 void ExpectRemoveCollapses(const core::State& pile, int box) {
   const model::StaticModel model;
