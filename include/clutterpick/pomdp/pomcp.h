@@ -135,6 +135,14 @@ class Pomcp {
   double Simulate(int node, State& state, int depth);
   double Rollout(State& state, int depth);
   void AddParticle(int node, const State& state);
+  // Tops `particles` (those that reached the new root) up to min_root_particles by
+  // reinvigoration after the real `action`.
+  void Reinvigorate(int action, std::vector<State>* particles);
+  // Makes the subtree below observation node `child` the whole tree, `child` its root.
+  void KeepSubtree(int child);
+  // Copies node `old` of the old arrays and everything below it; returns its new index.
+  int CopySubtree(const std::vector<ObservationNode>& old_observations,
+                  const std::vector<ActionNode>& old_actions, int old);
 
   const ProblemType& problem_;
   Workspace workspace_;
@@ -414,69 +422,81 @@ bool Pomcp<State, Workspace>::Update(int action, uint64_t observation) {
   for (auto& [node, state] : next_particles_) {
     if (node == child) particles.push_back(std::move(state));
   }
-  // Reinvigoration: states of the old belief stepped with the real action, made consistent
-  // with the real observation by the problem.
-  const int wanted = config_.min_root_particles;
-  if (static_cast<int>(particles.size()) < wanted && !root_particles_.empty()) {
-    const int needed = wanted - static_cast<int>(particles.size());
-    for (int attempt = 0; attempt < needed * config_.reinvigoration_attempts &&
-                          static_cast<int>(particles.size()) < wanted;
-         ++attempt) {
-      State state = root_particles_[rng_.UniformInt(static_cast<int>(root_particles_.size()))];
-      const StepResult step = problem_.Step(workspace_, state, action, rng_);
-      if (problem_.Reinvigorate(workspace_, &state, step.observation, history_, rng_)) {
-        particles.push_back(std::move(state));
-      }
-    }
-  }
+  Reinvigorate(action, &particles);
   if (particles.empty()) {
     SetRootParticles({});
     return false;
   }
-  // Keep the subtree below the child: copy it, depth first, into fresh arrays.
+  root_particles_ = std::move(particles);
+  next_particles_.clear();
+  if (child < 0) {
+    observation_nodes_.clear();
+    action_nodes_.clear();
+    root_ = NewObservationNode(observation, root_particles_.front());
+  } else {
+    KeepSubtree(child);
+  }
+  return true;
+}
+
+template <typename State, typename Workspace>
+void Pomcp<State, Workspace>::Reinvigorate(int action, std::vector<State>* particles) {
+  // States of the old belief stepped with the real action, made consistent with the real
+  // observation by the problem.
+  const int wanted = config_.min_root_particles;
+  if (static_cast<int>(particles->size()) >= wanted || root_particles_.empty()) return;
+  const int needed = wanted - static_cast<int>(particles->size());
+  for (int attempt = 0; attempt < needed * config_.reinvigoration_attempts &&
+                        static_cast<int>(particles->size()) < wanted;
+       ++attempt) {
+    State state = root_particles_[rng_.UniformInt(static_cast<int>(root_particles_.size()))];
+    const StepResult step = problem_.Step(workspace_, state, action, rng_);
+    if (problem_.Reinvigorate(workspace_, &state, step.observation, history_, rng_)) {
+      particles->push_back(std::move(state));
+    }
+  }
+}
+
+template <typename State, typename Workspace>
+void Pomcp<State, Workspace>::KeepSubtree(int child) {
   std::vector<ObservationNode> old_observations;
   std::vector<ActionNode> old_actions;
   old_observations.swap(observation_nodes_);
   old_actions.swap(action_nodes_);
-  next_particles_.clear();
-  root_particles_ = std::move(particles);
-  if (child < 0) {
-    root_ = NewObservationNode(observation, root_particles_.front());
-    return true;
-  }
   observation_nodes_.reserve(old_observations.size());
   action_nodes_.reserve(old_actions.size());
-  // Copies node `old` and, below it, everything; returns its new index.
-  auto copy = [&](auto&& self, int old) -> int {
-    const ObservationNode& from = old_observations[old];
-    const int index = static_cast<int>(observation_nodes_.size());
-    observation_nodes_.push_back(from);
-    observation_nodes_[index].next_sibling = -1;
-    observation_nodes_[index].first_action = static_cast<int32_t>(action_nodes_.size());
-    for (int i = 0; i < from.num_actions; ++i) {
-      ActionNode q = old_actions[from.first_action + i];
-      q.first_child = -1;
-      action_nodes_.push_back(q);
+  root_ = CopySubtree(old_observations, old_actions, child);
+}
+
+template <typename State, typename Workspace>
+int Pomcp<State, Workspace>::CopySubtree(const std::vector<ObservationNode>& old_observations,
+                                         const std::vector<ActionNode>& old_actions, int old) {
+  const ObservationNode& from = old_observations[old];
+  const int index = static_cast<int>(observation_nodes_.size());
+  observation_nodes_.push_back(from);
+  observation_nodes_[index].next_sibling = -1;
+  observation_nodes_[index].first_action = static_cast<int32_t>(action_nodes_.size());
+  for (int i = 0; i < from.num_actions; ++i) {
+    ActionNode q = old_actions[from.first_action + i];
+    q.first_child = -1;
+    action_nodes_.push_back(q);
+  }
+  for (int i = 0; i < from.num_actions; ++i) {
+    // Children in their original order, so the copy searches exactly as the original would.
+    std::vector<int> children;
+    for (int c = old_actions[from.first_action + i].first_child; c >= 0;
+         c = old_observations[c].next_sibling) {
+      children.push_back(c);
     }
-    for (int i = 0; i < from.num_actions; ++i) {
-      // Children in their original order, so the copy searches exactly as the original would.
-      std::vector<int> children;
-      for (int c = old_actions[from.first_action + i].first_child; c >= 0;
-           c = old_observations[c].next_sibling) {
-        children.push_back(c);
-      }
-      int32_t head = -1;
-      for (auto it = children.rbegin(); it != children.rend(); ++it) {
-        const int copied = self(self, *it);
-        observation_nodes_[copied].next_sibling = head;
-        head = copied;
-      }
-      action_nodes_[observation_nodes_[index].first_action + i].first_child = head;
+    int32_t head = -1;
+    for (auto it = children.rbegin(); it != children.rend(); ++it) {
+      const int copied = CopySubtree(old_observations, old_actions, *it);
+      observation_nodes_[copied].next_sibling = head;
+      head = copied;
     }
-    return index;
-  };
-  root_ = copy(copy, child);
-  return true;
+    action_nodes_[observation_nodes_[index].first_action + i].first_child = head;
+  }
+  return index;
 }
 
 template <typename State, typename Workspace>
