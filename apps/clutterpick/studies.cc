@@ -62,6 +62,7 @@ std::string StudyFingerprint(const std::vector<std::string>& files,
   study["seed"] = planning.seed;
   study["allow_unstable"] = planning.allow_unstable;
   study["reuse_tree"] = planning.reuse_tree;
+  study["search_threads"] = planning.search_threads;
   study["pictures"] = pictures;
   return study.dump(1) + "\n";
 }
