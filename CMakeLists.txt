@@ -87,6 +87,7 @@ target_link_libraries(clutterpick_cell
 # --- world: the MuJoCo simulation of the cell --------------------------------------------------
 add_library(clutterpick_world
   src/world/mjcf.cc
+  src/world/mujoco_guard.cc
   src/world/controllers.cc
   src/world/outcome.cc
   src/world/render.cc

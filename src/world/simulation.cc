@@ -1,3 +1,5 @@
+#include <mutex>
+
 #include "world_impl.h"
 
 namespace clutterpick::world {
@@ -68,10 +70,8 @@ void World::Impl::UpdateTableContacts() {
 bool World::Impl::Step() {
   if (fault) return false;
   UpdateTableContacts();
-  try {
-    mj_step(m, d);
-  } catch (const std::runtime_error& error) {
-    fault = fmt::format("MuJoCo error at t = {:.3f} s: {}", d->time, error.what());
+  if (const auto error = GuardMujoco([this] { mj_step(m, d); })) {
+    fault = fmt::format("MuJoCo error at t = {:.3f} s: {}", d->time, *error);
     return false;
   }
   int warnings = 0;
@@ -130,8 +130,11 @@ bool World::Impl::Run(double duration_s, const std::function<void(double)>& cont
 
 // Kinematics of the current qpos, so positions read from mjData are up to date.
 void World::Impl::Sync() {
+  if (fault) return;
   UpdateTableContacts();
-  mj_forward(m, d);
+  if (const auto error = GuardMujoco([this] { mj_forward(m, d); })) {
+    fault = fmt::format("MuJoCo error at t = {:.3f} s: {}", d->time, *error);
+  }
 }
 
 // Speeds of box i from its free joint's velocity (linear m/s, angular rad/s).
@@ -259,20 +262,26 @@ World::World(const core::Scene& scene, const WorldConfig& config)
   mj_makeEmptyFileVFS(vfs.get(), kFile, static_cast<int>(w.mjcf.size()));
   const int file = mj_findFileVFS(vfs.get(), kFile);
   std::memcpy(vfs->filedata[file], w.mjcf.data(), w.mjcf.size());
+  // MuJoCo's compiler catches its engine's errors itself (a handler of its own thread) and
+  // reports them in `error`, as its parser does.
   char error[1000] = "";
-  try {
+  {
     // Worlds are built on several threads at once (dataset generation); MuJoCo 2.2 does not
     // promise that its XML compiler is reentrant, so one compiles at a time.
     static std::mutex compile_mutex;
     const std::lock_guard<std::mutex> lock(compile_mutex);
     w.m = mj_loadXML(kFile, vfs.get(), error, sizeof(error));
-  } catch (const std::runtime_error& e) {
-    std::snprintf(error, sizeof(error), "%s", e.what());
   }
   mj_deleteVFS(vfs.get());
   if (!w.m)
     throw core::InputError(scene.name, "", std::string("MuJoCo rejected the scene: ") + error);
-  w.d = mj_makeData(w.m);
+  if (config.stack_mjtnums > 0) w.m->nstack = config.stack_mjtnums;
+  const auto make_error = GuardMujoco([&w] { w.d = mj_makeData(w.m); });
+  if (make_error || !w.d) {
+    throw core::InputError(scene.name, "",
+                           "MuJoCo could not make the simulation's data: " +
+                               make_error.value_or("its buffers are too large"));
+  }
 
   for (size_t i = 0; i < w.boxes.size(); ++i) {
     const std::string name = fmt::format("obj{}", i);

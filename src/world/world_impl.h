@@ -9,7 +9,6 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
-#include <mutex>
 #include <numbers>
 #include <stdexcept>
 
@@ -19,6 +18,7 @@
 #include "clutterpick/core/error.h"
 #include "clutterpick/world/world.h"
 #include "contact_bits.h"
+#include "mujoco_guard.h"
 
 namespace clutterpick::world {
 
@@ -49,16 +49,6 @@ inline const Vec3 kGripperPark(0.0, 1.5, 1.5);
 // Fraction of a timed move done after `t_s` of `duration_s`, in [0, 1]; 1 for a zero duration.
 inline double Progress(double t_s, double duration_s) {
   return std::min(1.0, t_s / std::max(duration_s, 1e-9));
-}
-
-// MuJoCo reports problems through global callbacks. Route them into exceptions and counters
-// instead of its defaults (write MUJOCO_LOG.TXT; exit() on errors). Installed once.
-inline void InstallMujocoHandlers() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    mju_user_warning = [](const char*) {};  // counted through mjData::warning instead
-    mju_user_error = [](const char* message) { throw std::runtime_error(message); };
-  });
 }
 
 struct HandJoints {
@@ -124,7 +114,8 @@ struct World::Impl {
   bool Run(double duration_s, const std::function<void(double)>& control,
            const std::function<bool()>& done = nullptr);
 
-  // Kinematics of the current qpos, so positions read from mjData are up to date.
+  // Kinematics of the current qpos, so positions read from mjData are up to date; nothing once
+  // the simulation has faulted.
   void Sync();
 
   // Speeds of box i from its free joint's velocity (linear m/s, angular rad/s).

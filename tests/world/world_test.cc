@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <string>
+#include <thread>
 #include <utility>
 
 #include <gtest/gtest.h>
@@ -274,6 +276,37 @@ TEST(WorldTest, ASimulationFaultIsReportedNotACrash) {
   const ActionResult after = world.Execute(core::Grasp{});
   EXPECT_FALSE(after.ok);
   EXPECT_TRUE(after.fault.has_value());
+}
+
+TEST(WorldTest, AMuJoCoErrorIsAFaultAndTheProcessCarriesOn) {
+  // A scratch stack of 1000 numbers holds MuJoCo's forward pass over this pile (the world
+  // builds) but not a step's, so mj_step's mj_stackAlloc raises MuJoCo's error "Stack overflow".
+  // It must come back as the world's fault, on whichever thread the world runs, and the next
+  // world must work.
+  auto faulting_world = [] {
+    WorldConfig config;
+    config.stack_mjtnums = 1000;
+    World world(SmallBoxOnLargeTarget(), config);
+    EXPECT_FALSE(world.faulted());
+    const SettleReport settle = world.Settle();
+    EXPECT_TRUE(world.faulted());
+    ASSERT_TRUE(settle.fault.has_value());
+    EXPECT_NE(settle.fault->find("MuJoCo error"), std::string::npos) << *settle.fault;
+    EXPECT_NE(settle.fault->find("Stack overflow"), std::string::npos) << *settle.fault;
+    EXPECT_FALSE(settle.stable);
+    const ActionResult result = world.Slide({0, 0.03, 1});
+    EXPECT_FALSE(result.ok);
+    EXPECT_TRUE(result.fault.has_value());
+  };
+  faulting_world();
+  std::thread(faulting_world).join();
+
+  World next(SmallBoxOnLargeTarget());
+  EXPECT_FALSE(next.faulted());
+  EXPECT_TRUE(next.Settle().stable);
+  const ActionResult slid = next.Slide({0, 0.03, 1});
+  EXPECT_TRUE(slid.ok) << slid.reason;
+  EXPECT_FALSE(slid.fault.has_value());
 }
 
 TEST(WorldTest, SameSceneSameOutcome) {

@@ -38,6 +38,9 @@ struct WorldConfig {
   // MuJoCo 2.2 preallocates its solver: dense matrices grow with the square of the row limit.
   int max_contacts = 500;
   int max_constraint_rows = 1500;
+  // MuJoCo's scratch stack (mjData::stack) in mjtNums; 0: as MuJoCo's compiler sizes it. A
+  // stack too small for a step is a MuJoCo error, which faults the world.
+  int stack_mjtnums = 0;
   double fingertip_friction = 1.0;
   double press_force_n = 5.0;              // the pusher's downward force on the target's top
   double hand_stiffness_n_per_m = 5000.0;  // position-servo gain of the fingertips and gripper
