@@ -30,22 +30,6 @@ struct RowEdge {
   double length, beta;
 };
 
-// The buffers of one prediction, kept per thread so that repeated predictions do not allocate.
-struct Workspace {
-  std::vector<Vec2> footprint;
-  std::vector<Vec2> points;
-  std::vector<Vec2> scratch;
-  std::vector<std::vector<Vec2>> hulls;  // the first `hull_count` are in use
-  std::vector<std::vector<Vec2>> clips;  // the footprint clipped by each of those hulls
-  size_t hull_count = 0;
-  std::vector<std::vector<RowEdge>> edges;  // each hull's, for the rows of the visible grid
-  std::vector<std::array<int, 2>> rows;     // each hull's rows of the grid it may reach
-  std::vector<std::pair<int, int>> hidden;  // one row's hidden cell ranges
-  std::vector<Run> runs;
-  std::vector<int> parent;
-  std::vector<Piece> pieces;
-};
-
 // The silhouette of the part of `box` above `plane_z`, projected through the camera centre
 // onto the horizontal plane z = plane_z, into `hull`.
 void Silhouette(const core::ObjectState& box, double plane_z, double camera_z,
@@ -102,148 +86,222 @@ int Root(std::vector<int>& parent, int r) {
 
 }  // namespace
 
+// The buffers of one prediction.
+struct ObservationWorkspace::Buffers {
+  std::vector<Vec2> footprint;
+  std::vector<Vec2> points;
+  std::vector<Vec2> scratch;
+  std::vector<std::vector<Vec2>> hulls;  // the first `hull_count` are in use
+  std::vector<std::vector<Vec2>> clips;  // the footprint clipped by each of those hulls
+  size_t hull_count = 0;
+  std::vector<std::vector<RowEdge>> edges;  // each hull's, for the rows of the visible grid
+  std::vector<std::array<int, 2>> rows;     // each hull's rows of the grid it may reach
+  std::vector<std::pair<int, int>> hidden;  // one row's hidden cell ranges
+  std::vector<Run> runs;
+  std::vector<int> parent;
+  std::vector<Piece> pieces;
+};
+
+ObservationWorkspace::ObservationWorkspace() : buffers_(std::make_unique<Buffers>()) {}
+ObservationWorkspace::~ObservationWorkspace() = default;
+ObservationWorkspace::ObservationWorkspace(ObservationWorkspace&&) noexcept = default;
+ObservationWorkspace& ObservationWorkspace::operator=(ObservationWorkspace&&) noexcept = default;
+
+namespace {
+
+using Buffers = ObservationWorkspace::Buffers;
+
+// The grid of cells over a top on which its visible part is found: about 2 mm, coarser for a
+// large top, in the top's own frame.
+struct TopGrid {
+  Vec2 size;  // the top's edge lengths
+  int nx, ny;
+  double cx, cy;  // a cell's edge lengths
+  Vec2 ax, ay;    // the top's axes
+
+  explicit TopGrid(const core::OrientedRect& rect)
+      : size(2.0 * rect.half_extent), ax(rect.AxisX()), ay(rect.AxisY()) {
+    double cell = 0.002;
+    while ((size.x() / cell) * (size.y() / cell) > 12000.0) cell *= 1.25;
+    nx = std::max(1, static_cast<int>(std::ceil(size.x() / cell)));
+    ny = std::max(1, static_cast<int>(std::ceil(size.y() / cell)));
+    cx = size.x() / nx;
+    cy = size.y() / ny;
+  }
+};
+
+// The silhouettes of the boxes above object i that overlap its top, into w.hulls (the first
+// w.hull_count), each with the top's footprint clipped by it in w.clips.
+void GatherOccluders(const core::State& state, int i, double camera_z, Buffers& w) {
+  const double top = state.objects[i].Top();
+  w.hull_count = 0;
+  for (int j = 0; j < state.size(); ++j) {
+    const core::ObjectState& other = state.objects[j];
+    if (j == i || !other.present || other.Top() <= top + core::kAboveToleranceM) continue;
+    if (w.hulls.size() <= w.hull_count) w.hulls.resize(w.hull_count + 1);
+    std::vector<Vec2>& hull = w.hulls[w.hull_count];
+    Silhouette(other, top, camera_z, &w.points, &hull);
+    if (hull.size() < 3) continue;
+    if (w.clips.size() <= w.hull_count) {
+      // Room for any clip of a rectangle by a box's silhouette (at most 4 + 8 corners, and a
+      // clip's pass sizes its buffer for twice its input), so that a new state's clip does
+      // not grow it.
+      w.clips.emplace_back().reserve(24);
+    }
+    core::ClipConvexInto(w.footprint, hull, &w.clips[w.hull_count], &w.scratch);
+    if (core::PolygonArea(w.clips[w.hull_count]) > 0.0) ++w.hull_count;
+  }
+}
+
+// Per occluder, its edges for the grid's rows and the rows it may reach: a row whose centre line
+// passes a row or more beside the hull hides none of its cells (RowInterval finds nothing
+// there), so only the rows within a row of the hull's extent along ay.
+void PrepareOccluderRows(const core::OrientedRect& rect, const TopGrid& g, Buffers& w) {
+  if (w.edges.size() < w.hull_count) w.edges.resize(w.hull_count);
+  w.rows.resize(w.hull_count);
+  for (size_t h = 0; h < w.hull_count; ++h) {
+    RowEdgesInto(w.hulls[h], g.cx * g.ax, &w.edges[h]);
+    double v_lo = std::numeric_limits<double>::infinity(), v_hi = -v_lo;
+    for (const Vec2& p : w.hulls[h]) {
+      const double v = (p - rect.center).dot(g.ay);
+      v_lo = std::min(v_lo, v);
+      v_hi = std::max(v_hi, v);
+    }
+    const double from = (v_lo + 0.5 * g.size.y()) / g.cy - 0.5,
+                 to = (v_hi + 0.5 * g.size.y()) / g.cy - 0.5;
+    w.rows[h] = {from > g.ny ? g.ny : std::max(0, static_cast<int>(std::floor(from)) - 1),
+                 to < 0.0 ? -1 : std::min(g.ny - 1, static_cast<int>(std::ceil(to)) + 1)};
+  }
+}
+
+// Per row of cell centres, the cells no silhouette hides, as runs into w.runs.
+void VisibleRuns(const core::OrientedRect& rect, const TopGrid& g, Buffers& w) {
+  PrepareOccluderRows(rect, g, w);
+  const Vec2 step = g.cx * g.ax;
+  w.runs.clear();
+  for (int j = 0; j < g.ny; ++j) {
+    const Vec2 q = rect.center - 0.5 * g.size.x() * g.ax +
+                   (-0.5 * g.size.y() + (j + 0.5) * g.cy) * g.ay + 0.5 * step;
+    w.hidden.clear();
+    for (size_t h = 0; h < w.hull_count; ++h) {
+      if (j < w.rows[h][0] || j > w.rows[h][1]) continue;
+      int i0, i1;
+      if (RowInterval(w.edges[h], q, g.nx, 1e-9, &i0, &i1)) w.hidden.emplace_back(i0, i1);
+    }
+    std::sort(w.hidden.begin(), w.hidden.end());
+    int next = 0;  // the first cell not yet covered or passed
+    for (const auto& [i0, i1] : w.hidden) {
+      if (i0 > next) w.runs.push_back({j, next, i0 - 1});
+      next = std::max(next, i1 + 1);
+    }
+    if (next < g.nx) w.runs.push_back({j, next, g.nx - 1});
+  }
+}
+
+// The runs joined into pieces where they share a column with a run of the row before, into
+// w.pieces (indexed by each piece's root run; the others are empty).
+void JoinRunsIntoPieces(const TopGrid& g, Buffers& w) {
+  std::vector<int>& parent = w.parent;
+  parent.resize(w.runs.size());
+  for (size_t r = 0; r < w.runs.size(); ++r) parent[r] = static_cast<int>(r);
+  for (size_t r = 0, above = 0; r < w.runs.size(); ++r) {
+    const Run& run = w.runs[r];
+    while (above < r && w.runs[above].j < run.j - 1) ++above;
+    for (size_t o = above; o < r && w.runs[o].j == run.j - 1; ++o) {
+      if (w.runs[o].i0 <= run.i1 && run.i0 <= w.runs[o].i1) {
+        parent[Root(parent, static_cast<int>(o))] = Root(parent, static_cast<int>(r));
+      }
+    }
+  }
+  w.pieces.assign(w.runs.size(), Piece{0, g.nx, -1, g.ny, -1});
+  for (size_t r = 0; r < w.runs.size(); ++r) {
+    const Run& run = w.runs[r];
+    Piece& piece = w.pieces[Root(parent, static_cast<int>(r))];
+    piece.cells += run.i1 - run.i0 + 1;
+    piece.i_lo = std::min(piece.i_lo, run.i0);
+    piece.i_hi = std::max(piece.i_hi, run.i1);
+    piece.j_lo = std::min(piece.j_lo, run.j);
+    piece.j_hi = std::max(piece.j_hi, run.j);
+  }
+}
+
+// The visible part of a partly hidden top: pieces smaller than a segmented region are dropped,
+// as segmentation drops them, and the rest bounded in the box's own frame.
+void BoundVisiblePart(const core::OrientedRect& rect, double min_visible_area_m2, Buffers& w,
+                      PredictedBox* out) {
+  const TopGrid g(rect);
+  VisibleRuns(rect, g, w);
+  JoinRunsIntoPieces(g, w);
+  double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
+  long kept_cells = 0;
+  for (const Piece& piece : w.pieces) {
+    if (piece.cells == 0 || piece.cells * g.cx * g.cy < min_visible_area_m2) continue;
+    kept_cells += piece.cells;
+    lo[0] = std::min(lo[0], -0.5 * g.size.x() + piece.i_lo * g.cx);
+    hi[0] = std::max(hi[0], -0.5 * g.size.x() + piece.i_hi * g.cx + g.cx);
+    lo[1] = std::min(lo[1], -0.5 * g.size.y() + piece.j_lo * g.cy);
+    hi[1] = std::max(hi[1], -0.5 * g.size.y() + piece.j_hi * g.cy + g.cy);
+  }
+  out->visible_area_m2 = kept_cells * g.cx * g.cy;
+  out->visible_fraction = out->visible_area_m2 / rect.Area();
+  out->visible = kept_cells > 0;
+  if (!out->visible) return;
+  out->center = rect.center + 0.5 * (lo[0] + hi[0]) * g.ax + 0.5 * (lo[1] + hi[1]) * g.ay;
+  out->size = Vec2(hi[0] - lo[0], hi[1] - lo[1]);
+}
+
+// What the camera shows of object i (present).
+PredictedBox PredictBox(const core::State& state, int i, double camera_z,
+                        double min_visible_area_m2, Buffers& w) {
+  const core::ObjectState& box = state.objects[i];
+  const core::OrientedRect rect = box.Geometry().Footprint();
+  core::RectPolygonInto(rect, &w.footprint);
+  GatherOccluders(state, i, camera_z, w);
+  PredictedBox out;
+  const double area = rect.Area();
+  out.visible_area_m2 =
+      std::max(0.0, area - core::CoveredAreaOfClips(w.footprint, w.hulls, w.clips, w.hull_count));
+  out.visible_fraction = out.visible_area_m2 / area;
+  out.visible = out.visible_area_m2 > min_visible_area_m2;
+  out.yaw = core::WrapHalfTurn(box.yaw);
+  if (!out.visible) return out;
+  if (w.hull_count == 0) {
+    out.center = rect.center;
+    out.size = 2.0 * rect.half_extent;
+    return out;
+  }
+  BoundVisiblePart(rect, min_visible_area_m2, w, &out);
+  return out;
+}
+
+}  // namespace
+
+void PredictObservationInto(const core::State& state, const cell::CameraIntrinsics& camera,
+                            ObservationWorkspace& workspace, std::vector<PredictedBox>* predicted,
+                            double min_visible_area_m2) {
+  predicted->assign(state.objects.size(), PredictedBox{});
+  for (int i = 0; i < state.size(); ++i) {
+    if (!state.objects[i].present) continue;
+    (*predicted)[i] =
+        PredictBox(state, i, camera.camera_height_m, min_visible_area_m2, workspace.buffers());
+  }
+}
+
 std::vector<PredictedBox> PredictObservation(const core::State& state,
                                              const cell::CameraIntrinsics& camera,
                                              double min_visible_area_m2) {
   std::vector<PredictedBox> predicted;
-  PredictObservationInto(state, camera, &predicted, min_visible_area_m2);
+  ObservationWorkspace workspace;
+  PredictObservationInto(state, camera, workspace, &predicted, min_visible_area_m2);
   return predicted;
 }
 
 void PredictObservationInto(const core::State& state, const cell::CameraIntrinsics& camera,
-                            std::vector<PredictedBox>* predicted_out, double min_visible_area_m2) {
-  thread_local Workspace w;
-  std::vector<PredictedBox>& predicted = *predicted_out;
-  const double camera_z = camera.camera_height_m;
-  predicted.assign(state.objects.size(), PredictedBox{});
-  for (int i = 0; i < state.size(); ++i) {
-    const core::ObjectState& box = state.objects[i];
-    if (!box.present) continue;
-    const double top = box.Top();
-    const core::OrientedRect rect = box.Geometry().Footprint();
-    core::RectPolygonInto(rect, &w.footprint);
-    const std::vector<Vec2>& footprint = w.footprint;
-    std::vector<std::vector<Vec2>>& hulls = w.hulls;
-    w.hull_count = 0;
-    for (int j = 0; j < state.size(); ++j) {
-      const core::ObjectState& other = state.objects[j];
-      if (j == i || !other.present || other.Top() <= top + core::kAboveToleranceM) continue;
-      if (hulls.size() <= w.hull_count) hulls.resize(w.hull_count + 1);
-      std::vector<Vec2>& hull = hulls[w.hull_count];
-      Silhouette(other, top, camera_z, &w.points, &hull);
-      if (hull.size() < 3) continue;
-      if (w.clips.size() <= w.hull_count) {
-        // Room for any clip of a rectangle by a box's silhouette (at most 4 + 8 corners, and a
-        // clip's pass sizes its buffer for twice its input), so that a new state's clip does
-        // not grow it.
-        w.clips.emplace_back().reserve(24);
-      }
-      core::ClipConvexInto(footprint, hull, &w.clips[w.hull_count], &w.scratch);
-      if (core::PolygonArea(w.clips[w.hull_count]) > 0.0) ++w.hull_count;
-    }
-    PredictedBox& out = predicted[i];
-    const double area = rect.Area();
-    out.visible_area_m2 =
-        std::max(0.0, area - core::CoveredAreaOfClips(footprint, hulls, w.clips, w.hull_count));
-    out.visible_fraction = out.visible_area_m2 / area;
-    out.visible = out.visible_area_m2 > min_visible_area_m2;
-    out.yaw = core::WrapHalfTurn(box.yaw);
-    if (!out.visible) continue;
-
-    if (w.hull_count == 0) {
-      out.center = rect.center;
-      out.size = 2.0 * rect.half_extent;
-      continue;
-    }
-
-    // The visible part on a grid over the top: pieces smaller than a segmented region are
-    // dropped, as segmentation drops them, and the rest bounded in the box's own frame.
-    const Vec2 size = 2.0 * rect.half_extent;
-    double cell = 0.002;
-    while ((size.x() / cell) * (size.y() / cell) > 12000.0) cell *= 1.25;
-    const int nx = std::max(1, static_cast<int>(std::ceil(size.x() / cell)));
-    const int ny = std::max(1, static_cast<int>(std::ceil(size.y() / cell)));
-    const double cx = size.x() / nx;
-    const double cy = size.y() / ny;
-    const Vec2 ax = rect.AxisX();
-    const Vec2 ay = rect.AxisY();
-    // Per row of cell centres, the cells no silhouette hides, as runs; then the runs joined
-    // into pieces where they share a column with a run of the row before.
-    const Vec2 step = cx * ax;
-    w.runs.clear();
-    if (w.edges.size() < w.hull_count) w.edges.resize(w.hull_count);
-    w.rows.resize(w.hull_count);
-    for (size_t h = 0; h < w.hull_count; ++h) {
-      RowEdgesInto(hulls[h], step, &w.edges[h]);
-      // A row whose centre line passes a row or more beside the hull hides none of its cells
-      // (RowInterval finds nothing there): the rows within a row of the hull's extent along ay.
-      double v_lo = std::numeric_limits<double>::infinity(), v_hi = -v_lo;
-      for (const Vec2& p : hulls[h]) {
-        const double v = (p - rect.center).dot(ay);
-        v_lo = std::min(v_lo, v);
-        v_hi = std::max(v_hi, v);
-      }
-      const double from = (v_lo + 0.5 * size.y()) / cy - 0.5,
-                   to = (v_hi + 0.5 * size.y()) / cy - 0.5;
-      w.rows[h] = {from > ny ? ny : std::max(0, static_cast<int>(std::floor(from)) - 1),
-                   to < 0.0 ? -1 : std::min(ny - 1, static_cast<int>(std::ceil(to)) + 1)};
-    }
-    for (int j = 0; j < ny; ++j) {
-      const Vec2 q =
-          rect.center - 0.5 * size.x() * ax + (-0.5 * size.y() + (j + 0.5) * cy) * ay + 0.5 * step;
-      w.hidden.clear();
-      for (size_t h = 0; h < w.hull_count; ++h) {
-        if (j < w.rows[h][0] || j > w.rows[h][1]) continue;
-        int i0, i1;
-        if (RowInterval(w.edges[h], q, nx, 1e-9, &i0, &i1)) w.hidden.emplace_back(i0, i1);
-      }
-      std::sort(w.hidden.begin(), w.hidden.end());
-      int next = 0;  // the first cell not yet covered or passed
-      for (const auto& [i0, i1] : w.hidden) {
-        if (i0 > next) w.runs.push_back({j, next, i0 - 1});
-        next = std::max(next, i1 + 1);
-      }
-      if (next < nx) w.runs.push_back({j, next, nx - 1});
-    }
-    std::vector<int>& parent = w.parent;
-    parent.resize(w.runs.size());
-    for (size_t r = 0; r < w.runs.size(); ++r) parent[r] = static_cast<int>(r);
-    for (size_t r = 0, above = 0; r < w.runs.size(); ++r) {
-      const Run& run = w.runs[r];
-      while (above < r && w.runs[above].j < run.j - 1) ++above;
-      for (size_t o = above; o < r && w.runs[o].j == run.j - 1; ++o) {
-        if (w.runs[o].i0 <= run.i1 && run.i0 <= w.runs[o].i1) {
-          parent[Root(parent, static_cast<int>(o))] = Root(parent, static_cast<int>(r));
-        }
-      }
-    }
-    w.pieces.assign(w.runs.size(), Piece{0, nx, -1, ny, -1});
-    for (size_t r = 0; r < w.runs.size(); ++r) {
-      const Run& run = w.runs[r];
-      Piece& piece = w.pieces[Root(parent, static_cast<int>(r))];
-      piece.cells += run.i1 - run.i0 + 1;
-      piece.i_lo = std::min(piece.i_lo, run.i0);
-      piece.i_hi = std::max(piece.i_hi, run.i1);
-      piece.j_lo = std::min(piece.j_lo, run.j);
-      piece.j_hi = std::max(piece.j_hi, run.j);
-    }
-    double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
-    long kept_cells = 0;
-    for (const Piece& piece : w.pieces) {
-      if (piece.cells == 0 || piece.cells * cx * cy < min_visible_area_m2) continue;
-      kept_cells += piece.cells;
-      lo[0] = std::min(lo[0], -0.5 * size.x() + piece.i_lo * cx);
-      hi[0] = std::max(hi[0], -0.5 * size.x() + piece.i_hi * cx + cx);
-      lo[1] = std::min(lo[1], -0.5 * size.y() + piece.j_lo * cy);
-      hi[1] = std::max(hi[1], -0.5 * size.y() + piece.j_hi * cy + cy);
-    }
-    out.visible_area_m2 = kept_cells * cx * cy;
-    out.visible_fraction = out.visible_area_m2 / area;
-    out.visible = kept_cells > 0;
-    if (!out.visible) continue;
-    out.center = rect.center + 0.5 * (lo[0] + hi[0]) * ax + 0.5 * (lo[1] + hi[1]) * ay;
-    out.size = Vec2(hi[0] - lo[0], hi[1] - lo[1]);
-  }
+                            std::vector<PredictedBox>* predicted, double min_visible_area_m2) {
+  // The bridge's one hidden workspace per thread, so that the planner's loop does not allocate
+  // until it passes its own; this overload goes then.
+  thread_local ObservationWorkspace workspace;
+  PredictObservationInto(state, camera, workspace, predicted, min_visible_area_m2);
 }
 
 double ObservationError(const std::vector<PredictedBox>& predicted,

@@ -126,10 +126,19 @@ TEST(ObservationModelTest, TheVisiblePartsAreTheCellsARayFromTheCameraReaches) {
   const double min_area = 1.0e-4;
   core::Rng rng(11);
   int partly = 0, boxes = 0, same = 0;
+  // One workspace for every heap, as a search thread keeps it: nothing of one prediction may
+  // leak into the next, so a fresh workspace predicts the same.
+  ObservationWorkspace workspace;
+  std::vector<PredictedBox> predicted;
   for (int trial = 0; trial < 400; ++trial) {
     const core::State state = RandomHeap(rng);
-    const std::vector<PredictedBox> predicted = PredictObservation(state, camera, min_area);
+    PredictObservationInto(state, camera, workspace, &predicted, min_area);
+    const std::vector<PredictedBox> fresh = PredictObservation(state, camera, min_area);
+    ASSERT_EQ(predicted.size(), fresh.size());
     for (int i = 0; i < state.size(); ++i) {
+      EXPECT_EQ(predicted[i].visible, fresh[i].visible);
+      EXPECT_EQ(predicted[i].visible_area_m2, fresh[i].visible_area_m2);
+      EXPECT_EQ(predicted[i].center, fresh[i].center);
       if (!state.objects[i].present) {
         EXPECT_FALSE(predicted[i].visible);
         continue;

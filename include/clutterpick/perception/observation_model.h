@@ -1,5 +1,6 @@
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "clutterpick/cell/camera.h"
@@ -21,12 +22,34 @@ struct PredictedBox {
   double visible_fraction = 0.0;
 };
 
-// One entry per object of the state (absent objects are not visible). A top is visible when
-// more than `min_visible_area_m2` of it can be seen (segmentation's smallest region).
+// The scratch of a prediction: grown by the first predictions, then reused without allocating.
+// A caller that predicts often (the planner's search) keeps one per thread and passes it in.
+class ObservationWorkspace {
+ public:
+  ObservationWorkspace();
+  ~ObservationWorkspace();
+  ObservationWorkspace(ObservationWorkspace&&) noexcept;
+  ObservationWorkspace& operator=(ObservationWorkspace&&) noexcept;
+
+  struct Buffers;  // observation_model.cc
+  Buffers& buffers() { return *buffers_; }
+
+ private:
+  std::unique_ptr<Buffers> buffers_;
+};
+
+// One entry per object of the state (absent objects are not visible), into `predicted`. A top is
+// visible when more than `min_visible_area_m2` of it can be seen (segmentation's smallest
+// region).
+void PredictObservationInto(const core::State& state, const cell::CameraIntrinsics& camera,
+                            ObservationWorkspace& workspace, std::vector<PredictedBox>* predicted,
+                            double min_visible_area_m2 = 1.0e-4);
+// The same with a workspace of its own (allocates on every call).
 std::vector<PredictedBox> PredictObservation(const core::State& state,
                                              const cell::CameraIntrinsics& camera,
                                              double min_visible_area_m2 = 1.0e-4);
-// The same into `predicted`: no allocation once its buffers have grown (the planner's hot loop).
+// The same into `predicted` with a hidden workspace per thread: the planner's old call, kept
+// until it passes a workspace of each search thread's; then this overload goes.
 void PredictObservationInto(const core::State& state, const cell::CameraIntrinsics& camera,
                             std::vector<PredictedBox>* predicted,
                             double min_visible_area_m2 = 1.0e-4);
