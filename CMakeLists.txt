@@ -102,6 +102,10 @@ target_link_libraries(clutterpick_world
 add_library(clutterpick_perception
   src/perception/belief.cc
   src/perception/depth_view.cc
+  src/perception/grasp_maps.cc
+  src/perception/grasp_masks.cc
+  src/perception/grasp_rotation.cc
+  src/perception/grasp_score.cc
   src/perception/graspability.cc
   src/perception/hypotheses.cc
   src/perception/observation_model.cc

@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -34,8 +35,8 @@ struct GraspabilityConfig {
   double slant_step_deg = 5.0;
   double image_cell_m = 0.002;  // map resolution on a camera image (about one pixel)
   double state_cell_m = 0.004;  // on a predicted state (the planner's hot loop)
-  // AVX2 kernels where the CPU has them; false: one cell at a time, the same results bit for
-  // bit (the tests compare the two).
+  // The AVX2 kernel of the maps' rotation where the CPU has it; false: one cell at a time, the
+  // same results bit for bit (the tests compare the two).
   bool avx2 = true;
 };
 
@@ -61,6 +62,11 @@ inline constexpr uint8_t kCellCollision = 2;
 class GraspabilityEvaluator {
  public:
   explicit GraspabilityEvaluator(const GraspabilityConfig& config = {});
+  ~GraspabilityEvaluator();
+  GraspabilityEvaluator(const GraspabilityEvaluator& other);
+  GraspabilityEvaluator& operator=(const GraspabilityEvaluator& other);
+  GraspabilityEvaluator(GraspabilityEvaluator&&) noexcept;
+  GraspabilityEvaluator& operator=(GraspabilityEvaluator&&) noexcept;
 
   // `classify(xy)` returns kCellObject and/or kCellCollision bits for a table-plane point.
   // `own_top` is the object's top (the fingers close outside it); `center` is the centre of
@@ -85,75 +91,12 @@ class GraspabilityEvaluator {
   const GraspabilityConfig& config() const { return config_; }
 
  private:
-  // Whether the hand-written AVX2 paths run: configured so and the CPU has AVX2.
-  bool UseAvx2() const;
-  // The maps' geometry: an axis-aligned base map of (2 half_base + 1)^2 cells around `center`,
-  // resampled per orientation into a rotated map of (2 half_rotated + 1)^2 cells.
-  struct Layout {
-    core::Vec2 center = core::Vec2::Zero();
-    double cell_m = 0.0;
-    int half_base = 0;
-    int half_rotated = 0;
-    // Every cell of the object lies within this many columns of the centre (a state's boxes
-    // are exact rectangles; an image's segmentation is bounded only by the map).
-    int object_reach = 0;
-    int n_base() const { return 2 * half_base + 1; }
-    int n() const { return 2 * half_rotated + 1; }
-  };
-  Layout MakeLayout(const core::Vec2& center, double radius_m, double cell_m) const;
-  // How far the search reaches, in cells of `cell_m`: the blur's half-width, the window of
-  // gripper centres around the map's centre (with the blur), half a finger's width (with its
-  // margin), and so the band of rows above and below the centre row that the masks read.
-  struct Reach {
-    int blur_half = 0;
-    int center_reach = 0;
-    int finger_pad_half = 0;
-    int band() const { return center_reach + finger_pad_half; }
-  };
-  Reach ReachCells(double cell_m) const;
-  // How many columns either side of the rotated map's centre the search reads.
-  int ColumnHalf(const Layout& layout) const;
-  // Slides the masks over base_ at every orientation (around the object's own axes first, when
-  // given, then the fixed fan) and opening; returns as soon as a score exceeds `stop_above`.
-  GraspEvaluation Search(const Layout& layout, const core::OrientedRect& own_top, double stop_above,
-                         std::optional<double> object_yaw);
-
-  // Which base cell each rotated cell of the band samples at closing direction `yaw` (-1:
-  // outside the base map), kept for the directions asked most: the fixed fan's are the same for
-  // every state of a box.
-  struct SampleTableEntry {
-    double yaw = 0.0;
-    double cell_m = 0.0;
-    int half_base = 0, half_rotated = 0, row_lo = 0, row_hi = 0, col_lo = 0, col_hi = 0;
-    long uses = 0;
-    std::vector<int32_t> index;  // [row - row_lo][col - col_lo]
-  };
-  const int32_t* SampleTable(const Layout& layout, double yaw, int row_lo, int row_hi, int col_lo,
-                             int col_hi);
+  // The search's maps and tables (graspability.cc): scratch, grown by the first evaluations and
+  // reused; a copied evaluator starts with its own.
+  struct Buffers;
 
   GraspabilityConfig config_;
-  std::vector<SampleTableEntry> sample_tables_;
-  long sample_table_misses_ = 0;
-  std::vector<float> height_;       // height map of a state's boxes
-  std::vector<int> top_box_;        // which box is highest in each cell
-  std::vector<int> order_;          // boxes, lowest first
-  std::vector<double> yaws_;        // the closing directions searched
-  std::vector<double> slants_deg_;  // each one's angle from the nearest of the object's sides
-  std::vector<uint8_t> base_;       // axis-aligned map around the object
-  std::vector<uint8_t> rotated_;    // the same map in the gripper's frame
-  std::vector<int> object_sum_;     // integral images of the rotated map
-  std::vector<int> collision_sum_;
-  std::vector<int> band_object_;  // per row of centres: the rows the masks span, summed
-  std::vector<int> band_collision_;
-  std::vector<double> own_lo_;  // per row of jaw centres: the object's span between the pads
-  std::vector<double> own_hi_;
-  std::vector<uint8_t> own_in_band_;  // ... when it reaches between them at all
-  std::vector<float> graspable_;      // binary graspable map of one opening
-  std::vector<uint8_t> pass_;         // a row of centres' mask tests, eight at a time
-  std::vector<uint8_t> row_any_;      // rows of graspable_ with a graspable centre
-  std::vector<float> row_blurred_;
-  std::vector<float> blurred_;
-  std::vector<float> kernel_;
+  std::unique_ptr<Buffers> buffers_;
 };
 
 }  // namespace clutterpick::perception
