@@ -1,7 +1,5 @@
 #include "grasp_rotation.h"
 
-#include <immintrin.h>
-
 #include <algorithm>
 #include <cmath>
 
@@ -44,54 +42,32 @@ int SampleCell(int i, const Vec2& ax, const Vec2& row, int half_base, int n_base
   return inside ? bj * n_base + bi : -1;
 }
 
-// RoundHalfAway of four values, as BaseCell rounds them; false where one lies within 1e-9 of a
-// half (BaseCell then divides, as the rotation's exact arithmetic does).
-__attribute__((target("avx2"), always_inline)) inline bool RoundFour(__m256d v, __m128i* cells) {
-  const __m256d sign = _mm256_set1_pd(-0.0);
-  const __m128i t = _mm256_cvttpd_epi32(v);
-  const __m256d fraction = _mm256_sub_pd(v, _mm256_cvtepi32_pd(t));
-  const __m256d off_half =
-      _mm256_andnot_pd(sign, _mm256_sub_pd(_mm256_andnot_pd(sign, fraction), _mm256_set1_pd(0.5)));
-  if (_mm256_movemask_pd(_mm256_cmp_pd(off_half, _mm256_set1_pd(1e-9), _CMP_LT_OQ)) != 0) {
-    return false;
+// SampleCell for the columns [i0, i1] of a row (`i` from the centre), into `out`: the roundings
+// as BaseCell makes them, in a loop the compiler vectorises; where a value came within 1e-9 of
+// a half (rare), the row again by SampleCell. Built also for AVX2, chosen by the processor at
+// load time: without it the conversions between double and int do not vectorise, and the
+// search takes a fifth more instructions (docs/perception.md).
+__attribute__((target_clones("avx2", "default"))) void SampleRow(int i0, int i1, const Vec2& ax,
+                                                                 const Vec2& row, int half_base,
+                                                                 int n_base, double cell_m,
+                                                                 int32_t* out) {
+  const double ax_x = ax.x(), ax_y = ax.y(), row_x = row.x(), row_y = row.y();
+  int near_half = 0;
+  for (int k = 0; k <= i1 - i0; ++k) {
+    const double column = i0 + k;
+    const double vx = column * ax_x + row_x, vy = column * ax_y + row_y;
+    const int tx = static_cast<int>(vx), ty = static_cast<int>(vy);
+    const double fx = vx - tx, fy = vy - ty;
+    near_half |= static_cast<int>(std::abs(std::abs(fx) - 0.5) < 1e-9) |
+                 static_cast<int>(std::abs(std::abs(fy) - 0.5) < 1e-9);
+    const int bi = half_base + tx + static_cast<int>(fx >= 0.5) - static_cast<int>(fx <= -0.5);
+    const int bj = half_base + ty + static_cast<int>(fy >= 0.5) - static_cast<int>(fy <= -0.5);
+    const bool inside = (bi >= 0) & (bj >= 0) & (bi < n_base) & (bj < n_base);
+    out[k] = inside ? bj * n_base + bi : -1;
   }
-  const __m256d one = _mm256_set1_pd(1.0);
-  const __m256d up = _mm256_and_pd(_mm256_cmp_pd(fraction, _mm256_set1_pd(0.5), _CMP_GE_OQ), one);
-  const __m256d down =
-      _mm256_and_pd(_mm256_cmp_pd(fraction, _mm256_set1_pd(-0.5), _CMP_LE_OQ), one);
-  *cells = _mm_add_epi32(t, _mm256_cvttpd_epi32(_mm256_sub_pd(up, down)));
-  return true;
-}
-
-// SampleCell for columns [i, i_end] of a row, four at a time: the same products, sums and
-// roundings (no FMA). Returns the first column not done, where a value came near a half. Kept
-// beside the loop of SampleCell because it saves a fifth of a state's evaluation
-// (docs/perception.md).
-__attribute__((target("avx2"))) int SampleRowAvx2(int i, int i_end, const Vec2& ax, const Vec2& row,
-                                                  int half_base, int n_base, int32_t* out) {
-  const __m256d ax_x = _mm256_set1_pd(ax.x()), ax_y = _mm256_set1_pd(ax.y());
-  const __m256d row_x = _mm256_set1_pd(row.x()), row_y = _mm256_set1_pd(row.y());
-  const __m128i base = _mm_set1_epi32(half_base), last = _mm_set1_epi32(n_base - 1);
-  const __m128i stride = _mm_set1_epi32(n_base), outside = _mm_set1_epi32(-1);
-  const __m128i zero = _mm_setzero_si128();
-  const int first = i;
-  for (; i + 3 <= i_end; i += 4) {
-    const __m256d column = _mm256_set_pd(i + 3, i + 2, i + 1, i);
-    __m128i bi, bj;
-    if (!RoundFour(_mm256_add_pd(_mm256_mul_pd(column, ax_x), row_x), &bi) ||
-        !RoundFour(_mm256_add_pd(_mm256_mul_pd(column, ax_y), row_y), &bj)) {
-      break;
-    }
-    bi = _mm_add_epi32(bi, base);
-    bj = _mm_add_epi32(bj, base);
-    const __m128i off =
-        _mm_or_si128(_mm_or_si128(_mm_cmplt_epi32(bi, zero), _mm_cmplt_epi32(bj, zero)),
-                     _mm_or_si128(_mm_cmpgt_epi32(bi, last), _mm_cmpgt_epi32(bj, last)));
-    const __m128i index = _mm_add_epi32(_mm_mullo_epi32(bj, stride), bi);
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + (i - first)),
-                     _mm_blendv_epi8(index, outside, off));
-  }
-  return i;
+  if (!near_half) return;
+  for (int k = 0; k <= i1 - i0; ++k)
+    out[k] = SampleCell(i0 + k, ax, row, half_base, n_base, cell_m);
 }
 
 bool SameBand(const Band& a, const Band& b) {
@@ -116,7 +92,7 @@ SampleTables::Entry& SampleTables::Replace() {
   return entries_.back();
 }
 
-const int32_t* SampleTables::Get(const Layout& layout, double yaw, const Band& band, bool avx2) {
+const int32_t* SampleTables::Get(const Layout& layout, double yaw, const Band& band) {
   for (Entry& entry : entries_) {
     if (entry.yaw == yaw && entry.cell_m == layout.cell_m && entry.half_base == layout.half_base &&
         entry.half_rotated == layout.half_rotated && SameBand(entry.band, band)) {
@@ -140,14 +116,8 @@ const int32_t* SampleTables::Get(const Layout& layout, double yaw, const Band& b
   for (int j = band.row_lo; j <= band.row_hi; ++j) {
     const Vec2 row = (j - half) * ay;
     int32_t* out = entry.index.data() + static_cast<size_t>(j - band.row_lo) * band.cols();
-    int i = band.col_lo;
-    if (avx2) {
-      i = SampleRowAvx2(i - half, band.col_hi - half, ax, row, layout.half_base, n_base, out) +
-          half;
-    }
-    for (; i <= band.col_hi; ++i) {
-      out[i - band.col_lo] = SampleCell(i - half, ax, row, layout.half_base, n_base, layout.cell_m);
-    }
+    SampleRow(band.col_lo - half, band.col_hi - half, ax, row, layout.half_base, n_base,
+              layout.cell_m, out);
   }
   return entry.index.data();
 }

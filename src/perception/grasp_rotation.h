@@ -19,9 +19,8 @@ struct Band {
 class SampleTables {
  public:
   // Which base cell (row-major, -1 outside the base map) each cell of `band` samples at closing
-  // direction `yaw`, [row - row_lo][col - col_lo]; with `avx2`, four columns at a time (the same
-  // values). Valid until the next call.
-  const int32_t* Get(const Layout& layout, double yaw, const Band& band, bool avx2);
+  // direction `yaw`, [row - row_lo][col - col_lo]. Valid until the next call.
+  const int32_t* Get(const Layout& layout, double yaw, const Band& band);
 
  private:
   struct Entry {

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <numbers>
 
-#include "clutterpick/core/cpu.h"
 #include "grasp_maps.h"
 #include "grasp_masks.h"
 #include "grasp_rotation.h"
@@ -105,9 +104,8 @@ DirectionOutcome SearchDirection(const GraspabilityConfig& config, const Layout&
                   std::max(0, half - col_half), std::min(n - 1, half + col_half)};
   const Vec2 ax(std::cos(yaw), std::sin(yaw));
   const Vec2 ay(-ax.y(), ax.x());
-  const bool avx2 = config.avx2 && core::CpuHasAvx2();
   const CellBounds object =
-      RotateBand(w.base, w.tables.Get(layout, yaw, band, avx2), n, band, &w.rotated);
+      RotateBand(w.base, w.tables.Get(layout, yaw, band), n, band, &w.rotated);
   if (object.i_hi < 0) return DirectionOutcome::kNoTop;
   // Steeper than the slants searched around the box's own sides (a direction of the fixed
   // fan), the jaw meets the box at two corners and turns it as it closes; the fingers must

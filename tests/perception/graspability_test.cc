@@ -312,11 +312,8 @@ TEST(GraspabilityTest, ThePlannersSearchOnAStateIsTheWholeMapsSearch) {
   // by a classifier, fills every column from a fresh evaluator's tables. Every box of random
   // piles, one warm evaluator for all of them: the same score and the same grasp, exactly.
   // Besides the piles, a box with neighbours standing about as far off as the open fingers
-  // reach, where the outer columns decide. The general search runs one cell at a time, the
-  // state's with the AVX2 kernels where the CPU has them.
+  // reach, where the outer columns decide.
   GraspabilityEvaluator warm;
-  GraspabilityConfig portable;
-  portable.avx2 = false;
   const double cell_m = warm.config().state_cell_m;
   int compared = 0, posed = 0;
   for (int i = 0; i < 112; ++i) {
@@ -359,7 +356,7 @@ TEST(GraspabilityTest, ThePlannersSearchOnAStateIsTheWholeMapsSearch) {
         return bits;
       };
       const core::OrientedRect footprint = box.Geometry().Footprint();
-      GraspabilityEvaluator fresh(portable);
+      GraspabilityEvaluator fresh;
       const GraspEvaluation whole = fresh.Evaluate(classify, footprint, footprint.center,
                                                    footprint.half_extent.norm(), cell_m, box.yaw);
       const GraspEvaluation on_state = warm.EvaluateOnState(state, object);

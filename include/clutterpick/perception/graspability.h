@@ -35,9 +35,6 @@ struct GraspabilityConfig {
   double slant_step_deg = 5.0;
   double image_cell_m = 0.002;  // map resolution on a camera image (about one pixel)
   double state_cell_m = 0.004;  // on a predicted state (the planner's hot loop)
-  // The AVX2 kernel of the maps' rotation where the CPU has it; false: one cell at a time, the
-  // same results bit for bit (the tests compare the two).
-  bool avx2 = true;
 };
 
 struct GraspEvaluation {
