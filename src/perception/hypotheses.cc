@@ -153,113 +153,132 @@ std::vector<OrientedRect> ExtentHypotheses(const DepthView& view, const Percepti
   return Thin(hypotheses, config.max_per_object);
 }
 
-std::vector<OrientedRect> TargetPoseHypotheses(const DepthView& view, const Perception& perception,
-                                               const HypothesisConfig& config) {
-  const Vec3& size = perception.target_size;
-  const int target = perception.observation.target;
-  struct Candidate {
-    OrientedRect rect;
-    double contradiction;
-    double off_center;  // 0 in the middle of the feasible range, 1 at its ends
-  };
-  std::vector<Candidate> candidates;
+namespace {
 
-  if (target >= 0) {
-    const RegionBox& fitted = perception.boxes[target];
-    const Region& region = perception.segmentation.regions[target];
-    // The visible part's orientation first, then alternately a few degrees either side of it
-    // when few true edges fixed it (a sliver peeking out from under a box).
-    std::vector<double> yaws;
-    const int spread_steps = fitted.true_edge_points < config.uncertain_yaw_true_edges ? 3 : 0;
-    for (int step = 0; step <= 2 * spread_steps; ++step) {
-      const double delta = (step % 2 ? 1.0 : -1.0) * ((step + 1) / 2) * 1.5 * kPi / 180.0;
-      yaws.push_back(fitted.rect.yaw + delta);
-      yaws.push_back(fitted.rect.yaw + delta + 0.5 * kPi);
+// A pose of the known target rectangle and how well the image agrees with it.
+struct TargetCandidate {
+  OrientedRect rect;
+  double contradiction;
+  double off_center;  // 0 in the middle of the feasible range, 1 at its ends
+};
+
+// The orientations tried for a seen target: the visible part's first, then alternately a few
+// degrees either side of it when few true edges fixed it (a sliver peeking out from under a
+// box), each with its quarter turn; every orientation when no edge fixed it.
+std::vector<double> SeenTargetYaws(const RegionBox& fitted, const HypothesisConfig& config) {
+  std::vector<double> yaws;
+  const int spread_steps = fitted.true_edge_points < config.uncertain_yaw_true_edges ? 3 : 0;
+  for (int step = 0; step <= 2 * spread_steps; ++step) {
+    const double delta = (step % 2 ? 1.0 : -1.0) * ((step + 1) / 2) * 1.5 * kPi / 180.0;
+    yaws.push_back(fitted.rect.yaw + delta);
+    yaws.push_back(fitted.rect.yaw + delta + 0.5 * kPi);
+  }
+  if (!fitted.yaw_from_edges) {
+    for (double deg = 0.0; deg < 180.0; deg += config.hidden_target_yaw_step_deg) {
+      yaws.push_back(deg * kPi / 180.0);
     }
-    if (!fitted.yaw_from_edges) {
-      // No edge of the target to go by: try every orientation.
-      for (double deg = 0.0; deg < 180.0; deg += config.hidden_target_yaw_step_deg) {
-        yaws.push_back(deg * kPi / 180.0);
-      }
+  }
+  return yaws;
+}
+
+// The poses at `yaw` whose rectangle holds every visible target point, on a grid of centres over
+// the feasible range, into `candidates`.
+void SeenTargetPosesAt(double yaw, const DepthView& view, const Perception& perception,
+                       const HypothesisConfig& config, std::vector<TargetCandidate>* candidates) {
+  const int target = perception.observation.target;
+  const RegionBox& fitted = perception.boxes[target];
+  const Region& region = perception.segmentation.regions[target];
+  OrientedRect rect;
+  rect.yaw = core::WrapHalfTurn(yaw);
+  rect.half_extent = 0.5 * perception.target_size.head<2>();
+  const Vec2 ax = rect.AxisX();
+  const Vec2 ay = rect.AxisY();
+  const OutlineExtents extents = ExtentsAlong(fitted.outline, ax, ay);
+  std::vector<double> centres[2];
+  for (int k = 0; k < 2; ++k) {
+    double c_lo = extents.hi[k] - rect.half_extent[k];
+    double c_hi = extents.lo[k] + rect.half_extent[k];
+    if (c_lo > c_hi) {
+      if (c_lo - c_hi > 2.0 * fitted.pixel_pitch_m + 0.004) return;  // it does not fit
+      c_lo = c_hi = 0.5 * (c_lo + c_hi);
     }
-    for (double yaw : yaws) {
-      OrientedRect rect;
-      rect.yaw = core::WrapHalfTurn(yaw);
-      rect.half_extent = 0.5 * size.head<2>();
-      const Vec2 ax = rect.AxisX();
-      const Vec2 ay = rect.AxisY();
-      const OutlineExtents extents = ExtentsAlong(fitted.outline, ax, ay);
-      const double* lo = extents.lo;
-      const double* hi = extents.hi;
-      // Centres for which the known rectangle holds every visible point.
-      std::vector<double> centres[2];
-      bool fits = true;
-      for (int k = 0; k < 2; ++k) {
-        double c_lo = hi[k] - rect.half_extent[k];
-        double c_hi = lo[k] + rect.half_extent[k];
-        if (c_lo > c_hi) {
-          if (c_lo - c_hi > 2.0 * fitted.pixel_pitch_m + 0.004) fits = false;
-          c_lo = c_hi = 0.5 * (c_lo + c_hi);
-        }
-        centres[k] = Spaced(c_lo, c_hi, config.step_m);
-      }
-      if (!fits) continue;
-      for (size_t i = 0; i < centres[0].size(); ++i) {
-        for (size_t j = 0; j < centres[1].size(); ++j) {
-          rect.center = centres[0][i] * ax + centres[1][j] * ay;
-          const double contradiction =
-              ContradictedFraction(view, perception.segmentation, target, rect, region.plane,
-                                   config, 2.0 * config.max_contradiction);
-          auto off = [](size_t index, size_t n) {
-            return n <= 1 ? 0.0 : std::abs(2.0 * index / (n - 1.0) - 1.0);
-          };
-          candidates.push_back({rect, contradiction,
-                                std::max(off(i, centres[0].size()), off(j, centres[1].size()))});
-        }
-      }
+    centres[k] = Spaced(c_lo, c_hi, config.step_m);
+  }
+  auto off = [](size_t index, size_t n) {
+    return n <= 1 ? 0.0 : std::abs(2.0 * index / (n - 1.0) - 1.0);
+  };
+  for (size_t i = 0; i < centres[0].size(); ++i) {
+    for (size_t j = 0; j < centres[1].size(); ++j) {
+      rect.center = centres[0][i] * ax + centres[1][j] * ay;
+      const double contradiction =
+          ContradictedFraction(view, perception.segmentation, target, rect, region.plane, config,
+                               2.0 * config.max_contradiction);
+      candidates->push_back(
+          {rect, contradiction, std::max(off(i, centres[0].size()), off(j, centres[1].size()))});
     }
-  } else {
-    // Nobody sees the target: it lies on the table, wholly under higher regions.
-    const Vec3 plane(0.0, 0.0, size.z());
-    for (size_t r = 0; r < perception.segmentation.regions.size(); ++r) {
-      const Region& region = perception.segmentation.regions[r];
-      if (region.top_z <= size.z() + 0.005) continue;
-      const OrientedRect& cover = perception.boxes[r].rect;
-      const double reach = cover.half_extent.norm();
-      for (double x : Spaced(cover.center.x() - reach, cover.center.x() + reach, config.step_m)) {
-        for (double y : Spaced(cover.center.y() - reach, cover.center.y() + reach, config.step_m)) {
-          for (double deg = 0.0; deg < 180.0; deg += config.hidden_target_yaw_step_deg) {
-            OrientedRect rect;
-            rect.center = Vec2(x, y);
-            rect.yaw = core::WrapHalfTurn(deg * kPi / 180.0);
-            rect.half_extent = 0.5 * size.head<2>();
-            const double contradiction = ContradictedFraction(
-                view, perception.segmentation, -1, rect, plane, config, config.max_contradiction);
-            if (contradiction <= config.max_contradiction) {
-              candidates.push_back({rect, contradiction, (rect.center - cover.center).norm()});
-            }
+  }
+}
+
+// Nobody sees the target: it lies on the table, wholly under higher regions. Poses on a grid
+// under every region higher than it, at every orientation, that the image does not contradict.
+void HiddenTargetPoses(const DepthView& view, const Perception& perception,
+                       const HypothesisConfig& config, std::vector<TargetCandidate>* candidates) {
+  const Vec3& size = perception.target_size;
+  const Vec3 plane(0.0, 0.0, size.z());
+  for (size_t r = 0; r < perception.segmentation.regions.size(); ++r) {
+    if (perception.segmentation.regions[r].top_z <= size.z() + 0.005) continue;
+    const OrientedRect& cover = perception.boxes[r].rect;
+    const double reach = cover.half_extent.norm();
+    for (double x : Spaced(cover.center.x() - reach, cover.center.x() + reach, config.step_m)) {
+      for (double y : Spaced(cover.center.y() - reach, cover.center.y() + reach, config.step_m)) {
+        for (double deg = 0.0; deg < 180.0; deg += config.hidden_target_yaw_step_deg) {
+          OrientedRect rect;
+          rect.center = Vec2(x, y);
+          rect.yaw = core::WrapHalfTurn(deg * kPi / 180.0);
+          rect.half_extent = 0.5 * size.head<2>();
+          const double contradiction = ContradictedFraction(
+              view, perception.segmentation, -1, rect, plane, config, config.max_contradiction);
+          if (contradiction <= config.max_contradiction) {
+            candidates->push_back({rect, contradiction, (rect.center - cover.center).norm()});
           }
         }
       }
     }
   }
+}
 
-  std::vector<Candidate> kept;
-  for (const Candidate& c : candidates) {
+}  // namespace
+
+std::vector<OrientedRect> TargetPoseHypotheses(const DepthView& view, const Perception& perception,
+                                               const HypothesisConfig& config) {
+  const int target = perception.observation.target;
+  std::vector<TargetCandidate> candidates;
+  if (target >= 0) {
+    for (double yaw : SeenTargetYaws(perception.boxes[target], config)) {
+      SeenTargetPosesAt(yaw, view, perception, config, &candidates);
+    }
+  } else {
+    HiddenTargetPoses(view, perception, config, &candidates);
+  }
+
+  std::vector<TargetCandidate> kept;
+  for (const TargetCandidate& c : candidates) {
     if (c.contradiction <= config.max_contradiction) kept.push_back(c);
   }
   if (kept.empty() && target >= 0 && !candidates.empty()) {
     // The image agrees with no pose exactly (a tilted or misfitted top): keep the best.
-    kept.push_back(*std::min_element(
-        candidates.begin(), candidates.end(),
-        [](const Candidate& a, const Candidate& b) { return a.contradiction < b.contradiction; }));
+    kept.push_back(*std::min_element(candidates.begin(), candidates.end(),
+                                     [](const TargetCandidate& a, const TargetCandidate& b) {
+                                       return a.contradiction < b.contradiction;
+                                     }));
   }
   // Best agreement with the image first, then the most central.
-  auto rank = [](const Candidate& c) { return c.contradiction + 0.005 * c.off_center; };
-  std::stable_sort(kept.begin(), kept.end(),
-                   [&](const Candidate& a, const Candidate& b) { return rank(a) < rank(b); });
+  auto rank = [](const TargetCandidate& c) { return c.contradiction + 0.005 * c.off_center; };
+  std::stable_sort(
+      kept.begin(), kept.end(),
+      [&](const TargetCandidate& a, const TargetCandidate& b) { return rank(a) < rank(b); });
   std::vector<OrientedRect> poses;
-  for (const Candidate& c : kept) poses.push_back(c.rect);
+  for (const TargetCandidate& c : kept) poses.push_back(c.rect);
   // Thinning keeps the best pose first.
   return Thin(poses, config.max_per_object);
 }

@@ -68,23 +68,12 @@ bool FinishRegion(const DepthView& view, const SegmentationConfig& config, Regio
   return region.area_m2 >= config.min_region_area_m2 && region.tilt_deg <= config.max_top_tilt_deg;
 }
 
-}  // namespace
-
-Segmentation Segment(const DepthView& view, const SegmentationConfig& config) {
+// Regions grown from seeds in raster order over smooth, same-coloured neighbours, among the
+// pixels not labelled as the table; those FinishRegion rejects are dropped.
+std::vector<Region> GrowRegions(const DepthView& view, const SegmentationConfig& config,
+                                const std::vector<int>& labels) {
   const int width = view.width();
   const int height = view.height();
-  Segmentation result;
-  result.labels.assign(view.pixel_count(), kLabelNone);
-  std::vector<int>& labels = result.labels;
-
-  // The table (and the floor around it) goes first, by height.
-  for (int pixel = 0; pixel < view.pixel_count(); ++pixel) {
-    if (view.Valid(pixel) && view.Point(pixel).z() < config.table_clearance_m) {
-      labels[pixel] = kLabelTable;
-    }
-  }
-
-  // Grow regions from seeds in raster order over smooth, same-coloured neighbours.
   std::vector<Region> grown;
   std::vector<char> visited(view.pixel_count(), 0);
   std::vector<int> frontier;
@@ -119,8 +108,14 @@ Segmentation Segment(const DepthView& view, const SegmentationConfig& config) {
     std::sort(region.pixels.begin(), region.pixels.end());
     if (FinishRegion(view, config, region)) grown.push_back(std::move(region));
   }
+  return grown;
+}
 
-  // One box whose top an occluder cuts in two shows as two regions of its colour at one height.
+// One box whose top an occluder cuts in two shows as two regions of its colour at one height:
+// such regions merged.
+std::vector<Region> MergeCutRegions(const DepthView& view, const SegmentationConfig& config,
+                                    std::vector<Region> grown) {
+  std::vector<Region> regions;
   std::vector<char> merged(grown.size(), 0);
   for (size_t i = 0; i < grown.size(); ++i) {
     if (merged[i]) continue;
@@ -142,14 +137,28 @@ Segmentation Segment(const DepthView& view, const SegmentationConfig& config) {
       std::sort(region.pixels.begin(), region.pixels.end());
       if (!FinishRegion(view, config, region)) continue;
     }
-    result.regions.push_back(std::move(region));
+    regions.push_back(std::move(region));
   }
+  return regions;
+}
 
+}  // namespace
+
+Segmentation Segment(const DepthView& view, const SegmentationConfig& config) {
+  Segmentation result;
+  result.labels.assign(view.pixel_count(), kLabelNone);
+  // The table (and the floor around it) goes first, by height.
+  for (int pixel = 0; pixel < view.pixel_count(); ++pixel) {
+    if (view.Valid(pixel) && view.Point(pixel).z() < config.table_clearance_m) {
+      result.labels[pixel] = kLabelTable;
+    }
+  }
+  result.regions = MergeCutRegions(view, config, GrowRegions(view, config, result.labels));
   // Highest first (the order the prior belief works in); ties by position, for determinism.
   std::stable_sort(result.regions.begin(), result.regions.end(),
                    [](const Region& a, const Region& b) { return a.top_z > b.top_z; });
   for (size_t r = 0; r < result.regions.size(); ++r) {
-    for (int pixel : result.regions[r].pixels) labels[pixel] = static_cast<int>(r);
+    for (int pixel : result.regions[r].pixels) result.labels[pixel] = static_cast<int>(r);
   }
   return result;
 }
