@@ -85,6 +85,18 @@ void PaintBox(const core::ObjectState& box, int index, const Layout& layout, int
   }
 }
 
+// Cells [0, count) of a row of the base map: kCellObject where `object` is the highest box,
+// kCellCollision where another box's top is above `level`.
+void BinariseRow(const int* top_box, const float* height, int count, int object, float level,
+                 uint8_t* out) {
+  for (int c = 0; c < count; ++c) {
+    // Without branches, so that the loop vectorises.
+    const int own = static_cast<int>(top_box[c] == object);
+    const int above = static_cast<int>(height[c] > level);
+    out[c] = static_cast<uint8_t>(own * kCellObject + (1 - own) * above * kCellCollision);
+  }
+}
+
 }  // namespace
 
 Reach ReachCells(const GraspabilityConfig& config, double cell_m) {
@@ -169,11 +181,9 @@ void Binarise(const StateMap& map, const Layout& layout, int object, double leve
   const int n_base = layout.n_base();
   base->assign(static_cast<size_t>(n_base) * n_base, 0);
   for (int j = lo_cell; j <= hi_cell; ++j) {
-    for (int c = j * n_base + lo_cell; c <= j * n_base + hi_cell; ++c) {
-      const bool own = map.top_box[c] == object;
-      (*base)[c] = static_cast<uint8_t>((own ? kCellObject : 0) |
-                                        (!own && map.height[c] > level_f ? kCellCollision : 0));
-    }
+    const int first = j * n_base + lo_cell;
+    BinariseRow(map.top_box.data() + first, map.height.data() + first, hi_cell - lo_cell + 1,
+                object, level_f, base->data() + first);
   }
 }
 
