@@ -3,7 +3,7 @@
 // The World's implementation, shared by the files that make it up: simulation.cc (the MuJoCo
 // model's bindings, stepping and faults, reading the state), controllers.cc (the hands'
 // controllers: slide, remove, grasp), outcome.cc (what an action did) and render.cc (the
-// camera).
+// camera). MuJoCo's errors come back through mujoco_guard.h.
 
 #include <algorithm>
 #include <cmath>
