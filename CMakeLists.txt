@@ -87,6 +87,7 @@ target_link_libraries(clutterpick_cell
 # --- world: the MuJoCo simulation of the cell --------------------------------------------------
 add_library(clutterpick_world
   src/world/mjcf.cc
+  src/world/mujoco_guard.cc
   src/world/controllers.cc
   src/world/outcome.cc
   src/world/render.cc
@@ -101,6 +102,10 @@ target_link_libraries(clutterpick_world
 add_library(clutterpick_perception
   src/perception/belief.cc
   src/perception/depth_view.cc
+  src/perception/grasp_maps.cc
+  src/perception/grasp_masks.cc
+  src/perception/grasp_rotation.cc
+  src/perception/grasp_score.cc
   src/perception/graspability.cc
   src/perception/hypotheses.cc
   src/perception/observation_model.cc
