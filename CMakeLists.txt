@@ -53,11 +53,14 @@ endif()
 # --- core: types, scene files, geometry, randomness -----------------------------------------
 add_library(clutterpick_core
   src/core/action.cc
+  src/core/coverage.cc
   src/core/cpu.cc
   src/core/error.cc
   src/core/files.cc
   src/core/geometry.cc
   src/core/observation.cc
+  src/core/polygon.cc
+  src/core/rectangle.cc
   src/core/rng.cc
   src/core/sha256.cc
   src/core/scene.cc

@@ -1,9 +1,12 @@
 #include "clutterpick/cell/rules.h"
 
+#include <array>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <span>
 
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/coverage.h"
 
 namespace clutterpick::cell {
 
@@ -14,25 +17,42 @@ bool LiesAboveTarget(const core::State& state, int k) {
          core::RectOverlapArea(o.Geometry().Footprint(), target.Geometry().Footprint()) > 0.0;
 }
 
+bool CollapseRule::Collapsed(const core::ObjectState& before, const core::ObjectState& after,
+                             double tilt_after_deg, const core::Table& table) const {
+  const core::Vec2 half_table = 0.5 * table.size;
+  const core::Vec3& p = after.pos;
+  const bool off_table =
+      std::abs(p.x()) > half_table.x() || std::abs(p.y()) > half_table.y() || p.z() < 0.0;
+  return tilt_after_deg > tilt_deg || before.pos.z() - p.z() > drop_m || off_table;
+}
+
+bool SharesRestingArea(const core::OrientedRect& upper, const core::OrientedRect& lower,
+                       const SupportTolerances& tolerances) {
+  return core::RectOverlapArea(upper, lower) > tolerances.rest_overlap_m2;
+}
+
+bool RestsOn(const core::YawBox& upper, const core::YawBox& lower,
+             const SupportTolerances& tolerances) {
+  return std::abs(upper.Bottom() - lower.Top()) < tolerances.rest_gap_m &&
+         SharesRestingArea(upper.Footprint(), lower.Footprint(), tolerances);
+}
+
 bool RestsOn(const core::State& state, int upper, int lower, const SupportTolerances& tolerances) {
   const core::ObjectState& u = state.objects[upper];
   const core::ObjectState& l = state.objects[lower];
-  if (!u.present || !l.present || upper == lower) return false;
-  const double bottom = u.pos.z() - 0.5 * u.size.z();
-  return std::abs(bottom - l.Top()) < tolerances.rest_gap_m &&
-         core::RectOverlapArea(u.Geometry().Footprint(), l.Geometry().Footprint()) >
-             tolerances.rest_overlap_m2;
+  return u.present && l.present && upper != lower &&
+         RestsOn(u.Geometry(), l.Geometry(), tolerances);
 }
 
-double LoadedSupportMargin(const core::State& state, int k, const SupportTolerances& tolerances) {
-  const core::ObjectState& box = state.objects[k];
-  if (box.pos.z() - 0.5 * box.size.z() < tolerances.rest_gap_m)
-    return std::numeric_limits<double>::infinity();
+namespace {
+
+// Which boxes make up box k's load: k and every box resting on it, directly or through others.
+std::array<bool, core::kMaxStateObjects> Load(const core::State& state, int k,
+                                              const SupportTolerances& tolerances) {
   const int n = state.size();
-  // The load: k and every box resting on it, directly or through others.
-  thread_local std::vector<char> loaded;
-  loaded.assign(n, 0);
-  loaded[k] = 1;
+  if (n > core::kMaxStateObjects) std::abort();
+  std::array<bool, core::kMaxStateObjects> loaded{};
+  loaded[k] = true;
   for (bool grew = true; grew;) {
     grew = false;
     for (int u = 0; u < n; ++u) {
@@ -42,22 +62,34 @@ double LoadedSupportMargin(const core::State& state, int k, const SupportToleran
       }
     }
   }
+  return loaded;
+}
+
+}  // namespace
+
+double LoadedSupportMargin(const core::State& state, int k, const SupportTolerances& tolerances) {
+  const core::ObjectState& box = state.objects[k];
+  if (box.Geometry().Bottom() < tolerances.rest_gap_m)
+    return std::numeric_limits<double>::infinity();
+  // The load's centre of mass, by volume (uniform density).
+  const std::array<bool, core::kMaxStateObjects> loaded = Load(state, k, tolerances);
   core::Vec2 moment = core::Vec2::Zero();
   double mass = 0.0;
-  for (int u = 0; u < n; ++u) {
+  for (int u = 0; u < state.size(); ++u) {
     if (!loaded[u]) continue;
     const double volume = state.objects[u].size.prod();
     moment += volume * state.objects[u].pos.head<2>();
     mass += volume;
   }
-  const core::OrientedRect footprint = box.Geometry().Footprint();
-  thread_local std::vector<core::OrientedRect> supports;
-  supports.clear();
-  for (int l = 0; l < n; ++l) {
+  std::array<core::RectFrame, core::kMaxStateObjects> supports;
+  int count = 0;
+  for (int l = 0; l < state.size(); ++l) {
     if (RestsOn(state, k, l, tolerances))
-      supports.push_back(state.objects[l].Geometry().Footprint());
+      supports[count++] = state.objects[l].Geometry().Footprint();
   }
-  return core::SupportMargin(footprint, supports, moment / mass);
+  return core::SupportMargin(box.Geometry().Footprint(),
+                             std::span<const core::RectFrame>(supports.data(), count),
+                             moment / mass);
 }
 
 std::vector<int> ToppledByRemoving(const core::State& state, int removed,

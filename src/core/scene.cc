@@ -1,5 +1,6 @@
 #include "clutterpick/core/scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -187,21 +188,33 @@ Scene ParseScene(const std::string& text, const std::string& source) {
   return scene;
 }
 
+bool Table::Holds(const OrientedRect& footprint, double margin_m) const {
+  const Vec2 limit = 0.5 * size - Vec2::Constant(margin_m);
+  for (const Vec2& corner : footprint.Corners()) {
+    if (std::abs(corner.x()) > limit.x() || std::abs(corner.y()) > limit.y()) return false;
+  }
+  return true;
+}
+
 void ValidateSceneGeometry(const Scene& scene, const std::string& source) {
-  const Vec2 half_table = 0.5 * scene.table.size;
   constexpr double kToleranceM = 1e-3;
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     const Box& box = scene.objects[i];
     const std::string path = fmt::format("objects[{}]", i);
-    for (const Vec2& corner : box.Geometry().Footprint().Corners()) {
-      if (std::abs(corner.x()) > half_table.x() + kToleranceM ||
-          std::abs(corner.y()) > half_table.y() + kToleranceM) {
-        throw InputError(source, path + ".pos",
-                         fmt::format("box \"{}\" reaches ({:.3f}, {:.3f}) m, outside the {:.2f} x "
-                                     "{:.2f} m table",
-                                     box.id, corner.x(), corner.y(), scene.table.size.x(),
-                                     scene.table.size.y()));
-      }
+    const OrientedRect footprint = box.Geometry().Footprint();
+    if (!scene.table.Holds(footprint, -kToleranceM)) {
+      // The corner furthest out, for the message.
+      const auto corners = footprint.Corners();
+      const Vec2 corner =
+          *std::max_element(corners.begin(), corners.end(), [&](const Vec2& a, const Vec2& b) {
+            return (a.cwiseAbs() - 0.5 * scene.table.size).maxCoeff() <
+                   (b.cwiseAbs() - 0.5 * scene.table.size).maxCoeff();
+          });
+      throw InputError(
+          source, path + ".pos",
+          fmt::format("box \"{}\" reaches ({:.3f}, {:.3f}) m, outside the {:.2f} x "
+                      "{:.2f} m table",
+                      box.id, corner.x(), corner.y(), scene.table.size.x(), scene.table.size.y()));
     }
     const double bottom = box.pos.z() - 0.5 * box.size.z();
     if (bottom < -kMaxInterpenetrationM) {

@@ -8,6 +8,8 @@
 
 #include <fmt/format.h>
 
+#include "clutterpick/cell/rules.h"
+#include "clutterpick/core/coverage.h"
 #include "clutterpick/core/error.h"
 
 namespace clutterpick::eval {
@@ -98,16 +100,12 @@ void KeepOnTable(const core::Table& table, core::Box& box) {
 }
 
 // The layer of each box (1: on the table), boxes resting only on boxes listed before them.
-std::vector<int> Layers(const core::Scene& scene) {
+std::vector<int> Layers(const core::Scene& scene, const cell::SupportTolerances& tolerances) {
   std::vector<int> layer(scene.objects.size(), 1);
   for (size_t i = 0; i < scene.objects.size(); ++i) {
-    const core::YawBox box = scene.objects[i].Geometry();
     for (size_t j = 0; j < i; ++j) {
-      const core::YawBox below = scene.objects[j].Geometry();
-      if (below.Top() <= box.Bottom() + 1e-4 &&
-          core::RectOverlapArea(box.Footprint(), below.Footprint()) > 1e-6) {
+      if (cell::RestsOn(scene.objects[i].Geometry(), scene.objects[j].Geometry(), tolerances))
         layer[i] = std::max(layer[i], layer[j] + 1);
-      }
     }
   }
   return layer;
@@ -125,18 +123,20 @@ bool TryAdd(core::Scene& scene, core::Box box, const PileConfig& pile) {
   core::Box& added = next.objects.back();
   added.pos.z() = SupportHeight(next, placed, added.Geometry().Footprint()) + 0.5 * added.size.z();
   RoundForFile(next);
-  if (pile.max_layers > 0 && Layers(next).back() > pile.max_layers) return false;
+  if (pile.max_layers > 0 && Layers(next, pile.world.cell.support).back() > pile.max_layers)
+    return false;
   // It rests flat only on the boxes whose tops are at the height it comes down to, and only
   // with its centre well inside where they hold it; elsewhere it would lean on a corner.
   const core::YawBox geometry = added.Geometry();
   if (geometry.Bottom() > 1e-9) {
-    std::vector<core::OrientedRect> supports;
+    const cell::SupportTolerances flat{.rest_gap_m = kFlatToleranceM};
+    std::vector<core::RectFrame> supports;
     for (int j : placed) {
       const core::YawBox other = next.objects[j].Geometry();
-      if (std::abs(other.Top() - geometry.Bottom()) < kFlatToleranceM)
-        supports.push_back(other.Footprint());
+      if (cell::RestsOn(geometry, other, flat)) supports.push_back(other.Footprint());
     }
-    if (core::SupportMargin(geometry.Footprint(), supports) < kRestMarginM) return false;
+    const core::OrientedRect footprint = geometry.Footprint();
+    if (core::SupportMargin(footprint, supports, footprint.center) < kRestMarginM) return false;
   }
   // Boxes that go under a stacked target come before it: check them as a pile of their own.
   core::Scene check = next;

@@ -228,5 +228,60 @@ TEST(SupportGraphTest, ABoardOnABlockTipsWhenItsCounterweightGoes) {
   EXPECT_TRUE(LiesAboveTarget(over, 3));
 }
 
+TEST(SupportGraphTest, ABoxRestsOnAnotherWithinTheGapOverMoreThanTheOverlap) {
+  // A 10 cm cube on the table and a 6 cm box whose bottom is at its top (z = 0.10).
+  const SupportTolerances tolerances;  // 6 mm gap, 1 cm^2 overlap
+  const core::ObjectState lower = Box(0.0, 0.0, 0.05, 0.10, 0.10, 0.10);
+  core::ObjectState upper = Box(0.02, 0.0, 0.13, 0.06, 0.06, 0.06);
+  EXPECT_TRUE(RestsOn(upper.Geometry(), lower.Geometry(), tolerances));
+  EXPECT_FALSE(RestsOn(lower.Geometry(), upper.Geometry(), tolerances));
+  // 5 mm above the top still rests (measured states float or sink a little); 7 mm does not.
+  upper.pos.z() = 0.135;
+  EXPECT_TRUE(RestsOn(upper.Geometry(), lower.Geometry(), tolerances));
+  upper.pos.z() = 0.137;
+  EXPECT_FALSE(RestsOn(upper.Geometry(), lower.Geometry(), tolerances));
+  // Over the edge by a strip: x in [0.04, 0.05] is 1 cm x 6 cm = 6 cm^2 on it; moved so that
+  // only 0.1 cm x 6 cm = 0.6 cm^2 overlaps, below the 1 cm^2 a box rests on.
+  upper.pos.z() = 0.13;
+  upper.pos.x() = 0.07;
+  EXPECT_NEAR(core::RectOverlapArea(upper.Geometry().Footprint(), lower.Geometry().Footprint()),
+              6e-4, 1e-12);
+  EXPECT_TRUE(
+      SharesRestingArea(upper.Geometry().Footprint(), lower.Geometry().Footprint(), tolerances));
+  upper.pos.x() = 0.079;
+  EXPECT_FALSE(
+      SharesRestingArea(upper.Geometry().Footprint(), lower.Geometry().Footprint(), tolerances));
+  EXPECT_FALSE(RestsOn(upper.Geometry(), lower.Geometry(), tolerances));
+  // In a state: absent boxes and a box on itself rest on nothing.
+  core::State pile{{lower, Box(0.02, 0.0, 0.13, 0.06, 0.06, 0.06)}};
+  EXPECT_TRUE(RestsOn(pile, 1, 0, tolerances));
+  EXPECT_FALSE(RestsOn(pile, 0, 0, tolerances));
+  pile.objects[0].present = false;
+  EXPECT_FALSE(RestsOn(pile, 1, 0, tolerances));
+}
+
+TEST(CollapseRuleTest, ABoxCollapsesWhenItTiltsDropsOrLeavesTheTable) {
+  const CollapseRule rule;  // 15 degrees, 1 cm
+  const core::Table table;  // 0.60 x 0.50 m
+  const core::ObjectState before = Box(0.1, 0.1, 0.07, 0.05, 0.05, 0.05);
+  core::ObjectState after = before;
+  after.pos.x() += 0.05;  // slid along: no collapse
+  EXPECT_FALSE(rule.Collapsed(before, after, 0.0, table));
+  EXPECT_FALSE(rule.Collapsed(before, after, 14.9, table));
+  EXPECT_TRUE(rule.Collapsed(before, after, 15.1, table));
+  after.pos.z() -= 0.009;
+  EXPECT_FALSE(rule.Collapsed(before, after, 0.0, table));
+  after.pos.z() -= 0.002;  // 1.1 cm down
+  EXPECT_TRUE(rule.Collapsed(before, after, 0.0, table));
+  // Its centre past the table's edge (x = 0.30), or below its top.
+  after = before;
+  after.pos.x() = 0.29;
+  EXPECT_FALSE(rule.Collapsed(before, after, 0.0, table));
+  after.pos.x() = 0.31;
+  EXPECT_TRUE(rule.Collapsed(before, after, 0.0, table));
+  // The same place on a wider table is on it.
+  EXPECT_FALSE(rule.Collapsed(before, after, 0.0, core::Table{core::Vec2(0.8, 0.5)}));
+}
+
 }  // namespace
 }  // namespace clutterpick::cell

@@ -1,6 +1,7 @@
 #include "clutterpick/core/scene.h"
 
 #include <filesystem>
+#include <numbers>
 
 #include <gtest/gtest.h>
 
@@ -171,6 +172,23 @@ TEST(StateTest, ShiftedOcclusionRatiosAreThoseOfTheMovedStates) {
   }
   // Most shifts leave the target partly covered, by one box or several.
   EXPECT_GT(partly, 10000);
+}
+
+TEST(TableTest, HoldsAFootprintWhoseCornersAreAllOnIt) {
+  const Table table;  // 0.60 x 0.50 m: x in [-0.30, 0.30], y in [-0.25, 0.25]
+  const OrientedRect square{Vec2(0.25, 0.0), 0.0, Vec2(0.05, 0.05)};  // reaches x = 0.30
+  EXPECT_TRUE(table.Holds(square));
+  EXPECT_FALSE(table.Holds(square, 0.005));  // not 5 mm inside the edge
+  EXPECT_TRUE(table.Holds({Vec2(0.245, 0.0), 0.0, Vec2(0.05, 0.05)}, 0.005));
+  // Turned 45 degrees its corner reaches 0.25 + 0.05 sqrt 2 = 0.3207: off, unless the margin
+  // lets it reach 2.1 cm over the edge.
+  const OrientedRect diamond{Vec2(0.25, 0.0), std::numbers::pi / 4, Vec2(0.05, 0.05)};
+  EXPECT_FALSE(table.Holds(diamond));
+  EXPECT_TRUE(table.Holds(diamond, -0.021));
+  EXPECT_FALSE(table.Holds(diamond, -0.020));
+  // The table's own size decides, not the default one.
+  EXPECT_TRUE((Table{Vec2(0.8, 0.6)}).Holds(diamond));
+  EXPECT_FALSE((Table{Vec2(0.8, 0.6)}).Holds({Vec2(0.0, 0.28), 0.0, Vec2(0.05, 0.05)}));
 }
 
 }  // namespace

@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "clutterpick/core/geometry.h"
 #include "clutterpick/core/observation.h"
+#include "clutterpick/core/rectangle.h"
 
 namespace clutterpick::cell {
 

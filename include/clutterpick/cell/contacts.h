@@ -4,7 +4,7 @@
 #include <utility>
 
 #include "clutterpick/cell/hands.h"
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/state.h"
 
 namespace clutterpick::cell {

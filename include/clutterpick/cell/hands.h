@@ -3,7 +3,7 @@
 #include <cstdint>
 #include <optional>
 
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/state.h"
 
 namespace clutterpick::cell {

@@ -28,16 +28,31 @@ struct SupportTolerances {
   double slide_topple_line_m = 0.006;
 };
 
-// When a box has collapsed: it tipped or dropped by more than this.
+// When a box has collapsed: it tipped or dropped by more than this, or left the table.
 struct CollapseRule {
   double tilt_deg = 15.0;
   double drop_m = 0.01;
+
+  // Whether a box that went from `before` to `after` has collapsed, its top face now tilted
+  // `tilt_after_deg` from level (states hold boxes face-down: the world measures the tilt, a
+  // prediction has none): tilted or dropped by more than the rule's, or its centre off the
+  // table's edges or below its top.
+  bool Collapsed(const core::ObjectState& before, const core::ObjectState& after,
+                 double tilt_after_deg, const core::Table& table) const;
 };
 
 // The support graph of a state, quasi-static and with uniform density.
 
+// Whether footprint `upper` covers enough of `lower` for a box to rest on the other: the
+// footprint part of RestsOn, for a caller that works the heights out itself.
+bool SharesRestingArea(const core::OrientedRect& upper, const core::OrientedRect& lower,
+                       const SupportTolerances& tolerances);
+
 // Whether box `upper` rests on box `lower`: its bottom at the other's top, over part of its
-// footprint.
+// footprint (SharesRestingArea).
+bool RestsOn(const core::YawBox& upper, const core::YawBox& lower,
+             const SupportTolerances& tolerances);
+// The same for objects of a state: both present and not the same.
 bool RestsOn(const core::State& state, int upper, int lower, const SupportTolerances& tolerances);
 
 // How far inside its support box k stands with its load: the signed distance (m) of the

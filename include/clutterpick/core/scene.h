@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 
 namespace clutterpick::core {
 
@@ -31,6 +31,10 @@ struct Box {
 struct Table {
   Vec2 size{0.60, 0.50};  // full extent in x and y (m), centred at the origin
   double friction = 0.5;
+
+  // Whether `footprint` lies on the table, at least `margin_m` inside its edges (a negative
+  // margin lets it reach as far over them).
+  bool Holds(const OrientedRect& footprint, double margin_m = 0.0) const;
   bool operator==(const Table&) const = default;
 };
 

@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/scene.h"
 
 namespace clutterpick::core {
@@ -20,6 +20,11 @@ struct ObjectState {
   double Top() const { return pos.z() + 0.5 * size.z(); }
   bool operator==(const ObjectState&) const = default;  // exactly equal, member by member
 };
+
+// Room for the objects of any state, in the buffers that reasoning about a state keeps inline
+// (a scene holds at most kMaxObjects boxes; perception may split a box into more regions). A
+// state with more is a broken invariant and aborts there.
+inline constexpr int kMaxStateObjects = 4 * kMaxObjects;
 
 // The state of a pile. Object 0 is always the target (docs/architecture.md).
 struct State {
@@ -44,8 +49,7 @@ double OcclusionRatio(const State& state);
 // The same for any present object of the state.
 double OcclusionRatio(const State& state, int object);
 // OcclusionRatio(moved, object) for each `shifts[i]`, where `moved` is `state` with only the
-// object moved by it on the table, to rounding (within 1e-12): computed in the object's frame,
-// where the covers' intersections are worked out once for all the shifts.
+// object moved by it on the table.
 void ShiftedOcclusionRatios(const State& state, int object, const Vec2* shifts, int count,
                             double* ratios);
 
