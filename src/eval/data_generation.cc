@@ -210,12 +210,8 @@ Sample Transformed(const Sample& sample, double rotation_rad, const Vec2& transl
 bool InsideTable(const Sample& sample, const Vec2& table_size) {
   for (const core::State* state : {&sample.before, &sample.after}) {
     for (const core::ObjectState& o : state->objects) {
-      if (!o.present) continue;
-      for (const Vec2& corner : o.Geometry().Footprint().Corners()) {
-        if (std::abs(corner.x()) > 0.5 * table_size.x() - 0.005 ||
-            std::abs(corner.y()) > 0.5 * table_size.y() - 0.005) {
-          return false;
-        }
+      if (o.present && !core::Table{table_size}.Holds(o.Geometry().Footprint(), 0.005)) {
+        return false;
       }
     }
   }
@@ -261,7 +257,7 @@ void GenerateDataset(const GenerationConfig& config, const std::filesystem::path
   const long per_pile = real ? std::max(1L, config.samples / std::max(1L, config.real_piles)) : 1;
   DatasetWriter writer(path, config.Attributes());
   const int threads = std::max(1, config.threads);
-  const Vec2 table_size(0.60, 0.50);
+  const Vec2 table_size = core::Table{}.size;  // the generated piles' table
 
   // Rows are made in blocks of piles, each pile from its own seed, so the file is the same
   // however the work is scheduled and wherever an earlier run stopped.

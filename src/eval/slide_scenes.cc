@@ -130,16 +130,6 @@ bool Clear(const core::Scene& scene, const core::Box& box, double clearance) {
   });
 }
 
-bool WhollyOnTable(const core::Table& table, const core::Box& box, double margin) {
-  for (const core::Vec2& corner : box.Geometry().Footprint().Corners()) {
-    if (std::abs(corner.x()) > 0.5 * table.size.x() - margin ||
-        std::abs(corner.y()) > 0.5 * table.size.y() - margin) {
-      return false;
-    }
-  }
-  return true;
-}
-
 }  // namespace
 
 std::string SlideFamilyName(SlideFamily family) {
@@ -174,7 +164,7 @@ core::Scene SlidePile(SlideFamily family, const PileConfig& config, core::Rng& r
       box.pos.y() = Round(offset.y() + s * p.x() + c * p.y(), 1e4);
       box.pos.z() = Round(box.pos.z(), 1e4);
       box.yaw = Round(std::remainder(turn, pi), 1e4);
-      on_table = on_table && WhollyOnTable(scene.table, box, 0.01);
+      on_table = on_table && scene.table.Holds(box.Geometry().Footprint(), 0.01);
       scene.objects.push_back(box);
     }
     if (!on_table) continue;
@@ -200,7 +190,8 @@ core::Scene SlidePile(SlideFamily family, const PileConfig& config, core::Rng& r
       box.pos = {Round(rng.Uniform(-0.25, 0.25), 1e4), Round(rng.Uniform(-0.2, 0.2), 1e4),
                  Round(0.5 * box.size.z(), 1e4)};
       box.yaw = Round(rng.Uniform(-0.5 * pi, 0.5 * pi), 1e4);
-      if (!WhollyOnTable(scene.table, box, 0.01) || !Clear(scene, box, 0.04)) continue;
+      if (!scene.table.Holds(box.Geometry().Footprint(), 0.01) || !Clear(scene, box, 0.04))
+        continue;
       scene.objects.push_back(box);
       ++k;
     }

@@ -30,7 +30,7 @@ bool BuildParticleState(const Belief& belief, const std::vector<int>& choice,
     for (size_t b = 0; b < a; ++b) {
       const size_t j = order[b];
       if (belief.top_z[j] >= top - tol) continue;  // not below
-      if (core::RectOverlapArea(rects[i], rects[j]) <= config.support.rest_overlap_m2) continue;
+      if (!cell::SharesRestingArea(rects[i], rects[j], config.support)) continue;
       if (i == 0) {
         // The target's height is known: what lies under it must not reach into it.
         if (belief.top_z[j] > top - target_size.z() + tol) valid = false;

@@ -5,7 +5,6 @@ namespace clutterpick::world {
 ActionResult World::Impl::Outcome(const core::State& before) const {
   ActionResult result;
   const core::State after = State();
-  const Vec2 half_table = 0.5 * table.size;
   result.translation_m.resize(boxes.size(), 0.0);
   for (size_t i = 0; i < boxes.size(); ++i) {
     const bool lifted_now = removed[i] && before.objects[i].present;
@@ -15,12 +14,10 @@ ActionResult World::Impl::Outcome(const core::State& before) const {
       result.translation_m[i] = (after.objects[i].pos - before.objects[i].pos).norm();
       if (i == 0) continue;
       result.moving_amount_m += result.translation_m[i];
-      const Vec3& p = after.objects[i].pos;
-      const bool tipped = BoxTiltDeg(i) > config.cell.collapse.tilt_deg;
-      const bool dropped = before.objects[i].pos.z() - p.z() > config.cell.collapse.drop_m;
-      const bool off_table =
-          std::abs(p.x()) > half_table.x() || std::abs(p.y()) > half_table.y() || p.z() < 0.0;
-      if (tipped || dropped || off_table) result.collapsed.push_back(static_cast<int>(i));
+      if (config.cell.collapse.Collapsed(before.objects[i], after.objects[i], BoxTiltDeg(i),
+                                         table)) {
+        result.collapsed.push_back(static_cast<int>(i));
+      }
     }
   }
   result.collapse = !result.collapsed.empty();
