@@ -18,7 +18,7 @@ DEB_PACKAGES := cmake g++ make pkg-config \
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: all deps configure build demo test test-asan bench model format format-check clean
+.PHONY: all deps configure build demo test test-unit test-asan bench model format format-check clean
 
 all: build
 
@@ -44,8 +44,13 @@ build: configure
 demo: build
 	$(BUILD_DIR)/clutterpick demo --out $(DEMO_OUT)
 
+# Every test: the labels `unit`, `scenario` and `benchmark` (tests/CMakeLists.txt).
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+# The fast, self-contained tests only (about a minute and a half on two cores).
+test-unit: build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS) -L unit
 
 # AddressSanitizer + UndefinedBehaviorSanitizer build of the whole suite.
 test-asan: deps
