@@ -1,9 +1,11 @@
 #include "clutterpick/pomdp/pomcp.h"
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <new>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -11,6 +13,7 @@
 #include "clutterpick/pomdp/episode.h"
 #include "clutterpick/pomdp/rocksample.h"
 #include "clutterpick/pomdp/tiger.h"
+#include "common/test_scale.h"
 
 // Counts every allocation of the program, so that a test can see the search loop make none.
 namespace {
@@ -32,14 +35,9 @@ void operator delete(void* p, size_t) noexcept { std::free(p); }
 namespace clutterpick::pomdp {
 namespace {
 
-// Runs under the sanitizers (30 times slower) ask for fewer episodes; they check memory, and the
-// scores, too noisy then, are printed but not held to the published values.
-const char* EpisodeScale() { return std::getenv("CLUTTERPICK_POMDP_EPISODE_SCALE"); }
-int Episodes(int normal) {
-  return EpisodeScale() ? std::max(4, static_cast<int>(normal * std::atof(EpisodeScale())))
-                        : normal;
-}
-bool ScoresAreChecked() { return EpisodeScale() == nullptr; }
+// The score tests hold their means to bounds in standard errors of the episodes they ran, so a
+// sanitizer run's fewer episodes (test_scale.h) meet a looser bar, never none.
+int Episodes(int normal) { return test_scale::PomdpEpisodes(normal); }
 
 // One pull of one of two arms, paying 1 with probability 0.4 or 0.6.
 struct Pull {};
@@ -107,9 +105,9 @@ TEST(PomcpTest, OnTigerPomcpDoesAtLeastAsWellAsListeningForALeadOfTwo) {
   const Summary pomcp = Summarise(returns);
   std::printf("tiger: hand policy %.2f +- %.2f, POMCP %.2f +- %.2f (%d episodes)\n", hand.mean,
               hand.standard_error, pomcp.mean, pomcp.standard_error, episodes);
-  if (ScoresAreChecked()) {
-    EXPECT_GE(pomcp.mean, hand.mean - hand.standard_error);
-  }
+  // Both face the same tigers: POMCP may fall short of the hand policy by chance alone, but not
+  // by two standard errors of the difference.
+  EXPECT_GE(pomcp.mean, hand.mean - 2.0 * std::hypot(hand.standard_error, pomcp.standard_error));
 }
 
 // Discounted returns of `runs` RockSample episodes, both cores working.
@@ -133,15 +131,45 @@ std::vector<double> RockSampleReturns(const RockSample& problem, long simulation
   return returns;
 }
 
-TEST(PomcpTest, OnRockSample78ItScoresWhatThePomcpPaperReports) {
+// RockSample(7, 8) at 2^14 simulations a step: the POMCP paper (Silver and Veness 2010) reports
+// a mean discounted return of about 20. Walking straight east to the exit, sampling nothing,
+// earns 10 * 0.95^6 = 7.35: any search that uses its sensor must beat that.
+constexpr double kPomcpPaperRockSample78 = 20.0;
+const double kExitEastReturn = 10.0 * std::pow(0.95, 6);
+
+// Student's t at one-sided 99.5% for `df` >= 1 degrees of freedom: the mean of df + 1 samples
+// falls this many of its estimated standard errors below the true mean once in 200. Between
+// the tabulated df, the next lower one's (larger) value.
+double StudentT995(int df) {
+  static constexpr std::pair<int, double> kTable[] = {
+      {1, 63.657}, {2, 9.925},  {3, 5.841},  {4, 4.604},  {5, 4.032},
+      {6, 3.707},  {7, 3.499},  {8, 3.355},  {9, 3.250},  {10, 3.169},
+      {15, 2.947}, {20, 2.845}, {30, 2.750}, {60, 2.660}, {120, 2.617}};
+  double t = kTable[0].second;
+  for (const auto& [at, value] : kTable) {
+    if (df >= at) t = value;
+  }
+  return t;
+}
+
+// The mean of `runs` episodes against the paper's value: below it by chance, but not by more
+// than Student's t (99.5%) standard errors of that mean; and above walking straight to the exit.
+void ExpectRockSample78ScoresThePapersValue(int runs) {
   const RockSample problem(7, 8);
-  const int runs = Episodes(100);
   const Summary s = Summarise(RockSampleReturns(problem, 1 << 14, 1, runs, 0));
   std::printf("rocksample(7,8), 2^14 simulations: %.2f +- %.2f over %d runs\n", s.mean,
               s.standard_error, runs);
-  if (ScoresAreChecked()) {
-    EXPECT_GE(s.mean, 18.0);  // the POMCP paper: about 20
-  }
+  EXPECT_GE(s.mean, kPomcpPaperRockSample78 - StudentT995(runs - 1) * s.standard_error);
+  EXPECT_GT(s.mean, kExitEastReturn);
+}
+
+TEST(PomcpTest, OnAFewRockSample78EpisodesItScoresNearThePapersValue) {
+  ExpectRockSample78ScoresThePapersValue(Episodes(6));
+}
+
+// The benchmark: 100 episodes, a standard error near half a point.
+TEST(PomcpBenchmark, OnRockSample78ItScoresWhatThePomcpPaperReports) {
+  ExpectRockSample78ScoresThePapersValue(Episodes(100));
 }
 
 TEST(PomcpTest, AFixedSeedGivesIdenticalTrajectories) {
@@ -229,7 +257,7 @@ TEST(PomcpTest, ReinvigorationRefillsABeliefThatRanOut) {
   for (const RockSampleState& s : search.root_particles()) EXPECT_EQ(s.reports[3], 1);
 }
 
-TEST(PomcpTest, ParallelAndSerialSearchesOfTheSameBudgetScoreAlike) {
+TEST(PomcpBenchmark, ParallelAndSerialSearchesOfTheSameBudgetScoreAlike) {
   const RockSample problem(7, 8);
   const int runs = Episodes(60);
   const Summary serial = Summarise(RockSampleReturns(problem, 1 << 12, 1, runs, 100));
@@ -237,9 +265,7 @@ TEST(PomcpTest, ParallelAndSerialSearchesOfTheSameBudgetScoreAlike) {
   std::printf("2^12 simulations: serial %.2f +- %.2f, two trees %.2f +- %.2f\n", serial.mean,
               serial.standard_error, parallel.mean, parallel.standard_error);
   const double se = std::hypot(serial.standard_error, parallel.standard_error);
-  if (ScoresAreChecked()) {
-    EXPECT_LE(std::abs(serial.mean - parallel.mean), 2.0 * se);
-  }
+  EXPECT_LE(std::abs(serial.mean - parallel.mean), 2.0 * se);
 }
 
 TEST(PomcpTest, BadParametersAreOneClearError) {
