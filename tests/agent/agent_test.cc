@@ -3,42 +3,26 @@
 #include "clutterpick/agent/agent.h"
 
 #include <filesystem>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "clutterpick/core/scene.h"
 #include "clutterpick/eval/episode.h"
+#include "clutterpick/eval/study.h"
+#include "clutterpick/model/mlp_model.h"
 #include "clutterpick/model/transition_model.h"
 #include "clutterpick/world/world.h"
+#include "common/piles.h"
 
 namespace clutterpick::agent {
 namespace {
-
-core::Box SceneBox(const std::string& id, const core::Vec3& size, const core::Vec3& pos) {
-  core::Box box;
-  box.id = id;
-  box.size = size;
-  box.pos = pos;
-  return box;
-}
-
-// A target and a box on it, centred at (x, 0) on a table 2.5 x 2 m.
-core::Scene PileAt(double x) {
-  core::Scene scene;
-  scene.name = "far";
-  scene.target = "t";
-  scene.table.size = {2.5, 2.0};
-  scene.objects = {SceneBox("t", {0.12, 0.08, 0.04}, {x, 0.0, 0.02}),
-                   SceneBox("b", {0.06, 0.06, 0.04}, {x + 0.03, 0.0, 0.06})};
-  core::ValidateSceneGeometry(scene, scene.name);
-  return scene;
-}
 
 TEST(AgentTest, APileOutOfTheCamerasViewIsTargetNotSeen) {
   // The camera 1 m above the table centre sees x within +-0.69 m: a pile at x = 1.0 m is out
   // of its view. The agent has nothing to act on, and the episode fails without an action
   // (the world's own idea of where the target is never reaches the gripper).
-  const core::Scene scene = PileAt(1.0);
+  const core::Scene scene = test_piles::BoxOnTarget(1.0);
   const model::StaticModel model;
   for (planner::Method method : {planner::Method::kProposed, planner::Method::kSingleArm,
                                  planner::Method::kSimple, planner::Method::kSimpleTarget}) {
@@ -55,17 +39,14 @@ TEST(AgentTest, APileOutOfTheCamerasViewIsTargetNotSeen) {
   // The same pile in view is taken.
   eval::EpisodeConfig config;
   config.agent.planner.simulations = 200;
-  const eval::EpisodeResult near = eval::RunEpisode(PileAt(0.0), model, config);
+  const eval::EpisodeResult near = eval::RunEpisode(test_piles::BoxOnTarget(0.0), model, config);
   EXPECT_TRUE(near.success) << near.failure;
 }
 
 TEST(AgentTest, ItGraspsALoneTargetWhereTheImageShowsIt) {
   // From one frame: perception finds the lone target graspable, the agent grasps at once, and
   // its jaw is centred on the target's true position and closes across its 8 cm side.
-  core::Scene scene;
-  scene.name = "alone";
-  scene.target = "t";
-  scene.objects = {SceneBox("t", {0.12, 0.08, 0.04}, {0.05, -0.04, 0.02})};
+  const core::Scene scene = test_piles::LoneTarget({0.05, -0.04});
   world::World world(scene);
   ASSERT_TRUE(world.Settle().stable);
   core::Rng camera(1);
@@ -83,6 +64,37 @@ TEST(AgentTest, ItGraspsALoneTargetWhereTheImageShowsIt) {
   const world::ActionResult result = world.Execute(command.action, command.pose);
   EXPECT_TRUE(result.ok) << result.reason;
   EXPECT_EQ(result.lifted_object, 0);
+}
+
+TEST(AgentTest, EpisodesSideBySideGiveWhatEachGivesAlone) {
+  // A study runs its episodes on several threads sharing one network (the CLI's --threads):
+  // each episode has its own agent and seed, so two workers must give, action for action, what
+  // one gives. Under make test-tsan this is the product's concurrency, checked for races.
+  const auto network = model::MlpModel::Load(std::filesystem::path(CLUTTERPICK_SOURCE_DIR) /
+                                             "models" / "default.pt");
+  const std::vector<core::Scene> scenes = {test_piles::BoxOnTarget(), test_piles::BlockUnderLid()};
+  std::vector<eval::StudyJob> jobs;
+  for (const core::Scene& scene : scenes) {
+    for (uint64_t seed : {1u, 2u}) {
+      eval::StudyJob job;
+      job.file = scene.name;
+      job.scene = &scene;
+      job.config.agent.planner.simulations = 200;
+      job.config.agent.seed = seed;
+      jobs.push_back(job);
+    }
+  }
+  const std::vector<eval::EpisodeResult> alone = eval::RunStudy(jobs, network, 1);
+  const std::vector<eval::EpisodeResult> side_by_side = eval::RunStudy(jobs, network, 2);
+  ASSERT_EQ(side_by_side.size(), alone.size());
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    EXPECT_EQ(side_by_side[i].success, alone[i].success) << i;
+    ASSERT_EQ(side_by_side[i].steps.size(), alone[i].steps.size()) << i;
+    for (size_t k = 0; k < alone[i].steps.size(); ++k) {
+      EXPECT_EQ(side_by_side[i].steps[k].replay, alone[i].steps[k].replay) << i << " step " << k;
+    }
+    EXPECT_EQ(side_by_side[i].final_state, alone[i].final_state) << i;
+  }
 }
 
 }  // namespace

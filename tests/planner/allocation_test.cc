@@ -10,6 +10,7 @@
 
 #include "clutterpick/model/mlp_model.h"
 #include "clutterpick/planner/clutter_problem.h"
+#include "common/piles.h"
 
 namespace {
 
@@ -32,22 +33,15 @@ void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 namespace clutterpick::planner {
 namespace {
 
-core::ObjectState Box(double x, double y, double z, double sx, double sy, double sz,
-                      double yaw = 0.0) {
-  core::ObjectState o;
-  o.pos = core::Vec3(x, y, z);
-  o.size = core::Vec3(sx, sy, sz);
-  o.yaw = yaw;
-  return o;
-}
+using test_piles::Object;
 
 // A pile with every relation a slide's step evaluates: a box on the target (carried and
 // covering it), one across the target's edge and a neighbour, one beside it, one on that.
 core::State Pile() {
   return core::State{
-      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.02, 0.0, 0.06, 0.06, 0.06, 0.04),
-       Box(0.09, 0.05, 0.06, 0.10, 0.06, 0.04, 0.3), Box(0.12, 0.05, 0.02, 0.08, 0.08, 0.04),
-       Box(-0.12, 0.0, 0.02, 0.06, 0.10, 0.04), Box(-0.12, 0.0, 0.06, 0.05, 0.05, 0.04)}};
+      {Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Object(0.02, 0.0, 0.06, 0.06, 0.06, 0.04),
+       Object(0.09, 0.05, 0.06, 0.10, 0.06, 0.04, 0.3), Object(0.12, 0.05, 0.02, 0.08, 0.08, 0.04),
+       Object(-0.12, 0.0, 0.02, 0.06, 0.10, 0.04), Object(-0.12, 0.0, 0.06, 0.05, 0.05, 0.04)}};
 }
 
 // Allocations over `repeats` passes of every slide action of `problem` on `pile`, after one

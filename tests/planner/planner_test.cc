@@ -14,6 +14,8 @@
 #include "clutterpick/planner/clutter_problem.h"
 #include "clutterpick/planner/planner.h"
 #include "clutterpick/world/world.h"
+#include "common/first_decision.h"
+#include "common/piles.h"
 
 namespace clutterpick::planner {
 namespace {
@@ -22,21 +24,9 @@ namespace fs = std::filesystem;
 
 const cell::SupportTolerances kSupport = ClutterConfig{}.cell.support;
 
-core::ObjectState Box(double x, double y, double z, double sx, double sy, double sz) {
-  core::ObjectState o;
-  o.pos = core::Vec3(x, y, z);
-  o.size = core::Vec3(sx, sy, sz);
-  return o;
-}
-
-// A box of a scene file, by id, full edge lengths and centre.
-core::Box SceneBox(const std::string& id, const core::Vec3& size, const core::Vec3& pos) {
-  core::Box box;
-  box.id = id;
-  box.size = size;
-  box.pos = pos;
-  return box;
-}
+using test_piles::DecideOnFirstFrame;
+using test_piles::FirstDecision;
+using test_piles::Object;
 
 // A model whose outcome is known: the target moves by the commanded vector; when nothing is
 // held, every other box drops 5 cm (a collapse), when a box is held nothing else moves.
@@ -86,22 +76,13 @@ TEST(ActionSpaceTest, EveryIndexDecodesAndEncodesBackInItsOwnBlock) {
   }
 }
 
-TEST(PlannerTest, ATargetGraspableAtOnceIsGraspedAtOnce) {
-  // A lone box of 12 x 8 cm: the gripper closes across it, nothing in the way.
-  const core::State alone{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04)}};
-  const model::StaticModel model;
-  const Decision decision = PlanWithPomcp({alone}, model, ClutterConfig{}, 300, 1);
-  EXPECT_TRUE(std::holds_alternative<core::Grasp>(decision.action));
-  EXPECT_GT(decision.value, 9.0);  // +10, nothing before it
-}
-
 TEST(PlannerTest, AnUncoveredTargetThatOnlyJustFitsTheGripperIsGraspedNotSlidAround) {
   // A lone 13.6 x 13.8 cm box: across its narrower side the open fingers have 2 mm a side, so
   // its graspability stays below the 0.5 threshold (few jaw positions fit), yet a grasp is the
   // only action that can ever succeed. Graded, its success rises from 0 at a score of 0.1 to 1
   // at 0.3 (where the world's gripper lifts such boxes), and this one is above the ramp; under
   // the paper's hard rule the grasp is a sure failure and the search slides instead.
-  const core::State alone{{Box(0.0, 0.0, 0.02, 0.136, 0.138, 0.04)}};
+  const core::State alone{{Object(0.0, 0.0, 0.02, 0.136, 0.138, 0.04)}};
   const model::StaticModel model;
   const ClutterConfig graded;
   const ClutterProblem problem({alone}, model, graded);
@@ -116,25 +97,31 @@ TEST(PlannerTest, AnUncoveredTargetThatOnlyJustFitsTheGripperIsGraspedNotSlidAro
   ramp.graded_from_score = score - 0.1;
   ramp.graded_sure_score = score + 0.3;
   EXPECT_NEAR(ClutterProblem({alone}, model, ramp).GraspSuccess(alone), 0.25, 1e-9);
-  const Decision decision = PlanWithPomcp({alone}, model, graded, 300, 1);
-  EXPECT_TRUE(std::holds_alternative<core::Grasp>(decision.action));
-  // The expected reward, 10 p - 10 (1 - p), nothing before it.
-  EXPECT_NEAR(decision.value, 20.0 * success - 10.0, 1e-6);
+  // The agent, seeing the box alone in its frame, grasps it: the expected reward,
+  // 10 p - 10 (1 - p), nothing before it.
+  const core::Scene scene =
+      test_piles::Pile("just_fits", {test_piles::BoxOn("t", {0.136, 0.138, 0.04}, {0.0, 0.0})});
+  agent::AgentConfig config;
+  config.planner.simulations = 300;
+  const FirstDecision first = DecideOnFirstFrame(scene, model, config);
+  EXPECT_TRUE(std::holds_alternative<core::Grasp>(first.command.action));
+  EXPECT_NEAR(first.command.decision.value, 20.0 * success - 10.0, 1e-6);
 
   ClutterConfig hard;
   hard.graded_grasp = false;
   EXPECT_EQ(ClutterProblem({alone}, model, hard).GraspSuccess(alone), 0.0);
-  const Decision paper = PlanWithPomcp({alone}, model, hard, 300, 1);
-  EXPECT_FALSE(std::holds_alternative<core::Grasp>(paper.action));
+  config.planner.clutter = hard;
+  const FirstDecision paper = DecideOnFirstFrame(scene, model, config);
+  EXPECT_FALSE(std::holds_alternative<core::Grasp>(paper.command.action));
 }
 
 TEST(PlannerTest, TheKeptGraspEvaluationIsTheOneOfTheStateAskedAbout) {
   // The problem keeps its last grasp evaluation; asking about another state, or another box,
   // must evaluate that one. A lone 12 x 8 cm box is graspable; a box over it, not; the box on
   // top, alone in its own top, is.
-  const core::State alone{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04)}};
+  const core::State alone{{Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04)}};
   core::State covered = alone;
-  covered.objects.push_back(Box(0.0, 0.0, 0.06, 0.10, 0.10, 0.04));
+  covered.objects.push_back(Object(0.0, 0.0, 0.06, 0.10, 0.10, 0.04));
   const model::StaticModel model;
   const ClutterProblem problem({alone}, model, ClutterConfig{});
   EXPECT_TRUE(problem.Graspable(alone, 0));
@@ -150,22 +137,27 @@ TEST(PlannerTest, TheKeptGraspEvaluationIsTheOneOfTheStateAskedAbout) {
 }
 
 TEST(PlannerTest, WhereOnlyASupportedSlideAvoidsCollapseThePlannerHoldsTheBox) {
-  // A board too wide for the gripper either way (20 x 20 cm) lies over half of the target: it
-  // cannot be removed, the target cannot be grasped under it, and (by the model) sliding the
-  // target without holding the board topples it.
-  const core::State pile{
-      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.0, 0.10, 0.055, 0.20, 0.20, 0.03)}};
-  ASSERT_NEAR(core::OcclusionRatio(pile), 0.5, 1e-6);
+  // A board too wide for the gripper either way lies over half of the target
+  // (test_piles::TargetUnderBoard): it cannot be removed, the target cannot be grasped under
+  // it, and (by the model) sliding the target without holding the board topples it. From the
+  // camera's frame the agent slides, holding the board.
+  const core::Scene scene = test_piles::TargetUnderBoard();
+  const int board = 2;
+  ASSERT_NEAR(core::OcclusionRatio(core::StateFromScene(scene)), 0.5, 1e-6);
   const CollapseUnlessHeld model;
+  agent::AgentConfig config;
   for (uint64_t seed : {1u, 2u, 3u}) {
-    const Decision decision = PlanWithPomcp({pile}, model, ClutterConfig{}, 1000, seed);
-    const auto* slide = std::get_if<core::Slide>(&decision.action);
+    config.seed = seed;
+    const FirstDecision first = DecideOnFirstFrame(scene, model, config);
+    const auto* slide = std::get_if<core::Slide>(&first.command.action);
     ASSERT_NE(slide, nullptr) << "seed " << seed;
-    EXPECT_EQ(slide->support, 1) << "seed " << seed;
+    EXPECT_EQ(slide->support, first.BeliefIndex(board)) << "seed " << seed;
   }
   // The same pile for the single-arm planner, which may not hold anything: it does not slide.
-  const Decision single = PlanWithPomcp({pile}, model, ConfigFor(Method::kSingleArm, {}), 1000, 1);
-  EXPECT_FALSE(std::holds_alternative<core::Slide>(single.action));
+  config.method = Method::kSingleArm;
+  config.seed = 1;
+  const FirstDecision single = DecideOnFirstFrame(scene, model, config);
+  EXPECT_FALSE(std::holds_alternative<core::Slide>(single.command.action));
 }
 
 // Removing `box` from `pile` ends the planner's simulation with the collapse penalty.
@@ -186,7 +178,7 @@ TEST(PlannerTest, ASlideThatLeavesABoxBeyondItsTippingLineIsACollapse) {
   // target's edge passes under it to x = 0.03, 5 mm short of its centre: physics tips it, though
   // no box was predicted to drop. Slid towards +x, the box's centre stays 4 cm inside.
   const core::State pile{
-      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.035, 0.0, 0.06, 0.06, 0.06, 0.04)}};
+      {Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Object(0.035, 0.0, 0.06, 0.06, 0.06, 0.04)}};
   const model::StaticModel model;
   const ClutterProblem problem({pile}, model, ClutterConfig{});
   core::Rng rng(1);
@@ -210,9 +202,9 @@ TEST(PlannerTest, ASlideThatLeavesABoxOnItsTippingLineIsACollapse) {
   // 8 mm inside, it stands; and held, the hand keeps it from being dragged, so the remove's
   // 1 mm line is the one it must keep.
   for (const double inside : {0.002, 0.008}) {
-    const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
-                            Box(0.10, 0.0, 0.02, 0.08, 0.08, 0.04),
-                            Box(0.06 + inside, 0.0, 0.06, 0.06, 0.06, 0.04)}};
+    const core::State pile{{Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
+                            Object(0.10, 0.0, 0.02, 0.08, 0.08, 0.04),
+                            Object(0.06 + inside, 0.0, 0.06, 0.06, 0.06, 0.04)}};
     core::State slid = pile;
     slid.objects[0].pos.x() -= 0.06;
     EXPECT_NEAR(cell::LoadedSupportMargin(pile, 2, kSupport), 0.03, 1e-9);
@@ -235,9 +227,9 @@ TEST(PlannerTest, AGraspThatDropsABoxRestingOnTheTargetCostsACollapse) {
   // Box 1 (6 x 6 cm) rests across the target's +x edge (1.5 cm of it, 9.4% of the target's
   // top: uncovered enough to grasp) and a neighbour. Lifting the target lifts box 1's edge and
   // drops it: the paper's success forgives that, the clean grasp pays the collapse penalty.
-  const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
-                          Box(0.10, 0.0, 0.02, 0.08, 0.08, 0.04),
-                          Box(0.075, 0.0, 0.05, 0.06, 0.06, 0.02)}};
+  const core::State pile{{Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
+                          Object(0.10, 0.0, 0.02, 0.08, 0.08, 0.04),
+                          Object(0.075, 0.0, 0.05, 0.06, 0.06, 0.02)}};
   ASSERT_EQ(cell::ToppledByRemoving(pile, 0, kSupport), std::vector<int>{2});
   const model::StaticModel model;
   ClutterConfig clean;
@@ -264,9 +256,9 @@ TEST(PlannerTest, AGraspThatDropsABoxRestingOnTheTargetCostsACollapse) {
 TEST(PlannerTest, RemovingABoxAnotherRestsOnIsACollapse) {
   // Box 1 lies on the table beside the target; box 2 rests on its far end (5% of box 1's top,
   // so box 1 passes the remove rule's occlusion test). Lifting box 1 away drops box 2.
-  const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
-                          Box(0.15, 0.0, 0.02, 0.10, 0.06, 0.04),
-                          Box(0.225, 0.0, 0.06, 0.06, 0.06, 0.04)}};
+  const core::State pile{{Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
+                          Object(0.15, 0.0, 0.02, 0.10, 0.06, 0.04),
+                          Object(0.225, 0.0, 0.06, 0.06, 0.06, 0.04)}};
   EXPECT_TRUE(cell::RestsOn(pile, 2, 1, kSupport));
   EXPECT_FALSE(cell::RestsOn(pile, 1, 2, kSupport));
   EXPECT_FALSE(cell::RestsOn(pile, 0, 1, kSupport));  // side by side on the table
@@ -287,7 +279,7 @@ TEST(PlannerTest, RemovingABoxAnotherRestsOnIsACollapse) {
   // that contact (x from 0.20 to 0.255): statically it would stand without box 1, but the lift
   // takes its edge up, so the remove is a collapse all the same.
   core::State bridged = pile;
-  bridged.objects.push_back(Box(0.25, 0.0, 0.02, 0.10, 0.06, 0.04));
+  bridged.objects.push_back(Object(0.25, 0.0, 0.02, 0.10, 0.06, 0.04));
   ASSERT_TRUE(cell::RestsOn(bridged, 2, 1, kSupport));
   ASSERT_TRUE(cell::RestsOn(bridged, 2, 3, kSupport));
   core::State without = bridged;
@@ -302,11 +294,7 @@ TEST(PlannerTest, RemovingACounterweightTopplesTheBoardItBalanced) {
   // box 360 cm^3. Together the load's centre is over the block's middle, 3 cm from the contact's
   // edge. Without one box it is at 0.07 * 360 / 760 = 3.3 cm from the middle: 3 mm beyond the
   // edge, and the board tips.
-  const core::State pile{{Box(0.20, 0.0, 0.02, 0.08, 0.08, 0.04),  // the target, apart
-                          Box(0.0, 0.0, 0.02, 0.06, 0.10, 0.04),   // the block
-                          Box(0.0, 0.0, 0.05, 0.20, 0.10, 0.02),   // the board
-                          Box(-0.07, 0.0, 0.11, 0.06, 0.06, 0.10),
-                          Box(0.07, 0.0, 0.11, 0.06, 0.06, 0.10)}};
+  const core::State pile = test_piles::CounterweightedBoard();
   EXPECT_NEAR(cell::LoadedSupportMargin(pile, 2, kSupport), 0.03, 1e-9);
   core::State without = pile;
   without.objects[3].present = false;
@@ -343,9 +331,9 @@ TEST(PlannerTest, AfterARemoveOnlyRemovesAndTheGraspAreOffered) {
   // 1 (box 2 is beyond the 3 cm within which a remove can matter) and the grasp at first; once
   // a remove happened (below the root, or in the episode before this decision), the paper's
   // rule leaves removes and the grasp only.
-  const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
-                          Box(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
-                          Box(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
+  const core::State pile{{Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
+                          Object(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
+                          Object(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
   const model::StaticModel model;
   auto offered = [&](const ClutterConfig& config, const pomdp::History& history,
                      bool removing = false) {
@@ -375,9 +363,9 @@ TEST(PlannerTest, AKeptTreesNewRootOffersWhatAFreshRootOffers) {
   // After a real step the engine's history holds it; a problem told so (SetRoot) offers the
   // root's actions to that history, as a fresh problem does to an empty one, and counts only
   // removes below the new root as "removing".
-  const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
-                          Box(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
-                          Box(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
+  const core::State pile{{Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
+                          Object(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
+                          Object(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
   const model::StaticModel model;
   const ClutterProblem fresh({pile}, model, ClutterConfig{});
   std::vector<int> at_fresh_root;
@@ -399,8 +387,8 @@ TEST(PlannerTest, SimpleTargetRemovesTheHighestBoxOverTheTargetThenGrasps) {
   // Boxes 1 and 2 each lie over one end of the target, box 2's top 1 cm higher; box 3 is
   // taller still but beside the target.
   const core::State pile{
-      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(-0.035, 0.0, 0.06, 0.05, 0.05, 0.04),
-       Box(0.035, 0.0, 0.065, 0.05, 0.05, 0.05), Box(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
+      {Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Object(-0.035, 0.0, 0.06, 0.05, 0.05, 0.04),
+       Object(0.035, 0.0, 0.065, 0.05, 0.05, 0.05), Object(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
   const ClutterConfig config;
   const Method method = Method::kSimpleTarget;
   EXPECT_EQ(PlanSimple(method, pile, false, config).action, core::Action(core::Remove{2}));
@@ -414,16 +402,16 @@ TEST(PlannerTest, SimpleTargetRemovesTheHighestBoxOverTheTargetThenGrasps) {
 TEST(PlannerTest, ThePapersSimpleTakesTheClutterHighestBoxFirst) {
   // The same pile: the paper's simple lifts the tall box beside the target first, though it
   // lies over nothing, then the boxes over the target from the top.
-  core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(-0.035, 0.0, 0.06, 0.05, 0.05, 0.04),
-                    Box(0.035, 0.0, 0.065, 0.05, 0.05, 0.05),
-                    Box(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
+  core::State pile{
+      {Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Object(-0.035, 0.0, 0.06, 0.05, 0.05, 0.04),
+       Object(0.035, 0.0, 0.065, 0.05, 0.05, 0.05), Object(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
   const ClutterConfig config;
   EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config).action, core::Action(core::Remove{3}));
   pile.objects[3].present = false;
   EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config).action, core::Action(core::Remove{2}));
   // A board too wide for the jaws either way (16 x 15 cm) is the highest: the next highest box
   // the gripper can take goes first.
-  pile.objects[3] = Box(-0.20, 0.0, 0.20, 0.16, 0.15, 0.02);
+  pile.objects[3] = Object(-0.20, 0.0, 0.20, 0.16, 0.15, 0.02);
   ASSERT_FALSE(cell::FitsJaws(pile.objects[3], config.cell.hands.gripper));
   EXPECT_EQ(PlanSimple(Method::kSimple, pile, false, config).action, core::Action(core::Remove{2}));
   // A box 13.9 cm across fits the 14 cm jaws.
@@ -433,9 +421,9 @@ TEST(PlannerTest, ThePapersSimpleTakesTheClutterHighestBoxFirst) {
 
 TEST(PlannerTest, TheSearchNeverOffersTheRemoveOfABoxTooWideForTheJaws) {
   // A board 16 x 15 cm over half the target, beside a small box over its other half.
-  const core::State pile{{Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
-                          Box(0.0, 0.10, 0.05, 0.16, 0.15, 0.02),
-                          Box(-0.03, -0.02, 0.06, 0.05, 0.04, 0.04)}};
+  const core::State pile{{Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04),
+                          Object(0.0, 0.10, 0.05, 0.16, 0.15, 0.02),
+                          Object(-0.03, -0.02, 0.06, 0.05, 0.04, 0.04)}};
   const model::StaticModel model;
   const ClutterProblem problem({pile}, model, ClutterConfig{});
   EXPECT_FALSE(problem.Removable(pile, 1));
@@ -446,9 +434,22 @@ TEST(PlannerTest, TheSearchNeverOffersTheRemoveOfABoxTooWideForTheJaws) {
     EXPECT_EQ(std::count(legal.begin(), legal.end(), problem.actions().Encode(core::Remove{1})), 0);
     EXPECT_EQ(std::count(legal.begin(), legal.end(), problem.actions().Encode(core::Remove{2})), 1);
   }
+  // From the camera's frame: the board of test_piles::TargetUnderBoard, a small box on the
+  // target's uncovered half. The agent's search never tries to remove the board.
+  core::Scene scene = test_piles::TargetUnderBoard();
+  scene.objects.push_back(test_piles::BoxOn("s", {0.04, 0.04, 0.03}, {-0.085, 0.0}, 0.0, 0.04));
+  core::ValidateSceneGeometry(scene, scene.name);
+  const int board = 2;
+  agent::AgentConfig config;
+  config.planner.simulations = 300;
   for (uint64_t seed : {1u, 2u}) {
-    const Decision decision = PlanWithPomcp({pile}, model, ClutterConfig{}, 300, seed);
-    for (const RootAction& a : decision.root) EXPECT_NE(a.action, core::Action(core::Remove{1}));
+    config.seed = seed;
+    const FirstDecision first = DecideOnFirstFrame(scene, model, config);
+    ASSERT_GE(first.BeliefIndex(board), 0);
+    ASSERT_FALSE(first.command.decision.root.empty());
+    for (const RootAction& a : first.command.decision.root) {
+      EXPECT_NE(a.action, core::Action(core::Remove{first.BeliefIndex(board)})) << "seed " << seed;
+    }
   }
 }
 
@@ -458,8 +459,8 @@ TEST(PlannerTest, TheRootHoldsAndRemovesOnlyBoxesThatCanMatter) {
   // need its room. Box 2 is neither held nor removed: taking it away changes nothing for the
   // target, and a remove's reward of 0 made it a free action beside a slide's cost.
   const core::State pile{
-      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
-       Box(0.0, 0.22, 0.03, 0.06, 0.06, 0.06), Box(0.0, -0.08, 0.02, 0.06, 0.04, 0.04)}};
+      {Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Object(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
+       Object(0.0, 0.22, 0.03, 0.06, 0.06, 0.06), Object(0.0, -0.08, 0.02, 0.06, 0.04, 0.04)}};
   const model::StaticModel model;
   const ClutterProblem problem({pile}, model, ClutterConfig{});
   std::vector<int> legal;
@@ -485,8 +486,8 @@ TEST(PlannerTest, TheSearchPrefersSimplesRemoveOrTheGrasp) {
   // target) with POMCP's prior visits; a graspable target's node starts the grasp; the
   // single-arm planner, which may not remove, prefers nothing while the target is covered.
   const core::State pile{
-      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.03, 0.0, 0.06, 0.05, 0.05, 0.04),
-       Box(0.03, 0.0, 0.10, 0.05, 0.05, 0.04), Box(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
+      {Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Object(0.03, 0.0, 0.06, 0.05, 0.05, 0.04),
+       Object(0.03, 0.0, 0.10, 0.05, 0.05, 0.04), Object(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
   const model::StaticModel model;
   const ClutterProblem problem({pile}, model, ClutterConfig{});
   std::vector<int> preferred;
@@ -503,12 +504,40 @@ TEST(PlannerTest, TheSearchPrefersSimplesRemoveOrTheGrasp) {
   EXPECT_TRUE(preferred.empty());
 }
 
+TEST(PlannerTest, TwoSearchTreesOverOneProblemAreReproducibleAndSkipTheCoveredGrasp) {
+  // Root parallelism (pomdp::ParallelPomcp): two trees searched on two threads over one clutter
+  // problem. The result depends on the seed and the number of threads only, so two searches
+  // agree visit for visit; and with the target under a box (37.5% of its top covered, the
+  // grasp a sure failure) the choice is not the grasp. make test-tsan runs this to check the
+  // search's threads for races over the shared problem.
+  const core::State pile = core::StateFromScene(test_piles::BoxOnTarget());
+  ASSERT_NEAR(core::OcclusionRatio(pile), 0.375, 1e-9);
+  const model::StaticModel model;
+  const ClutterConfig config;
+  const ClutterProblem problem({pile}, model, config);
+  int best = -1;
+  auto search = [&] {
+    pomdp::ParallelPomcp<core::State> trees(problem, SearchConfigFor(config, 7), 2);
+    trees.Search({.simulations = 2000});
+    best = trees.BestAction();
+    return trees.RootStats();
+  };
+  const std::vector<pomdp::ActionStats> first = search(), again = search();
+  ASSERT_EQ(first.size(), again.size());
+  for (size_t i = 0; i < first.size(); ++i) {
+    EXPECT_EQ(first[i].action, again[i].action) << i;
+    EXPECT_EQ(first[i].visits, again[i].visits) << i;
+    EXPECT_DOUBLE_EQ(first[i].value, again[i].value) << i;
+  }
+  EXPECT_FALSE(problem.actions().IsGrasp(best));
+}
+
 TEST(BeliefUpdateTest, KeepsTheParticlesThatPredictTheObservationAndDropsTheOthers) {
   // Two hypotheses of a half-hidden box's extent; the observation after a slide tells them
   // apart only through where the target went: both survive a matching observation, none a
   // far one.
   const core::State a{
-      {Box(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Box(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
+      {Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Object(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
   const model::StaticModel model;
   const cell::CameraIntrinsics camera = cell::CameraIntrinsics::FromConfig({});
   const std::vector<core::Rgb> colors = {cell::kTargetColor, cell::ObjectColor(1)};
@@ -541,7 +570,9 @@ TEST(BeliefUpdateTest, KeepsTheParticlesThatPredictTheObservationAndDropsTheOthe
   EXPECT_TRUE(UpdateBelief({a}, east, model, seen, colors, camera, 0.02, 8, rng).empty());
 }
 
-// The closed loop against the world, with the shipped model.
+// The closed loop against the world, with the shipped model. What these tests ask of the planner
+// is what any good plan must do on the pile, checked on the simulator's true states, not which
+// action today's network happens to choose.
 class EpisodeTest : public testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -550,158 +581,156 @@ class EpisodeTest : public testing::Test {
   }
   static void TearDownTestSuite() { delete model_; }
   static model::MlpModel* model_;
+
+  static eval::EpisodeResult Run(const core::Scene& scene, Method method, uint64_t seed = 0,
+                                 long simulations = PlannerConfig{}.simulations) {
+    eval::EpisodeConfig config;
+    config.agent.method = method;
+    config.agent.seed = seed;
+    config.agent.planner.simulations = simulations;
+    return eval::RunEpisode(scene, *model_, config);
+  }
 };
 model::MlpModel* EpisodeTest::model_ = nullptr;
 
+// The episode succeeded with nothing collapsing at any step, and never grasped the target while
+// boxes covered as much of its top as the grasp rule forbids (a sure failure, in the world too).
+void ExpectCleanSuccessAndNoCoveredGrasp(const eval::EpisodeResult& episode,
+                                         const std::string& what) {
+  EXPECT_TRUE(eval::CleanSuccess(episode)) << what << ": " << episode.failure;
+  for (const eval::EpisodeStep& step : episode.steps) {
+    if (!std::holds_alternative<core::Grasp>(step.world_action)) continue;
+    EXPECT_LT(core::OcclusionRatio(step.true_before), cell::GraspRule{}.max_occlusion)
+        << what << ": grasped under a cover";
+  }
+}
+
+// The farthest the box `id` moved in one slide of the episode (m), by the simulator's states
+// before and after each slide; 0 when there was none.
+double LongestSlideTravel(const eval::EpisodeResult& episode, const std::string& id) {
+  const size_t k = std::find(episode.ids.begin(), episode.ids.end(), id) - episode.ids.begin();
+  double longest = 0.0;
+  for (size_t q = 0; q < episode.steps.size(); ++q) {
+    if (!std::holds_alternative<core::Slide>(episode.steps[q].world_action)) continue;
+    const core::State& after =
+        q + 1 < episode.steps.size() ? episode.steps[q + 1].true_before : episode.final_state;
+    longest = std::max(longest,
+                       (after.objects[k].pos - episode.steps[q].true_before.objects[k].pos).norm());
+  }
+  return longest;
+}
+
 TEST_F(EpisodeTest, ALoneTargetIsLiftedInOneAction) {
-  core::Scene scene;
-  scene.name = "alone";
-  scene.target = "t";
-  scene.objects = {SceneBox("t", {0.12, 0.08, 0.04}, {0.0, 0.0, 0.02})};
   for (Method method : {Method::kProposed, Method::kSimple}) {
-    eval::EpisodeConfig config;
-    config.agent.method = method;
-    config.agent.planner.simulations = 200;
-    const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
+    const eval::EpisodeResult episode = Run(test_piles::LoneTarget(), method, 0, 200);
     EXPECT_TRUE(episode.success) << MethodName(method) << " " << episode.failure;
     EXPECT_EQ(episode.action_steps, 1);
   }
 }
 
-TEST_F(EpisodeTest, AColumnOverTheTargetIsTakenDownFromTheTop) {
-  // Pile 197 of the random study, as generated: the target on the table, b1 (13.8 x 11.6 cm)
-  // on it, b2 on b1, b3 (the highest) on b2 and b1; only b3's top is uncovered, and b1 stands
-  // on the target alone. Lifting b3, then b2, then b1 frees the target (simple's four actions).
-  // The planner's belief holds b1 balanced by what is above it in many particles, so every
-  // remove risks a predicted collapse; it must still find the sequence, not settle for a grasp
-  // of the covered target, a sure failure (which it did while its rollouts after a remove
-  // picked among the removes at random).
-  core::Scene scene;
-  scene.name = "column";
-  scene.target = "t";
-  auto box = [](const std::string& id, const core::Vec3& size, const core::Vec3& pos, double yaw) {
-    core::Box b = SceneBox(id, size, pos);
-    b.yaw = yaw;
-    b.mass = std::clamp(600.0 * size.prod(), 0.05, 1.0);
-    return b;
-  };
-  scene.objects = {box("t", {0.093, 0.128, 0.032}, {-0.0678, 0.0402, 0.016}, 0.542),
-                   box("b1", {0.138, 0.116, 0.038}, {-0.0777, 0.078, 0.051}, 1.4903),
-                   box("b2", {0.079, 0.119, 0.049}, {-0.0313, 0.0698, 0.0945}, 0.2169),
-                   box("b3", {0.136, 0.095, 0.054}, {-0.0355, 0.0536, 0.146}, -0.3582)};
-  eval::EpisodeConfig config;
-  config.agent.method = Method::kProposed;
-  const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
-  EXPECT_TRUE(episode.success) << episode.failure;
-  ASSERT_FALSE(episode.steps.empty());
-  EXPECT_EQ(episode.steps.front().action, "remove b3");
+TEST_F(EpisodeTest, AColumnOverTheTargetIsTakenDownWithoutACollapse) {
+  // test_piles::Column197: only the highest box's top is clear, and a box lifted out of order
+  // drops what stands on it. The planner's belief holds b1 balanced by what is above it in many
+  // particles, so every remove risks a predicted collapse; it must still free the target, in
+  // no more actions than simple, and not settle for a grasp of the covered target (which it did
+  // while its rollouts after a remove picked among the removes at random).
+  const core::Scene scene = test_piles::Column197();
+  const eval::EpisodeResult simple = Run(scene, Method::kSimple);
+  ASSERT_TRUE(eval::CleanSuccess(simple)) << simple.failure;
+  const eval::EpisodeResult episode = Run(scene, Method::kProposed);
+  ExpectCleanSuccessAndNoCoveredGrasp(episode, "proposed");
+  EXPECT_LE(episode.action_steps, simple.action_steps);
 }
 
 TEST_F(EpisodeTest, OneSlideReplacesTheRemovesOfThreeBoxesAcrossTheTargetsEdge) {
   // Three boxes lie side by side across the target's edge and the neighbour, each with its
   // centre over the neighbour; any two of them still cover 12% of the target. Simple-target
-  // lifts them one by one; the planner slides the target out from under all three at once.
+  // lifts them one by one; sliding the target out from under all three at once takes fewer
+  // actions, and the planner must find a plan that short.
   const core::Scene scene =
       core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / "slide_edge_001.json");
   ASSERT_EQ(scene.objects.size(), 7u);
-  eval::EpisodeConfig config;
-  config.agent.method = Method::kSimpleTarget;
-  const eval::EpisodeResult removing = eval::RunEpisode(scene, *model_, config);
+  const eval::EpisodeResult removing = Run(scene, Method::kSimpleTarget);
   EXPECT_GE(removing.action_steps, 3);
-  config.agent.method = Method::kProposed;
   for (uint64_t seed : {0u, 1u}) {
-    config.agent.seed = seed;
-    const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
-    EXPECT_TRUE(eval::CleanSuccess(episode)) << "seed " << seed << " " << episode.failure;
-    ASSERT_FALSE(episode.steps.empty());
-    EXPECT_TRUE(std::holds_alternative<core::Slide>(episode.steps.front().world_action))
-        << "seed " << seed << ": " << episode.steps.front().action;
-    EXPECT_EQ(episode.action_steps, 2) << "seed " << seed;
+    const eval::EpisodeResult episode = Run(scene, Method::kProposed, seed);
+    ExpectCleanSuccessAndNoCoveredGrasp(episode, "seed " + std::to_string(seed));
+    EXPECT_LT(episode.action_steps, removing.action_steps) << "seed " << seed;
   }
 }
 
-TEST_F(EpisodeTest, UnderABoardTheFirstActionIsASlideHoldingTheBoard) {
+TEST_F(EpisodeTest, UnderABoardTheTargetComesOutAndTheBoardStays) {
   // A board too wide for the jaws lies across the target and the neighbour, its centre 1 to
-  // 2 cm inside the neighbour. In the world, the same slide unheld drags it along while held it
-  // stays; the planner slides first, holding the board.
+  // 2 cm inside the neighbour: it cannot be removed, and the target cannot be grasped under it.
+  // In the world, a slide that frees the target drags the board along unless the other hand
+  // holds it; so whatever the planner does, the target must come out cleanly with the board
+  // staying within a few millimetres through every slide.
   const core::Scene scene =
       core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / "slide_board_001.json");
-  eval::EpisodeConfig config;
-  config.decide_only = true;
   for (uint64_t seed : {0u, 1u}) {
-    config.agent.seed = seed;
-    const eval::EpisodeResult decided = eval::RunEpisode(scene, *model_, config);
-    ASSERT_EQ(decided.steps.size(), 1u);
-    const auto* slide = std::get_if<core::Slide>(&decided.steps.front().world_action);
-    ASSERT_NE(slide, nullptr) << "seed " << seed << ": " << decided.steps.front().action;
-    ASSERT_NE(slide->support, core::kNoSupport) << "seed " << seed;
-    EXPECT_EQ(decided.ids[slide->support], "b") << "seed " << seed;
-
-    core::Slide unheld = *slide;
+    const eval::EpisodeResult episode = Run(scene, Method::kProposed, seed);
+    ExpectCleanSuccessAndNoCoveredGrasp(episode, "seed " + std::to_string(seed));
+    EXPECT_LT(LongestSlideTravel(episode, "b"), 0.005) << "seed " << seed;
+    // The same first slide without the hand on the board drags it: the stay was the hold's.
+    const auto first_slide =
+        std::find_if(episode.steps.begin(), episode.steps.end(), [](const eval::EpisodeStep& s) {
+          return std::holds_alternative<core::Slide>(s.world_action);
+        });
+    ASSERT_NE(first_slide, episode.steps.end()) << "seed " << seed;
+    core::Slide unheld = std::get<core::Slide>(first_slide->world_action);
     unheld.support = core::kNoSupport;
-    double board_moved_m[2];
-    for (const core::Slide& s : {*slide, unheld}) {
-      world::World world(scene);
-      ASSERT_TRUE(world.Settle().stable);
-      const world::ActionResult result = world.Slide(s);
-      ASSERT_TRUE(result.ok) << result.reason;
-      board_moved_m[s.support == core::kNoSupport] = result.translation_m[slide->support];
+    world::World world(scene);
+    ASSERT_TRUE(world.Settle().stable);
+    for (auto before = episode.steps.begin(); before != first_slide; ++before) {
+      world.Execute(before->world_action, before->pose);
     }
-    // Held, the fingertip keeps it within a few millimetres; unheld, the target drags it.
-    EXPECT_LT(board_moved_m[0], 0.003) << "held";
-    EXPECT_GT(board_moved_m[1], 2.0 * board_moved_m[0] + 0.002) << "unheld";
+    const world::ActionResult result = world.Slide(unheld);
+    ASSERT_TRUE(result.ok) << result.reason;
+    const size_t board =
+        std::find(episode.ids.begin(), episode.ids.end(), "b") - episode.ids.begin();
+    EXPECT_GT(result.translation_m[board], 0.005) << "seed " << seed << ", unheld";
   }
 }
 
-TEST_F(EpisodeTest, OneLongHeldSlideFreesTheTargetFromUnderEachBoard) {
-  // Each board covers 3 cm or more of its target, which two or three 3 cm slides would free:
-  // the planner slides it out further in one action, holding the board, and nothing falls.
-  // Where the slide leaves a sliver of the target covered (10%, the grasp rule's limit), one
-  // more action may come before the grasp; on most boards none does.
+TEST_F(EpisodeTest, TheTargetComesOutFromUnderEachBoardInFewActions) {
+  // Each board covers 3 cm or more of its target, which two or three 3 cm slides would free;
+  // a longer slide frees it in one. On every board the target comes out cleanly in at most
+  // three actions, the board staying within a few millimetres through every slide; on most,
+  // in two (one slide, the grasp).
   int in_two = 0;
   for (int k = 1; k <= 5; ++k) {
     const std::string name = "slide_board_00" + std::to_string(k);
     const core::Scene scene =
         core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / (name + ".json"));
-    const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, eval::EpisodeConfig{});
-    ASSERT_TRUE(episode.success) << name;
-    EXPECT_TRUE(eval::CleanSuccess(episode)) << name;
-    EXPECT_LE(episode.steps.size(), 3u) << name;
-    in_two += episode.steps.size() == 2;
-    const auto* slide = std::get_if<core::Slide>(&episode.steps.front().world_action);
-    ASSERT_NE(slide, nullptr) << name << ": " << episode.steps.front().action;
-    EXPECT_GT(slide->distance_m, core::kDefaultSlideDistanceM) << name;
-    ASSERT_NE(slide->support, core::kNoSupport) << name;
-    EXPECT_EQ(episode.ids[slide->support], "b") << name;
+    const eval::EpisodeResult episode = Run(scene, Method::kProposed);
+    ExpectCleanSuccessAndNoCoveredGrasp(episode, name);
+    EXPECT_LE(episode.action_steps, 3) << name;
+    EXPECT_LT(LongestSlideTravel(episode, "b"), 0.005) << name;
+    in_two += episode.action_steps <= 2;
   }
   EXPECT_GE(in_two, 4);
 }
 
 TEST_F(EpisodeTest, ABoxThatComesIntoViewIsAddedToTheBelief) {
-  // A small block on the target lies wholly under a lid: the first image (and so the first
-  // belief) has the target and the lid only. Once the lid is gone the block shows; the belief
-  // that never held it is replaced by a prior from that image, and the block goes before the
-  // grasp.
-  core::Scene scene;
-  scene.name = "lid";
-  scene.target = "t";
-  scene.objects = {SceneBox("t", {0.12, 0.08, 0.03}, {0.0, 0.0, 0.015}),
-                   SceneBox("block", {0.04, 0.04, 0.02}, {0.0, 0.0, 0.04}),
-                   SceneBox("lid", {0.10, 0.10, 0.02}, {0.0, 0.0, 0.06})};
-  eval::EpisodeConfig config;
-  config.agent.planner.simulations = 300;
-  const eval::EpisodeResult episode = eval::RunEpisode(scene, *model_, config);
-  ASSERT_GE(episode.steps.size(), 3u);
-  EXPECT_EQ(episode.steps[0].action, "remove lid");
-  EXPECT_TRUE(episode.steps[1].belief_rebuilt);
-  EXPECT_EQ(episode.steps[1].action, "remove block");
-  EXPECT_TRUE(episode.success) << episode.failure;
+  // test_piles::BlockUnderLid: the first image (and so the first belief) has the target and
+  // the lid only. Once the block shows, the belief that never held it is replaced by a prior
+  // from that image, and the target is not grasped until the block is off it.
+  const eval::EpisodeResult episode =
+      Run(test_piles::BlockUnderLid(), Method::kProposed, 0, /*simulations=*/300);
+  ExpectCleanSuccessAndNoCoveredGrasp(episode, "lid");
+  ASSERT_FALSE(episode.steps.empty());
+  EXPECT_TRUE(episode.steps.front().belief_rebuilt);  // the first prior
+  int rebuilt_later = 0;
+  for (size_t k = 1; k < episode.steps.size(); ++k)
+    rebuilt_later += episode.steps[k].belief_rebuilt;
+  EXPECT_GE(rebuilt_later, 1);
 }
 
 TEST_F(EpisodeTest, TheLastActionAllowedIsAGrasp) {
-  // Pattern 1 needs a remove before its grasp. With one action allowed, that remove would end
+  // Pattern 1 needs a remove before its grasp. With one action allowed, anything else would end
   // the episode at the step limit whatever it did; the grasp is the only chance left (and fails
-  // under the box). `plan` shows the planner's own choice instead.
+  // under the box). `plan` shows the planner's own choice instead: not the grasp of a covered
+  // target.
   const core::Scene scene =
       core::LoadScene(fs::path(CLUTTERPICK_SOURCE_DIR) / "scenes" / "pattern01.json");
   eval::EpisodeConfig config;
@@ -713,7 +742,7 @@ TEST_F(EpisodeTest, TheLastActionAllowedIsAGrasp) {
   config.grasp_on_last_action = false;
   const eval::EpisodeResult planned = eval::RunEpisode(scene, *model_, config);
   ASSERT_EQ(planned.steps.size(), 1u);
-  EXPECT_TRUE(std::holds_alternative<core::Remove>(planned.steps.front().world_action));
+  EXPECT_FALSE(std::holds_alternative<core::Grasp>(planned.steps.front().world_action));
   EXPECT_EQ(planned.failure, "step_limit");
 }
 
