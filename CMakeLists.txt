@@ -13,6 +13,7 @@ endif()
 
 option(CLUTTERPICK_WERROR "Treat compiler warnings as errors" OFF)
 option(CLUTTERPICK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CLUTTERPICK_TSAN "Build with ThreadSanitizer (make test-tsan)" OFF)
 option(CLUTTERPICK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CLUTTERPICK_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(CLUTTERPICK_BUILD_PYTHON "Build the Python module (pybind11)" ON)
@@ -45,9 +46,21 @@ endif()
 if(CLUTTERPICK_WERROR)
   target_compile_options(clutterpick_warnings INTERFACE -Werror)
 endif()
+# Sanitizers: one at a time (their runtimes cannot share a process). Neither builds the Python
+# module: the interpreter does not load their runtime.
+if(CLUTTERPICK_SANITIZE AND CLUTTERPICK_TSAN)
+  message(FATAL_ERROR "CLUTTERPICK_SANITIZE and CLUTTERPICK_TSAN exclude each other")
+endif()
 if(CLUTTERPICK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+# ThreadSanitizer sees only instrumented code: LibTorch, OpenBLAS and MuJoCo are not, so races
+# inside them are reported without their locks (tools/tsan.supp names the ones known).
+if(CLUTTERPICK_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+  set(CLUTTERPICK_BUILD_PYTHON OFF)
 endif()
 
 # --- core: types, scene files, geometry, randomness -----------------------------------------

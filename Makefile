@@ -3,6 +3,7 @@
 
 BUILD_DIR ?= build
 ASAN_DIR  ?= build-asan
+TSAN_DIR  ?= build-tsan
 JOBS      ?= $(shell nproc)
 DEMO_OUT  ?= demo-out
 
@@ -18,7 +19,7 @@ DEB_PACKAGES := cmake g++ make pkg-config \
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: all deps configure build demo test test-unit test-asan bench model format format-check clean
+.PHONY: all deps configure build demo test test-unit test-asan test-tsan bench model format format-check clean
 
 all: build
 
@@ -61,6 +62,22 @@ test-asan: deps
 	  CLUTTERPICK_POMDP_EPISODE_SCALE=0.04 \
 	  ctest --output-on-failure -j $(JOBS)
 
+# ThreadSanitizer build (GCC's) of the tests that run threads or the product's closed loop: the
+# parallel search, the agent and the episodes, and a study's episodes side by side. Benchmarks
+# are left out; the score tests run fewer episodes against bounds that scale with them. Races
+# inside uninstrumented third-party libraries are suppressed in tools/tsan.supp, each with its
+# reason.
+TSAN_TESTS := pomdp_test planner_test agent_test
+test-tsan: deps
+	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLUTTERPICK_TSAN=ON \
+	  -DCLUTTERPICK_BUILD_BENCH=OFF -DCLUTTERPICK_BUILD_PYTHON=OFF
+	cmake --build $(TSAN_DIR) -j $(JOBS) --target $(TSAN_TESTS)
+	cd $(TSAN_DIR) && TSAN_OPTIONS="suppressions=$(CURDIR)/tools/tsan.supp halt_on_error=1 \
+	  second_deadlock_stack=1 history_size=4" CLUTTERPICK_RANDOM_PILES=12 \
+	  CLUTTERPICK_POMDP_EPISODE_SCALE=0.04 \
+	  ctest --output-on-failure -j $(JOBS) -LE benchmark \
+	  -R '^(Pomcp|RockSample|ActionSpace|Planner|BeliefUpdate|Episode|Agent)Test\.'
+
 bench: build
 	$(BUILD_DIR)/bench/world_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 	$(BUILD_DIR)/bench/perception_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
@@ -94,4 +111,4 @@ format-check:
 	git ls-files '*.h' '*.cc' | xargs clang-format --dry-run --Werror
 
 clean:
-	rm -rf $(BUILD_DIR) $(ASAN_DIR)
+	rm -rf $(BUILD_DIR) $(ASAN_DIR) $(TSAN_DIR)
