@@ -235,6 +235,73 @@ void SaveDataset(const Dataset& dataset, const fs::path& path) {
   writer.Append(dataset.samples);
 }
 
+namespace {
+
+// Column `c` of an open file into `doubles` (the float64 columns) or `present` (the uint8 one),
+// checking its shape and that it has `*rows` rows (set by the first column read, -1 before).
+void ReadColumn(hid_t file, const std::string& name, const Column& c, long* rows,
+                std::vector<double>* doubles, std::vector<uint8_t>* present) {
+  if (H5Lexists(file, c.name, H5P_DEFAULT) <= 0) {
+    throw core::InputError(name, c.name, "missing column group");
+  }
+  const hid_t set = H5Dopen2(file, c.name, H5P_DEFAULT);
+  const hid_t space = H5Dget_space(set);
+  hsize_t dims[3] = {0, 0, 0};
+  const int rank = H5Sget_simple_extent_dims(space, dims, nullptr);
+  H5Sclose(space);
+  bool shape_ok = rank == c.rank;
+  for (int d = 1; d < c.rank && shape_ok; ++d) shape_ok = dims[d] == c.dims[d - 1];
+  if (!shape_ok) {
+    H5Dclose(set);
+    throw core::InputError(name, c.name,
+                           fmt::format("expected {} x {}{}", "rows", c.dims[0],
+                                       c.rank == 3 ? fmt::format(" x {}", c.dims[1]) : ""));
+  }
+  if (*rows < 0) *rows = static_cast<long>(dims[0]);
+  if (static_cast<long>(dims[0]) != *rows) {
+    H5Dclose(set);
+    throw core::InputError(name, c.name,
+                           fmt::format("has {} rows, the other columns {}", dims[0], *rows));
+  }
+  herr_t status;
+  if (c.type == H5T_NATIVE_UINT8) {
+    present->resize(dims[0] * RowSize(c));
+    status =
+        present->empty() ? 0 : H5Dread(set, c.type, H5S_ALL, H5S_ALL, H5P_DEFAULT, present->data());
+  } else {
+    doubles->resize(dims[0] * RowSize(c));
+    status =
+        doubles->empty() ? 0 : H5Dread(set, c.type, H5S_ALL, H5S_ALL, H5P_DEFAULT, doubles->data());
+  }
+  H5Dclose(set);
+  if (status < 0) throw core::InputError(name, c.name, "unreadable (a damaged file?)");
+}
+
+// Row r of the columns (state_before, state_after, action) and the presence flags.
+Sample SampleOfRow(const std::vector<std::vector<double>>& doubles,
+                   const std::vector<uint8_t>& present, long r) {
+  Sample s;
+  for (core::State* state : {&s.before, &s.after}) {
+    const std::vector<double>& column = doubles[state == &s.before ? 0 : 1];
+    state->objects.resize(kSlots);
+    for (int k = 0; k < kSlots; ++k) {
+      const double* v = &column[(r * kSlots + k) * kStateColumns];
+      core::ObjectState& o = state->objects[k];
+      o.pos = core::Vec3(v[0], v[1], v[2]);
+      o.yaw = v[3];
+      o.size = core::Vec3(v[4], v[5], v[6]);
+      o.present = present[r * kSlots + k] != 0;
+    }
+  }
+  const double* a = &doubles[2][r * kActionColumns];
+  s.action.angle_rad = std::atan2(a[1], a[0]);
+  s.action.distance_m = a[2];
+  s.action.supported = a[3] != 0.0 || a[4] != 0.0 || a[5] != 0.0;
+  return s;
+}
+
+}  // namespace
+
 Dataset LoadDataset(const fs::path& path) {
   SilenceHdf5();
   const std::string name = path.string();
@@ -252,43 +319,8 @@ Dataset LoadDataset(const fs::path& path) {
   const std::vector<Column> columns = Columns();
   try {
     for (size_t i = 0; i < columns.size(); ++i) {
-      const Column& c = columns[i];
-      if (H5Lexists(file, c.name, H5P_DEFAULT) <= 0) {
-        throw core::InputError(name, c.name, "missing column group");
-      }
-      const hid_t set = H5Dopen2(file, c.name, H5P_DEFAULT);
-      const hid_t space = H5Dget_space(set);
-      hsize_t dims[3] = {0, 0, 0};
-      const int rank = H5Sget_simple_extent_dims(space, dims, nullptr);
-      H5Sclose(space);
-      bool shape_ok = rank == c.rank;
-      for (int d = 1; d < c.rank && shape_ok; ++d) shape_ok = dims[d] == c.dims[d - 1];
-      if (!shape_ok) {
-        H5Dclose(set);
-        throw core::InputError(name, c.name,
-                               fmt::format("expected {} x {}{}", "rows", c.dims[0],
-                                           c.rank == 3 ? fmt::format(" x {}", c.dims[1]) : ""));
-      }
-      if (rows < 0) rows = static_cast<long>(dims[0]);
-      if (static_cast<long>(dims[0]) != rows) {
-        H5Dclose(set);
-        throw core::InputError(name, c.name,
-                               fmt::format("has {} rows, the other columns {}", dims[0], rows));
-      }
-      herr_t status;
-      if (c.type == H5T_NATIVE_UINT8) {
-        present.resize(dims[0] * RowSize(c));
-        status = present.empty()
-                     ? 0
-                     : H5Dread(set, c.type, H5S_ALL, H5S_ALL, H5P_DEFAULT, present.data());
-      } else {
-        doubles[i].resize(dims[0] * RowSize(c));
-        status = doubles[i].empty()
-                     ? 0
-                     : H5Dread(set, c.type, H5S_ALL, H5S_ALL, H5P_DEFAULT, doubles[i].data());
-      }
-      H5Dclose(set);
-      if (status < 0) throw core::InputError(name, c.name, "unreadable (a damaged file?)");
+      ReadColumn(file, name, columns[i], &rows, i < doubles.size() ? &doubles[i] : nullptr,
+                 &present);
     }
   } catch (...) {
     H5Fclose(file);
@@ -297,27 +329,7 @@ Dataset LoadDataset(const fs::path& path) {
   H5Fclose(file);
   const auto complete = dataset.attributes.find(kRowsAttribute);
   if (complete != dataset.attributes.end()) rows = std::min(rows, std::stol(complete->second));
-
-  for (long r = 0; r < rows; ++r) {
-    Sample s;
-    for (core::State* state : {&s.before, &s.after}) {
-      const std::vector<double>& column = doubles[state == &s.before ? 0 : 1];
-      state->objects.resize(kSlots);
-      for (int k = 0; k < kSlots; ++k) {
-        const double* v = &column[(r * kSlots + k) * kStateColumns];
-        core::ObjectState& o = state->objects[k];
-        o.pos = core::Vec3(v[0], v[1], v[2]);
-        o.yaw = v[3];
-        o.size = core::Vec3(v[4], v[5], v[6]);
-        o.present = present[r * kSlots + k] != 0;
-      }
-    }
-    const double* a = &doubles[2][r * kActionColumns];
-    s.action.angle_rad = std::atan2(a[1], a[0]);
-    s.action.distance_m = a[2];
-    s.action.supported = a[3] != 0.0 || a[4] != 0.0 || a[5] != 0.0;
-    dataset.samples.push_back(std::move(s));
-  }
+  for (long r = 0; r < rows; ++r) dataset.samples.push_back(SampleOfRow(doubles, present, r));
   return dataset;
 }
 
