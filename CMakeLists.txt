@@ -117,10 +117,15 @@ target_link_libraries(clutterpick_perception
 add_library(clutterpick_model
   src/model/dataset.cc
   src/model/dense_forward.cc
-  src/model/output_memo.cc
+  src/model/encoding.cc
+  src/model/mlp_file.cc
   src/model/mlp_model.cc
+  src/model/mlp_training.cc
   src/model/model_eval.cc
+  src/model/output_memo.cc
+  src/model/slide_geometry.cc
   src/model/transition_model.cc
+  src/model/workspace.cc
 )
 add_library(clutterpick::model ALIAS clutterpick_model)
 target_include_directories(clutterpick_model PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -58,7 +58,7 @@ const model::MlpModel& Network() {
 // depends on the weights and on the piles.
 const model::MlpModel& ShippedNetwork() {
   static const model::MlpModel mlp =
-      model::MlpModel::Load(CLUTTERPICK_SOURCE_DIR "/models/default.pt");
+      model::MlpModel::Load(CLUTTERPICK_SOURCE_DIR "/models/default.pt", cell::CellConfig{});
   return mlp;
 }
 
@@ -145,13 +145,14 @@ void BM_ShippedPrediction(benchmark::State& state) {
   const size_t batch = static_cast<size_t>(state.range(0));
   std::vector<core::State> slots(batch), out;
   std::vector<model::SlideAction> actions(batch);
+  model::Workspace ws;
   size_t next = 0;
   for (auto _ : state) {
     for (size_t i = 0; i < batch; ++i, next = (next + 1) % all.slots.size()) {
       slots[i] = all.slots[next];
       actions[i] = all.actions[next];
     }
-    mlp.PredictSlotsInto(slots, actions, nullptr, &out);
+    mlp.PredictSlotsInto(slots, actions, nullptr, ws, &out);
     benchmark::DoNotOptimize(out.data());
   }
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(batch));
@@ -168,10 +169,13 @@ void RunBatch(benchmark::State& state, const model::TransitionModel& model, int 
   const std::vector<core::State> pool = RandomSlots(batch == 1 && !repeat ? 4096 : batch, rng);
   std::vector<core::State> slots(pool.begin(), pool.begin() + batch);
   const std::vector<model::SlideAction> actions(batch, model::SlideAction{0.3, 0.03, true});
+  model::Workspace ws;
+  std::vector<core::State> out;
   size_t next = 0;
   for (auto _ : state) {
     if (batch == 1) slots[0] = pool[next];
-    benchmark::DoNotOptimize(model.PredictSlots(slots, actions, &rng));
+    model.PredictSlotsInto(slots, actions, &rng, ws, &out);
+    benchmark::DoNotOptimize(out.data());
     next = (next + 1) % pool.size();
   }
   state.SetItemsProcessed(state.iterations() * batch);
@@ -228,9 +232,11 @@ void BM_EncodeInput(benchmark::State& state) {
   const std::vector<core::State> slots = RandomSlots(256, rng);
   const model::SlideAction action{0.3, 0.03, true};
   std::vector<float> input(model::kInputSize);
+  const cell::CellConfig cell;
+  model::EncodingScratch scratch;
   for (auto _ : state) {
     for (const core::State& s : slots) {
-      model::EncodeInput(s, action, input.data());
+      model::EncodeInput(s, action, cell, scratch, input.data());
       benchmark::DoNotOptimize(input.data());
     }
   }

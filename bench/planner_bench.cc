@@ -18,8 +18,9 @@ namespace {
 using namespace clutterpick;
 
 const model::MlpModel& Network() {
-  static const model::MlpModel model = model::MlpModel::Load(
-      std::filesystem::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt");
+  static const model::MlpModel model =
+      model::MlpModel::Load(std::filesystem::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt",
+                            world::WorldConfig{}.cell);  // the hands of the worlds below
   return model;
 }
 

@@ -479,7 +479,8 @@ int PomdpBench(const PomdpBenchOptions& options) {
 }
 
 int ModelEval(const ModelEvalOptions& options) {
-  const model::MlpModel mlp = model::MlpModel::Load(options.model);
+  const world::WorldConfig world;  // the world the samples were simulated in
+  const model::MlpModel mlp = model::MlpModel::Load(options.model, world.cell);
   const model::Dataset data = model::LoadDataset(options.data);
   auto errors_json = [](const model::ModelErrors& e) {
     ordered_json j;
@@ -515,7 +516,8 @@ int ModelEval(const ModelEvalOptions& options) {
         data.samples.begin(),
         data.samples.begin() +
             std::min<long>(options.physics_samples, static_cast<long>(data.samples.size())));
-    const model::ModelErrors physics = model::EvaluateModel(physics::PhysicsModel(), subset, 16);
+    const model::ModelErrors physics =
+        model::EvaluateModel(physics::PhysicsModel(world), subset, 16);
     // The learned and static models on the same subset, for a like-for-like comparison (the
     // whole set's figures when the subset is all of it).
     const bool whole = subset.size() == data.samples.size();
@@ -558,7 +560,9 @@ namespace {
 // The planner's transition model: a model file, or the static baseline, or the physics oracle.
 std::unique_ptr<model::TransitionModel> LoadPlannerModel(const std::string& spec) {
   // The shipped network's place is looked up only when it is the one asked for.
-  return physics::LoadTransitionModel(spec, spec.empty() ? DefaultModelPath() : fs::path());
+  // A network is checked against the hands of the world episodes run in (eval's default).
+  return physics::LoadTransitionModel(spec, spec.empty() ? DefaultModelPath() : fs::path(),
+                                      world::WorldConfig{});
 }
 
 struct SceneInput {

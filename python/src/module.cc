@@ -225,7 +225,7 @@ class PyAgent {
           const std::string& method, long simulations, uint64_t seed, double collapse_penalty,
           std::vector<std::string> ids, const std::optional<py::dict>& intrinsics,
           const std::string& default_model)
-      : model_(physics::LoadTransitionModel(model, default_model)),
+      : model_(physics::LoadTransitionModel(model, default_model, world::WorldConfig{})),
         agent_(core::Vec3(target_size[0], target_size[1], target_size[2]), *model_,
                AgentConfigFor(method, simulations, seed, collapse_penalty)),
         ids_(std::move(ids)),
@@ -477,7 +477,7 @@ PYBIND11_MODULE(_clutterpick, m) {
         const std::string scene_file = scene_path.string();
         const core::Scene scene = core::LoadScene(scene_file);
         const std::unique_ptr<model::TransitionModel> transition =
-            physics::LoadTransitionModel(model, default_model);
+            physics::LoadTransitionModel(model, default_model, world::WorldConfig{});
         eval::EpisodeConfig config;
         config.agent = AgentConfigFor(method, simulations, seed, 10.0);
         eval::EpisodeResult episode = eval::RunSceneEpisode(scene_file, scene, *transition, config);

@@ -4,6 +4,8 @@
 #include <new>
 #include <vector>
 
+#include "clutterpick/model/workspace.h"
+
 namespace clutterpick::model {
 
 // Storage on 64-byte boundaries: a panel's row of 16 weights is then one cache line.
@@ -20,10 +22,11 @@ struct CacheLineAllocator {
 };
 
 // The inference pass of a small multilayer perceptron on weights packed for the CPU: per layer,
-// panels of 16 outputs whose weights lie in the order the inner loop reads them. Every output
-// sums its inputs in index order with fused multiply-adds, whatever the batch size, so a sample's
-// result does not depend on the batch it is in. AVX-512, or AVX2 and FMA, where the CPU has them
-// (checked at run time), else the same arithmetic one lane at a time.
+// groups of up to 8 panels of 16 outputs, each input's weights for a group contiguous. Every
+// output sums its nonzero inputs in index order with fused multiply-adds, whatever the batch
+// size, so a sample's result does not depend on the batch it is in, nor on the lane width the
+// kernel runs at: 16 (AVX-512), 8 (AVX2 and FMA) where the CPU has them (checked at run time),
+// else 1.
 class DenseForward {
  public:
   // `weight` is the layer's [out][in] matrix, row-major (LibTorch's Linear); ReLU follows every
@@ -33,24 +36,25 @@ class DenseForward {
   int inputs() const { return layers_.empty() ? 0 : layers_.front().in; }
   int outputs() const { return layers_.empty() ? 0 : layers_.back().out; }
 
-  // The kernels a pass runs: the best this CPU has, or a given set (for tests and benchmarks;
-  // one the CPU lacks falls back to the next below it). All give the same results bit for bit.
+  // The kernels a pass runs: the widest this CPU has, or a given width (for tests and
+  // benchmarks; one the CPU lacks falls back to the next below it). All give the same results
+  // bit for bit.
   enum class Kernels { kBest, kAvx512, kAvx2, kPortable };
   // What `wanted` runs as on this CPU.
   static Kernels Available(Kernels wanted);
 
-  // y[n][outputs()] from x[n][inputs()] (row-major). Buffers are kept per thread.
-  void Forward(const float* x, int n, float* y, Kernels kernels = Kernels::kBest) const;
+  // y[n][outputs()] from x[n][inputs()] (row-major), with the buffers in `scratch`.
+  void Forward(const float* x, int n, float* y, DenseBuffers& scratch,
+               Kernels kernels = Kernels::kBest) const;
 
- private:
   struct Layer {
     int in = 0, out = 0, panels = 0;
-    std::vector<float, CacheLineAllocator<float>> packed;  // [panel][in][16]
-    // The same weights for the one-sample pass, by input: in groups of up to 8 panels,
-    // [group][in][16 × the group's panels], so a nonzero input's weights are contiguous.
-    std::vector<float, CacheLineAllocator<float>> by_input;
+    // [group][in][16 x the group's panels]: a nonzero input's weights for a group are one run.
+    std::vector<float, CacheLineAllocator<float>> weights;
     std::vector<float> bias;  // [panels * 16], zero past `out`
   };
+
+ private:
   std::vector<Layer> layers_;
 };
 

@@ -37,12 +37,13 @@ core::Scene ParticleScene(const core::State& slots, std::vector<int>* slot_of) {
 
 }  // namespace
 
-std::vector<core::State> PhysicsModel::PredictSlots(const std::vector<core::State>& slots,
-                                                    const std::vector<SlideAction>& actions,
-                                                    core::Rng*) const {
-  std::vector<core::State> out;
-  out.reserve(slots.size());
+void PhysicsModel::PredictSlotsInto(const std::vector<core::State>& slots,
+                                    const std::vector<SlideAction>& actions, core::Rng*,
+                                    model::Workspace& ws, std::vector<core::State>* out) const {
+  out->clear();
+  out->reserve(slots.size());
   const StaticModel fallback;
+  std::vector<core::State> fallen;
   for (size_t i = 0; i < slots.size(); ++i) {
     std::vector<int> slot_of;
     const core::Scene scene = ParticleScene(slots[i], &slot_of);
@@ -61,19 +62,20 @@ std::vector<core::State> PhysicsModel::PredictSlots(const std::vector<core::Stat
       }
     } catch (const core::InputError&) {
       // A physically impossible particle (boxes interpenetrate): no better guess than static.
-      predicted = fallback.PredictSlots({slots[i]}, {actions[i]}, nullptr).front();
+      fallback.PredictSlotsInto({slots[i]}, {actions[i]}, nullptr, ws, &fallen);
+      predicted = fallen.front();
     }
-    out.push_back(std::move(predicted));
+    out->push_back(std::move(predicted));
   }
-  return out;
 }
 
 std::unique_ptr<model::TransitionModel> LoadTransitionModel(
-    const std::string& spec, const std::filesystem::path& default_model) {
+    const std::string& spec, const std::filesystem::path& default_model,
+    const world::WorldConfig& world) {
   if (spec == "static") return std::make_unique<model::StaticModel>();
-  if (spec == "physics") return std::make_unique<PhysicsModel>();
+  if (spec == "physics") return std::make_unique<PhysicsModel>(world);
   return std::make_unique<model::MlpModel>(model::MlpModel::Load(
-      spec.empty() || spec == "default" ? default_model : std::filesystem::path(spec)));
+      spec.empty() || spec == "default" ? default_model : std::filesystem::path(spec), world.cell));
 }
 
 }  // namespace clutterpick::physics

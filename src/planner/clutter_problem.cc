@@ -137,18 +137,12 @@ core::Action ActionSpace::Decode(int index) const {
   return core::Grasp{};
 }
 
-std::vector<core::State> CountingModel::PredictSlots(const std::vector<core::State>& slots,
-                                                     const std::vector<model::SlideAction>& actions,
-                                                     core::Rng* noise) const {
-  calls_ += static_cast<long>(slots.size());
-  return inner_.PredictSlots(slots, actions, noise);
-}
-
 void CountingModel::PredictSlotsInto(const std::vector<core::State>& slots,
                                      const std::vector<model::SlideAction>& actions,
-                                     core::Rng* noise, std::vector<core::State>* out) const {
+                                     core::Rng* noise, model::Workspace& ws,
+                                     std::vector<core::State>* out) const {
   calls_ += static_cast<long>(slots.size());
-  inner_.PredictSlotsInto(slots, actions, noise, out);
+  inner_.PredictSlotsInto(slots, actions, noise, ws, out);
 }
 
 ClutterProblem::ClutterProblem(std::vector<core::State> particles,
@@ -346,7 +340,8 @@ pomdp::StepResult ClutterProblem::StepObserving(core::State& state, int action, 
   const double occlusion_before = TargetOcclusion(state);
   // Per thread, so that the state's buffers are reused (the engine's hot loop allocates nothing).
   thread_local core::State next;
-  model_.PredictInto(state, slide, &rng, &next);
+  thread_local model::Workspace ws;
+  model_.PredictInto(state, slide, &rng, ws, &next);
   double moved = 0.0;
   bool collapse = false;
   for (int k = 1; k < state.size(); ++k) {

@@ -26,8 +26,8 @@ std::vector<std::string> DemoScenes() {
 }
 
 const model::MlpModel& Network() {
-  static const model::MlpModel network =
-      model::MlpModel::Load(fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt");
+  static const model::MlpModel network = model::MlpModel::Load(
+      fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt", cell::CellConfig{});
   return network;
 }
 

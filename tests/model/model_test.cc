@@ -27,6 +27,12 @@ using core::Vec3;
 
 fs::path TempFile(const std::string& name) { return fs::path(::testing::TempDir()) / name; }
 
+// The shipped network, for the default cell it was trained for.
+MlpModel ShippedModel() {
+  return MlpModel::Load(fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt",
+                        cell::CellConfig{});
+}
+
 eval::GenerationConfig SmallSim(long samples, unsigned long seed) {
   eval::GenerationConfig config;
   config.samples = samples;
@@ -441,7 +447,7 @@ TEST(TransitionModelTest, TrainingOnATinyDatasetDrivesTheLossDownDeterministical
   // Saved and loaded, it predicts the same.
   const fs::path file = TempFile("tiny.pt");
   model.Save(file);
-  const MlpModel loaded = MlpModel::Load(file);
+  const MlpModel loaded = MlpModel::Load(file, cell::CellConfig{});
   ExpectSameState(loaded.PredictSlots({s.before}, {s.action}, nullptr).front(), a, 0.0);
   EXPECT_DOUBLE_EQ(loaded.target_sigma_m(), model.target_sigma_m());
 }
@@ -490,7 +496,7 @@ TEST(TransitionModelTest, BatchedAndSinglePredictionsAgree) {
 TEST(TransitionModelTest, ThePackedPassComputesWhatLibTorchComputes) {
   // The shipped network, on the encoded inputs of recorded samples and of the same piles turned
   // to every slide direction, held and not.
-  const MlpModel mlp = MlpModel::Load(fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt");
+  const MlpModel mlp = ShippedModel();
   std::vector<float> inputs;
   for (const Sample& s : SimSamples()) {
     for (int d = 0; d < 16; ++d) {
@@ -530,7 +536,7 @@ TEST(TransitionModelTest, EveryKernelSetComputesTheSameBits) {
   // network gives the same bits on each, alone and in batches of every size up to 13 (every
   // remainder of the kernels' blocks of 6 samples) and of all the rows. A kernel set this CPU
   // lacks runs as the next below it.
-  const MlpModel mlp = MlpModel::Load(fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt");
+  const MlpModel mlp = ShippedModel();
   std::vector<float> inputs;
   for (const Sample& s : SimSamples()) {
     for (int d = 0; d < 16; d += 3) {
@@ -561,12 +567,13 @@ TEST(TransitionModelTest, EveryKernelSetComputesTheSameBits) {
 }
 
 TEST(TransitionModelTest, AMemoisedPredictionIsTheComputedOne) {
-  // One-row predictions are memoised. Each pile is predicted alone three times (the second and
-  // third are the memo's), and alone after a neighbour turned by a milliradian or moved by a
-  // tenth of a millimetre (the memo must not take one for the other): every time, bit for bit
-  // what the batched pass computes without the memo. Then a second network must not be
-  // answered from the first one's memo.
-  const MlpModel mlp = MlpModel::Load(fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt");
+  // One-row predictions are memoised in the workspace. Each pile is predicted alone three times
+  // (the second and third are the memo's), and alone after a neighbour turned by a milliradian
+  // or moved by a tenth of a millimetre (the memo must not take one for the other): every time,
+  // bit for bit what the batched pass computes without the memo. Then a second network used
+  // with the same workspace must not be answered from the first one's memo, nor the first from
+  // the second's.
+  const MlpModel mlp = ShippedModel();
   std::vector<core::State> slots, nudged;
   std::vector<SlideAction> actions;
   for (const Sample& s : SimSamples()) {
@@ -589,16 +596,21 @@ TEST(TransitionModelTest, AMemoisedPredictionIsTheComputedOne) {
   }
   const std::vector<core::State> batch = mlp.PredictSlots(slots, actions, nullptr);
   const std::vector<core::State> nudged_batch = mlp.PredictSlots(nudged, actions, nullptr);
+  Workspace ws;
+  auto alone = [&](const MlpModel& model, const core::State& pile, const SlideAction& action) {
+    std::vector<core::State> out;
+    model.PredictSlotsInto({pile}, {action}, nullptr, ws, &out);
+    return out.front();
+  };
   int differ = 0;
   for (size_t i = 0; i < slots.size(); ++i) {
     for (int repeat = 0; repeat < 3; ++repeat) {
-      EXPECT_EQ(mlp.PredictSlots({slots[i]}, {actions[i]}, nullptr).front(), batch[i])
-          << "pile " << i << ", time " << repeat;
+      EXPECT_EQ(alone(mlp, slots[i], actions[i]), batch[i]) << "pile " << i << ", time " << repeat;
     }
-    const core::State near = mlp.PredictSlots({nudged[i]}, {actions[i]}, nullptr).front();
+    const core::State near = alone(mlp, nudged[i], actions[i]);
     EXPECT_EQ(near, nudged_batch[i]) << "pile " << i;
     differ += !(near == batch[i]);
-    EXPECT_EQ(mlp.PredictSlots({slots[i]}, {actions[i]}, nullptr).front(), batch[i]) << i;
+    EXPECT_EQ(alone(mlp, slots[i], actions[i]), batch[i]) << i;
   }
   EXPECT_GT(differ, 0);  // a nudged pile is another pile
   TrainConfig config;
@@ -606,17 +618,23 @@ TEST(TransitionModelTest, AMemoisedPredictionIsTheComputedOne) {
   const MlpModel other = MlpModel::Train(SimSamples(), config, nullptr);
   const std::vector<core::State> other_batch = other.PredictSlots(slots, actions, nullptr);
   for (size_t i = 0; i < slots.size(); ++i) {
-    EXPECT_EQ(other.PredictSlots({slots[i]}, {actions[i]}, nullptr).front(), other_batch[i]) << i;
+    EXPECT_EQ(alone(other, slots[i], actions[i]), other_batch[i]) << i;
     EXPECT_FALSE(other_batch[i] == batch[i]) << i;
+    EXPECT_EQ(alone(mlp, slots[i], actions[i]), batch[i]) << i;
   }
+  // A workspace moved keeps working, and its memo with it.
+  Workspace moved = std::move(ws);
+  std::vector<core::State> out;
+  mlp.PredictSlotsInto({slots[0]}, {actions[0]}, nullptr, moved, &out);
+  EXPECT_EQ(out.front(), batch[0]);
 }
 
 TEST(TransitionModelTest, BadModelFilesAreOneClearError) {
   // Not there, not a model, truncated.
-  EXPECT_THROW(MlpModel::Load(TempFile("nothing.pt")), core::InputError);
+  EXPECT_THROW(MlpModel::Load(TempFile("nothing.pt"), cell::CellConfig{}), core::InputError);
   const fs::path text = TempFile("text.pt");
   std::ofstream(text) << "not a model";
-  EXPECT_THROW(MlpModel::Load(text), core::InputError);
+  EXPECT_THROW(MlpModel::Load(text, cell::CellConfig{}), core::InputError);
   TrainConfig config;
   config.epochs = 1;
   const fs::path good = TempFile("good.pt");
@@ -625,31 +643,22 @@ TEST(TransitionModelTest, BadModelFilesAreOneClearError) {
   fs::copy_file(good, truncated, fs::copy_options::overwrite_existing);
   fs::resize_file(truncated, fs::file_size(good) / 2);
   try {
-    MlpModel::Load(truncated);
+    MlpModel::Load(truncated, cell::CellConfig{});
     FAIL() << "loaded half a model";
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find(truncated.string()), std::string::npos);
   }
-  // Trained with other hands: the contacts its inputs encode are not this program's.
-  FeatureConfig other_hands;
-  other_hands.hands.gripper.max_opening_m = 0.12;
-  try {
-    MlpModel::Load(good, other_hands);
-    FAIL() << "loaded a model trained for other hands";
-  } catch (const core::InputError& e) {
-    EXPECT_EQ(e.path(), "features");
-    EXPECT_NE(std::string(e.what()).find("retrain"), std::string::npos);
-  }
-  EXPECT_NO_THROW(MlpModel::Load(good));
+  EXPECT_NO_THROW(MlpModel::Load(good, cell::CellConfig{}));
   // Models of the first file format (raw-frame features, no moved flag), of the third (no
-  // hands' contacts) and of the fourth (no fingerprint of the features).
-  for (int64_t version : {1, 3, 4}) {
+  // hands' contacts), of the fourth (no fingerprint of the features) and of the fifth (another
+  // test of resting on a box).
+  for (int64_t version : {1, 3, 4, 5}) {
     torch::serialize::OutputArchive archive;
     archive.write("clutterpick_format", torch::tensor({version}));
     const fs::path old = TempFile("old_format.pt");
     archive.save_to(old.string());
     try {
-      MlpModel::Load(old);
+      MlpModel::Load(old, cell::CellConfig{});
       FAIL() << "loaded a model of format " << version;
     } catch (const core::InputError& e) {
       EXPECT_EQ(e.path(), "clutterpick_format");
@@ -657,16 +666,79 @@ TEST(TransitionModelTest, BadModelFilesAreOneClearError) {
   }
   // A model of this format built for another input size.
   torch::serialize::OutputArchive archive;
-  archive.write("clutterpick_format", torch::tensor({int64_t{5}}));
+  archive.write("clutterpick_format", torch::tensor({int64_t{6}}));
   archive.write("input_size", torch::tensor({int64_t{80}}));
   const fs::path wrong = TempFile("wrong_size.pt");
   archive.save_to(wrong.string());
   try {
-    MlpModel::Load(wrong);
+    MlpModel::Load(wrong, cell::CellConfig{});
     FAIL() << "loaded a model of 80 inputs";
   } catch (const core::InputError& e) {
     EXPECT_EQ(e.path(), "input_size");
     EXPECT_NE(std::string(e.what()).find("80"), std::string::npos);
+  }
+}
+
+// A model is checked against the cell in use: its inputs encode the contacts of the hands and
+// the supports it was trained for.
+TEST(TransitionModelTest, AModelLoadsOnlyForTheHandsItWasTrainedFor) {
+  TrainConfig config;
+  config.epochs = 1;
+  config.cell.hands.gripper.max_opening_m = 0.12;  // a smaller gripper than the default's 0.14
+  const MlpModel trained = MlpModel::Train(SimSamples(), config, nullptr);
+  const fs::path file = TempFile("small_gripper.pt");
+  trained.Save(file);
+  // The default hands: refused, naming the file, the length and both values.
+  try {
+    MlpModel::Load(file, cell::CellConfig{});
+    FAIL() << "loaded a model trained for other hands";
+  } catch (const core::InputError& e) {
+    const std::string message = e.what();
+    EXPECT_EQ(e.path(), "cell");
+    EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+    EXPECT_NE(message.find("hands.gripper.max_opening_m = 0.12"), std::string::npos) << message;
+    EXPECT_NE(message.find("0.14"), std::string::npos) << message;
+  }
+  // Another support tolerance is another encoding too.
+  cell::CellConfig looser = config.cell;
+  looser.support.rest_gap_m = 0.01;
+  try {
+    MlpModel::Load(file, looser);
+    FAIL() << "loaded a model trained for other support tolerances";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("support.rest_gap_m"), std::string::npos) << e.what();
+  }
+  // The same hands: loaded, and it encodes for them (the press point and fingertip are planned
+  // with them), predicting what the trained model predicts.
+  const MlpModel loaded = MlpModel::Load(file, config.cell);
+  EXPECT_EQ(loaded.cell().hands.gripper.max_opening_m, 0.12);
+  const Sample& s = SimSamples().front();
+  ExpectSameState(loaded.PredictSlots({s.before}, {s.action}, nullptr).front(),
+                  trained.PredictSlots({s.before}, {s.action}, nullptr).front(), 0.0);
+}
+
+// "Resting on" in the encoding is cell::RestsOn: a box whose bottom is at another's top over
+// less than the support tolerance's area does not rest on it.
+TEST(TransitionModelTest, TheEncodingRestsABoxOnAnotherAsTheCellDoes) {
+  // A (10 x 10 x 2 cm, x in [0.45, 0.55]) is slid 3 cm towards -x, away from R (4 x 4 x 4 cm)
+  // at A's top beyond its +x edge: R overlaps A by 0.5 cm (2 cm^2) or by 1 mm (0.4 cm^2).
+  const core::ObjectState a{Vec3(0.50, 0.50, 0.01), 0.0, Vec3(0.10, 0.10, 0.02)};
+  const SlideAction away{std::numbers::pi, 0.03, false};
+  const cell::CellConfig cell;
+  ASSERT_EQ(cell.support.rest_overlap_m2, 1e-4);
+  for (const double overlap_m : {0.005, 0.001}) {
+    const core::ObjectState r{Vec3(0.55 + 0.02 - overlap_m, 0.50, 0.04), 0.0,
+                              Vec3(0.04, 0.04, 0.04)};
+    const core::State slots = HandMadeSlots({a, r});
+    const bool rests = cell::RestsOn(slots, 1, 0, cell.support);
+    EXPECT_EQ(rests, overlap_m > 0.002) << overlap_m;
+    float input[kInputSize];
+    EncodeInput(slots, away, input, cell);
+    const float* f = input + kFeaturesPerSlot;
+    // Resting on A, R is carried along (it rests on nothing that stays), else it stays. Either
+    // way A's moved footprint no longer holds it up: nothing is under it under "stay".
+    EXPECT_EQ(f[16], rests ? 1.0f : 0.0f) << overlap_m;
+    EXPECT_EQ(f[14], 0.0f) << overlap_m;
   }
 }
 

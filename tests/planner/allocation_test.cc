@@ -83,18 +83,19 @@ TEST(AllocationTest, WithTheNetworkASlideStepAllocatesNothingOnceWarm) {
   // The shipped network runs on packed weights and per-thread buffers: once warm, neither the
   // network's calls nor the planner's part (the input encoding, applying the outputs and the
   // rest of the step) allocate.
-  const auto network = model::MlpModel::Load(std::filesystem::path(CLUTTERPICK_SOURCE_DIR) /
-                                             "models" / "default.pt");
+  const auto network = model::MlpModel::Load(
+      std::filesystem::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt", cell::CellConfig{});
   const core::State pile = Pile();
   const ClutterProblem problem({pile}, network, ClutterConfig{});
   std::vector<core::State> slots(1, model::ToSlots(pile, model::SlotOrder(pile, 0, 1)));
   std::vector<model::SlideAction> actions{{0.0, 0.03, true}};
   std::vector<core::State> out;
   core::Rng rng(7);
-  network.PredictSlotsInto(slots, actions, &rng, &out);
+  model::Workspace ws;
+  network.PredictSlotsInto(slots, actions, &rng, ws, &out);
   g_allocations = 0;
   g_counting = true;
-  for (int c = 0; c < 100; ++c) network.PredictSlotsInto(slots, actions, &rng, &out);
+  for (int c = 0; c < 100; ++c) network.PredictSlotsInto(slots, actions, &rng, ws, &out);
   g_counting = false;
   EXPECT_EQ(g_allocations.load(), 0);
   // The network's noise makes every pass's predicted states new, so a buffer may still grow
@@ -107,6 +108,8 @@ TEST(AllocationTest, TheNetworksInputEncodingAllocatesNothingOnceWarm) {
   // The encoding plans the hands' contacts on every call (cell::SupportContact, PressContact).
   const core::State pile = Pile();
   float input[model::kInputSize];
+  model::EncodingScratch scratch;
+  const cell::CellConfig cell;
   std::vector<core::State> slots;
   for (int support : {core::kNoSupport, 1, 2, 3}) {
     slots.push_back(model::ToSlots(pile, model::SlotOrder(pile, 0, support)));
@@ -114,7 +117,8 @@ TEST(AllocationTest, TheNetworksInputEncodingAllocatesNothingOnceWarm) {
   auto pass = [&] {
     for (size_t i = 0; i < slots.size(); ++i) {
       for (int d = 0; d < core::kSlideDirections; ++d) {
-        model::EncodeInput(slots[i], {core::SlideDirectionAngle(d), 0.03, i > 0}, input);
+        model::EncodeInput(slots[i], {core::SlideDirectionAngle(d), 0.03, i > 0}, cell, scratch,
+                           input);
       }
     }
   };

@@ -43,13 +43,12 @@ core::Box SceneBox(const std::string& id, const core::Vec3& size, const core::Ve
 class CollapseUnlessHeld final : public model::TransitionModel {
  public:
   std::string name() const override { return "collapse-unless-held"; }
-  std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
-                                        const std::vector<model::SlideAction>& actions,
-                                        core::Rng* noise) const override {
-    (void)noise;
-    std::vector<core::State> out = slots;
+  void PredictSlotsInto(const std::vector<core::State>& slots,
+                        const std::vector<model::SlideAction>& actions, core::Rng*,
+                        model::Workspace&, std::vector<core::State>* out) const override {
+    *out = slots;
     for (size_t i = 0; i < slots.size(); ++i) {
-      core::State& s = out[i];
+      core::State& s = (*out)[i];
       s.objects[0].pos.x() += actions[i].distance_m * std::cos(actions[i].angle_rad);
       s.objects[0].pos.y() += actions[i].distance_m * std::sin(actions[i].angle_rad);
       if (actions[i].supported) continue;
@@ -57,7 +56,6 @@ class CollapseUnlessHeld final : public model::TransitionModel {
         if (s.objects[k].present) s.objects[k].pos.z() -= 0.05;
       }
     }
-    return out;
   }
 };
 
@@ -545,8 +543,8 @@ TEST(BeliefUpdateTest, KeepsTheParticlesThatPredictTheObservationAndDropsTheOthe
 class EpisodeTest : public testing::Test {
  protected:
   static void SetUpTestSuite() {
-    model_ = new model::MlpModel(
-        model::MlpModel::Load(fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt"));
+    model_ = new model::MlpModel(model::MlpModel::Load(
+        fs::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt", cell::CellConfig{}));
   }
   static void TearDownTestSuite() { delete model_; }
   static model::MlpModel* model_;

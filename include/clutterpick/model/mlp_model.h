@@ -6,8 +6,10 @@
 #include <string>
 #include <vector>
 
+#include "clutterpick/cell/cell.h"
 #include "clutterpick/model/dataset.h"
 #include "clutterpick/model/transition_model.h"
+#include "clutterpick/model/workspace.h"
 
 namespace clutterpick::model {
 
@@ -31,7 +33,7 @@ struct TrainConfig {
   // After the last epoch, go back to the weights of the epoch with the lowest validation loss.
   bool keep_best = true;
   unsigned long seed = 0;
-  FeatureConfig features;  // the hands whose contacts the inputs encode
+  cell::CellConfig cell;  // the cell whose hands' contacts and supports the inputs encode
 };
 
 struct EpochLoss {
@@ -59,19 +61,20 @@ class MlpModel final : public TransitionModel {
   static MlpModel Train(const std::vector<Sample>& samples, const TrainConfig& config,
                         std::vector<EpochLoss>* history,
                         const std::function<void(const EpochLoss&)>& progress = {});
+  // The model in `path`, for the cell in use: its inputs encode the contacts of the hands and
+  // the supports of the cell it was trained for, and a file trained for another is refused.
   // Throws core::InputError naming the file and the problem (not a model file, truncated,
-  // built for another input or output size, or trained with other features or hands).
-  static MlpModel Load(const std::filesystem::path& path, const FeatureConfig& features = {});
+  // built for another input or output size, or trained with another encoding or cell).
+  static MlpModel Load(const std::filesystem::path& path, const cell::CellConfig& cell);
   void Save(const std::filesystem::path& path) const;
 
   std::string name() const override { return "mlp"; }
   // Trained on slides of this length only: longer ones are predicted step by step.
   double max_step_m() const override { return core::kDefaultSlideDistanceM; }
-  std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
-                                        const std::vector<SlideAction>& actions,
-                                        core::Rng* noise) const override;
+  // One row at a time (the planner's call) is memoised in `ws`: the same piles recur, and the
+  // outputs are a function of the pile, the slide and the network.
   void PredictSlotsInto(const std::vector<core::State>& slots,
-                        const std::vector<SlideAction>& actions, core::Rng* noise,
+                        const std::vector<SlideAction>& actions, core::Rng* noise, Workspace& ws,
                         std::vector<core::State>* out) const override;
 
   // Standard deviation (m) of the translation noise added per axis, the target's and the
@@ -85,11 +88,14 @@ class MlpModel final : public TransitionModel {
   // CPU has or on a given set of them (each falls back to the next below it where the CPU lacks
   // it), or LibTorch's, against which the packed pass is checked.
   enum class Pass { kPacked, kPackedAvx512, kPackedAvx2, kPackedPortable, kLibTorch };
-  // The network's outputs (motion, moved probability) for rows of encoded inputs.
+  // The network's outputs [n][kOutputSize] (motion, moved probability) for rows of encoded
+  // inputs [n][kInputSize].
   std::vector<float> Outputs(const std::vector<float>& inputs, Pass pass = Pass::kPacked) const;
+  // The cell the inputs are encoded for.
+  const cell::CellConfig& cell() const;
 
  private:
-  struct Impl;
+  struct Impl;  // src/model/mlp_network.h
   explicit MlpModel(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };

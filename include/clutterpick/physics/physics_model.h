@@ -15,19 +15,22 @@ namespace clutterpick::physics {
 // world's own physics. It lives beside the world, so that the modules that reason about the
 // pile (perception, model, planner, agent) never link the simulator; the apps hand it to them
 // as a model::TransitionModel.
-// The planner's transition model named by `spec`: "static" (the baseline), "physics" (this
-// oracle), "" or "default" (the network in `default_model`), or a model file. Throws
-// core::InputError naming a file that is not a model.
+// The planner's transition model named by `spec` for the world in use: "static" (the
+// baseline), "physics" (this oracle, simulating `world`), "" or "default" (the network in
+// `default_model`), or a model file, which must have been trained for `world.cell`. Throws
+// core::InputError naming a file that is not a model or not one for that cell.
 std::unique_ptr<model::TransitionModel> LoadTransitionModel(
-    const std::string& spec, const std::filesystem::path& default_model);
+    const std::string& spec, const std::filesystem::path& default_model,
+    const world::WorldConfig& world);
 
 class PhysicsModel final : public model::TransitionModel {
  public:
   explicit PhysicsModel(const world::WorldConfig& config = {}) : config_(config) {}
   std::string name() const override { return "physics"; }
-  std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
-                                        const std::vector<model::SlideAction>& actions,
-                                        core::Rng* noise) const override;
+  // A world per particle: nothing of `ws` is used.
+  void PredictSlotsInto(const std::vector<core::State>& slots,
+                        const std::vector<model::SlideAction>& actions, core::Rng* noise,
+                        model::Workspace& ws, std::vector<core::State>* out) const override;
 
  private:
   world::WorldConfig config_;

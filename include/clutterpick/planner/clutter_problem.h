@@ -106,12 +106,9 @@ class CountingModel final : public model::TransitionModel {
   explicit CountingModel(const model::TransitionModel& inner) : inner_(inner) {}
   std::string name() const override { return inner_.name(); }
   double max_step_m() const override { return inner_.max_step_m(); }
-  std::vector<core::State> PredictSlots(const std::vector<core::State>& slots,
-                                        const std::vector<model::SlideAction>& actions,
-                                        core::Rng* noise) const override;
   void PredictSlotsInto(const std::vector<core::State>& slots,
                         const std::vector<model::SlideAction>& actions, core::Rng* noise,
-                        std::vector<core::State>* out) const override;
+                        model::Workspace& ws, std::vector<core::State>* out) const override;
   long calls() const { return calls_; }
 
  private:
