@@ -192,7 +192,9 @@ void AddPhysicsErrors(const ModelEvalOptions& options, const model::MlpModel& ml
   const std::vector<model::Sample> subset(
       samples.begin(),
       samples.begin() + std::min<long>(options.physics_samples, static_cast<long>(samples.size())));
-  const model::ModelErrors physics = model::EvaluateModel(physics::PhysicsModel(), subset, 16);
+  const world::WorldConfig world;  // the world the samples were simulated in
+  const model::ModelErrors physics =
+      model::EvaluateModel(physics::PhysicsModel(world), subset, 16);
   const bool whole = subset.size() == samples.size();
   const model::ModelErrors static_subset =
       whole ? static_errors : model::EvaluateModel(model::StaticModel(), subset);
@@ -226,7 +228,8 @@ void PrintModelErrors(const ordered_json& document) {
 }  // namespace
 
 int ModelEval(const ModelEvalOptions& options) {
-  const model::MlpModel mlp = model::MlpModel::Load(options.model);
+  const world::WorldConfig world;  // the world the samples were simulated in
+  const model::MlpModel mlp = model::MlpModel::Load(options.model, world.cell);
   const model::Dataset data = model::LoadDataset(options.data);
   const model::ModelErrors mlp_errors = model::EvaluateModel(mlp, data.samples);
   const model::ModelErrors static_errors = model::EvaluateModel(model::StaticModel(), data.samples);

@@ -59,7 +59,9 @@ void KeepStepPictures(eval::EpisodeConfig& config) {
 
 std::unique_ptr<model::TransitionModel> LoadPlannerModel(const std::string& spec) {
   // The shipped network's place is looked up only when it is the one asked for.
-  return physics::LoadTransitionModel(spec, spec.empty() ? DefaultModelPath() : fs::path());
+  // A network is checked against the hands of the world episodes run in (eval's default).
+  return physics::LoadTransitionModel(spec, spec.empty() ? DefaultModelPath() : fs::path(),
+                                      world::WorldConfig{});
 }
 
 int Plan(const PlanOptions& options) {

@@ -296,14 +296,6 @@ std::vector<PredictedBox> PredictObservation(const core::State& state,
   return predicted;
 }
 
-void PredictObservationInto(const core::State& state, const cell::CameraIntrinsics& camera,
-                            std::vector<PredictedBox>* predicted, double min_visible_area_m2) {
-  // The bridge's one hidden workspace per thread, so that the planner's loop does not allocate
-  // until it passes its own; this overload goes then.
-  thread_local ObservationWorkspace workspace;
-  PredictObservationInto(state, camera, workspace, predicted, min_visible_area_m2);
-}
-
 double ObservationError(const std::vector<PredictedBox>& predicted,
                         const std::vector<core::Rgb>& colors, const core::Observation& observed,
                         double marginal_area_m2) {

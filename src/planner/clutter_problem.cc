@@ -70,13 +70,6 @@ uint64_t StateHash(const core::State& state, int object) {
 // The grasp cache's size: a direct-mapped table of this many evaluations per workspace.
 constexpr size_t kGraspCacheSlots = 4096;
 
-// How many predictions a slide of `distance_m` takes of a model covering at most `max_step_m`
-// at once (TransitionModel::Predict steps a longer slide).
-long PredictionSteps(double distance_m, double max_step_m) {
-  if (!(distance_m > max_step_m * (1.0 + 1e-9))) return 1;
-  return static_cast<long>(std::ceil(distance_m / max_step_m - 1e-9));
-}
-
 // The box lying over the target that covers most of it (the one a slide would drag along), or
 // core::kNoSupport.
 int MostCoveringBox(const core::State& state) {
@@ -307,7 +300,7 @@ uint64_t ClutterProblem::ObservationKeyOf(const core::Observation& observation,
 }
 
 uint64_t ClutterProblem::ObservationKey(ClutterWorkspace& ws, const core::State& state) const {
-  perception::PredictObservationInto(state, camera_, &ws.seen);
+  perception::PredictObservationInto(state, camera_, ws.observation, &ws.seen);
   uint64_t hash = kKeySeed;
   for (const perception::PredictedBox& box : ws.seen) {
     hash = MixSeen(hash, box.visible, box.center, box.yaw, config_.grid);
@@ -376,8 +369,7 @@ pomdp::StepResult ClutterProblem::StepSlide(ClutterWorkspace& ws, core::State& s
                                             const core::Slide& slide, core::Rng& rng) const {
   pomdp::StepResult result;
   const double occlusion_before = TargetOcclusion(ws, state);
-  model_.PredictInto(state, slide, &rng, &ws.next);
-  ws.model_calls += PredictionSteps(slide.distance_m, model_.max_step_m());
+  model_.PredictInto(state, slide, &rng, ws.model, &ws.next);
   double moved = 0.0;
   for (int k = 1; k < state.size(); ++k) {
     if (state.objects[k].present) moved += (ws.next.objects[k].pos - state.objects[k].pos).norm();

@@ -11,7 +11,8 @@ PomcpPlanner::PomcpPlanner(std::string name, const model::TransitionModel& model
 
 long PomcpPlanner::ModelCalls() const {
   long calls = 0;
-  for (int t = 0; t < search_->threads(); ++t) calls += search_->tree(t).workspace().model_calls;
+  for (int t = 0; t < search_->threads(); ++t)
+    calls += search_->tree(t).workspace().model.predictions;
   return calls;
 }
 

@@ -70,8 +70,8 @@ TEST(AgentTest, EpisodesSideBySideGiveWhatEachGivesAlone) {
   // A study runs its episodes on several threads sharing one network (the CLI's --threads):
   // each episode has its own agent and seed, so two workers must give, action for action, what
   // one gives. Under make test-tsan this is the product's concurrency, checked for races.
-  const auto network = model::MlpModel::Load(std::filesystem::path(CLUTTERPICK_SOURCE_DIR) /
-                                             "models" / "default.pt");
+  const auto network = model::MlpModel::Load(
+      std::filesystem::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt", cell::CellConfig{});
   const std::vector<core::Scene> scenes = {test_piles::BoxOnTarget(), test_piles::BlockUnderLid()};
   std::vector<eval::StudyJob> jobs;
   for (const core::Scene& scene : scenes) {

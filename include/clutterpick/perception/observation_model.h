@@ -48,11 +48,6 @@ void PredictObservationInto(const core::State& state, const cell::CameraIntrinsi
 std::vector<PredictedBox> PredictObservation(const core::State& state,
                                              const cell::CameraIntrinsics& camera,
                                              double min_visible_area_m2 = 1.0e-4);
-// The same into `predicted` with a hidden workspace per thread: the planner's old call, kept
-// until it passes a workspace of each search thread's; then this overload goes.
-void PredictObservationInto(const core::State& state, const cell::CameraIntrinsics& camera,
-                            std::vector<PredictedBox>* predicted,
-                            double min_visible_area_m2 = 1.0e-4);
 
 // The belief update's test (docs/planner.md): the largest distance between a predicted
 // and an observed centre over the boxes both show, matched by colour (`colors[i]` is object i's);

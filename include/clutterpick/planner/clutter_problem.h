@@ -10,6 +10,7 @@
 #include "clutterpick/core/observation.h"
 #include "clutterpick/core/state.h"
 #include "clutterpick/model/transition_model.h"
+#include "clutterpick/model/workspace.h"
 #include "clutterpick/perception/graspability.h"
 #include "clutterpick/perception/observation_model.h"
 #include "clutterpick/pomdp/problem.h"
@@ -120,9 +121,10 @@ struct ClutterWorkspace : pomdp::BaseWorkspace {
   // actions, the rollout and the grasp evaluation ask about the same state in turn.
   core::State occlusion_state;
   double occlusion = 0.0;
-  core::State next;                            // a slide's predicted state
-  std::vector<perception::PredictedBox> seen;  // a predicted observation
-  long model_calls = 0;                        // the transition model's predictions
+  model::Workspace model;                        // the transition model's (its predictions counted)
+  core::State next;                              // a slide's predicted state
+  perception::ObservationWorkspace observation;  // the observation model's
+  std::vector<perception::PredictedBox> seen;    // a predicted observation
 };
 
 // The clutter POMDP on the generic engine. States are particle states of the belief (target
