@@ -193,8 +193,7 @@ void AddPhysicsErrors(const ModelEvalOptions& options, const model::MlpModel& ml
       samples.begin(),
       samples.begin() + std::min<long>(options.physics_samples, static_cast<long>(samples.size())));
   const world::WorldConfig world;  // the world the samples were simulated in
-  const model::ModelErrors physics =
-      model::EvaluateModel(physics::PhysicsModel(world), subset, 16);
+  const model::ModelErrors physics = model::EvaluateModel(physics::PhysicsModel(world), subset, 16);
   const bool whole = subset.size() == samples.size();
   const model::ModelErrors static_subset =
       whole ? static_errors : model::EvaluateModel(model::StaticModel(), subset);
