@@ -42,15 +42,21 @@ int SampleCell(int i, const Vec2& ax, const Vec2& row, int half_base, int n_base
   return inside ? bj * n_base + bi : -1;
 }
 
+// The load-time choice is an ifunc, whose resolver runs before a sanitizer's runtime is up:
+// sanitizer builds take the baseline loop alone.
+#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
+#define CLUTTERPICK_AVX2_CLONES
+#else
+#define CLUTTERPICK_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
+
 // SampleCell for the columns [i0, i1] of a row (`i` from the centre), into `out`: the roundings
 // as BaseCell makes them, in a loop the compiler vectorises; where a value came within 1e-9 of
 // a half (rare), the row again by SampleCell. Built also for AVX2, chosen by the processor at
 // load time: without it the conversions between double and int do not vectorise, and the
 // search takes a fifth more instructions (docs/perception.md).
-__attribute__((target_clones("avx2", "default"))) void SampleRow(int i0, int i1, const Vec2& ax,
-                                                                 const Vec2& row, int half_base,
-                                                                 int n_base, double cell_m,
-                                                                 int32_t* out) {
+CLUTTERPICK_AVX2_CLONES void SampleRow(int i0, int i1, const Vec2& ax, const Vec2& row,
+                                       int half_base, int n_base, double cell_m, int32_t* out) {
   const double ax_x = ax.x(), ax_y = ax.y(), row_x = row.x(), row_y = row.y();
   int near_half = 0;
   for (int k = 0; k <= i1 - i0; ++k) {
