@@ -14,12 +14,13 @@
 #     callgrind_annotate. Instructions repeat exactly from run to run, whatever the load;
 #   - RUNS times natively: the median and least of the plan's own plan_ms (wall clock, so only
 #     indicative on a loaded machine).
-# A decision is one call of the agent's search: DECISION_SYMBOLS' first entry by default,
-# `clutterpick::agent::Agent::Search()` (the planner's problem set up and the POMCP search, what
-# plan_ms times); the second, `Pomcp<State>::Search`, is the tree search alone. Where a revision
-# names its decision otherwise, give its symbols (callgrind's demangled names; a prefix is
-# enough, e.g. 'clutterpick::agent::ProposedPlanner::Decide('); a symbol the run never enters
-# is reported as "–". BASELINE=1 adds a second callgrind run at --sims 1 per scene and reports
+# A decision is one call of the planner: DECISION_SYMBOLS' first entry by default,
+# `clutterpick::planner::PomcpPlanner::Decide(` (the problem set up and the POMCP search, what
+# plan_ms times); the second, `Pomcp<State, ClutterWorkspace>::Search`, is the tree search alone.
+# Where a revision names its decision otherwise, give its symbols (callgrind's demangled names; a
+# prefix is enough: builds before 2026-12-24 named them 'clutterpick::agent::Agent::Search()' and
+# 'clutterpick::pomdp::Pomcp<clutterpick::core::State>::Search('); a symbol the run never
+# enters is reported as "–". BASELINE=1 adds a second callgrind run at --sims 1 per scene and reports
 # the run's Ir minus that one's, the decision's cost without naming any symbol.
 #
 # Environment (defaults in brackets):
@@ -30,8 +31,9 @@
 #   RUNS              native runs per scene for plan_ms [5]
 #   BASELINE          1: also the --sims 1 difference [0]
 #   DECISION_SYMBOLS  functions whose inclusive Ir is reported, separated by '|'
-#                     [clutterpick::agent::Agent::Search()|
-#                      clutterpick::pomdp::Pomcp<clutterpick::core::State>::Search(]
+#                     [clutterpick::planner::PomcpPlanner::Decide(|
+#                      clutterpick::pomdp::Pomcp<clutterpick::core::State,
+#                      clutterpick::planner::ClutterWorkspace>::Search(]
 #
 # Valgrind 3.19 cannot run the RDTSCP instruction where the CPU does not announce it, and
 # libhwy (loaded through OpenCV's image codecs) runs it while loading; there a one-function
@@ -70,8 +72,8 @@ scenes=${SCENES:-scenes/pattern05.json scenes/sceneB_003.json scenes/slide_board
 methods=${METHODS:-proposed}
 runs=${RUNS:-5}
 baseline=${BASELINE:-0}
-default_symbols='clutterpick::agent::Agent::Search()'
-default_symbols+='|clutterpick::pomdp::Pomcp<clutterpick::core::State>::Search('
+default_symbols='clutterpick::planner::PomcpPlanner::Decide('
+default_symbols+='|clutterpick::pomdp::Pomcp<clutterpick::core::State, clutterpick::planner::ClutterWorkspace>::Search('
 symbols=${DECISION_SYMBOLS:-$default_symbols}
 IFS='|' read -r -a symbol_list <<< "$symbols"
 
