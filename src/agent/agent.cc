@@ -11,8 +11,7 @@ namespace {
 // Perception with the cell's gripper and grasp rule.
 perception::PerceptionConfig PerceptionFor(const cell::CellConfig& cell) {
   perception::PerceptionConfig config;
-  config.graspability.gripper = cell.hands.gripper;
-  config.graspability.rule = cell.grasp;
+  config.graspability = perception::GraspabilityFor(cell);
   return config;
 }
 

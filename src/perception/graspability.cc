@@ -11,6 +11,12 @@
 
 namespace clutterpick::perception {
 
+GraspabilityConfig GraspabilityFor(const cell::CellConfig& cell, GraspabilityConfig search) {
+  search.gripper = cell.hands.gripper;
+  search.rule = cell.grasp;
+  return search;
+}
+
 using core::Vec2;
 using namespace grasp;
 

@@ -44,8 +44,7 @@ void Belief::Update(const std::optional<core::Action>& effect, const perception:
   if (effect && std::holds_alternative<core::Remove>(*effect)) removing_ = true;
   std::vector<core::State> survivors;
   if (!particles_.empty()) {
-    survivors =
-        Filter(effect.value_or(core::Action{core::Grasp{}}), seen.observation, camera, model, rng);
+    survivors = Filter(effect, seen.observation, camera, model, rng);
   }
   if (survivors.empty()) {
     Reestimate(seen, rng);
@@ -60,7 +59,7 @@ void Belief::Update(const std::optional<core::Action>& effect, const perception:
   rebuilt_ = false;
 }
 
-std::vector<core::State> Belief::Filter(const core::Action& effect,
+std::vector<core::State> Belief::Filter(const std::optional<core::Action>& effect,
                                         const core::Observation& observation,
                                         const cell::CameraIntrinsics& camera,
                                         const model::TransitionModel& model, core::Rng& rng) const {
@@ -70,10 +69,12 @@ std::vector<core::State> Belief::Filter(const core::Action& effect,
     if (std::find(colors_.begin(), colors_.end(), box.color) == colors_.end()) return {};
   }
   std::vector<core::State> moved = particles_;
-  if (const auto* slide = std::get_if<core::Slide>(&effect)) {
+  if (!effect) {
+    // Nothing moved: the particles are only checked against the frame.
+  } else if (const auto* slide = std::get_if<core::Slide>(&*effect)) {
     const std::vector<core::Slide> slides(particles_.size(), *slide);
     moved = model.PredictBatch(particles_, slides, &rng);
-  } else if (const auto* remove = std::get_if<core::Remove>(&effect)) {
+  } else if (const auto* remove = std::get_if<core::Remove>(&*effect)) {
     for (core::State& state : moved) state.objects[remove->object].present = false;
   }
   std::vector<core::State> survivors;

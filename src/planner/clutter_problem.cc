@@ -87,15 +87,6 @@ int MostCoveringBox(const core::State& state) {
   return chosen;
 }
 
-// The state graspability's search, with the cell's gripper and grasp rule.
-perception::GraspabilityConfig GraspabilityOf(const ClutterConfig& config,
-                                              const cell::CellConfig& cell) {
-  perception::GraspabilityConfig graspability = config.graspability;
-  graspability.gripper = cell.hands.gripper;
-  graspability.rule = cell.grasp;
-  return graspability;
-}
-
 }  // namespace
 
 int HighestBox(const core::State& state, const std::function<bool(int)>& allowed) {
@@ -180,7 +171,7 @@ ClutterProblem::ClutterProblem(std::vector<core::State> particles,
 }
 
 ClutterWorkspace ClutterProblem::NewWorkspace() const {
-  return ClutterWorkspace(GraspabilityOf(config_, cell_));
+  return ClutterWorkspace(perception::GraspabilityFor(cell_, config_.graspability));
 }
 
 double ClutterProblem::RewardRange() const {

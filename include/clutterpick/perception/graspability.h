@@ -37,6 +37,10 @@ struct GraspabilityConfig {
   double state_cell_m = 0.004;  // on a predicted state (the planner's hot loop)
 };
 
+// `search`'s parameters with the gripper and the grasp rule of `cell`: the one place where a
+// cell's hands enter graspability.
+GraspabilityConfig GraspabilityFor(const cell::CellConfig& cell, GraspabilityConfig search = {});
+
 struct GraspEvaluation {
   double score = 0.0;                   // in [0, 1]
   std::optional<cell::GraspPose> pose;  // the best grasp, when the score is positive

@@ -64,9 +64,10 @@ class Belief {
 
  private:
   void See(const perception::Perception& seen);
-  // The particles moved by `effect` and kept where they explain `observation`; empty when none
-  // does.
-  std::vector<core::State> Filter(const core::Action& effect, const core::Observation& observation,
+  // The particles moved by `effect` (none: nothing moved) and kept where they explain
+  // `observation`; empty when none does.
+  std::vector<core::State> Filter(const std::optional<core::Action>& effect,
+                                  const core::Observation& observation,
                                   const cell::CameraIntrinsics& camera,
                                   const model::TransitionModel& model, core::Rng& rng) const;
 
