@@ -70,7 +70,6 @@ add_library(clutterpick_core
   src/core/cpu.cc
   src/core/error.cc
   src/core/files.cc
-  src/core/geometry.cc
   src/core/observation.cc
   src/core/polygon.cc
   src/core/rectangle.cc

@@ -17,7 +17,7 @@
 
 #include <fmt/format.h>
 
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/scene.h"
 #include "clutterpick/perception/depth_view.h"

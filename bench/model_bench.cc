@@ -233,10 +233,9 @@ void BM_EncodeInput(benchmark::State& state) {
   const model::SlideAction action{0.3, 0.03, true};
   std::vector<float> input(model::kInputSize);
   const cell::CellConfig cell;
-  model::EncodingScratch scratch;
   for (auto _ : state) {
     for (const core::State& s : slots) {
-      model::EncodeInput(s, action, cell, scratch, input.data());
+      model::EncodeInput(s, action, input.data(), cell);
       benchmark::DoNotOptimize(input.data());
     }
   }

@@ -113,7 +113,7 @@ void SlotFeatures(const core::State& slots, int k, const SlideAction& action,
   for (int r = 0; r < 2; ++r) {
     const core::ObjectState& other = slots.objects[r];
     if (r == k || !other.present || (r == 1 && !action.supported)) continue;
-    relation[2 * r] = overlaps.Still(k, r) / overlaps.footprints()[k].rect.Area();
+    relation[2 * r] = overlaps.Still(k, r) / overlaps.footprints()[k].Area();
     relation[2 * r + 1] =
         std::clamp(o.Geometry().Bottom() - other.Geometry().Top(), -kMarginClampM, kMarginClampM);
   }
@@ -159,8 +159,8 @@ void ActionFeatures(const core::State& slots, const SlideAction& action, const S
 // The kContactFeatures features of where the hands meet the pile into `c`, planned as the world
 // plans it.
 void ContactFeatures(const core::State& slots, const SlideAction& action, const SlideFrame& frame,
-                     const std::array<core::RectCorners, kSlots>& footprints,
-                     const cell::CellConfig& cell, EncodingScratch& scratch, float* c) {
+                     const std::array<core::RectFrame, kSlots>& footprints,
+                     const cell::CellConfig& cell, float* c) {
   std::fill(c, c + kContactFeatures, 0.0f);
   std::optional<Vec3> supporter;
   if (action.supported) {
@@ -175,13 +175,10 @@ void ContactFeatures(const core::State& slots, const SlideAction& action, const 
     }
     // Where the held box rests on slot 0, slot 0's drag acts on it at the contact's centre.
     if (cell::RestsOn(slots, 1, 0, cell.support)) {
-      core::RectPolygonInto(footprints[1], &scratch.held_polygon);
-      core::RectPolygonInto(footprints[0], &scratch.moved_polygon);
-      core::ClipConvexInto(scratch.held_polygon, scratch.moved_polygon, &scratch.contact,
-                           &scratch.clip);
-      if (scratch.contact.size() >= 3 &&
-          std::abs(core::PolygonArea(scratch.contact)) > kCollisionAreaM2) {
-        const Vec2 relative = frame.ToFrame(core::PolygonCentroid(scratch.contact) - held_xy);
+      const core::Polygon contact =
+          core::ClipConvex(footprints[1].Corners(), footprints[0].Corners());
+      if (contact.size() >= 3 && std::abs(core::PolygonArea(contact)) > kCollisionAreaM2) {
+        const Vec2 relative = frame.ToFrame(core::PolygonCentroid(contact) - held_xy);
         c[3] = static_cast<float>(relative.x());
         c[4] = static_cast<float>(relative.y());
       }
@@ -197,32 +194,24 @@ void ContactFeatures(const core::State& slots, const SlideAction& action, const 
 
 }  // namespace
 
-void EncodeInput(const core::State& slots, const SlideAction& action, const cell::CellConfig& cell,
-                 EncodingScratch& scratch, float* input) {
+void EncodeInput(const core::State& slots, const SlideAction& action, float* input,
+                 const cell::CellConfig& cell) {
   const SlideFrame frame(action.angle_rad);
   // Each footprint and its corners once: the contact relations and the slide geometry all clip
   // them.
-  std::array<core::RectCorners, kSlots> footprints;
+  std::array<core::RectFrame, kSlots> footprints;
   for (int k = 0; k < kSlots; ++k) {
-    if (slots.objects[k].present) {
-      footprints[k] = core::RectCorners(slots.objects[k].Geometry().Footprint());
-    }
+    if (slots.objects[k].present) footprints[k] = slots.objects[k].Geometry().Footprint();
   }
   PairOverlaps overlaps(footprints, action.distance_m * frame.along);
   const std::array<SlideGeometry, kSlots> after =
-      GeometryAfterSlide(slots, overlaps, action.supported, cell.support, scratch);
+      GeometryAfterSlide(slots, overlaps, action.supported, cell.support);
   for (int k = 0; k < kSlots; ++k) {
     SlotFeatures(slots, k, action, frame, overlaps, after[k], input + k * kFeaturesPerSlot);
   }
   float* a = input + kSlots * kFeaturesPerSlot;
   ActionFeatures(slots, action, frame, a);
-  ContactFeatures(slots, action, frame, footprints, cell, scratch, a + kActionColumns);
-}
-
-void EncodeInput(const core::State& slots, const SlideAction& action, float* input,
-                 const cell::CellConfig& cell) {
-  EncodingScratch scratch;
-  EncodeInput(slots, action, cell, scratch, input);
+  ContactFeatures(slots, action, frame, footprints, cell, a + kActionColumns);
 }
 
 // --- Outputs -----------------------------------------------------------------------------------

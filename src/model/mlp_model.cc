@@ -172,15 +172,14 @@ void MlpModel::PredictSlotsInto(const std::vector<core::State>& slots,
       y.assign(stored, stored + kOutputSize);
     } else {
       ws.inputs.resize(kInputSize);
-      EncodeInput(slots[0], actions[0], impl_->cell, ws.encoding, ws.inputs.data());
+      EncodeInput(slots[0], actions[0], ws.inputs.data(), impl_->cell);
       impl_->ForwardPacked(ws.inputs, 1, y, ws.dense);
       std::copy(y.begin(), y.begin() + kOutputSize, stored);
     }
   } else {
     ws.inputs.resize(n * kInputSize);
     for (size_t i = 0; i < n; ++i) {
-      EncodeInput(slots[i], actions[i], impl_->cell, ws.encoding,
-                  ws.inputs.data() + i * kInputSize);
+      EncodeInput(slots[i], actions[i], ws.inputs.data() + i * kInputSize, impl_->cell);
     }
     impl_->ForwardPacked(ws.inputs, static_cast<int>(n), y, ws.dense);
   }

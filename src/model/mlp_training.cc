@@ -32,9 +32,8 @@ Tensors ToTensors(const std::vector<Sample>& samples, double max_translation_m,
   auto m = t.mask.accessor<float, 2>();
   float input[kInputSize];
   float output[kOutputSize];
-  EncodingScratch scratch;
   for (int64_t i = 0; i < n; ++i) {
-    EncodeInput(samples[i].before, samples[i].action, cell, scratch, input);
+    EncodeInput(samples[i].before, samples[i].action, input, cell);
     EncodeOutput(samples[i], output, max_translation_m);
     for (int j = 0; j < kInputSize; ++j) x[i][j] = input[j];
     // The moved flag is learned for every box there is, the motion for the boxes that moved.

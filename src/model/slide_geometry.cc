@@ -1,6 +1,9 @@
 #include "slide_geometry.h"
 
 #include <algorithm>
+#include <span>
+
+#include "clutterpick/core/coverage.h"
 
 namespace clutterpick::model {
 
@@ -75,8 +78,8 @@ std::array<bool, kSlots> CarriedBoxes(const core::State& slots, const Boxes& box
 // Each box's cover and support margin under "stay" and under "carry" into `out`.
 void SupportAfter(const core::State& slots, const Boxes& boxes, const PairOverlaps& overlaps,
                   const Table& resting, const std::array<bool, kSlots>& moving, double rest_gap_m,
-                  EncodingScratch& scratch, std::array<SlideGeometry, kSlots>& out) {
-  std::array<const core::RectCorners*, kSlots> stay, carry;
+                  std::array<SlideGeometry, kSlots>& out) {
+  std::array<const core::RectFrame*, kSlots> stay, carry;
   for (int k = 0; k < kSlots; ++k) {
     stay[k] = k == 0 ? &overlaps.Shifted(0) : &overlaps.footprints()[k];
     carry[k] = moving[k] ? &overlaps.Shifted(k) : &overlaps.footprints()[k];
@@ -85,26 +88,34 @@ void SupportAfter(const core::State& slots, const Boxes& boxes, const PairOverla
     if (!slots.objects[k].present) continue;
     out[k].carried = k != 0 && moving[k];
     if (k != 0) {
-      out[k].over_moved = core::RectOverlapArea(*stay[k], *stay[0]) / stay[k]->rect.Area();
+      out[k].over_moved = core::RectOverlapArea(*stay[k], *stay[0]) / stay[k]->Area();
     }
     if (boxes[k].Bottom() < rest_gap_m) continue;  // on the table
     // Slot 0 moves under both hypotheses and a box that does not ride along stays under both:
     // where k and all its supports are such, "carry" asks the margin "stay" has worked out.
     bool same_footprints = k == 0 || !moving[k];
-    scratch.supports_stay.clear();
-    scratch.supports_carry.clear();
+    std::array<core::RectFrame, kSlots> supports_stay, supports_carry;
+    std::array<core::Polygon, kSlots> covers;
+    int count = 0;
     for (int j = 0; j < kSlots; ++j) {
       if (resting[k][j] <= 0.0) continue;
-      scratch.supports_stay.push_back(*stay[j]);
-      scratch.supports_carry.push_back(*carry[j]);
+      supports_stay[count] = *stay[j];
+      supports_carry[count] = *carry[j];
+      covers[count] = core::Polygon(stay[j]->Corners());
+      ++count;
       same_footprints = same_footprints && (j == 0 || !moving[j]);
     }
-    const core::SupportCover cover = core::CoverAndMargin(*stay[k], scratch.supports_stay);
-    out[k].supported_after = cover.covered_area / stay[k]->rect.Area();
-    out[k].margin_after = Clamped(cover.margin);
-    out[k].margin_carried = same_footprints
-                                ? out[k].margin_after
-                                : Clamped(core::SupportMargin(*carry[k], scratch.supports_carry));
+    const double covered =
+        core::CoveredArea(stay[k]->Corners(), std::span<const core::Polygon>(covers.data(), count));
+    out[k].supported_after = covered / stay[k]->Area();
+    out[k].margin_after = Clamped(core::SupportMargin(
+        *stay[k], std::span<const core::RectFrame>(supports_stay.data(), count), stay[k]->center));
+    out[k].margin_carried =
+        same_footprints
+            ? out[k].margin_after
+            : Clamped(core::SupportMargin(
+                  *carry[k], std::span<const core::RectFrame>(supports_carry.data(), count),
+                  carry[k]->center));
   }
 }
 
@@ -112,8 +123,7 @@ void SupportAfter(const core::State& slots, const Boxes& boxes, const PairOverla
 
 std::array<SlideGeometry, kSlots> GeometryAfterSlide(const core::State& slots,
                                                      PairOverlaps& overlaps, bool held,
-                                                     const cell::SupportTolerances& support,
-                                                     EncodingScratch& scratch) {
+                                                     const cell::SupportTolerances& support) {
   Boxes boxes;
   for (int k = 0; k < kSlots; ++k) {
     if (slots.objects[k].present) boxes[k] = slots.objects[k].Geometry();
@@ -122,7 +132,7 @@ std::array<SlideGeometry, kSlots> GeometryAfterSlide(const core::State& slots,
   std::array<SlideGeometry, kSlots> out;
   const std::array<bool, kSlots> moving =
       CarriedBoxes(slots, boxes, overlaps, resting, held, support.rest_gap_m, out);
-  SupportAfter(slots, boxes, overlaps, resting, moving, support.rest_gap_m, scratch, out);
+  SupportAfter(slots, boxes, overlaps, resting, moving, support.rest_gap_m, out);
   return out;
 }
 

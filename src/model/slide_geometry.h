@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "clutterpick/cell/rules.h"
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/state.h"
 #include "clutterpick/model/encoding.h"
 
@@ -38,13 +38,13 @@ inline constexpr double kCollisionAreaM2 = 1e-5;
 // RectOverlapArea(k, j) and (j, k) may differ in the last bit, so the order is kept.
 class PairOverlaps {
  public:
-  PairOverlaps(const std::array<core::RectCorners, kSlots>& footprints, const core::Vec2& shift)
+  PairOverlaps(const std::array<core::RectFrame, kSlots>& footprints, const core::Vec2& shift)
       : footprints_(footprints) {
     for (int k = 0; k < kSlots; ++k) shifted_[k] = footprints[k].Shifted(shift);
   }
-  const std::array<core::RectCorners, kSlots>& footprints() const { return footprints_; }
+  const std::array<core::RectFrame, kSlots>& footprints() const { return footprints_; }
   // Slot k's footprint moved by the shift.
-  const core::RectCorners& Shifted(int k) const { return shifted_[k]; }
+  const core::RectFrame& Shifted(int k) const { return shifted_[k]; }
   // Slot k's footprint now against slot j's.
   double Still(int k, int j) {
     double& area = still_[k][j];
@@ -66,8 +66,8 @@ class PairOverlaps {
     for (auto& row : table) row.fill(kUnknown);
     return table;
   }
-  const std::array<core::RectCorners, kSlots>& footprints_;
-  std::array<core::RectCorners, kSlots> shifted_;
+  const std::array<core::RectFrame, kSlots>& footprints_;
+  std::array<core::RectFrame, kSlots> shifted_;
   Table still_ = Unknown(), moved_ = Unknown();
 };
 
@@ -93,7 +93,6 @@ struct SlideGeometry {
 // `held`: slot 1 is held.
 std::array<SlideGeometry, kSlots> GeometryAfterSlide(const core::State& slots,
                                                      PairOverlaps& overlaps, bool held,
-                                                     const cell::SupportTolerances& support,
-                                                     EncodingScratch& scratch);
+                                                     const cell::SupportTolerances& support);
 
 }  // namespace clutterpick::model

@@ -8,7 +8,7 @@
 #include <functional>
 #include <vector>
 
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/state.h"
 #include "clutterpick/perception/graspability.h"
 

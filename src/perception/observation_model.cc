@@ -4,6 +4,9 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <span>
+
+#include "clutterpick/core/coverage.h"
 
 namespace clutterpick::perception {
 
@@ -31,20 +34,20 @@ struct RowEdge {
 };
 
 // The silhouette of the part of `box` above `plane_z`, projected through the camera centre
-// onto the horizontal plane z = plane_z, into `hull`.
-void Silhouette(const core::ObjectState& box, double plane_z, double camera_z,
-                std::vector<Vec2>* points, std::vector<Vec2>* hull) {
+// onto the horizontal plane z = plane_z.
+core::Polygon Silhouette(const core::ObjectState& box, double plane_z, double camera_z) {
   const core::OrientedRect rect = box.Geometry().Footprint();
   const double heights[2] = {std::max(box.pos.z() - 0.5 * box.size.z(), plane_z), box.Top()};
-  points->clear();
+  std::array<Vec2, 8> points;
+  int n = 0;
   for (double z : heights) {
     const double scale = (camera_z - plane_z) / (camera_z - z);
-    for (const Vec2& corner : rect.Corners()) points->push_back(scale * corner);
+    for (const Vec2& corner : rect.Corners()) points[n++] = scale * corner;
   }
-  core::ConvexHullInto(points, hull);
+  return core::ConvexHull(points);
 }
 
-void RowEdgesInto(const std::vector<Vec2>& polygon, const Vec2& d, std::vector<RowEdge>* edges) {
+void RowEdgesInto(std::span<const Vec2> polygon, const Vec2& d, std::vector<RowEdge>* edges) {
   edges->clear();
   for (size_t e = 0; e < polygon.size(); ++e) {
     const Vec2& a = polygon[e];
@@ -88,11 +91,7 @@ int Root(std::vector<int>& parent, int r) {
 
 // The buffers of one prediction.
 struct ObservationWorkspace::Buffers {
-  std::vector<Vec2> footprint;
-  std::vector<Vec2> points;
-  std::vector<Vec2> scratch;
-  std::vector<std::vector<Vec2>> hulls;  // the first `hull_count` are in use
-  std::vector<std::vector<Vec2>> clips;  // the footprint clipped by each of those hulls
+  std::vector<core::Polygon> hulls;  // the first `hull_count` are in use
   size_t hull_count = 0;
   std::vector<std::vector<RowEdge>> edges;  // each hull's, for the rows of the visible grid
   std::vector<std::array<int, 2>> rows;     // each hull's rows of the grid it may reach
@@ -130,26 +129,19 @@ struct TopGrid {
   }
 };
 
-// The silhouettes of the boxes above object i that overlap its top, into w.hulls (the first
-// w.hull_count), each with the top's footprint clipped by it in w.clips.
-void GatherOccluders(const core::State& state, int i, double camera_z, Buffers& w) {
+// The silhouettes of the boxes above object i that overlap its top (`footprint`), into w.hulls
+// (the first w.hull_count).
+void GatherOccluders(const core::State& state, int i, std::span<const Vec2> footprint,
+                     double camera_z, Buffers& w) {
   const double top = state.objects[i].Top();
   w.hull_count = 0;
   for (int j = 0; j < state.size(); ++j) {
     const core::ObjectState& other = state.objects[j];
     if (j == i || !other.present || other.Top() <= top + core::kAboveToleranceM) continue;
+    const core::Polygon hull = Silhouette(other, top, camera_z);
+    if (hull.size() < 3 || !(core::PolygonArea(core::ClipConvex(footprint, hull)) > 0.0)) continue;
     if (w.hulls.size() <= w.hull_count) w.hulls.resize(w.hull_count + 1);
-    std::vector<Vec2>& hull = w.hulls[w.hull_count];
-    Silhouette(other, top, camera_z, &w.points, &hull);
-    if (hull.size() < 3) continue;
-    if (w.clips.size() <= w.hull_count) {
-      // Room for any clip of a rectangle by a box's silhouette (at most 4 + 8 corners, and a
-      // clip's pass sizes its buffer for twice its input), so that a new state's clip does
-      // not grow it.
-      w.clips.emplace_back().reserve(24);
-    }
-    core::ClipConvexInto(w.footprint, hull, &w.clips[w.hull_count], &w.scratch);
-    if (core::PolygonArea(w.clips[w.hull_count]) > 0.0) ++w.hull_count;
+    w.hulls[w.hull_count++] = hull;
   }
 }
 
@@ -255,12 +247,12 @@ PredictedBox PredictBox(const core::State& state, int i, double camera_z,
                         double min_visible_area_m2, Buffers& w) {
   const core::ObjectState& box = state.objects[i];
   const core::OrientedRect rect = box.Geometry().Footprint();
-  core::RectPolygonInto(rect, &w.footprint);
-  GatherOccluders(state, i, camera_z, w);
+  const std::array<Vec2, 4> footprint = rect.Corners();
+  GatherOccluders(state, i, footprint, camera_z, w);
   PredictedBox out;
   const double area = rect.Area();
-  out.visible_area_m2 =
-      std::max(0.0, area - core::CoveredAreaOfClips(w.footprint, w.hulls, w.clips, w.hull_count));
+  const std::span<const core::Polygon> hulls(w.hulls.data(), w.hull_count);
+  out.visible_area_m2 = std::max(0.0, area - core::CoveredArea(footprint, hulls));
   out.visible_fraction = out.visible_area_m2 / area;
   out.visible = out.visible_area_m2 > min_visible_area_m2;
   out.yaw = core::WrapHalfTurn(box.yaw);

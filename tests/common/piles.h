@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/scene.h"
 #include "clutterpick/core/state.h"
 

@@ -11,7 +11,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/perception/belief.h"
 #include "clutterpick/perception/observation_model.h"
 #include "clutterpick/scenario/scene_generator.h"

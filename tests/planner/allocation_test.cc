@@ -105,7 +105,6 @@ TEST(AllocationTest, TheNetworksInputEncodingAllocatesNothingOnceWarm) {
   // The encoding plans the hands' contacts on every call (cell::SupportContact, PressContact).
   const core::State pile = Pile();
   float input[model::kInputSize];
-  model::EncodingScratch scratch;
   const cell::CellConfig cell;
   std::vector<core::State> slots;
   for (int support : {core::kNoSupport, 1, 2, 3}) {
@@ -114,8 +113,7 @@ TEST(AllocationTest, TheNetworksInputEncodingAllocatesNothingOnceWarm) {
   auto pass = [&] {
     for (size_t i = 0; i < slots.size(); ++i) {
       for (int d = 0; d < core::kSlideDirections; ++d) {
-        model::EncodeInput(slots[i], {core::SlideDirectionAngle(d), 0.03, i > 0}, cell, scratch,
-                           input);
+        model::EncodeInput(slots[i], {core::SlideDirectionAngle(d), 0.03, i > 0}, input, cell);
       }
     }
   };

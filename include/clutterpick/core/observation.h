@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 
 namespace clutterpick::core {
 

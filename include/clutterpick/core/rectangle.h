@@ -77,6 +77,12 @@ double PointBoxDistance(const Vec3& point, const YawBox& box);
 // when they are apart. Exact for boxes that rotate only about z (5 separating axes suffice).
 double PenetrationDepth(const YawBox& a, const YawBox& b);
 
+// std::cos and std::sin of one angle.
+struct CosSin {
+  double c, s;
+};
+inline CosSin CosSinOf(double angle) { return {std::cos(angle), std::sin(angle)}; }
+
 // An angle wrapped into [-pi/2, pi/2): a rectangle maps onto itself under a half turn.
 double WrapHalfTurn(double yaw);
 // Smallest difference between two yaws modulo pi, in [0, pi/2].

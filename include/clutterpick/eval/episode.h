@@ -11,7 +11,7 @@
 #include "clutterpick/cell/camera.h"
 #include "clutterpick/cell/hands.h"
 #include "clutterpick/core/action.h"
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/scene.h"
 #include "clutterpick/core/state.h"
 #include "clutterpick/model/transition_model.h"

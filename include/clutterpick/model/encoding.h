@@ -7,7 +7,7 @@
 
 #include "clutterpick/cell/cell.h"
 #include "clutterpick/core/action.h"
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/state.h"
 #include "clutterpick/model/dataset.h"
 
@@ -70,17 +70,8 @@ struct CellValue {
 };
 std::vector<CellValue> EncodedCellValues(const cell::CellConfig& cell);
 
-// The encoding's scratch, reused from call to call: nothing is allocated once it has grown.
-struct EncodingScratch {
-  std::vector<core::RectCorners> supports_stay, supports_carry;  // one box's supports
-  std::vector<core::Vec2> held_polygon, moved_polygon, contact, clip;
-};
-
 // input[kInputSize] for the slots (kSlots of them) and the slide, with the contacts of `cell`'s
-// hands.
-void EncodeInput(const core::State& slots, const SlideAction& action, const cell::CellConfig& cell,
-                 EncodingScratch& scratch, float* input);
-// The same with a scratch of its own.
+// hands. Allocates nothing.
 void EncodeInput(const core::State& slots, const SlideAction& action, float* input,
                  const cell::CellConfig& cell = {});
 

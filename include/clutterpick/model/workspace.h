@@ -37,8 +37,6 @@ struct Workspace {
   std::vector<core::State> slots, predicted;
   std::vector<SlideAction> actions;
   core::State between;
-  // The input encoding's scratch.
-  EncodingScratch encoding;
   // The network's rows: inputs [n][kInputSize] and outputs [n][kOutputSize].
   std::vector<float> inputs, outputs;
   DenseBuffers dense;

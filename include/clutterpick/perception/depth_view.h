@@ -3,7 +3,7 @@
 #include <vector>
 
 #include "clutterpick/cell/camera.h"
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 
 namespace clutterpick::perception {
 

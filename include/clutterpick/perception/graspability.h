@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "clutterpick/cell/cell.h"
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/state.h"
 
 namespace clutterpick::perception {

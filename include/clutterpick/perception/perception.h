@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "clutterpick/cell/camera.h"
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/observation.h"
 #include "clutterpick/perception/depth_view.h"
 #include "clutterpick/perception/graspability.h"

@@ -2,7 +2,7 @@
 
 #include <vector>
 
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/observation.h"
 #include "clutterpick/perception/depth_view.h"
 

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "clutterpick/cell/camera.h"
-#include "clutterpick/core/geometry.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/observation.h"
 #include "clutterpick/core/scene.h"
 #include "clutterpick/core/state.h"
