@@ -100,8 +100,9 @@ void PrintBins(const std::vector<Outcome>& outcomes, const char* name, bool by_i
 int main(int argc, char** argv) {
   const uint64_t first = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 7000;
   const int count = argc > 2 ? std::atoi(argv[2]) : 300;
-  perception::GraspabilityEvaluator state_grasp(planner::ClutterConfig{}.graspability);
-  perception::GraspabilityEvaluator image_grasp;
+  const cell::CellConfig cell;
+  perception::GraspabilityEvaluator state_grasp(cell, planner::ClutterConfig{}.graspability);
+  perception::GraspabilityEvaluator image_grasp(cell);
   std::vector<Outcome> outcomes;
   for (uint64_t seed = first; seed < first + static_cast<uint64_t>(count); ++seed) {
     world::World world(TightScene(seed));
@@ -110,7 +111,8 @@ int main(int argc, char** argv) {
     core::Rng camera(9);
     const cell::RgbdImage image = world.Render(camera);
     const perception::DepthView view(image, world.config().cell.camera.noise_sigma_at_1m_m);
-    const perception::Perception seen = perception::Perceive(view, truth.target().size);
+    const perception::Perception seen =
+        perception::Perceive(view, truth.target().size, world.config().cell);
     Outcome o{state_grasp.EvaluateOnState(truth, 0).score, 0.0, false, false};
     if (seen.observation.target >= 0) {
       const perception::GraspEvaluation grasp =

@@ -27,6 +27,7 @@ struct Frame {
     image = world.Render(rng);
     target_size = world.TrueState().target().size;
   }
+  const cell::CellConfig& cell() const { return world.config().cell; }
 };
 
 Frame& SharedFrame() {
@@ -54,7 +55,7 @@ void BM_PerceiveWhole(benchmark::State& state) {
   Frame& f = SharedFrame();
   for (auto _ : state) {
     const perception::DepthView view(f.image, 0.001);
-    benchmark::DoNotOptimize(perception::Perceive(view, f.target_size));
+    benchmark::DoNotOptimize(perception::Perceive(view, f.target_size, f.cell()));
   }
 }
 BENCHMARK(BM_PerceiveWhole)->Unit(benchmark::kMillisecond);
@@ -62,8 +63,8 @@ BENCHMARK(BM_PerceiveWhole)->Unit(benchmark::kMillisecond);
 void BM_GraspabilityOnImage(benchmark::State& state) {
   Frame& f = SharedFrame();
   const perception::DepthView view(f.image, 0.001);
-  const perception::Perception seen = perception::Perceive(view, f.target_size);
-  perception::GraspabilityEvaluator evaluator;
+  const perception::Perception seen = perception::Perceive(view, f.target_size, f.cell());
+  perception::GraspabilityEvaluator evaluator(f.cell());
   // The highest box: fully visible, the usual candidate for a remove.
   for (auto _ : state) {
     benchmark::DoNotOptimize(perception::EvaluateGraspabilityOnImage(evaluator, view, seen, 0));
@@ -74,7 +75,7 @@ BENCHMARK(BM_GraspabilityOnImage)->Unit(benchmark::kMillisecond);
 void BM_GraspabilityOnState(benchmark::State& state) {
   Frame& f = SharedFrame();
   const core::State truth = f.world.TrueState();
-  perception::GraspabilityEvaluator evaluator;
+  perception::GraspabilityEvaluator evaluator(f.cell());
   for (auto _ : state) benchmark::DoNotOptimize(evaluator.EvaluateOnState(truth, 0));
   state.SetItemsProcessed(state.iterations());
 }
@@ -85,7 +86,7 @@ BENCHMARK(BM_GraspabilityOnState)->Unit(benchmark::kMicrosecond);
 void BM_GraspableDecisionOnState(benchmark::State& state) {
   Frame& f = SharedFrame();
   const core::State truth = f.world.TrueState();
-  perception::GraspabilityEvaluator evaluator;
+  perception::GraspabilityEvaluator evaluator(f.cell());
   int object = 0;
   for (auto _ : state) {
     benchmark::DoNotOptimize(evaluator.EvaluateOnState(truth, object, /*decide_only=*/true));
@@ -98,7 +99,7 @@ BENCHMARK(BM_GraspableDecisionOnState)->Unit(benchmark::kMicrosecond);
 void BM_PriorBelief(benchmark::State& state) {
   Frame& f = SharedFrame();
   const perception::DepthView view(f.image, 0.001);
-  const perception::Perception seen = perception::Perceive(view, f.target_size);
+  const perception::Perception seen = perception::Perceive(view, f.target_size, f.cell());
   core::Rng rng(3);
   for (auto _ : state) benchmark::DoNotOptimize(perception::PriorBelief(seen, rng));
 }

@@ -426,7 +426,8 @@ PYBIND11_MODULE(_clutterpick, m) {
         const cell::RgbdImage image = FrameFromArrays(depth, rgb, IntrinsicsFromPython(intrinsics));
         const perception::DepthView view(image, noise_sigma_at_1m_m);
         return PyPerception{
-            perception::Perceive(view, core::Vec3(target_size[0], target_size[1], target_size[2])),
+            perception::Perceive(view, core::Vec3(target_size[0], target_size[1], target_size[2]),
+                                 cell::CellConfig{}),
             std::move(ids)};
       },
       py::arg("depth"), py::arg("rgb"), py::arg("intrinsics"), py::arg("target_size"),

@@ -6,25 +6,13 @@
 
 namespace clutterpick::agent {
 
-namespace {
-
-// Perception with the cell's gripper and grasp rule.
-perception::PerceptionConfig PerceptionFor(const cell::CellConfig& cell) {
-  perception::PerceptionConfig config;
-  config.graspability = perception::GraspabilityFor(cell);
-  return config;
-}
-
-}  // namespace
-
 Agent::Agent(const core::Vec3& target_size, const model::TransitionModel& model,
              const AgentConfig& config, const cell::CellConfig& cell)
     : target_size_(target_size),
       model_(model),
       config_(config),
       cell_(cell),
-      perception_config_(PerceptionFor(cell_)),
-      image_grasp_(perception_config_.graspability),
+      image_grasp_(cell_, perception_config_.graspability),
       belief_(config.planner.belief, cell_),
       planner_(planner::MakePlanner(config.method, model, config.planner, cell_)) {}
 
@@ -32,7 +20,7 @@ void Agent::Observe(const cell::RgbdImage& image) {
   view_.reset();
   image_ = image;
   view_.emplace(*image_, cell_.camera.noise_sigma_at_1m_m);
-  seen_ = perception::Perceive(*view_, target_size_, perception_config_);
+  seen_ = perception::Perceive(*view_, target_size_, cell_, perception_config_);
   core::Rng rng = core::StepStream(config_.seed, step_, core::EpisodeStream::kBelief);
   if (step_ == 0) {
     belief_.Reestimate(seen_, rng);

@@ -99,33 +99,34 @@ void BinariseRow(const int* top_box, const float* height, int count, int object,
 
 }  // namespace
 
-Reach ReachCells(const GraspabilityConfig& config, double cell_m) {
+Reach ReachCells(const cell::GripperConfig& gripper, const GraspabilityConfig& config,
+                 double cell_m) {
   Reach reach;
   reach.blur_half = static_cast<int>(std::ceil(3.0 * config.blur_sigma_m / cell_m));
   reach.center_reach =
       static_cast<int>(std::ceil(config.max_center_offset_m / cell_m)) + reach.blur_half;
-  reach.finger_pad_half = static_cast<int>(
-      std::ceil((0.5 * config.gripper.pad_width_m + config.finger_margin_m) / cell_m));
+  reach.finger_pad_half =
+      static_cast<int>(std::ceil((0.5 * gripper.pad_width_m + config.finger_margin_m) / cell_m));
   return reach;
 }
 
-int ColumnHalf(const GraspabilityConfig& config, const Layout& layout) {
+int ColumnHalf(const cell::GripperConfig& gripper, const GraspabilityConfig& config,
+               const Layout& layout) {
   // The columns of the rotated map anything reads: the masks from the window of centres (out
   // to the fully open fingers' outer faces), and the object's cells, whose extent sets the
   // window. The rest stay empty.
-  const cell::GripperConfig& g = config.gripper;
   const int finger_reach = static_cast<int>(std::ceil(
-      (0.5 * g.max_opening_m + g.finger_thickness_m + config.finger_margin_m) / layout.cell_m));
-  return std::max(ReachCells(config, layout.cell_m).center_reach + finger_reach,
+      (0.5 * gripper.max_opening_m + gripper.finger_thickness_m + config.finger_margin_m) /
+      layout.cell_m));
+  return std::max(ReachCells(gripper, config, layout.cell_m).center_reach + finger_reach,
                   layout.object_reach);
 }
 
-Layout MakeLayout(const GraspabilityConfig& config, const Vec2& center, double radius_m,
-                  double cell_m) {
-  const cell::GripperConfig& g = config.gripper;
+Layout MakeLayout(const cell::GripperConfig& gripper, const GraspabilityConfig& config,
+                  const Vec2& center, double radius_m, double cell_m) {
   // The gripper's frame must reach the outer face of a fully open finger around every point of
   // the object; the axis-aligned base map must hold that frame at every orientation.
-  const double reach_m = radius_m + 0.5 * g.max_opening_m + g.finger_thickness_m +
+  const double reach_m = radius_m + 0.5 * gripper.max_opening_m + gripper.finger_thickness_m +
                          config.finger_margin_m + 3.0 * config.blur_sigma_m;
   Layout layout;
   layout.center = center;
@@ -135,7 +136,7 @@ Layout MakeLayout(const GraspabilityConfig& config, const Vec2& center, double r
   // The search reads only the band of rows its masks reach from the window of centres: a cell
   // of the band lies within hypot(half_rotated, band) cells of the centre at any orientation,
   // and one more for the rounding.
-  const int band = ReachCells(config, cell_m).band();
+  const int band = ReachCells(gripper, config, cell_m).band();
   layout.half_base =
       std::min(static_cast<int>(std::ceil(reach_m * std::numbers::sqrt2 / cell_m)) + 1,
                static_cast<int>(std::ceil(std::hypot(layout.half_rotated, band))) + 1);

@@ -38,12 +38,15 @@ struct Reach {
   int band() const { return center_reach + finger_pad_half; }
 };
 
-Reach ReachCells(const GraspabilityConfig& config, double cell_m);
+// Each takes the gripper searched for and the search's parameters.
+Reach ReachCells(const cell::GripperConfig& gripper, const GraspabilityConfig& config,
+                 double cell_m);
 // How many columns either side of the rotated map's centre the search reads.
-int ColumnHalf(const GraspabilityConfig& config, const Layout& layout);
+int ColumnHalf(const cell::GripperConfig& gripper, const GraspabilityConfig& config,
+               const Layout& layout);
 // The layout around `center` for an object within `radius_m` of it, at `cell_m` cells.
-Layout MakeLayout(const GraspabilityConfig& config, const core::Vec2& center, double radius_m,
-                  double cell_m);
+Layout MakeLayout(const cell::GripperConfig& gripper, const GraspabilityConfig& config,
+                  const core::Vec2& center, double radius_m, double cell_m);
 
 // The base map (n_base^2 cells, row-major) of `classify` at every cell centre.
 void ClassifyInto(const std::function<uint8_t(const core::Vec2&)>& classify, const Layout& layout,

@@ -96,23 +96,25 @@ inline bool MasksPass(const uint8_t* cells, int n, int i, const int* object_rows
 
 }  // namespace
 
-MaskCells MakeMaskCells(const GraspabilityConfig& config, double cell_m) {
+MaskCells MakeMaskCells(const cell::GripperConfig& gripper, const GraspabilityConfig& config,
+                        double cell_m) {
   MaskCells masks;
-  masks.pad_half = static_cast<int>(std::floor(0.5 * config.gripper.pad_width_m / cell_m));
-  masks.finger_pad_half = ReachCells(config, cell_m).finger_pad_half;
+  masks.pad_half = static_cast<int>(std::floor(0.5 * gripper.pad_width_m / cell_m));
+  masks.finger_pad_half = ReachCells(gripper, config, cell_m).finger_pad_half;
   const int pad_cells = 2 * masks.pad_half + 1;
   masks.min_contact_cells =
       pad_cells * std::max(1, static_cast<int>(std::lround(config.min_contact_m / cell_m)));
   return masks;
 }
 
-OpeningCells MakeOpeningCells(const GraspabilityConfig& config, double opening_m, double cell_m) {
+OpeningCells MakeOpeningCells(const cell::GripperConfig& gripper, const GraspabilityConfig& config,
+                              double opening_m, double cell_m) {
   OpeningCells o;
   o.half_opening_m = 0.5 * opening_m;
   o.contact_half = static_cast<int>(std::floor(o.half_opening_m / cell_m));
   o.finger_in = static_cast<int>(std::floor((o.half_opening_m - config.finger_margin_m) / cell_m));
-  o.finger_out = static_cast<int>(std::ceil(
-      (o.half_opening_m + config.gripper.finger_thickness_m + config.finger_margin_m) / cell_m));
+  o.finger_out = static_cast<int>(
+      std::ceil((o.half_opening_m + gripper.finger_thickness_m + config.finger_margin_m) / cell_m));
   return o;
 }
 

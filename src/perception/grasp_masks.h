@@ -21,7 +21,8 @@ struct MaskCells {
   int finger_pad_half = 0;    // ... under a finger grown by its margin
   int min_contact_cells = 0;  // object cells the contact mask must hold
 };
-MaskCells MakeMaskCells(const GraspabilityConfig& config, double cell_m);
+MaskCells MakeMaskCells(const cell::GripperConfig& gripper, const GraspabilityConfig& config,
+                        double cell_m);
 
 // One opening's mask extents along x', in cells from the centre.
 struct OpeningCells {
@@ -30,7 +31,8 @@ struct OpeningCells {
   int finger_in = 0;     // each finger spans [finger_in, finger_out] from the centre
   int finger_out = 0;
 };
-OpeningCells MakeOpeningCells(const GraspabilityConfig& config, double opening_m, double cell_m);
+OpeningCells MakeOpeningCells(const cell::GripperConfig& gripper, const GraspabilityConfig& config,
+                              double opening_m, double cell_m);
 
 // The object's cells' bounds in the rotated map (i_hi < 0: none).
 struct CellBounds {

@@ -11,12 +11,6 @@
 
 namespace clutterpick::perception {
 
-GraspabilityConfig GraspabilityFor(const cell::CellConfig& cell, GraspabilityConfig search) {
-  search.gripper = cell.hands.gripper;
-  search.rule = cell.grasp;
-  return search;
-}
-
 using core::Vec2;
 using namespace grasp;
 
@@ -95,17 +89,19 @@ struct Ranked {
 // What the search of one closing direction found.
 enum class DirectionOutcome { kSearched, kNoTop, kStop };
 
-// The masks slid over the map turned to closing direction `yaw`, at every opening; updates
-// `ranked` and stops once a score exceeds `stop_above`.
-DirectionOutcome SearchDirection(const GraspabilityConfig& config, const Layout& layout,
+// `gripper`'s masks slid over the map turned to closing direction `yaw`, at every opening;
+// updates `ranked` and stops once a score exceeds `stop_above`.
+DirectionOutcome SearchDirection(const cell::GripperConfig& gripper,
+                                 const GraspabilityConfig& config, const Layout& layout,
                                  const core::OrientedRect& own_top, double yaw, double slant_deg,
                                  double stop_above, Workspace& w, Ranked* ranked) {
   const double cell_m = layout.cell_m;
-  const Reach reach = ReachCells(config, cell_m);
-  const MaskCells masks = MakeMaskCells(config, cell_m);
+  const Reach reach = ReachCells(gripper, config, cell_m);
+  const MaskCells masks = MakeMaskCells(gripper, config, cell_m);
   // Only the band of rows the masks can reach from the window of centres is filled and read,
   // and of it only the columns within ColumnHalf.
-  const int n = layout.n(), half = layout.half_rotated, col_half = ColumnHalf(config, layout);
+  const int n = layout.n(), half = layout.half_rotated,
+            col_half = ColumnHalf(gripper, config, layout);
   const Band band{std::max(0, half - reach.band()), std::min(n - 1, half + reach.band()),
                   std::max(0, half - col_half), std::min(n - 1, half + col_half)};
   const Vec2 ax(std::cos(yaw), std::sin(yaw));
@@ -118,16 +114,17 @@ DirectionOutcome SearchDirection(const GraspabilityConfig& config, const Layout&
   // then clear the whole box, not only its span between the pads (Scene B, 9: a jaw 34
   // degrees off a 10 x 14 cm target fitted between the pads, turned it into a neighbour 1 cm
   // away, and the grasp failed).
-  OwnTopSpans(own_top, layout, ax, ay, config.gripper.pad_width_m,
-              slant_deg > config.max_slant_deg + 1e-9, band, &w.rotated);
+  OwnTopSpans(own_top, layout, ax, ay, gripper.pad_width_m, slant_deg > config.max_slant_deg + 1e-9,
+              band, &w.rotated);
   const Window window = MakeWindow(config, layout, reach, object);
   if (window.empty()) return DirectionOutcome::kSearched;
   SumMasks(n, band, window, masks, &w.rotated);
 
-  for (double opening = config.opening_step_m; opening <= config.gripper.max_opening_m + 1e-9;
+  for (double opening = config.opening_step_m; opening <= gripper.max_opening_m + 1e-9;
        opening += config.opening_step_m) {
-    if (!MarkGraspable(w.rotated, layout, window, masks, MakeOpeningCells(config, opening, cell_m),
-                       &w.score.graspable, &w.score.row_any)) {
+    if (!MarkGraspable(w.rotated, layout, window, masks,
+                       MakeOpeningCells(gripper, config, opening, cell_m), &w.score.graspable,
+                       &w.score.row_any)) {
       continue;
     }
     BlurScored(window, reach.blur_half, &w.score);
@@ -145,17 +142,18 @@ DirectionOutcome SearchDirection(const GraspabilityConfig& config, const Layout&
   return DirectionOutcome::kSearched;
 }
 
-// Slides the masks over w.base at every closing direction (around the object's own axes first,
-// when given, then the fixed fan) and opening; returns as soon as a score exceeds `stop_above`.
-GraspEvaluation Search(const GraspabilityConfig& config, const Layout& layout,
-                       const core::OrientedRect& own_top, double stop_above,
+// Slides `gripper`'s masks over w.base at every closing direction (around the object's own axes
+// first, when given, then the fixed fan) and opening; returns as soon as a score exceeds
+// `stop_above`.
+GraspEvaluation Search(const cell::GripperConfig& gripper, const GraspabilityConfig& config,
+                       const Layout& layout, const core::OrientedRect& own_top, double stop_above,
                        std::optional<double> object_yaw, Workspace& w) {
-  MakeKernel(ReachCells(config, layout.cell_m).blur_half, layout.cell_m, config.blur_sigma_m,
-             &w.score.kernel);
+  MakeKernel(ReachCells(gripper, config, layout.cell_m).blur_half, layout.cell_m,
+             config.blur_sigma_m, &w.score.kernel);
   ClosingDirections(config, object_yaw, &w.yaws, &w.slants_deg);
   Ranked ranked;
   for (size_t d = 0; d < w.yaws.size(); ++d) {
-    const DirectionOutcome outcome = SearchDirection(config, layout, own_top, w.yaws[d],
+    const DirectionOutcome outcome = SearchDirection(gripper, config, layout, own_top, w.yaws[d],
                                                      w.slants_deg[d], stop_above, w, &ranked);
     if (outcome != DirectionOutcome::kSearched) break;  // a grasp good enough, or no top at all
   }
@@ -166,12 +164,21 @@ GraspEvaluation Search(const GraspabilityConfig& config, const Layout& layout,
 
 struct GraspabilityEvaluator::Buffers : Workspace {};
 
-GraspabilityEvaluator::GraspabilityEvaluator(const GraspabilityConfig& config)
-    : config_(config), buffers_(std::make_unique<Buffers>()) {}
+GraspabilityEvaluator::GraspabilityEvaluator(const cell::CellConfig& cell,
+                                             const GraspabilityConfig& search)
+    : gripper_(cell.hands.gripper),
+      rule_(cell.grasp),
+      config_(search),
+      buffers_(std::make_unique<Buffers>()) {}
 GraspabilityEvaluator::~GraspabilityEvaluator() = default;
 GraspabilityEvaluator::GraspabilityEvaluator(const GraspabilityEvaluator& other)
-    : GraspabilityEvaluator(other.config_) {}
+    : gripper_(other.gripper_),
+      rule_(other.rule_),
+      config_(other.config_),
+      buffers_(std::make_unique<Buffers>()) {}
 GraspabilityEvaluator& GraspabilityEvaluator::operator=(const GraspabilityEvaluator& other) {
+  gripper_ = other.gripper_;
+  rule_ = other.rule_;
   config_ = other.config_;
   return *this;
 }
@@ -182,9 +189,9 @@ GraspEvaluation GraspabilityEvaluator::Evaluate(const std::function<uint8_t(cons
                                                 const core::OrientedRect& own_top,
                                                 const Vec2& center, double radius_m, double cell_m,
                                                 std::optional<double> object_yaw) {
-  const Layout layout = MakeLayout(config_, center, radius_m, cell_m);
+  const Layout layout = MakeLayout(gripper_, config_, center, radius_m, cell_m);
   ClassifyInto(classify, layout, &buffers_->base);
-  return Search(config_, layout, own_top, 2.0, object_yaw, *buffers_);
+  return Search(gripper_, config_, layout, own_top, 2.0, object_yaw, *buffers_);
 }
 
 GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state, int object,
@@ -195,11 +202,11 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
   GraspEvaluation result;
   result.occlusion = occlusion ? *occlusion : core::OcclusionRatio(state, object);
   // The occlusion rule is cheap and decides most states of a pile alone.
-  if (decide_only && result.occlusion >= config_.rule.max_occlusion) return result;
+  if (decide_only && result.occlusion >= rule_.max_occlusion) return result;
 
   const core::OrientedRect footprint = box.Geometry().Footprint();
   const double radius_m = footprint.half_extent.norm();
-  Layout layout = MakeLayout(config_, footprint.center, radius_m, config_.state_cell_m);
+  Layout layout = MakeLayout(gripper_, config_, footprint.center, radius_m, config_.state_cell_m);
   // A cell of the object has its centre in the footprint, and a rotated cell samples a base
   // cell within a cell of it.
   layout.object_reach = std::min(layout.half_rotated,
@@ -207,23 +214,23 @@ GraspEvaluation GraspabilityEvaluator::EvaluateOnState(const core::State& state,
   // Only the square of base cells the search samples is painted: its band of rows and columns,
   // at any orientation, lies within hypot(columns, band) cells of the centre, and the rounding
   // adds one.
-  const int painted =
-      std::min(layout.half_base,
-               static_cast<int>(std::ceil(std::hypot(ColumnHalf(config_, layout),
-                                                     ReachCells(config_, layout.cell_m).band()))) +
-                   1);
+  const int painted = std::min(
+      layout.half_base,
+      static_cast<int>(std::ceil(std::hypot(ColumnHalf(gripper_, config_, layout),
+                                            ReachCells(gripper_, config_, layout.cell_m).band()))) +
+          1);
   const int lo_cell = layout.half_base - painted, hi_cell = layout.half_base + painted;
   PaintBoxes(state, layout, lo_cell, hi_cell, &buffers_->state_map);
   // Pads reach the insertion depth below the top, less for a thin box (as the world's gripper).
-  const double level = box.Top() - cell::PadDepth(config_.gripper, box.size.z());
+  const double level = box.Top() - cell::PadDepth(gripper_, box.size.z());
   Binarise(buffers_->state_map, layout, object, level, lo_cell, hi_cell, &buffers_->base);
 
   const GraspEvaluation found =
-      Search(config_, layout, footprint, decide_only ? config_.rule.threshold + kScoreTie : 2.0,
+      Search(gripper_, config_, layout, footprint, decide_only ? rule_.threshold + kScoreTie : 2.0,
              box.yaw, *buffers_);
   result.score = found.score;
   result.pose = found.pose;
-  result.graspable = config_.rule.Graspable(result.score, result.occlusion);
+  result.graspable = rule_.Graspable(result.score, result.occlusion);
   return result;
 }
 

@@ -198,7 +198,7 @@ bool FitsInside(const Vec2& visible_size, const Vec3& known_size, double toleran
 
 }  // namespace
 
-Perception Perceive(const DepthView& view, const Vec3& target_size,
+Perception Perceive(const DepthView& view, const Vec3& target_size, const cell::CellConfig& cell,
                     const PerceptionConfig& config) {
   Perception result;
   result.target_size = target_size;
@@ -255,7 +255,7 @@ Perception Perceive(const DepthView& view, const Vec3& target_size,
     result.observation.target_occlusion =
         OrthographicOcclusion(view, result, result.target_poses.front(),
                               result.segmentation.regions[target].plane, config.hypotheses);
-    GraspabilityEvaluator evaluator(config.graspability);
+    GraspabilityEvaluator evaluator(cell, config.graspability);
     const GraspEvaluation grasp =
         EvaluateGraspabilityOnImage(evaluator, view, result, target, config);
     result.observation.target_graspability = grasp.score;
@@ -271,7 +271,7 @@ GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, co
   const RegionBox& fitted = perception.boxes[box];
   const double top = region.top_z;
   // The object's thickness is unknown; its top height above the table bounds it.
-  const double pad_level = top - cell::PadDepth(evaluator.config().gripper, std::max(0.0, top));
+  const double pad_level = top - cell::PadDepth(evaluator.gripper(), std::max(0.0, top));
   // Freedom is asked no lower than where the table itself reads as free beyond its noise: a
   // point counts as free only when the measured surface lies a tolerance below it, so a level
   // a few millimetres above the table (a thin box's pads) would see the table's noise as
@@ -331,7 +331,7 @@ GraspEvaluation EvaluateGraspabilityOnImage(GraspabilityEvaluator& evaluator, co
     result.occlusion =
         OrthographicOcclusion(view, perception, fitted.rect, region.plane, config.hypotheses);
   }
-  result.graspable = evaluator.config().rule.Graspable(result.score, result.occlusion);
+  result.graspable = evaluator.rule().Graspable(result.score, result.occlusion);
   return result;
 }
 

@@ -149,8 +149,9 @@ core::Action ActionSpace::Decode(int index) const {
   return core::Grasp{};
 }
 
-ClutterWorkspace::ClutterWorkspace(const perception::GraspabilityConfig& graspability)
-    : grasp(graspability), grasp_cache(kGraspCacheSlots) {}
+ClutterWorkspace::ClutterWorkspace(const cell::CellConfig& cell,
+                                   const perception::GraspabilityConfig& graspability)
+    : grasp(cell, graspability), grasp_cache(kGraspCacheSlots) {}
 
 ClutterProblem::ClutterProblem(std::vector<core::State> particles,
                                const model::TransitionModel& model, const ClutterConfig& config,
@@ -171,7 +172,7 @@ ClutterProblem::ClutterProblem(std::vector<core::State> particles,
 }
 
 ClutterWorkspace ClutterProblem::NewWorkspace() const {
-  return ClutterWorkspace(perception::GraspabilityFor(cell_, config_.graspability));
+  return ClutterWorkspace(cell_, config_.graspability);
 }
 
 double ClutterProblem::RewardRange() const {

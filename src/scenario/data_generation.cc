@@ -41,8 +41,9 @@ struct Measured {
 std::optional<Measured> Measure(const world::World& world, core::Rng& rng,
                                 const Vec3& target_size) {
   const cell::RgbdImage image = world.Render(rng);
-  const perception::DepthView view(image, world.config().cell.camera.noise_sigma_at_1m_m);
-  const perception::Perception seen = perception::Perceive(view, target_size);
+  const cell::CellConfig& cell = world.config().cell;
+  const perception::DepthView view(image, cell.camera.noise_sigma_at_1m_m);
+  const perception::Perception seen = perception::Perceive(view, target_size, cell);
   if (seen.observation.target < 0) return std::nullopt;
   core::Rng belief_rng = rng.Fork(77);
   const perception::Belief belief = perception::PriorBelief(seen, belief_rng);

@@ -45,7 +45,7 @@ struct Judged {
 
 Judged Judge(const ObservedPile& pile) {
   Judged judged;
-  GraspabilityEvaluator evaluator;
+  GraspabilityEvaluator evaluator(pile.world->config().cell);
   const int target = pile.perception.observation.target;
   if (target >= 0) {
     judged.on_image = EvaluateGraspabilityOnImage(evaluator, *pile.view, pile.perception, target);
@@ -165,7 +165,7 @@ TEST(GraspabilityTest, ABoxAMillimetreOrTwoNarrowerThanTheOpenJawIsGraspedAndLif
   EXPECT_EQ(result.lifted_object, 0);
 
   // On a state the fit is exact: 13.9 cm fits the 14 cm jaw, 14.05 cm does not.
-  GraspabilityEvaluator evaluator;
+  GraspabilityEvaluator evaluator{cell::CellConfig{}};
   for (const double width : {0.139, 0.1405}) {
     core::State state;
     core::ObjectState box;
@@ -298,7 +298,7 @@ TEST(GraspabilityTest, ScoresStayInTheUnitInterval) {
   const ObservedPile pile = ObservePile(MakeScene({MakeBox("t", {0.08, 0.08, 0.03}, {0.02, -0.01}),
                                                    MakeBox("n", {0.06, 0.10, 0.05}, {0.095, 0.0})}),
                                         6);
-  GraspabilityEvaluator evaluator;
+  GraspabilityEvaluator evaluator{cell::CellConfig{}};
   for (int i = 0; i < pile.truth.size(); ++i) {
     const GraspEvaluation e = evaluator.EvaluateOnState(pile.truth, i);
     EXPECT_GE(e.score, 0.0);
@@ -313,7 +313,7 @@ TEST(GraspabilityTest, ThePlannersSearchOnAStateIsTheWholeMapsSearch) {
   // piles, one warm evaluator for all of them: the same score and the same grasp, exactly.
   // Besides the piles, a box with neighbours standing about as far off as the open fingers
   // reach, where the outer columns decide.
-  GraspabilityEvaluator warm;
+  GraspabilityEvaluator warm{cell::CellConfig{}};
   const double cell_m = warm.config().state_cell_m;
   int compared = 0, posed = 0;
   for (int i = 0; i < 112; ++i) {
@@ -336,7 +336,7 @@ TEST(GraspabilityTest, ThePlannersSearchOnAStateIsTheWholeMapsSearch) {
     }
     for (int object = 0; object < state.size(); ++object) {
       const core::ObjectState& box = state.objects[object];
-      const double level = box.Top() - cell::PadDepth(warm.config().gripper, box.size.z());
+      const double level = box.Top() - cell::PadDepth(warm.gripper(), box.size.z());
       auto classify = [&](const Vec2& point) {
         // The highest box over the point, as the state's height map paints them.
         int top = -1;
@@ -356,7 +356,7 @@ TEST(GraspabilityTest, ThePlannersSearchOnAStateIsTheWholeMapsSearch) {
         return bits;
       };
       const core::OrientedRect footprint = box.Geometry().Footprint();
-      GraspabilityEvaluator fresh;
+      GraspabilityEvaluator fresh{cell::CellConfig{}};
       const GraspEvaluation whole = fresh.Evaluate(classify, footprint, footprint.center,
                                                    footprint.half_extent.norm(), cell_m, box.yaw);
       const GraspEvaluation on_state = warm.EvaluateOnState(state, object);

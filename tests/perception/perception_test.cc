@@ -329,7 +329,7 @@ TEST(PerceptionTest, AHiddenTargetGivesAnObservationWithoutItAndABeliefAboutIt) 
 TEST(PerceptionTest, AnEmptyImageOrACameraSeeingNothingGivesAnEmptyObservation) {
   cell::RgbdImage empty;
   const DepthView empty_view(empty, 0.001);
-  const Perception nothing = Perceive(empty_view, {0.1, 0.1, 0.05});
+  const Perception nothing = Perceive(empty_view, {0.1, 0.1, 0.05}, cell::CellConfig{});
   EXPECT_TRUE(nothing.observation.boxes.empty());
   EXPECT_EQ(nothing.observation.target, -1);
   EXPECT_EQ(nothing.observation.target_occlusion, 1.0);
@@ -340,7 +340,7 @@ TEST(PerceptionTest, AnEmptyImageOrACameraSeeingNothingGivesAnEmptyObservation) 
   blank.depth_m.assign(640 * 480, 0.0f);
   blank.rgb.assign(640 * 480 * 3, 0);
   const DepthView blank_view(blank, 0.001);
-  const Perception none = Perceive(blank_view, {0.1, 0.1, 0.05});
+  const Perception none = Perceive(blank_view, {0.1, 0.1, 0.05}, cell::CellConfig{});
   EXPECT_TRUE(none.observation.boxes.empty());
   core::Rng rng(2);
   const Belief belief = PriorBelief(none, rng);

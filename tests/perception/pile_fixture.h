@@ -32,7 +32,8 @@ inline ObservedPile ObservePile(const core::Scene& scene, uint64_t seed,
   pile.image = pile.world->Render(rng);
   pile.view =
       std::make_unique<DepthView>(pile.image, pile.world->config().cell.camera.noise_sigma_at_1m_m);
-  pile.perception = Perceive(*pile.view, pile.truth.target().size, config);
+  pile.perception =
+      Perceive(*pile.view, pile.truth.target().size, pile.world->config().cell, config);
   return pile;
 }
 

@@ -103,7 +103,7 @@ TEST(PlannerTest, AnUncoveredTargetThatOnlyJustFitsTheGripperIsGraspedNotSlidAro
   EXPECT_EQ(success, 1.0);
   EXPECT_FALSE(problem.Graspable(problem_ws, alone, 0));
   // Within the ramp, the success is where the score lies along it.
-  const double score = perception::GraspabilityEvaluator(graded.graspability)
+  const double score = perception::GraspabilityEvaluator(Cell(), graded.graspability)
                            .EvaluateOnState(alone, 0, /*decide_only=*/true)
                            .score;
   ClutterConfig ramp = graded;

@@ -17,12 +17,11 @@ namespace clutterpick::perception {
 // two collision masks (the finger footprints, which must be free down to the insertion depth).
 // Both are slid over binarised maps for every orientation and opening; the binary "graspable
 // here" map is blurred so that a grasp surrounded by graspable positions (robust to position
-// error) scores near 1 and an isolated lucky fit scores low.
+// error) scores near 1 and an isolated lucky fit scores low. These are the search's own
+// parameters; the gripper and the grasp rule are the cell's (GraspabilityEvaluator).
 struct GraspabilityConfig {
-  cell::GripperConfig gripper;
-  cell::GraspRule rule;          // graspable: score above its threshold, occlusion below its limit
-  int orientations = 12;         // fixed closing directions over pi
-  double opening_step_m = 0.02;  // openings step, up to the gripper's maximum
+  int orientations = 12;               // fixed closing directions over pi
+  double opening_step_m = 0.02;        // openings step, up to the gripper's maximum
   double finger_margin_m = 0.003;      // the finger footprints are grown by this much
   double min_contact_m = 0.01;         // the object fills the pads' width over at least this
   double blur_sigma_m = 0.004;         // Gaussian blur of the graspable map (position error)
@@ -36,10 +35,6 @@ struct GraspabilityConfig {
   double image_cell_m = 0.002;  // map resolution on a camera image (about one pixel)
   double state_cell_m = 0.004;  // on a predicted state (the planner's hot loop)
 };
-
-// `search`'s parameters with the gripper and the grasp rule of `cell`: the one place where a
-// cell's hands enter graspability.
-GraspabilityConfig GraspabilityFor(const cell::CellConfig& cell, GraspabilityConfig search = {});
 
 struct GraspEvaluation {
   double score = 0.0;                   // in [0, 1]
@@ -62,7 +57,11 @@ inline constexpr uint8_t kCellCollision = 2;
 // allocate once they have grown to size.
 class GraspabilityEvaluator {
  public:
-  explicit GraspabilityEvaluator(const GraspabilityConfig& config = {});
+  // The search for `cell`'s gripper, judged by `cell`'s grasp rule, with `search`'s parameters.
+  // The evaluator keeps its own copy of the two (a few numbers), so that it may outlive `cell`
+  // and be copied and moved with the workspace that holds it.
+  explicit GraspabilityEvaluator(const cell::CellConfig& cell,
+                                 const GraspabilityConfig& search = {});
   ~GraspabilityEvaluator();
   GraspabilityEvaluator(const GraspabilityEvaluator& other);
   GraspabilityEvaluator& operator=(const GraspabilityEvaluator& other);
@@ -89,6 +88,8 @@ class GraspabilityEvaluator {
   GraspEvaluation EvaluateOnState(const core::State& state, int object, bool decide_only = false,
                                   std::optional<double> occlusion = std::nullopt);
 
+  const cell::GripperConfig& gripper() const { return gripper_; }
+  const cell::GraspRule& rule() const { return rule_; }
   const GraspabilityConfig& config() const { return config_; }
 
  private:
@@ -96,6 +97,8 @@ class GraspabilityEvaluator {
   // reused; a copied evaluator starts with its own.
   struct Buffers;
 
+  cell::GripperConfig gripper_;
+  cell::GraspRule rule_;  // graspable: score above its threshold, occlusion below its limit
   GraspabilityConfig config_;
   std::unique_ptr<Buffers> buffers_;
 };

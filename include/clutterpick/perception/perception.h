@@ -41,7 +41,7 @@ struct PerceptionConfig {
   double target_size_tolerance_m = 0.01;
   int min_true_edge_points = 12;  // fewer visible true edges: take the region's own orientation
   HypothesisConfig hypotheses;
-  GraspabilityConfig graspability;
+  GraspabilityConfig graspability;  // the search's parameters on the image
 };
 
 // A point on a region's outline, half-way between a region pixel and a neighbour outside it.
@@ -87,9 +87,10 @@ struct Perception {
 };
 
 // Segments the frame, fits boxes, recognises the target (by colour and known size), estimates
-// its occlusion ratio and graspability. `target_size` is the target's [sx, sy, sz] (m).
+// its occlusion ratio and graspability for `cell`'s gripper by its grasp rule. `target_size`
+// is the target's [sx, sy, sz] (m).
 Perception Perceive(const DepthView& view, const core::Vec3& target_size,
-                    const PerceptionConfig& config = {});
+                    const cell::CellConfig& cell, const PerceptionConfig& config = {});
 
 // Graspability of observed box `box` on the image itself (docs/perception.md), with the
 // occlusion rule (for the target, its estimated occlusion; for others the hidden part of their

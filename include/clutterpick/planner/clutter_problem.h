@@ -60,11 +60,7 @@ struct ClutterConfig {
   core::ObservationGrid grid;            // the discrete observation the search branches on
   // Graspability on predicted states: their boxes are exact rectangles, so the fingers keep no
   // margin against a neighbour's edge.
-  perception::GraspabilityConfig graspability = [] {
-    perception::GraspabilityConfig config;
-    config.finger_margin_m = 0.0;
-    return config;
-  }();
+  perception::GraspabilityConfig graspability{.finger_margin_m = 0.0};
 };
 
 // The highest box lying above the target among those `allowed` accepts; -1 when none: the
@@ -104,7 +100,9 @@ class ActionSpace {
 // What one clutter search writes (the engine's workspace): one per search thread, so that the
 // problem itself stays constant and trees on several threads may share it.
 struct ClutterWorkspace : pomdp::BaseWorkspace {
-  explicit ClutterWorkspace(const perception::GraspabilityConfig& graspability);
+  // Graspability for `cell`'s gripper with `graspability`'s search.
+  ClutterWorkspace(const cell::CellConfig& cell,
+                   const perception::GraspabilityConfig& graspability);
 
   perception::GraspabilityEvaluator grasp;  // graspability on predicted states, with its buffers
   // Grasp evaluations by the state and object they are of, direct-mapped on a hash of both: the
