@@ -37,7 +37,7 @@ void BM_Decision(benchmark::State& state, const std::string& scene_name, planner
   long calls = 0;
   for (auto _ : state) {
     state.PauseTiming();
-    agent::Agent robot(scene.objects[scene.TargetIndex()].size, Network(), config,
+    agent::Agent robot(scene.objects[scene.TargetIndex()].size, scene.table, Network(), config,
                        world.config().cell);
     robot.Observe(image);
     state.ResumeTiming();

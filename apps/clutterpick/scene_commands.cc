@@ -166,12 +166,14 @@ int Observe(const ObserveOptions& options) {
   core::Rng camera_rng = core::StepStream(options.seed, 0, core::EpisodeStream::kCamera);
   const cell::RgbdImage image = world.Render(camera_rng);
   const double render_ms = clock.Lap();
-  // The robot knows the target's size, as it knows its printed colour: nothing else of the
-  // scene reaches perception. The first observation predicts no slide, so no model is loaded.
+  // The robot knows the target's size, as it knows its printed colour, and the table: nothing
+  // else of the scene reaches perception. The first observation predicts no slide, so no model
+  // is loaded.
   const model::StaticModel unused_model;
   agent::AgentConfig config;
   config.seed = options.seed;
-  agent::Agent robot(world.TrueState().target().size, unused_model, config, world.config().cell);
+  agent::Agent robot(world.TrueState().target().size, scene.table, unused_model, config,
+                     world.config().cell);
   robot.Observe(image);
   const double perceive_ms = clock.Lap();
   const perception::Perception& seen = robot.perception();

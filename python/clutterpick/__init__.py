@@ -89,19 +89,21 @@ class Agent(_clutterpick.Agent):
     """The robot's side of an episode: observe a frame, decide, record what the action did.
 
     Agent(target_size, model="default", method="proposed", sims=1000, seed=0,
-    collapse_penalty=10.0, ids=(), intrinsics=None)
+    collapse_penalty=10.0, ids=(), intrinsics=None, table_size=None)
 
     target_size is the target's known [sx, sy, sz] (m). model is "default" (the shipped
     network), a model file, "static" or "physics"; method is proposed, single-arm, simple or
     simple-target. ids, the scene's ids in order, name the boxes by their colours; intrinsics
-    (World.intrinsics' keys) describe a camera other than the simulated one. The same seed and
-    frames give the same decisions as `clutterpick plan` and `run`.
+    (World.intrinsics' keys) describe a camera other than the simulated one; table_size, the
+    table's [x, y] (m) as a scene's table.size, one other than the scene format's default. The
+    same seed and frames give the same decisions as `clutterpick plan` and `run`.
     """
 
     def __init__(self, target_size, model="default", method="proposed", sims=1000, seed=0,
-                 collapse_penalty=10.0, ids=(), intrinsics=None):
+                 collapse_penalty=10.0, ids=(), intrinsics=None, table_size=None):
         super().__init__(list(target_size), model, method, sims, seed, collapse_penalty,
-                         list(ids), intrinsics, default_model() if model == "default" else "")
+                         list(ids), intrinsics, default_model() if model == "default" else "",
+                         None if table_size is None else list(table_size))
 
 
 def run_episode(scene_file, method="proposed", sims=1000, seed=0, model="default"):

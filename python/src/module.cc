@@ -115,6 +115,20 @@ cell::CameraIntrinsics IntrinsicsFromPython(const py::dict& k) {
   return intrinsics;
 }
 
+// The table of a scene's table.size [x, y] (m), in the scene format's range; the format's
+// default table when none is given.
+core::Table TableOf(const std::optional<std::array<double, 2>>& size) {
+  core::Table table;
+  if (!size) return table;
+  for (const double extent : *size) {
+    if (!(extent >= 0.1 && extent <= 3.0)) {
+      throw core::InputError("Agent", "table_size", "each extent must be in [0.1, 3] m");
+    }
+  }
+  table.size = core::Vec2((*size)[0], (*size)[1]);
+  return table;
+}
+
 // A NumPy depth (H x W, metres) and colour (H x W x 3, uint8) pair as a frame.
 cell::RgbdImage FrameFromArrays(const py::array& depth, const py::array& rgb,
                                 const cell::CameraIntrinsics& intrinsics) {
@@ -225,10 +239,10 @@ class PyAgent {
   PyAgent(const std::array<double, 3>& target_size, const std::string& model,
           const std::string& method, long simulations, uint64_t seed, double collapse_penalty,
           std::vector<std::string> ids, const std::optional<py::dict>& intrinsics,
-          const std::string& default_model)
+          const std::string& default_model, const std::optional<std::array<double, 2>>& table_size)
       : model_(physics::LoadTransitionModel(model, default_model, world::WorldConfig{})),
-        agent_(core::Vec3(target_size[0], target_size[1], target_size[2]), *model_,
-               AgentConfigFor(method, simulations, seed, collapse_penalty)),
+        agent_(core::Vec3(target_size[0], target_size[1], target_size[2]), TableOf(table_size),
+               *model_, AgentConfigFor(method, simulations, seed, collapse_penalty)),
         ids_(std::move(ids)),
         intrinsics_(intrinsics ? IntrinsicsFromPython(*intrinsics)
                                : cell::CameraIntrinsics::FromConfig(cell::CellConfig{}.camera)) {}
@@ -452,15 +466,16 @@ PYBIND11_MODULE(_clutterpick, m) {
                       "action did. It sees the pile only through the frames it is given.")
       .def(py::init<const std::array<double, 3>&, const std::string&, const std::string&, long,
                     uint64_t, double, std::vector<std::string>, const std::optional<py::dict>&,
-                    const std::string&>(),
+                    const std::string&, const std::optional<std::array<double, 2>>&>(),
            py::arg("target_size"), py::arg("model") = "default", py::arg("method") = "proposed",
            py::arg("sims") = 1000, py::arg("seed") = 0, py::arg("collapse_penalty") = 10.0,
            py::arg("ids") = std::vector<std::string>{}, py::arg("intrinsics") = py::none(),
-           py::arg("default_model") = "",
+           py::arg("default_model") = "", py::arg("table_size") = py::none(),
            "target_size: the target's [sx, sy, sz] (m). model: 'default' (the shipped network), "
            "a model file, 'static' or 'physics'. method: proposed, single-arm, simple or "
            "simple-target. ids: the scene's ids, to name boxes by colour. intrinsics: the "
-           "camera's (World.intrinsics' keys; default: the simulated camera's).")
+           "camera's (World.intrinsics' keys; default: the simulated camera's). table_size: the "
+           "table's [x, y] (m), as a scene's table.size (default: the scene format's).")
       .def("observe", &PyAgent::Observe, py::arg("depth"), py::arg("rgb"),
            "Perceives a frame and updates the belief with what the last action did.")
       .def("decide", &PyAgent::Decide, py::arg("last_chance") = false,

@@ -6,15 +6,16 @@
 
 namespace clutterpick::agent {
 
-Agent::Agent(const core::Vec3& target_size, const model::TransitionModel& model,
-             const AgentConfig& config, const cell::CellConfig& cell)
+Agent::Agent(const core::Vec3& target_size, const core::Table& table,
+             const model::TransitionModel& model, const AgentConfig& config,
+             const cell::CellConfig& cell)
     : target_size_(target_size),
       model_(model),
       config_(config),
       cell_(cell),
       image_grasp_(cell_, perception_config_.graspability),
       belief_(config.planner.belief, cell_),
-      planner_(planner::MakePlanner(config.method, model, config.planner, cell_)) {}
+      planner_(planner::MakePlanner(config.method, model, config.planner, cell_, table)) {}
 
 void Agent::Observe(const cell::RgbdImage& image) {
   view_.reset();

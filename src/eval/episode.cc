@@ -142,7 +142,7 @@ EpisodeResult RunEpisode(const core::Scene& scene, const model::TransitionModel&
   if (!SettleScene(world, config, episode)) return episode;
   // The target is a known product: the robot knows its size from the catalogue (the scene).
   const core::Vec3 target_size = scene.objects[scene.TargetIndex()].size;
-  agent::Agent robot(target_size, model, config.agent, world.config().cell);
+  agent::Agent robot(target_size, scene.table, model, config.agent, world.config().cell);
 
   for (int step = 0; step < config.max_actions; ++step) {
     core::Rng camera_rng = core::StepStream(config.agent.seed, step, core::EpisodeStream::kCamera);

@@ -155,11 +155,13 @@ ClutterWorkspace::ClutterWorkspace(const cell::CellConfig& cell,
 
 ClutterProblem::ClutterProblem(std::vector<core::State> particles,
                                const model::TransitionModel& model, const ClutterConfig& config,
-                               const cell::CellConfig& cell, bool removing)
+                               const cell::CellConfig& cell, const core::Table& table,
+                               bool removing)
     : particles_(std::move(particles)),
       model_(model),
       config_(config),
       cell_(cell),
+      table_(table),
       removing_(removing),
       actions_(particles_.empty() ? 1 : particles_.front().size(), config.slide_distances_m),
       camera_(cell::CameraIntrinsics::FromConfig(cell.camera)) {
@@ -382,9 +384,10 @@ pomdp::StepResult ClutterProblem::StepSlide(ClutterWorkspace& ws, core::State& s
 
 bool ClutterProblem::SlideCollapses(const core::State& state, const core::State& next,
                                     const core::Slide& slide) const {
+  // A prediction keeps every box face-down: no tilt.
   for (int k = 1; k < state.size(); ++k) {
-    if (state.objects[k].present &&
-        state.objects[k].pos.z() - next.objects[k].pos.z() > cell_.collapse.drop_m) {
+    if (state.objects[k].present && cell_.collapse.Collapsed(state.objects[k], next.objects[k],
+                                                             /*tilt_after_deg=*/0.0, table_)) {
       return true;
     }
   }

@@ -96,12 +96,13 @@ Decision ChooseAtRoot(const std::vector<pomdp::ActionStats>& root_stats, const A
 }
 
 std::unique_ptr<Planner> MakePlanner(Method method, const model::TransitionModel& model,
-                                     const PlannerConfig& config, const cell::CellConfig& cell) {
+                                     const PlannerConfig& config, const cell::CellConfig& cell,
+                                     const core::Table& table) {
   switch (method) {
     case Method::kProposed:
     case Method::kSingleArm:
       return std::make_unique<PomcpPlanner>(MethodName(method), model,
-                                            ConfigFor(method, config.clutter), config, cell);
+                                            ConfigFor(method, config.clutter), config, cell, table);
     case Method::kSimple:
     case Method::kSimpleTarget:
       return std::make_unique<SimplePlanner>(method, config.clutter, cell);

@@ -6,8 +6,13 @@ namespace clutterpick::planner {
 
 PomcpPlanner::PomcpPlanner(std::string name, const model::TransitionModel& model,
                            const ClutterConfig& clutter, const PlannerConfig& config,
-                           const cell::CellConfig& cell)
-    : name_(std::move(name)), model_(model), clutter_(clutter), config_(config), cell_(cell) {}
+                           const cell::CellConfig& cell, const core::Table& table)
+    : name_(std::move(name)),
+      model_(model),
+      clutter_(clutter),
+      config_(config),
+      cell_(cell),
+      table_(table) {}
 
 long PomcpPlanner::ModelCalls() const {
   long calls = 0;
@@ -28,7 +33,7 @@ bool PomcpPlanner::ReuseTree(const Belief& belief) {
 void PomcpPlanner::SearchStep(const Belief& belief, uint64_t seed) {
   if (!ReuseTree(belief)) {
     search_.reset();  // it refers to the problem
-    problem_ = std::make_unique<ClutterProblem>(belief.particles(), model_, clutter_, cell_,
+    problem_ = std::make_unique<ClutterProblem>(belief.particles(), model_, clutter_, cell_, table_,
                                                 belief.removing());
     search_ = std::make_unique<Search>(*problem_, SearchConfigFor(clutter_, seed),
                                        config_.search_threads);

@@ -51,7 +51,7 @@ TEST(AgentTest, ItGraspsALoneTargetWhereTheImageShowsIt) {
   ASSERT_TRUE(world.Settle().stable);
   core::Rng camera(1);
   const model::StaticModel model;
-  Agent agent(scene.objects[0].size, model, AgentConfig{});
+  Agent agent(scene.objects[0].size, scene.table, model, AgentConfig{});
   agent.Observe(world.Render(camera));
   EXPECT_TRUE(agent.target_graspable());
   const Command command = agent.Decide();

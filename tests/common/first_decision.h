@@ -39,7 +39,8 @@ inline FirstDecision DecideOnFirstFrame(const core::Scene& scene,
   world::World world(scene);
   if (!world.Settle().stable) throw std::runtime_error(scene.name + " does not settle stably");
   core::Rng camera(camera_seed);
-  agent::Agent agent(scene.objects[scene.TargetIndex()].size, model, config, world.config().cell);
+  agent::Agent agent(scene.objects[scene.TargetIndex()].size, scene.table, model, config,
+                     world.config().cell);
   agent.Observe(world.Render(camera));
   FirstDecision first;
   first.truth = world.TrueState();

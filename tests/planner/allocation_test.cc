@@ -71,7 +71,7 @@ TEST(AllocationTest, ASlideStepAllocatesNothingOnceWarm) {
   const core::State pile = Pile();
   const model::StaticModel model;
   const cell::CellConfig cell;
-  const ClutterProblem problem({pile}, model, ClutterConfig{}, cell);
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, cell, core::Table{});
   EXPECT_EQ(SlideStepAllocations(problem, pile, 3), 0);
 }
 
@@ -83,7 +83,7 @@ TEST(AllocationTest, WithTheNetworkASlideStepAllocatesNothingOnceWarm) {
       std::filesystem::path(CLUTTERPICK_SOURCE_DIR) / "models" / "default.pt", cell::CellConfig{});
   const core::State pile = Pile();
   const cell::CellConfig cell;
-  const ClutterProblem problem({pile}, network, ClutterConfig{}, cell);
+  const ClutterProblem problem({pile}, network, ClutterConfig{}, cell, core::Table{});
   std::vector<core::State> slots(1, model::ToSlots(pile, model::SlotOrder(pile, 0, 1)));
   std::vector<model::SlideAction> actions{{0.0, 0.03, true}};
   std::vector<core::State> out;

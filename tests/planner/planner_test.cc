@@ -29,6 +29,9 @@ const cell::CellConfig& Cell() {
   return cell;
 }
 
+// The table their piles stand on (the scene format's default).
+const core::Table kTable;
+
 // Runs `f` on `problem` with a fresh workspace of its own.
 template <typename F>
 auto OnWorkspace(const ClutterProblem& problem, F f) {
@@ -97,7 +100,7 @@ TEST(PlannerTest, AnUncoveredTargetThatOnlyJustFitsTheGripperIsGraspedNotSlidAro
   const core::State alone{{Object(0.0, 0.0, 0.02, 0.136, 0.138, 0.04)}};
   const model::StaticModel model;
   const ClutterConfig graded;
-  const ClutterProblem problem({alone}, model, graded, Cell());
+  const ClutterProblem problem({alone}, model, graded, Cell(), kTable);
   ClutterWorkspace problem_ws = problem.NewWorkspace();
   const double success = problem.GraspSuccess(problem_ws, alone);
   EXPECT_EQ(success, 1.0);
@@ -109,7 +112,7 @@ TEST(PlannerTest, AnUncoveredTargetThatOnlyJustFitsTheGripperIsGraspedNotSlidAro
   ClutterConfig ramp = graded;
   ramp.graded_from_score = score - 0.1;
   ramp.graded_sure_score = score + 0.3;
-  EXPECT_NEAR(OnWorkspace(ClutterProblem({alone}, model, ramp, Cell()),
+  EXPECT_NEAR(OnWorkspace(ClutterProblem({alone}, model, ramp, Cell(), kTable),
                           [&](const ClutterProblem& p, ClutterWorkspace& ws) {
                             return p.GraspSuccess(ws, alone);
                           }),
@@ -126,7 +129,7 @@ TEST(PlannerTest, AnUncoveredTargetThatOnlyJustFitsTheGripperIsGraspedNotSlidAro
 
   ClutterConfig hard;
   hard.graded_grasp = false;
-  EXPECT_EQ(OnWorkspace(ClutterProblem({alone}, model, hard, Cell()),
+  EXPECT_EQ(OnWorkspace(ClutterProblem({alone}, model, hard, Cell(), kTable),
                         [&](const ClutterProblem& p, ClutterWorkspace& ws) {
                           return p.GraspSuccess(ws, alone);
                         }),
@@ -144,7 +147,7 @@ TEST(PlannerTest, TheKeptGraspEvaluationIsTheOneOfTheStateAskedAbout) {
   core::State covered = alone;
   covered.objects.push_back(Object(0.0, 0.0, 0.06, 0.10, 0.10, 0.04));
   const model::StaticModel model;
-  const ClutterProblem problem({alone}, model, ClutterConfig{}, Cell());
+  const ClutterProblem problem({alone}, model, ClutterConfig{}, Cell(), kTable);
   ClutterWorkspace problem_ws = problem.NewWorkspace();
   EXPECT_TRUE(problem.Graspable(problem_ws, alone, 0));
   EXPECT_EQ(problem.GraspSuccess(problem_ws, alone), 1.0);
@@ -185,7 +188,7 @@ TEST(PlannerTest, WhereOnlyASupportedSlideAvoidsCollapseThePlannerHoldsTheBox) {
 // Removing `box` from `pile` ends the planner's simulation with the collapse penalty.
 void ExpectRemoveCollapses(const core::State& pile, int box) {
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell(), kTable);
   ClutterWorkspace problem_ws = problem.NewWorkspace();
   core::Rng rng(1);
   core::State state = pile;
@@ -203,7 +206,7 @@ TEST(PlannerTest, ASlideThatLeavesABoxBeyondItsTippingLineIsACollapse) {
   const core::State pile{
       {Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Object(0.035, 0.0, 0.06, 0.06, 0.06, 0.04)}};
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell(), kTable);
   ClutterWorkspace problem_ws = problem.NewWorkspace();
   core::Rng rng(1);
   core::State away = pile;
@@ -234,7 +237,7 @@ TEST(PlannerTest, ASlideThatLeavesABoxOnItsTippingLineIsACollapse) {
     EXPECT_NEAR(cell::LoadedSupportMargin(pile, 2, kSupport), 0.03, 1e-9);
     EXPECT_NEAR(cell::LoadedSupportMargin(slid, 2, kSupport), inside, 1e-9);
     const model::StaticModel model;
-    const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+    const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell(), kTable);
     ClutterWorkspace problem_ws = problem.NewWorkspace();
     core::Rng rng(1);
     core::State state = pile;
@@ -261,7 +264,7 @@ TEST(PlannerTest, AGraspThatDropsABoxRestingOnTheTargetCostsACollapse) {
   ClutterConfig paper;
   paper.clean_grasp = false;
   for (const ClutterConfig& config : {clean, paper}) {
-    const ClutterProblem problem({pile}, model, config, Cell());
+    const ClutterProblem problem({pile}, model, config, Cell(), kTable);
     ClutterWorkspace problem_ws = problem.NewWorkspace();
     const double p = problem.GraspSuccess(problem_ws, pile);
     ASSERT_GT(p, 0.0);
@@ -289,7 +292,7 @@ TEST(PlannerTest, RemovingABoxAnotherRestsOnIsACollapse) {
   EXPECT_FALSE(cell::RestsOn(pile, 1, 2, kSupport));
   EXPECT_FALSE(cell::RestsOn(pile, 0, 1, kSupport));  // side by side on the table
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell(), kTable);
   ClutterWorkspace problem_ws = problem.NewWorkspace();
   ASSERT_TRUE(problem.Graspable(problem_ws, pile, 1));
   ExpectRemoveCollapses(pile, 1);
@@ -365,7 +368,7 @@ TEST(PlannerTest, AfterARemoveOnlyRemovesAndTheGraspAreOffered) {
   const model::StaticModel model;
   auto offered = [&](const ClutterConfig& config, const pomdp::History& history,
                      bool removing = false) {
-    const ClutterProblem problem({pile}, model, config, Cell(), removing);
+    const ClutterProblem problem({pile}, model, config, Cell(), kTable, removing);
     ClutterWorkspace problem_ws = problem.NewWorkspace();
     std::vector<int> actions;
     problem.LegalActions(problem_ws, pile, history, &actions);
@@ -382,7 +385,7 @@ TEST(PlannerTest, AfterARemoveOnlyRemovesAndTheGraspAreOffered) {
   EXPECT_GT(at_first[0], 0);
   EXPECT_EQ(at_first[1], 1);
   EXPECT_EQ(at_first[2], 1);
-  const ClutterProblem problem({pile}, model, fresh, Cell());
+  const ClutterProblem problem({pile}, model, fresh, Cell(), kTable);
   ClutterWorkspace problem_ws = problem.NewWorkspace();
   const pomdp::History after_remove{{problem.actions().Encode(core::Remove{2}), 0}};
   EXPECT_EQ(offered(fresh, after_remove), (std::array<int, 3>{0, 1, 1}));
@@ -397,11 +400,11 @@ TEST(PlannerTest, AKeptTreesNewRootOffersWhatAFreshRootOffers) {
                           Object(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
                           Object(0.15, 0.0, 0.02, 0.06, 0.06, 0.04)}};
   const model::StaticModel model;
-  const ClutterProblem fresh({pile}, model, ClutterConfig{}, Cell());
+  const ClutterProblem fresh({pile}, model, ClutterConfig{}, Cell(), kTable);
   ClutterWorkspace fresh_ws = fresh.NewWorkspace();
   std::vector<int> at_fresh_root;
   fresh.LegalActions(fresh_ws, pile, {}, &at_fresh_root);
-  ClutterProblem kept({pile}, model, ClutterConfig{}, Cell());
+  ClutterProblem kept({pile}, model, ClutterConfig{}, Cell(), kTable);
   ClutterWorkspace kept_ws = kept.NewWorkspace();
   // The real step was a remove that failed: the pile is unchanged and nothing was lifted.
   const pomdp::History real{{kept.actions().Encode(core::Remove{2}), 7}};
@@ -462,7 +465,7 @@ TEST(PlannerTest, TheSearchNeverOffersTheRemoveOfABoxTooWideForTheJaws) {
                           Object(0.0, 0.10, 0.05, 0.16, 0.15, 0.02),
                           Object(-0.03, -0.02, 0.06, 0.05, 0.04, 0.04)}};
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell(), kTable);
   ClutterWorkspace problem_ws = problem.NewWorkspace();
   EXPECT_FALSE(problem.Removable(pile, 1));
   EXPECT_TRUE(problem.Removable(pile, 2));
@@ -500,7 +503,7 @@ TEST(PlannerTest, TheRootHoldsAndRemovesOnlyBoxesThatCanMatter) {
       {Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Object(0.04, 0.0, 0.06, 0.06, 0.06, 0.04),
        Object(0.0, 0.22, 0.03, 0.06, 0.06, 0.06), Object(0.0, -0.08, 0.02, 0.06, 0.04, 0.04)}};
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell(), kTable);
   ClutterWorkspace problem_ws = problem.NewWorkspace();
   std::vector<int> legal;
   problem.LegalActions(problem_ws, pile, {}, &legal);
@@ -528,19 +531,19 @@ TEST(PlannerTest, TheSearchPrefersSimplesRemoveOrTheGrasp) {
       {Object(0.0, 0.0, 0.02, 0.12, 0.08, 0.04), Object(0.03, 0.0, 0.06, 0.05, 0.05, 0.04),
        Object(0.03, 0.0, 0.10, 0.05, 0.05, 0.04), Object(0.20, 0.0, 0.15, 0.05, 0.05, 0.30)}};
   const model::StaticModel model;
-  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell());
+  const ClutterProblem problem({pile}, model, ClutterConfig{}, Cell(), kTable);
   ClutterWorkspace problem_ws = problem.NewWorkspace();
   std::vector<int> preferred;
   problem.PreferredActions(problem_ws, pile, {}, &preferred);
   EXPECT_EQ(preferred, std::vector<int>{problem.actions().Encode(core::Remove{2})});
   const core::State alone{{pile.objects[0]}};
   preferred.clear();
-  const ClutterProblem lone({alone}, model, ClutterConfig{}, Cell());
+  const ClutterProblem lone({alone}, model, ClutterConfig{}, Cell(), kTable);
   ClutterWorkspace lone_ws = lone.NewWorkspace();
   lone.PreferredActions(lone_ws, alone, {}, &preferred);
   EXPECT_EQ(preferred, std::vector<int>{lone.actions().Encode(core::Grasp{})});
   preferred.clear();
-  OnWorkspace(ClutterProblem({pile}, model, ConfigFor(Method::kSingleArm, {}), Cell()),
+  OnWorkspace(ClutterProblem({pile}, model, ConfigFor(Method::kSingleArm, {}), Cell(), kTable),
               [&](const ClutterProblem& p, ClutterWorkspace& ws) {
                 return p.PreferredActions(ws, pile, {}, &preferred);
               });
@@ -557,7 +560,7 @@ TEST(PlannerTest, TwoSearchTreesOverOneProblemAreReproducibleAndSkipTheCoveredGr
   ASSERT_NEAR(core::OcclusionRatio(pile), 0.375, 1e-9);
   const model::StaticModel model;
   const ClutterConfig config;
-  const ClutterProblem problem({pile}, model, config, Cell());
+  const ClutterProblem problem({pile}, model, config, Cell(), kTable);
   ClutterWorkspace problem_ws = problem.NewWorkspace();
   core::Action chosen = core::Grasp{};
   auto search = [&] {
@@ -590,7 +593,7 @@ TEST(PlannerTest, TreesOnSeveralThreadsShareTheProblemAndAgreeWithOneTree) {
   Belief belief(config.belief, Cell());
   belief.Assume({pile});
   auto decide = [&](uint64_t seed) {
-    PomcpPlanner planner("proposed", model, ClutterConfig{}, config, Cell());
+    PomcpPlanner planner("proposed", model, ClutterConfig{}, config, Cell(), kTable);
     return planner.Decide(belief, {}, seed);
   };
   const Decision first = decide(4);

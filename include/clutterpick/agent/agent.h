@@ -47,10 +47,12 @@ struct Command {
 // and one planner, and the cell's configuration they both read.
 class Agent {
  public:
-  // `target_size` is the known product's [sx, sy, sz] (m); `model` predicts slides and must
-  // outlive the agent; `cell` is the robot cell as the robot knows it (copied).
-  Agent(const core::Vec3& target_size, const model::TransitionModel& model,
-        const AgentConfig& config, const cell::CellConfig& cell = {});
+  // `target_size` is the known product's [sx, sy, sz] (m); `table` the one the pile stands
+  // on; `model` predicts slides and must outlive the agent; `cell` is the robot cell as the
+  // robot knows it (copied).
+  Agent(const core::Vec3& target_size, const core::Table& table,
+        const model::TransitionModel& model, const AgentConfig& config,
+        const cell::CellConfig& cell = {});
   Agent(const Agent&) = delete;  // its belief and planner refer to its own cell
   Agent& operator=(const Agent&) = delete;
 

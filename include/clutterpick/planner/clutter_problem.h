@@ -131,11 +131,12 @@ struct ClutterWorkspace : pomdp::BaseWorkspace {
 class ClutterProblem final : public pomdp::Problem<core::State, ClutterWorkspace> {
  public:
   // `particles` are the root belief; `model` predicts slides; `cell` is the robot cell (the
-  // hands, the camera and the pile's rules). `model` and `cell` must outlive the problem.
-  // `removing`: the episode has lifted a box away, and from the root on only removes and the
-  // grasp are offered (the paper's rule, section III-D).
+  // hands, the camera and the pile's rules), `table` the one the pile stands on. `model` and
+  // `cell` must outlive the problem. `removing`: the episode has lifted a box away, and from the
+  // root on only removes and the grasp are offered (the paper's rule, section III-D).
   ClutterProblem(std::vector<core::State> particles, const model::TransitionModel& model,
-                 const ClutterConfig& config, const cell::CellConfig& cell, bool removing = false);
+                 const ClutterConfig& config, const cell::CellConfig& cell,
+                 const core::Table& table, bool removing = false);
 
   int NumActions() const override { return actions_.size(); }
   double Discount() const override { return config_.discount; }
@@ -204,8 +205,8 @@ class ClutterProblem final : public pomdp::Problem<core::State, ClutterWorkspace
                                core::Rng& rng) const;
   pomdp::StepResult StepSlide(ClutterWorkspace& ws, core::State& state, const core::Slide& slide,
                               core::Rng& rng) const;
-  // Whether the predicted `next` of a slide is a collapse: a box dropped, or one (not the held
-  // one) brought past its tipping line.
+  // Whether the predicted `next` of a slide is a collapse: a box collapsed by the cell's rule
+  // (dropped, or off the table), or one (not the held one) brought past its tipping line.
   bool SlideCollapses(const core::State& state, const core::State& next,
                       const core::Slide& slide) const;
   // Holding box k matters only where the slide can move it (LegalActions).
@@ -230,6 +231,7 @@ class ClutterProblem final : public pomdp::Problem<core::State, ClutterWorkspace
   const model::TransitionModel& model_;
   ClutterConfig config_;
   const cell::CellConfig& cell_;
+  core::Table table_;
   bool removing_;
   size_t root_steps_ = 0;
   ActionSpace actions_;

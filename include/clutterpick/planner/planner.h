@@ -79,9 +79,10 @@ class Planner {
 };
 
 // The planner of `method`: POMCP for proposed and single-arm (ConfigFor), the rule for simple
-// and simple-target. `model` and `cell` must outlive it.
+// and simple-target, for `cell`'s hands on `table`. `model` and `cell` must outlive it.
 std::unique_ptr<Planner> MakePlanner(Method method, const model::TransitionModel& model,
-                                     const PlannerConfig& config, const cell::CellConfig& cell);
+                                     const PlannerConfig& config, const cell::CellConfig& cell,
+                                     const core::Table& table);
 
 // The engine's parameters for a clutter search.
 pomdp::PomcpConfig SearchConfigFor(const ClutterConfig& config, uint64_t seed);

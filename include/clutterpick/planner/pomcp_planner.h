@@ -18,7 +18,7 @@ namespace clutterpick::planner {
 class PomcpPlanner final : public Planner {
  public:
   PomcpPlanner(std::string name, const model::TransitionModel& model, const ClutterConfig& clutter,
-               const PlannerConfig& config, const cell::CellConfig& cell);
+               const PlannerConfig& config, const cell::CellConfig& cell, const core::Table& table);
 
   std::string name() const override { return name_; }
   Decision Decide(const Belief& belief, const std::vector<core::Action>& refused,
@@ -38,6 +38,7 @@ class PomcpPlanner final : public Planner {
   ClutterConfig clutter_;
   PlannerConfig config_;
   const cell::CellConfig& cell_;
+  core::Table table_;
   std::unique_ptr<ClutterProblem> problem_;
   std::unique_ptr<Search> search_;  // refers to problem_
   Decision searched_;               // what this step's search reported
