@@ -308,16 +308,11 @@ class PyAgent {
   bool observed_ = false;
 };
 
-}  // namespace
-}  // namespace clutterpick::python
+// --- the module, one part per area --------------------------------------------------------
 
-PYBIND11_MODULE(_clutterpick, m) {
-  using namespace clutterpick;
-  using namespace clutterpick::python;
-  m.doc() = "clutterpick's C++ core; import clutterpick, not this module.";
-
-  // core::InputError as clutterpick.InputError (a ValueError): the CLI's one-line message, with
-  // the input (.source), the JSON path or flag (.path) and the problem (.problem).
+// core::InputError as clutterpick.InputError (a ValueError): the CLI's one-line message, with
+// the input (.source), the JSON path or flag (.path) and the problem (.problem).
+void BindErrors(py::module_& m) {
   static py::exception<core::InputError> input_error(m, "InputError", PyExc_ValueError);
   py::register_exception_translator([](std::exception_ptr thrown) {
     try {
@@ -330,8 +325,10 @@ PYBIND11_MODULE(_clutterpick, m) {
       PyErr_SetObject(input_error.ptr(), error.ptr());
     }
   });
+}
 
-  // Scenes cross as dicts in the scene file's form (docs/scene-format.md).
+// Scene files and generated piles, as dicts in the scene file's form (docs/scene-format.md).
+void BindScenes(py::module_& m) {
   m.def(
       "load_scene", [](const fs::path& path) { return ToPython(SceneJson(core::LoadScene(path))); },
       py::arg("path"),
@@ -390,7 +387,10 @@ PYBIND11_MODULE(_clutterpick, m) {
       py::arg("turn_rad") = 10.0 * M_PI / 180.0, py::arg("name") = "perturbed",
       "A stable perturbation of a scene: every box shifted up to shift_m and turned up to "
       "turn_rad; the first scene `generate perturb --seed SEED` writes.");
+}
 
+// The simulated cell.
+void BindWorld(py::module_& m) {
   py::class_<PyWorld>(m, "World",
                       "The simulated robot cell (MuJoCo) holding one pile. Settle it once, then "
                       "act on it with the action language (docs/actions.md).")
@@ -417,7 +417,10 @@ PYBIND11_MODULE(_clutterpick, m) {
            "A camera frame: (depth, rgb), depth float32 H x W in metres along the optical axis "
            "(0: no return), rgb uint8 H x W x 3. The noise is the one an episode with this seed "
            "draws at that step, so that step 0 is the frame `plan` and `observe` see.");
+}
 
+// Perception on any top-down RGB-D frame, and the prior belief it gives.
+void BindPerception(py::module_& m) {
   py::class_<PyPerception>(m, "Perception", "What perception made of one frame.")
       .def_property_readonly("observation", &PyPerception::Observation,
                              "observation.json's document: boxes (ids, poses, sizes) and the "
@@ -460,7 +463,10 @@ PYBIND11_MODULE(_clutterpick, m) {
       py::arg("perception"), py::arg("seed") = 0,
       "The prior belief over what the camera cannot see, as belief.json's document: the "
       "belief an episode of this seed starts from.");
+}
 
+// The agent: observe, decide, record.
+void BindAgent(py::module_& m) {
   py::class_<PyAgent>(m, "Agent",
                       "The robot's side of an episode: observe a frame, decide, record what the "
                       "action did. It sees the pile only through the frames it is given.")
@@ -488,7 +494,10 @@ PYBIND11_MODULE(_clutterpick, m) {
            "Tells the agent the world refused the decided action before anything moved.")
       .def_property_readonly("perception", &PyAgent::Perception, "Perception of the last frame.")
       .def_property_readonly("particles", &PyAgent::particles, "The belief's particle count.");
+}
 
+// Whole closed-loop episodes.
+void BindEpisodes(py::module_& m) {
   m.def(
       "run_episode",
       [](const fs::path& scene_path, const std::string& method, long simulations, uint64_t seed,
@@ -506,4 +515,18 @@ PYBIND11_MODULE(_clutterpick, m) {
       py::arg("scene_file"), py::arg("method") = "proposed", py::arg("sims") = 1000,
       py::arg("seed") = 0, py::arg("model") = "default", py::arg("default_model") = "",
       "A whole closed-loop episode, as `clutterpick run --json` prints it.");
+}
+
+}  // namespace
+}  // namespace clutterpick::python
+
+PYBIND11_MODULE(_clutterpick, m) {
+  using namespace clutterpick::python;
+  m.doc() = "clutterpick's C++ core; import clutterpick, not this module.";
+  BindErrors(m);
+  BindScenes(m);
+  BindWorld(m);
+  BindPerception(m);
+  BindAgent(m);
+  BindEpisodes(m);
 }

@@ -90,30 +90,34 @@ struct PileReport {
   std::string notes;
 };
 
-PileReport Evaluate(const ObservedPile& pile) {
-  PileReport report;
-  const core::State& truth = pile.truth;
-  const core::Observation& observation = pile.perception.observation;
-  const std::vector<PredictedBox> predicted = PredictObservation(truth, pile.image.intrinsics);
+// Every fully visible box found, and how far its fitted top is from the truth.
+void JudgeFullyVisible(const core::State& truth, const core::Observation& observation,
+                       const std::vector<PredictedBox>& predicted, PileReport* report) {
   for (int i = 0; i < truth.size(); ++i) {
     const core::ObjectState& t = truth.objects[i];
     if (predicted[i].visible_fraction < 0.999) continue;
-    ++report.fully_visible;
+    ++report->fully_visible;
     const core::ObservedBox* seen = observation.FindColor(cell::ObjectColor(i));
     if (!seen) {
-      report.notes += fmt::format(" object {} fully visible but not found;", i);
+      report->notes += fmt::format(" object {} fully visible but not found;", i);
       continue;
     }
-    ++report.found;
+    ++report->found;
     const RectError e = Compare(seen->center, seen->yaw, seen->size, t);
-    report.worst_center_m = std::max(report.worst_center_m, e.center_m);
-    report.worst_yaw_rad = std::max(report.worst_yaw_rad, e.yaw_rad);
-    report.worst_edge_m = std::max(report.worst_edge_m, e.edge_m);
+    report->worst_center_m = std::max(report->worst_center_m, e.center_m);
+    report->worst_yaw_rad = std::max(report->worst_yaw_rad, e.yaw_rad);
+    report->worst_edge_m = std::max(report->worst_edge_m, e.edge_m);
     if (e.center_m > 0.005 || e.yaw_rad > 3 * kDeg || e.edge_m > 0.005) {
-      report.notes += fmt::format(" object {}: centre {:.1f} mm, yaw {:.2f} deg, edge {:.1f} mm;",
-                                  i, 1e3 * e.center_m, e.yaw_rad / kDeg, 1e3 * e.edge_m);
+      report->notes += fmt::format(" object {}: centre {:.1f} mm, yaw {:.2f} deg, edge {:.1f} mm;",
+                                   i, 1e3 * e.center_m, e.yaw_rad / kDeg, 1e3 * e.edge_m);
     }
   }
+}
+
+// Observed boxes that are no true box of their colour (centre within 5 mm of its footprint, top
+// within 1 cm of its top).
+void CountPhantoms(const core::State& truth, const core::Observation& observation,
+                   PileReport* report) {
   for (const core::ObservedBox& box : observation.boxes) {
     bool real = false;
     for (int i = 0; i < truth.size(); ++i) {
@@ -125,47 +129,34 @@ PileReport Evaluate(const ObservedPile& pile) {
       }
     }
     if (!real) {
-      ++report.phantoms;
-      report.notes += fmt::format(" phantom at ({:.3f}, {:.3f});", box.center.x(), box.center.y());
+      ++report->phantoms;
+      report->notes += fmt::format(" phantom at ({:.3f}, {:.3f});", box.center.x(), box.center.y());
     }
   }
-  report.target_visible = observation.target >= 0;
-  if (report.target_visible) {
-    report.occlusion_error = std::abs(observation.target_occlusion - core::OcclusionRatio(truth));
-  }
-  report.observation_error = ObservationError(
-      predicted,
-      [&] {
-        std::vector<core::Rgb> colors;
-        for (int i = 0; i < truth.size(); ++i) colors.push_back(cell::ObjectColor(i));
-        return colors;
-      }(),
-      observation);
+}
 
-  // The belief: the hidden target's true pose and each partly hidden box's true extent lie
-  // within 1 cm of some particle.
+// The belief: the hidden target's true pose and each partly hidden box's true extent lie within
+// 1 cm of some particle; and (reported, not required) one particle within 1 cm of everything at
+// once.
+void JudgeBelief(const ObservedPile& pile, const std::vector<PredictedBox>& predicted,
+                 PileReport* report) {
+  const core::State& truth = pile.truth;
   core::Rng rng(7);
   const Belief belief = PriorBelief(pile.perception, rng);
-  report.particles = belief.particles.size();
+  report->particles = belief.particles.size();
   const core::OrientedRect true_target = truth.target().Geometry().Footprint();
-  if (report.target_visible && predicted[0].visible_fraction < 0.999) {
-    bool covered = false;
-    for (const Particle& p : belief.particles) {
-      const core::ObjectState& o = p.state.target();
-      covered |= (o.pos.head<2>() - true_target.center).norm() <= 0.01 &&
-                 core::YawDistance(o.yaw, true_target.yaw) <= 5 * kDeg;
-    }
-    if (!covered) report.notes += " hidden target pose not in the belief;";
-    report.belief_covers &= covered;
-  }
-  // Also (reported, not required): one particle within 1 cm of everything at once.
   std::vector<char> joint(belief.particles.size(), 1);
-  if (report.target_visible && predicted[0].visible_fraction < 0.999) {
+  if (report->target_visible && predicted[0].visible_fraction < 0.999) {
+    bool covered = false;
     for (size_t k = 0; k < belief.particles.size(); ++k) {
       const core::ObjectState& o = belief.particles[k].state.target();
-      joint[k] &= (o.pos.head<2>() - true_target.center).norm() <= 0.01 &&
-                  core::YawDistance(o.yaw, true_target.yaw) <= 5 * kDeg;
+      const bool near = (o.pos.head<2>() - true_target.center).norm() <= 0.01 &&
+                        core::YawDistance(o.yaw, true_target.yaw) <= 5 * kDeg;
+      covered |= near;
+      joint[k] &= near;
     }
+    if (!covered) report->notes += " hidden target pose not in the belief;";
+    report->belief_covers &= covered;
   }
   for (int i = 1; i < truth.size(); ++i) {
     if (predicted[i].visible_fraction >= 0.999) continue;
@@ -174,7 +165,7 @@ PileReport Evaluate(const ObservedPile& pile) {
       if (belief.colors[k] == cell::ObjectColor(i)) object = static_cast<int>(k);
     }
     if (object < 0) continue;  // not seen at all: not in the belief
-    ++report.partly_hidden;
+    ++report->partly_hidden;
     double best = 1e9;
     for (size_t k = 0; k < belief.particles.size(); ++k) {
       const double d =
@@ -184,11 +175,28 @@ PileReport Evaluate(const ObservedPile& pile) {
       joint[k] &= d <= 0.01;
     }
     if (best > 0.01) {
-      report.notes += fmt::format(" object {} extent {:.1f} mm from the belief;", i, 1e3 * best);
-      report.belief_covers = false;
+      report->notes += fmt::format(" object {} extent {:.1f} mm from the belief;", i, 1e3 * best);
+      report->belief_covers = false;
     }
   }
-  report.joint_cover = std::find(joint.begin(), joint.end(), 1) != joint.end();
+  report->joint_cover = std::find(joint.begin(), joint.end(), 1) != joint.end();
+}
+
+PileReport Evaluate(const ObservedPile& pile) {
+  PileReport report;
+  const core::State& truth = pile.truth;
+  const core::Observation& observation = pile.perception.observation;
+  const std::vector<PredictedBox> predicted = PredictObservation(truth, pile.image.intrinsics);
+  JudgeFullyVisible(truth, observation, predicted, &report);
+  CountPhantoms(truth, observation, &report);
+  report.target_visible = observation.target >= 0;
+  if (report.target_visible) {
+    report.occlusion_error = std::abs(observation.target_occlusion - core::OcclusionRatio(truth));
+  }
+  std::vector<core::Rgb> colors;
+  for (int i = 0; i < truth.size(); ++i) colors.push_back(cell::ObjectColor(i));
+  report.observation_error = ObservationError(predicted, colors, observation);
+  JudgeBelief(pile, predicted, &report);
   return report;
 }
 
