@@ -115,6 +115,20 @@ cell::CameraIntrinsics IntrinsicsFromPython(const py::dict& k) {
   return intrinsics;
 }
 
+// The table of a scene's table.size [x, y] (m), in the scene format's range; the format's
+// default table when none is given.
+core::Table TableOf(const std::optional<std::array<double, 2>>& size) {
+  core::Table table;
+  if (!size) return table;
+  for (const double extent : *size) {
+    if (!(extent >= 0.1 && extent <= 3.0)) {
+      throw core::InputError("Agent", "table_size", "each extent must be in [0.1, 3] m");
+    }
+  }
+  table.size = core::Vec2((*size)[0], (*size)[1]);
+  return table;
+}
+
 // A NumPy depth (H x W, metres) and colour (H x W x 3, uint8) pair as a frame.
 cell::RgbdImage FrameFromArrays(const py::array& depth, const py::array& rgb,
                                 const cell::CameraIntrinsics& intrinsics) {
@@ -225,10 +239,10 @@ class PyAgent {
   PyAgent(const std::array<double, 3>& target_size, const std::string& model,
           const std::string& method, long simulations, uint64_t seed, double collapse_penalty,
           std::vector<std::string> ids, const std::optional<py::dict>& intrinsics,
-          const std::string& default_model)
+          const std::string& default_model, const std::optional<std::array<double, 2>>& table_size)
       : model_(physics::LoadTransitionModel(model, default_model, world::WorldConfig{})),
-        agent_(core::Vec3(target_size[0], target_size[1], target_size[2]), *model_,
-               AgentConfigFor(method, simulations, seed, collapse_penalty)),
+        agent_(core::Vec3(target_size[0], target_size[1], target_size[2]), TableOf(table_size),
+               *model_, AgentConfigFor(method, simulations, seed, collapse_penalty)),
         ids_(std::move(ids)),
         intrinsics_(intrinsics ? IntrinsicsFromPython(*intrinsics)
                                : cell::CameraIntrinsics::FromConfig(cell::CellConfig{}.camera)) {}
@@ -294,16 +308,11 @@ class PyAgent {
   bool observed_ = false;
 };
 
-}  // namespace
-}  // namespace clutterpick::python
+// --- the module, one part per area --------------------------------------------------------
 
-PYBIND11_MODULE(_clutterpick, m) {
-  using namespace clutterpick;
-  using namespace clutterpick::python;
-  m.doc() = "clutterpick's C++ core; import clutterpick, not this module.";
-
-  // core::InputError as clutterpick.InputError (a ValueError): the CLI's one-line message, with
-  // the input (.source), the JSON path or flag (.path) and the problem (.problem).
+// core::InputError as clutterpick.InputError (a ValueError): the CLI's one-line message, with
+// the input (.source), the JSON path or flag (.path) and the problem (.problem).
+void BindErrors(py::module_& m) {
   static py::exception<core::InputError> input_error(m, "InputError", PyExc_ValueError);
   py::register_exception_translator([](std::exception_ptr thrown) {
     try {
@@ -316,8 +325,10 @@ PYBIND11_MODULE(_clutterpick, m) {
       PyErr_SetObject(input_error.ptr(), error.ptr());
     }
   });
+}
 
-  // Scenes cross as dicts in the scene file's form (docs/scene-format.md).
+// Scene files and generated piles, as dicts in the scene file's form (docs/scene-format.md).
+void BindScenes(py::module_& m) {
   m.def(
       "load_scene", [](const fs::path& path) { return ToPython(SceneJson(core::LoadScene(path))); },
       py::arg("path"),
@@ -376,7 +387,10 @@ PYBIND11_MODULE(_clutterpick, m) {
       py::arg("turn_rad") = 10.0 * M_PI / 180.0, py::arg("name") = "perturbed",
       "A stable perturbation of a scene: every box shifted up to shift_m and turned up to "
       "turn_rad; the first scene `generate perturb --seed SEED` writes.");
+}
 
+// The simulated cell.
+void BindWorld(py::module_& m) {
   py::class_<PyWorld>(m, "World",
                       "The simulated robot cell (MuJoCo) holding one pile. Settle it once, then "
                       "act on it with the action language (docs/actions.md).")
@@ -403,7 +417,10 @@ PYBIND11_MODULE(_clutterpick, m) {
            "A camera frame: (depth, rgb), depth float32 H x W in metres along the optical axis "
            "(0: no return), rgb uint8 H x W x 3. The noise is the one an episode with this seed "
            "draws at that step, so that step 0 is the frame `plan` and `observe` see.");
+}
 
+// Perception on any top-down RGB-D frame, and the prior belief it gives.
+void BindPerception(py::module_& m) {
   py::class_<PyPerception>(m, "Perception", "What perception made of one frame.")
       .def_property_readonly("observation", &PyPerception::Observation,
                              "observation.json's document: boxes (ids, poses, sizes) and the "
@@ -426,7 +443,8 @@ PYBIND11_MODULE(_clutterpick, m) {
         const cell::RgbdImage image = FrameFromArrays(depth, rgb, IntrinsicsFromPython(intrinsics));
         const perception::DepthView view(image, noise_sigma_at_1m_m);
         return PyPerception{
-            perception::Perceive(view, core::Vec3(target_size[0], target_size[1], target_size[2])),
+            perception::Perceive(view, core::Vec3(target_size[0], target_size[1], target_size[2]),
+                                 cell::CellConfig{}),
             std::move(ids)};
       },
       py::arg("depth"), py::arg("rgb"), py::arg("intrinsics"), py::arg("target_size"),
@@ -445,21 +463,25 @@ PYBIND11_MODULE(_clutterpick, m) {
       py::arg("perception"), py::arg("seed") = 0,
       "The prior belief over what the camera cannot see, as belief.json's document: the "
       "belief an episode of this seed starts from.");
+}
 
+// The agent: observe, decide, record.
+void BindAgent(py::module_& m) {
   py::class_<PyAgent>(m, "Agent",
                       "The robot's side of an episode: observe a frame, decide, record what the "
                       "action did. It sees the pile only through the frames it is given.")
       .def(py::init<const std::array<double, 3>&, const std::string&, const std::string&, long,
                     uint64_t, double, std::vector<std::string>, const std::optional<py::dict>&,
-                    const std::string&>(),
+                    const std::string&, const std::optional<std::array<double, 2>>&>(),
            py::arg("target_size"), py::arg("model") = "default", py::arg("method") = "proposed",
            py::arg("sims") = 1000, py::arg("seed") = 0, py::arg("collapse_penalty") = 10.0,
            py::arg("ids") = std::vector<std::string>{}, py::arg("intrinsics") = py::none(),
-           py::arg("default_model") = "",
+           py::arg("default_model") = "", py::arg("table_size") = py::none(),
            "target_size: the target's [sx, sy, sz] (m). model: 'default' (the shipped network), "
            "a model file, 'static' or 'physics'. method: proposed, single-arm, simple or "
            "simple-target. ids: the scene's ids, to name boxes by colour. intrinsics: the "
-           "camera's (World.intrinsics' keys; default: the simulated camera's).")
+           "camera's (World.intrinsics' keys; default: the simulated camera's). table_size: the "
+           "table's [x, y] (m), as a scene's table.size (default: the scene format's).")
       .def("observe", &PyAgent::Observe, py::arg("depth"), py::arg("rgb"),
            "Perceives a frame and updates the belief with what the last action did.")
       .def("decide", &PyAgent::Decide, py::arg("last_chance") = false,
@@ -472,7 +494,10 @@ PYBIND11_MODULE(_clutterpick, m) {
            "Tells the agent the world refused the decided action before anything moved.")
       .def_property_readonly("perception", &PyAgent::Perception, "Perception of the last frame.")
       .def_property_readonly("particles", &PyAgent::particles, "The belief's particle count.");
+}
 
+// Whole closed-loop episodes.
+void BindEpisodes(py::module_& m) {
   m.def(
       "run_episode",
       [](const fs::path& scene_path, const std::string& method, long simulations, uint64_t seed,
@@ -490,4 +515,18 @@ PYBIND11_MODULE(_clutterpick, m) {
       py::arg("scene_file"), py::arg("method") = "proposed", py::arg("sims") = 1000,
       py::arg("seed") = 0, py::arg("model") = "default", py::arg("default_model") = "",
       "A whole closed-loop episode, as `clutterpick run --json` prints it.");
+}
+
+}  // namespace
+}  // namespace clutterpick::python
+
+PYBIND11_MODULE(_clutterpick, m) {
+  using namespace clutterpick::python;
+  m.doc() = "clutterpick's C++ core; import clutterpick, not this module.";
+  BindErrors(m);
+  BindScenes(m);
+  BindWorld(m);
+  BindPerception(m);
+  BindAgent(m);
+  BindEpisodes(m);
 }

@@ -60,11 +60,7 @@ struct ClutterConfig {
   core::ObservationGrid grid;            // the discrete observation the search branches on
   // Graspability on predicted states: their boxes are exact rectangles, so the fingers keep no
   // margin against a neighbour's edge.
-  perception::GraspabilityConfig graspability = [] {
-    perception::GraspabilityConfig config;
-    config.finger_margin_m = 0.0;
-    return config;
-  }();
+  perception::GraspabilityConfig graspability{.finger_margin_m = 0.0};
 };
 
 // The highest box lying above the target among those `allowed` accepts; -1 when none: the
@@ -104,7 +100,9 @@ class ActionSpace {
 // What one clutter search writes (the engine's workspace): one per search thread, so that the
 // problem itself stays constant and trees on several threads may share it.
 struct ClutterWorkspace : pomdp::BaseWorkspace {
-  explicit ClutterWorkspace(const perception::GraspabilityConfig& graspability);
+  // Graspability for `cell`'s gripper with `graspability`'s search.
+  ClutterWorkspace(const cell::CellConfig& cell,
+                   const perception::GraspabilityConfig& graspability);
 
   perception::GraspabilityEvaluator grasp;  // graspability on predicted states, with its buffers
   // Grasp evaluations by the state and object they are of, direct-mapped on a hash of both: the
@@ -133,11 +131,12 @@ struct ClutterWorkspace : pomdp::BaseWorkspace {
 class ClutterProblem final : public pomdp::Problem<core::State, ClutterWorkspace> {
  public:
   // `particles` are the root belief; `model` predicts slides; `cell` is the robot cell (the
-  // hands, the camera and the pile's rules). `model` and `cell` must outlive the problem.
-  // `removing`: the episode has lifted a box away, and from the root on only removes and the
-  // grasp are offered (the paper's rule, section III-D).
+  // hands, the camera and the pile's rules), `table` the one the pile stands on. `model` and
+  // `cell` must outlive the problem. `removing`: the episode has lifted a box away, and from the
+  // root on only removes and the grasp are offered (the paper's rule, section III-D).
   ClutterProblem(std::vector<core::State> particles, const model::TransitionModel& model,
-                 const ClutterConfig& config, const cell::CellConfig& cell, bool removing = false);
+                 const ClutterConfig& config, const cell::CellConfig& cell,
+                 const core::Table& table, bool removing = false);
 
   int NumActions() const override { return actions_.size(); }
   double Discount() const override { return config_.discount; }
@@ -206,8 +205,8 @@ class ClutterProblem final : public pomdp::Problem<core::State, ClutterWorkspace
                                core::Rng& rng) const;
   pomdp::StepResult StepSlide(ClutterWorkspace& ws, core::State& state, const core::Slide& slide,
                               core::Rng& rng) const;
-  // Whether the predicted `next` of a slide is a collapse: a box dropped, or one (not the held
-  // one) brought past its tipping line.
+  // Whether the predicted `next` of a slide is a collapse: a box collapsed by the cell's rule
+  // (dropped, or off the table), or one (not the held one) brought past its tipping line.
   bool SlideCollapses(const core::State& state, const core::State& next,
                       const core::Slide& slide) const;
   // Holding box k matters only where the slide can move it (LegalActions).
@@ -232,6 +231,7 @@ class ClutterProblem final : public pomdp::Problem<core::State, ClutterWorkspace
   const model::TransitionModel& model_;
   ClutterConfig config_;
   const cell::CellConfig& cell_;
+  core::Table table_;
   bool removing_;
   size_t root_steps_ = 0;
   ActionSpace actions_;
