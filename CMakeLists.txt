@@ -116,6 +116,7 @@ target_link_libraries(clutterpick_world
 # --- perception: segmentation, boxes, graspability, prior belief ----------------------------
 add_library(clutterpick_perception
   src/perception/belief.cc
+  src/perception/box_names.cc
   src/perception/depth_view.cc
   src/perception/grasp_maps.cc
   src/perception/grasp_masks.cc

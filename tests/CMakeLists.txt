@@ -71,8 +71,8 @@ clutterpick_add_test(distributed_test
   SCENARIO DistributedTest.*)
 add_dependencies(distributed_test clutterpick_cli)
 clutterpick_add_test(perception_test
-  SOURCES perception/perception_test.cc perception/graspability_test.cc
-    perception/observation_model_test.cc
+  SOURCES perception/perception_test.cc perception/box_names_test.cc
+    perception/graspability_test.cc perception/observation_model_test.cc
   LIBS clutterpick::perception clutterpick::scenario
   BENCHMARK PerceptionTest.RandomPilesMatchTheTrueState
     GraspabilityTest.UncoveredTargetsOfRandomPilesGetAGraspThatLiftsThem)

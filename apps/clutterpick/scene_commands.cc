@@ -172,6 +172,7 @@ int Observe(const ObserveOptions& options) {
   const model::StaticModel unused_model;
   agent::AgentConfig config;
   config.seed = options.seed;
+  config.ids = world.ids();  // the files name the boxes as the scene does
   agent::Agent robot(world.TrueState().target().size, scene.table, unused_model, config,
                      world.config().cell);
   robot.Observe(image);
@@ -195,9 +196,9 @@ int Observe(const ObserveOptions& options) {
       scene.name, o.boxes.size(), o.target_occlusion, o.target_graspability);
   report::WriteTopDownPng(picture, out / "scene.png");
   core::WriteTextAtomically(out / "observation.json",
-                            perception::ObservationToJson(o, world.ids()).dump(2) + "\n");
+                            perception::ObservationToJson(o, robot.names()).dump(2) + "\n");
   core::WriteTextAtomically(out / "belief.json",
-                            perception::BeliefToJson(belief, world.ids()).dump(1) + "\n");
+                            perception::BeliefToJson(belief, robot.names()).dump(1) + "\n");
 
   std::cout << fmt::format(
       "{}: {} boxes seen; target {}, occlusion {:.3f} (exact {:.3f}), graspability {:.2f}\n"

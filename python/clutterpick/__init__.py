@@ -93,7 +93,8 @@ class Agent(_clutterpick.Agent):
 
     target_size is the target's known [sx, sy, sz] (m). model is "default" (the shipped
     network), a model file, "static" or "physics"; method is proposed, single-arm, simple or
-    simple-target. ids, the scene's ids in order, name the boxes by their colours; intrinsics
+    simple-target. ids, the scene's ids in order, name the boxes by their colours (without them
+the target is "target", the others "seen1", "seen2", ... as they come into view); intrinsics
     (World.intrinsics' keys) describe a camera other than the simulated one; table_size, the
     table's [x, y] (m) as a scene's table.size, one other than the scene format's default. The
     same seed and frames give the same decisions as `clutterpick plan` and `run`.

@@ -207,13 +207,14 @@ class PyWorld {
 // --- models ----------------------------------------------------------------------------------
 
 agent::AgentConfig AgentConfigFor(const std::string& method, long simulations, uint64_t seed,
-                                  double collapse_penalty) {
+                                  double collapse_penalty, std::vector<std::string> ids = {}) {
   if (simulations < 1) throw core::InputError("sims", std::to_string(simulations), "must be >= 1");
   agent::AgentConfig config;
   config.method = planner::ParseMethod(method, "method");
   config.planner.simulations = simulations;
   config.planner.clutter.collapse_penalty = collapse_penalty;
   config.seed = seed;
+  config.ids = std::move(ids);
   return config;
 }
 
@@ -221,10 +222,10 @@ agent::AgentConfig AgentConfigFor(const std::string& method, long simulations, u
 
 struct PyPerception {
   perception::Perception seen;
-  std::vector<std::string> ids;
+  perception::BoxNames names;  // the boxes' names in every document of this frame
 
   py::object Observation() const {
-    return ToPython(perception::ObservationToJson(seen.observation, ids));
+    return ToPython(perception::ObservationToJson(seen.observation, names));
   }
   double occlusion() const { return seen.observation.target_occlusion; }
   double graspability() const { return seen.observation.target_graspability; }
@@ -242,8 +243,8 @@ class PyAgent {
           const std::string& default_model, const std::optional<std::array<double, 2>>& table_size)
       : model_(physics::LoadTransitionModel(model, default_model, world::WorldConfig{})),
         agent_(core::Vec3(target_size[0], target_size[1], target_size[2]), TableOf(table_size),
-               *model_, AgentConfigFor(method, simulations, seed, collapse_penalty)),
-        ids_(std::move(ids)),
+               *model_,
+               AgentConfigFor(method, simulations, seed, collapse_penalty, std::move(ids))),
         intrinsics_(intrinsics ? IntrinsicsFromPython(*intrinsics)
                                : cell::CameraIntrinsics::FromConfig(cell::CellConfig{}.camera)) {}
 
@@ -261,7 +262,7 @@ class PyAgent {
       out["failure"] = command_->give_up;
       return ToPython(out);
     }
-    const std::vector<std::string> names = Names();
+    const std::vector<std::string> names = agent_.names().OfObjects(agent_.colors());
     const planner::Decision& d = command_->decision;
     out["action"] = core::FormatAction(command_->action, names);
     out["do"] = cell::FormatScriptedAction({command_->action, command_->pose}, names);
@@ -293,16 +294,12 @@ class PyAgent {
     command_.reset();
   }
 
-  PyPerception Perception() const { return {agent_.perception(), ids_}; }
+  PyPerception Perception() const { return {agent_.perception(), agent_.names()}; }
   int particles() const { return static_cast<int>(agent_.particles().size()); }
 
  private:
-  // The agent's boxes by name: the scene's id of the box of that colour, else "seenK".
-  std::vector<std::string> Names() const { return perception::NamesByColor(agent_.colors(), ids_); }
-
   std::unique_ptr<model::TransitionModel> model_;
   agent::Agent agent_;
-  std::vector<std::string> ids_;
   cell::CameraIntrinsics intrinsics_;
   std::optional<agent::Command> command_;
   bool observed_ = false;
@@ -442,10 +439,12 @@ void BindPerception(py::module_& m) {
          std::vector<std::string> ids) {
         const cell::RgbdImage image = FrameFromArrays(depth, rgb, IntrinsicsFromPython(intrinsics));
         const perception::DepthView view(image, noise_sigma_at_1m_m);
-        return PyPerception{
+        PyPerception seen{
             perception::Perceive(view, core::Vec3(target_size[0], target_size[1], target_size[2]),
                                  cell::CellConfig{}),
-            std::move(ids)};
+            perception::BoxNames(std::move(ids))};
+        seen.names.Add(seen.seen.observation);
+        return seen;
       },
       py::arg("depth"), py::arg("rgb"), py::arg("intrinsics"), py::arg("target_size"),
       py::arg("noise_sigma_at_1m_m") = 0.001, py::arg("ids") = std::vector<std::string>{},
@@ -458,7 +457,7 @@ void BindPerception(py::module_& m) {
         // The stream an episode of this seed builds its first belief from.
         core::Rng rng = core::StepStream(seed, 0, core::EpisodeStream::kBelief);
         return ToPython(
-            perception::BeliefToJson(perception::PriorBelief(seen.seen, rng), seen.ids));
+            perception::BeliefToJson(perception::PriorBelief(seen.seen, rng), seen.names));
       },
       py::arg("perception"), py::arg("seed") = 0,
       "The prior belief over what the camera cannot see, as belief.json's document: the "
@@ -479,9 +478,10 @@ void BindAgent(py::module_& m) {
            py::arg("default_model") = "", py::arg("table_size") = py::none(),
            "target_size: the target's [sx, sy, sz] (m). model: 'default' (the shipped network), "
            "a model file, 'static' or 'physics'. method: proposed, single-arm, simple or "
-           "simple-target. ids: the scene's ids, to name boxes by colour. intrinsics: the "
-           "camera's (World.intrinsics' keys; default: the simulated camera's). table_size: the "
-           "table's [x, y] (m), as a scene's table.size (default: the scene format's).")
+           "simple-target. ids: the scene's ids, to name boxes by colour (else 'target', "
+           "'seen1', ...). intrinsics: the camera's (World.intrinsics' keys; default: the "
+           "simulated camera's). table_size: the table's [x, y] (m), as a scene's table.size "
+           "(default: the scene format's).")
       .def("observe", &PyAgent::Observe, py::arg("depth"), py::arg("rgb"),
            "Perceives a frame and updates the belief with what the last action did.")
       .def("decide", &PyAgent::Decide, py::arg("last_chance") = false,

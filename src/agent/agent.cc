@@ -15,13 +15,15 @@ Agent::Agent(const core::Vec3& target_size, const core::Table& table,
       cell_(cell),
       image_grasp_(cell_, perception_config_.graspability),
       belief_(config.planner.belief, cell_),
-      planner_(planner::MakePlanner(config.method, model, config.planner, cell_, table)) {}
+      planner_(planner::MakePlanner(config.method, model, config.planner, cell_, table)),
+      names_(config.ids) {}
 
 void Agent::Observe(const cell::RgbdImage& image) {
   view_.reset();
   image_ = image;
   view_.emplace(*image_, cell_.camera.noise_sigma_at_1m_m);
   seen_ = perception::Perceive(*view_, target_size_, cell_, perception_config_);
+  names_.Add(seen_.observation);
   core::Rng rng = core::StepStream(config_.seed, step_, core::EpisodeStream::kBelief);
   if (step_ == 0) {
     belief_.Reestimate(seen_, rng);

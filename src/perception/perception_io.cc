@@ -36,23 +36,8 @@ void Write(const cv::Mat& image, const std::filesystem::path& path) {
 
 }  // namespace
 
-std::vector<std::string> NamesByColor(const std::vector<core::Rgb>& colors,
-                                      const std::vector<std::string>& ids) {
-  std::vector<std::string> names;
-  for (size_t k = 0; k < colors.size(); ++k) {
-    std::string name = fmt::format("seen{}", k + 1);
-    for (size_t j = 0; j < ids.size(); ++j) {
-      if (cell::ObjectColor(static_cast<int>(j)) == colors[k]) name = ids[j];
-    }
-    names.push_back(name);
-  }
-  return names;
-}
-
-json ObservationToJson(const core::Observation& observation, const std::vector<std::string>& ids) {
-  std::vector<core::Rgb> colors;
-  for (const core::ObservedBox& b : observation.boxes) colors.push_back(b.color);
-  const std::vector<std::string> names = NamesByColor(colors, ids);
+json ObservationToJson(const core::Observation& observation, const BoxNames& box_names) {
+  const std::vector<std::string> names = box_names.OfBoxes(observation);
   json boxes = json::array();
   for (size_t k = 0; k < observation.boxes.size(); ++k) {
     const core::ObservedBox& b = observation.boxes[k];
@@ -76,8 +61,8 @@ json ObservationToJson(const core::Observation& observation, const std::vector<s
   return document;
 }
 
-json BeliefToJson(const Belief& belief, const std::vector<std::string>& ids) {
-  const json object_ids = NamesByColor(belief.colors, ids);
+json BeliefToJson(const Belief& belief, const BoxNames& names) {
+  const json object_ids = names.OfObjects(belief.colors);
   json particles = json::array();
   for (const Particle& p : belief.particles) {
     json objects = json::array();

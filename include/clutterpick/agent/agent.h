@@ -11,6 +11,7 @@
 #include "clutterpick/core/rng.h"
 #include "clutterpick/core/state.h"
 #include "clutterpick/model/transition_model.h"
+#include "clutterpick/perception/box_names.h"
 #include "clutterpick/perception/depth_view.h"
 #include "clutterpick/perception/graspability.h"
 #include "clutterpick/perception/perception.h"
@@ -27,6 +28,9 @@ struct AgentConfig {
   // gripper goes to that pose (docs/decisions.md, "The image's minimum").
   double min_image_grasp_score = 0.05;
   uint64_t seed = 0;  // the episode's: its streams (core::StepStream) give each step's draws
+  // A scene's ids in State order, when the robot knows them: the boxes' names by colour
+  // (perception::BoxNames); else "target" and "seenK".
+  std::vector<std::string> ids;
 };
 
 // One command for the robot, in the agent's numbering of the boxes (belief order: the target,
@@ -72,6 +76,9 @@ class Agent {
   const std::vector<core::State>& particles() const { return belief_.particles(); }
   // Per belief object: the colour by which the camera knows it.
   const std::vector<core::Rgb>& colors() const { return belief_.colors(); }
+  // The names of the boxes seen so far, for every output: a belief object i is
+  // names().OfObjects(colors())[i].
+  const perception::BoxNames& names() const { return names_; }
   bool belief_rebuilt() const { return belief_.rebuilt(); }
   // Perception's verdict on the image: the target graspable by the grasp rule.
   bool target_graspable() const { return belief_.target_graspable(); }
@@ -96,6 +103,7 @@ class Agent {
   std::optional<cell::RgbdImage> image_;
   std::optional<perception::DepthView> view_;
   perception::Perception seen_;
+  perception::BoxNames names_;
   // What the last action did to the pile, for the belief update: none before the first.
   std::optional<core::Action> last_effect_;
   std::vector<core::Action> excluded_;  // not to be chosen at this step

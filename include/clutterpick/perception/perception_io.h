@@ -9,22 +9,16 @@
 #include "clutterpick/cell/camera.h"
 #include "clutterpick/core/observation.h"
 #include "clutterpick/perception/belief.h"
+#include "clutterpick/perception/box_names.h"
 #include "clutterpick/perception/segmentation.h"
 
 namespace clutterpick::perception {
 
-// The name of each box known by its colour: ids[j] for the box printed in cell::ObjectColor(j)
-// (a scene's ids in State order, when the caller knows them), else "seenK", K its place in
-// `colors` counted from 1.
-std::vector<std::string> NamesByColor(const std::vector<core::Rgb>& colors,
-                                      const std::vector<std::string>& ids);
-
 // `observation.json` and `belief.json` (docs/output-formats.md), lengths in metres, angles in
-// radians. Each box carries an id: ids[j] for the box printed in cell::ObjectColor(j) (a
-// scene's ids in State order, when the caller knows them), else "seenK" by its place.
+// radians. Each box carries its name in `names`, which must have met the boxes' colours.
 nlohmann::ordered_json ObservationToJson(const core::Observation& observation,
-                                         const std::vector<std::string>& ids = {});
-nlohmann::ordered_json BeliefToJson(const Belief& belief, const std::vector<std::string>& ids = {});
+                                         const BoxNames& names);
+nlohmann::ordered_json BeliefToJson(const Belief& belief, const BoxNames& names);
 
 // Depth as a 16-bit PNG in millimetres (0 where nothing was hit). Throws std::runtime_error
 // when the file cannot be written.
