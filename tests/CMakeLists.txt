@@ -92,7 +92,7 @@ clutterpick_add_test(allocation_test
 clutterpick_add_test(agent_test
   SOURCES agent/agent_test.cc
   LIBS clutterpick::agent clutterpick::eval
-  SCENARIO AgentTest.EpisodesSideBySide*)
+  SCENARIO AgentTest.EpisodesSideBySide* AgentTest.ItNames*)
 clutterpick_add_test(planner_test
   SOURCES planner/planner_test.cc
   LIBS clutterpick::planner clutterpick::eval
@@ -130,7 +130,7 @@ if(TARGET clutterpick_python)
     PYTHONPATH=${PROJECT_BINARY_DIR}/python
     CLUTTERPICK_SOURCE_DIR=${PROJECT_SOURCE_DIR}
     CLUTTERPICK_CLI=$<TARGET_FILE:clutterpick_cli>)
-  foreach(case IN ITEMS WorldTest AgentTest SceneTest)
+  foreach(case IN ITEMS WorldTest AgentTest NamingTest SceneTest)
     add_test(NAME Python.${case}
       COMMAND ${Python3_EXECUTABLE} -m unittest -v test_clutterpick.${case}
       WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)

@@ -1,9 +1,12 @@
 """The Python module against the command-line program: the same scene and seed give the same
 frames, perception, decisions, episodes and error messages."""
 
+import copy
 import json
+import math
 import os
 import pathlib
+import random
 import struct
 import subprocess
 import tempfile
@@ -159,6 +162,109 @@ class AgentTest(unittest.TestCase):
         self.assertEqual(episode, run)
         self.assertEqual(dos, [step["do"] for step in run["steps"]])
         self.assertTrue(world.state()[0]["removed"])
+
+
+# The colours the world prints its boxes in, by World.ids' order (docs/output-formats.md): the
+# target red, then the palette.
+COLOURS = [(220, 30, 30), (40, 90, 220), (40, 170, 60), (230, 170, 20), (150, 60, 200),
+           (20, 180, 190), (240, 120, 180), (120, 80, 30), (100, 200, 120), (30, 40, 120),
+           (200, 220, 60), (90, 150, 250), (180, 110, 250), (20, 110, 90), (250, 200, 140),
+           (140, 140, 40), (60, 230, 230)]
+
+
+def shuffled(scene, rng):
+    """The scene with its boxes in another order and their ids dealt out afresh: each box is
+    printed in another colour and goes by another id."""
+    scene = copy.deepcopy(scene)
+    target = next(o for o in scene["objects"] if o["id"] == scene["target"])
+    ids = [o["id"] for o in scene["objects"]]
+    rng.shuffle(scene["objects"])
+    rng.shuffle(ids)
+    for box, new_id in zip(scene["objects"], ids):
+        box["id"] = new_id
+    scene["target"] = target["id"]
+    return scene
+
+
+def on_box(point, state, size, slack_m=0.005):
+    """Whether a table point [x, y] lies on a box's true footprint (state: World.state()'s)."""
+    dx, dy = point[0] - state["pos_m"][0], point[1] - state["pos_m"][1]
+    c, s = math.cos(state["yaw_rad"]), math.sin(state["yaw_rad"])
+    return (abs(c * dx + s * dy) <= size[0] / 2 + slack_m and
+            abs(-s * dx + c * dy) <= size[1] / 2 + slack_m)
+
+
+class NamingTest(unittest.TestCase):
+    """One box, one name: the observation, the prior belief and the agent's decisions name the
+    boxes of a frame alike, with or without the scene's ids, and every name is the true box."""
+
+    def check_episode(self, scene, seed, ids_given):
+        world = cp.World(scene)
+        world.settle()
+        sizes = {o["id"]: o["size"] for o in scene["objects"]}
+        agent = cp.Agent(cp.target_size(scene), sims=40, seed=seed,
+                         ids=world.ids if ids_given else ())
+        world_index = {}  # the agent's name of a box -> its index in World.ids, by its colour
+        for step in range(4):
+            depth, rgb = world.render(seed=seed, step=step)
+            agent.observe(depth, rgb)
+            where = f"{scene['name']} seed {seed} step {step} ids {ids_given}"
+            observation = agent.perception.observation
+            for box in observation["boxes"]:
+                k = COLOURS.index(tuple(box["color"]))
+                self.assertEqual(world_index.setdefault(box["id"], k), k, where)
+                self.assertEqual(box["is_target"], k == 0, where)
+                if ids_given:
+                    self.assertEqual(box["id"], world.ids[k], where)
+            self.assertEqual(len(set(world_index.values())), len(world_index), where)
+            if step == 0:
+                self.assertIn(0, world_index.values(), f"{where}: the target is in view")
+                # The frame perceived on its own: the same names.
+                seen = cp.perceive(depth, rgb, world.intrinsics, cp.target_size(scene),
+                                   world.noise_sigma_at_1m_m, world.ids if ids_given else [])
+                self.assertEqual(seen.observation, observation, where)
+            # The belief this frame gives: the target first, then the other boxes seen.
+            prior = cp.prior_belief(agent.perception, seed)["object_ids"]
+            self.assertEqual(world_index[prior[0]], 0, where)
+            self.assertEqual(sorted(prior[1:]),
+                             sorted(b["id"] for b in observation["boxes"] if not b["is_target"]),
+                             where)
+            decision = agent.decide()
+            if decision["action"] is None:
+                break
+            for action in [decision["action"]] + [a["action"] for a in decision["root"]]:
+                words = action.split()
+                named = words[1:] if words[0] == "remove" else words[3:]
+                for name in named:
+                    self.assertIn(name, world_index, f"{where}: {action}")
+                    self.assertNotEqual(world_index[name], 0, f"{where}: {action}")
+            words = decision["action"].split()
+            if words[0] in ("remove", "grasp"):
+                k = world_index[words[1]] if words[0] == "remove" else 0
+                truth = world.state()[k]
+                self.assertTrue(on_box(decision["pose"]["center_m"], truth, sizes[truth["id"]]),
+                                f"{where}: {decision['do']} is not on {truth}")
+            if words[0] == "grasp":
+                break
+            # The world takes its own ids.
+            do = decision["do"].split()
+            for at in (1,) if do[0] == "remove" else (3,) if len(do) > 3 else ():
+                do[at] = world.ids[world_index[do[at]]]
+            result = world.do(" ".join(do))
+            if result["rejected"] or result["collapse"] or result["fault"]:
+                break
+            agent.record(result["ok"])
+
+    def test_every_name_is_the_true_box_with_shuffled_colours_and_ids(self):
+        rng = random.Random(11)
+        piles = [cp.load_scene(SCENES / name) for name in
+                 ("sceneA_004.json", "pattern05.json", "sceneB_003.json", "pattern08.json")]
+        piles.append(cp.generate_scene("random", seed=3))
+        for pile in piles:
+            for shuffle in range(2):
+                scene = shuffled(pile, rng)
+                for ids_given in (False, True):
+                    self.check_episode(scene, seed=shuffle, ids_given=ids_given)
 
 
 class SceneTest(unittest.TestCase):
