@@ -2,6 +2,10 @@
 
 #include "clutterpick/model/mlp_model.h"
 
+#include <atomic>
+#include <list>
+#include <memory>
+
 #include <fmt/format.h>
 
 #include "clutterpick/core/error.h"
@@ -35,35 +39,101 @@ core::Scene ParticleScene(const core::State& slots, std::vector<int>* slot_of) {
   return scene;
 }
 
+// The poses and sizes of a particle's present slots: what its settled world depends on.
+std::vector<double> ParticleKey(const core::State& slots) {
+  std::vector<double> key;
+  for (int k = 0; k < kSlots; ++k) {
+    const core::ObjectState& o = slots.objects[k];
+    if (!o.present) continue;
+    key.insert(key.end(), {static_cast<double>(k), o.pos.x(), o.pos.y(), o.pos.z(), o.yaw,
+                           o.size.x(), o.size.y(), o.size.z()});
+  }
+  return key;
+}
+
+// A particle's world, settled once: each slide of it starts from the saved state.
+struct SettledWorld {
+  world::World world;
+  world::WorldCheckpoint settled;
+  std::vector<int> slot_of;
+};
+
+// The settled worlds of one thread's recent particles, most recent first: a decision slides its
+// root's particles again and again. Worlds belong to the model that made them (`owner`).
+class SettledWorlds {
+ public:
+  static constexpr size_t kCapacity = 32;
+
+  // The particle's world, made and settled when it is not kept; nullptr for a particle that
+  // is not a valid scene (boxes interpenetrate).
+  SettledWorld* Find(unsigned long owner, const world::WorldConfig& config,
+                     const core::State& slots) {
+    std::vector<double> key = ParticleKey(slots);
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      if (it->owner == owner && it->key == key) {
+        entries_.splice(entries_.begin(), entries_, it);
+        return entries_.front().world.get();
+      }
+    }
+    std::vector<int> slot_of;
+    const core::Scene scene = ParticleScene(slots, &slot_of);
+    try {
+      core::ValidateSceneGeometry(scene, scene.name);
+    } catch (const core::InputError&) {
+      return nullptr;
+    }
+    world::World world(scene, world::SizedForPile(config, static_cast<int>(scene.objects.size())));
+    world.Settle();
+    const world::WorldCheckpoint settled = world.Save();
+    entries_.push_front({owner, std::move(key),
+                         std::make_unique<SettledWorld>(
+                             SettledWorld{std::move(world), settled, std::move(slot_of)})});
+    if (entries_.size() > kCapacity) entries_.pop_back();
+    return entries_.front().world.get();
+  }
+
+ private:
+  struct Entry {
+    unsigned long owner;
+    std::vector<double> key;
+    std::unique_ptr<SettledWorld> world;
+  };
+  std::list<Entry> entries_;
+};
+
 }  // namespace
+
+PhysicsModel::PhysicsModel(const world::WorldConfig& config) : config_(config) {
+  static std::atomic<unsigned long> models{0};
+  id_ = ++models;
+}
 
 void PhysicsModel::PredictSlotsInto(const std::vector<core::State>& slots,
                                     const std::vector<SlideAction>& actions, core::Rng*,
                                     model::Workspace& ws, std::vector<core::State>* out) const {
+  // Per thread, as the model is shared by threads.
+  thread_local SettledWorlds worlds;
   out->clear();
   out->reserve(slots.size());
   const StaticModel fallback;
   std::vector<core::State> fallen;
   for (size_t i = 0; i < slots.size(); ++i) {
-    std::vector<int> slot_of;
-    const core::Scene scene = ParticleScene(slots[i], &slot_of);
-    core::State predicted = slots[i];
-    try {
-      core::ValidateSceneGeometry(scene, scene.name);
-      world::World world(scene, config_);
-      world.Settle();
-      const int support = actions[i].supported ? 1 : core::kNoSupport;
-      world.SlideAlong(actions[i].angle_rad, actions[i].distance_m, support, 0);
-      const core::State after = world.TrueState();
-      for (size_t j = 0; j < slot_of.size(); ++j) {
-        core::ObjectState& o = predicted.objects[slot_of[j]];
-        o.pos = after.objects[j].pos;
-        o.yaw = after.objects[j].yaw;
-      }
-    } catch (const core::InputError&) {
+    SettledWorld* settled = worlds.Find(id_, config_, slots[i]);
+    if (!settled) {
       // A physically impossible particle (boxes interpenetrate): no better guess than static.
       fallback.PredictSlotsInto({slots[i]}, {actions[i]}, nullptr, ws, &fallen);
-      predicted = fallen.front();
+      out->push_back(fallen.front());
+      continue;
+    }
+    settled->world.Restore(settled->settled);
+    const int support = actions[i].supported ? 1 : core::kNoSupport;
+    settled->world.SlideAlong(actions[i].angle_rad, actions[i].distance_m, support, 0);
+    const core::State after = settled->world.TrueState();
+    core::State predicted = slots[i];
+    for (size_t j = 0; j < settled->slot_of.size(); ++j) {
+      core::ObjectState& o = predicted.objects[settled->slot_of[j]];
+      o.pos = after.objects[j].pos;
+      o.yaw = after.objects[j].yaw;
     }
     out->push_back(std::move(predicted));
   }

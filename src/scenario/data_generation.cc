@@ -82,27 +82,33 @@ std::map<std::string, std::string> GenerationConfig::Attributes() const {
   return a;
 }
 
+std::optional<Sample> PileSlideSample(const core::Scene& scene, const GenerationConfig& config,
+                                      core::Rng& rng) {
+  world::World world(scene,
+                     world::SizedForPile(config.pile.world, static_cast<int>(scene.objects.size())));
+  if (world.Settle().fault) return std::nullopt;
+  const core::State before = world.TrueState();
+  const int n = before.size();
+  const int moved = rng.UniformInt(n);
+  int support = core::kNoSupport;
+  if (n > 1 && rng.Bernoulli(config.support_probability)) {
+    support = rng.UniformInt(n - 1);
+    if (support >= moved) ++support;
+  }
+  const double angle = rng.UniformInt(12) * kPi / 6.0;
+  const world::ActionResult result = world.SlideAlong(angle, config.distance_m, support, moved);
+  if (!result.ok || result.fault) return std::nullopt;  // no free press point, or a fault
+  const std::vector<int> order = SlotOrder(before, moved, support);
+  return Sample{ToSlots(before, order),
+                ToSlots(world.TrueState(), order),
+                {angle, config.distance_m, support != core::kNoSupport}};
+}
+
 std::optional<Sample> SimSample(const GenerationConfig& config, long index) {
   core::Rng rng = core::Rng(config.seed).Fork(static_cast<uint64_t>(index));
   for (int attempt = 0; attempt < kAttempts; ++attempt) {
     const core::Scene scene = RandomPile(config.pile, rng, "sample");
-    world::World world(scene);
-    if (world.Settle().fault) continue;
-    const core::State before = world.TrueState();
-    const int n = before.size();
-    const int moved = rng.UniformInt(n);
-    int support = core::kNoSupport;
-    if (n > 1 && rng.Bernoulli(config.support_probability)) {
-      support = rng.UniformInt(n - 1);
-      if (support >= moved) ++support;
-    }
-    const double angle = rng.UniformInt(12) * kPi / 6.0;
-    const world::ActionResult result = world.SlideAlong(angle, config.distance_m, support, moved);
-    if (!result.ok || result.fault) continue;  // no free press point, or a fault: draw again
-    const std::vector<int> order = SlotOrder(before, moved, support);
-    return Sample{ToSlots(before, order),
-                  ToSlots(world.TrueState(), order),
-                  {angle, config.distance_m, support != core::kNoSupport}};
+    if (std::optional<Sample> sample = PileSlideSample(scene, config, rng)) return sample;
   }
   return std::nullopt;
 }
@@ -112,7 +118,8 @@ std::optional<Sample> SlideSuiteSample(const GenerationConfig& config, long inde
   const SlideFamily family = kSlideFamilies[index % std::size(kSlideFamilies)];
   for (int attempt = 0; attempt < kAttempts; ++attempt) {
     const core::Scene scene = SlidePile(family, PileConfig{}, rng, "sample");
-    world::World world(scene);
+    world::World world(scene, world::SizedForPile(config.pile.world,
+                                                  static_cast<int>(scene.objects.size())));
     if (world.Settle().fault) continue;
     const core::State before = world.TrueState();
     // Hold a box lying over the target, another box, or none.

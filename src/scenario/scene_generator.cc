@@ -68,7 +68,7 @@ bool RestsAsWritten(const core::Scene& scene, const PileConfig& config) {
   if (!Valid(scene)) return false;
   // Building the world costs more than settling it: size the solver to the pile being checked.
   const world::WorldConfig world =
-      world::SizedForSettling(config.world, static_cast<int>(scene.objects.size()));
+      world::SizedForPile(config.world, static_cast<int>(scene.objects.size()));
   const world::SettleReport settle = CheckStability(scene, world);
   return settle.stable && settle.max_shift_m <= config.rest_shift_m &&
          settle.max_tilt_deg <= config.rest_tilt_deg;

@@ -25,7 +25,7 @@ double Round(double x, double scale) { return std::round(x * scale) / scale; }
 
 Drift LeaveAlone(const core::Scene& scene, double seconds, const world::WorldConfig& config) {
   world::World world(scene,
-                     world::SizedForSettling(config, static_cast<int>(scene.objects.size())));
+                     world::SizedForPile(config, static_cast<int>(scene.objects.size())));
   const core::State before = world.TrueState();
   Drift drift;
   drift.fault = !world.Wait(seconds);

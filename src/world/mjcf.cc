@@ -43,64 +43,72 @@ std::string Rgba(const Rgb& c) {
   return fmt::format("{:.3f} {:.3f} {:.3f} 1", c[0] / 255.0, c[1] / 255.0, c[2] / 255.0);
 }
 
-}  // namespace
+// The robot's servos, from the hands' configuration.
+struct Servos {
+  Servo hand_xy, pusher_z, supporter_z, gripper_xyz, gripper_yaw, finger;
+};
 
-std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& table,
-                      const WorldConfig& config) {
-  // Geom groups: 0 boxes, 1 table and floor (both seen by the camera), 2 robot (never seen).
-  // Collision bits: contact_bits.h.
-  using namespace contact_bits;
-  const std::string box_bits =
-      fmt::format("contype=\"{}\" conaffinity=\"{}\"", kBoxes, kBoxOverTable);
-  const std::string robot_bits =
-      fmt::format("contype=\"{}\" conaffinity=\"{}\"", kRobot, kRobotAffinity);
-  constexpr double kTranslationArmature = 0.5;
-  constexpr double kFingertipMass = 0.05;
-  constexpr double kGripperMass = 0.3;
-  constexpr double kFingerMass = 0.05;
-  const double r = config.cell.hands.fingertip_radius_m;
-  const GripperConfig& g = config.cell.hands.gripper;
+constexpr double kTranslationArmature = 0.5;
+constexpr double kFingertipMass = 0.05;
+constexpr double kGripperMass = 0.3;
+constexpr double kFingerMass = 0.05;
 
+Servos MakeServos(const WorldConfig& config) {
   const double kp = config.hand_stiffness_n_per_m;
-  const Servo hand_xy{kp, kFingertipMass + kTranslationArmature, -40, 40};
-  const Servo pusher_z{kp, kFingertipMass + kTranslationArmature, -config.press_force_n, 100};
-  const Servo supporter_z{kp, kFingertipMass + kTranslationArmature, -40, 40};
-  const double gripper_inertia = kGripperMass + 2 * kFingerMass + kTranslationArmature;
-  const Servo gripper_xyz{kp, gripper_inertia, -150, 150};
-  const Servo gripper_yaw{50, 0.05, -20, 20};
-  const Servo finger{2000, kFingerMass + 0.1, -g.grip_force_n, g.grip_force_n};
+  const double fingertip = kFingertipMass + kTranslationArmature;
+  const double gripper = kGripperMass + 2 * kFingerMass + kTranslationArmature;
+  const double grip = config.cell.hands.gripper.grip_force_n;
+  return {.hand_xy = {kp, fingertip, -40, 40},
+          .pusher_z = {kp, fingertip, -config.press_force_n, 100},
+          .supporter_z = {kp, fingertip, -40, 40},
+          .gripper_xyz = {kp, gripper, -150, 150},
+          .gripper_yaw = {50, 0.05, -20, 20},
+          .finger = {2000, kFingerMass + 0.1, -grip, grip}};
+}
 
-  std::string xml;
-  xml += "<mujoco model=\"clutterpick\">\n";
-  xml += "  <compiler angle=\"radian\" inertiafromgeom=\"true\"/>\n";
+// The compiler, the solver, the contacts' defaults and the preallocated sizes.
+std::string OptionsXml(const WorldConfig& config) {
+  std::string xml = "  <compiler angle=\"radian\" inertiafromgeom=\"true\"/>\n";
   xml += fmt::format(
       "  <option timestep=\"{}\" integrator=\"Euler\" cone=\"elliptic\" impratio=\"{}\" "
-      "iterations=\"100\" tolerance=\"1e-10\" noslip_iterations=\"{}\"/>\n",
-      config.timestep_s, config.impratio, config.noslip_iterations);
+      "iterations=\"{}\" tolerance=\"{}\" noslip_iterations=\"{}\" jacobian=\"{}\"/>\n",
+      config.timestep_s, config.impratio, config.solver_iterations, config.solver_tolerance,
+      config.noslip_iterations, config.sparse_solver ? "sparse" : "auto");
   xml += fmt::format("  <default><geom solref=\"{} 1\" solimp=\"{} {} 0.001\"/></default>\n",
                      config.contact_timeconst_s, config.contact_impedance[0],
                      config.contact_impedance[1]);
   xml += fmt::format("  <size nconmax=\"{}\" njmax=\"{}\"/>\n", config.max_contacts,
                      config.max_constraint_rows);
-  xml += "  <worldbody>\n";
-  xml += fmt::format(
+  return xml;
+}
+
+// The floor and the table top: a plane (contact bit 4, which the robot and only the boxes over
+// the table accept: World::Impl::UpdateTableContacts), or one box geom.
+std::string FloorAndTableXml(const core::Table& table, const WorldConfig& config) {
+  std::string xml = fmt::format(
       "    <geom name=\"floor\" type=\"plane\" size=\"10 10 0.1\" pos=\"0 0 -0.75\" group=\"1\" "
       "friction=\"0.8 0.005 0.0001\" rgba=\"{}\"/>\n",
       Rgba(kFloorColor));
-  // The table top: a plane (contact bit 4, which the robot and only the boxes over the table
-  // accept: World::Impl::UpdateTableContacts), or one box geom.
   if (config.table_top == TableTop::kPlane) {
     xml += fmt::format(
         "    <geom name=\"table\" type=\"plane\" size=\"{} {} 0.1\" group=\"1\" contype=\"{}\" "
         "conaffinity=\"0\" friction=\"{} 0.005 0.0001\" rgba=\"{}\"/>\n",
-        0.5 * table.size.x(), 0.5 * table.size.y(), kTablePlane, table.friction, Rgba(kTableColor));
+        0.5 * table.size.x(), 0.5 * table.size.y(), contact_bits::kTablePlane, table.friction,
+        Rgba(kTableColor));
   } else {
     xml += fmt::format(
         "    <geom name=\"table\" type=\"box\" size=\"{} {} 0.025\" pos=\"0 0 -0.025\" "
         "group=\"1\" friction=\"{} 0.005 0.0001\" rgba=\"{}\"/>\n",
         0.5 * table.size.x(), 0.5 * table.size.y(), table.friction, Rgba(kTableColor));
   }
+  return xml;
+}
 
+// Each box a free body "obj<i>" (State order) with one box geom of the same name.
+std::string BoxesXml(const std::vector<core::Box>& boxes) {
+  const std::string bits = fmt::format("contype=\"{}\" conaffinity=\"{}\"", contact_bits::kBoxes,
+                                       contact_bits::kBoxOverTable);
+  std::string xml;
   for (size_t i = 0; i < boxes.size(); ++i) {
     const core::Box& b = boxes[i];
     xml += fmt::format(
@@ -110,76 +118,110 @@ std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& ta
         "friction=\"{9} 0.005 0.0001\" group=\"0\" {11} rgba=\"{10}\"/>\n"
         "    </body>\n",
         i, b.pos.x(), b.pos.y(), b.pos.z(), b.yaw, 0.5 * b.size.x(), 0.5 * b.size.y(),
-        0.5 * b.size.z(), b.mass, b.friction, Rgba(ObjectColor(static_cast<int>(i))), box_bits);
+        0.5 * b.size.z(), b.mass, b.friction, Rgba(ObjectColor(static_cast<int>(i))), bits);
   }
+  return xml;
+}
 
-  // Two fingertips, each a sphere on three servoed slide joints (x, y, z); they differ only in
-  // the vertical servo (the pusher's presses with a bounded force).
-  const std::pair<std::string, Servo> fingertips[] = {{"pusher", pusher_z},
-                                                      {"supporter", supporter_z}};
-  for (const auto& [hand, z] : fingertips) {
-    xml += fmt::format("    <body name=\"{}\" pos=\"0 0 0\">\n", hand);
-    xml += "      " + Joint(hand + "_x", "slide", "1 0 0", hand_xy, kTranslationArmature) + "\n";
-    xml += "      " + Joint(hand + "_y", "slide", "0 1 0", hand_xy, kTranslationArmature) + "\n";
-    xml += "      " + Joint(hand + "_z", "slide", "0 0 1", z, kTranslationArmature) + "\n";
-    xml += fmt::format(
-        "      <geom name=\"{}\" type=\"sphere\" size=\"{}\" mass=\"{}\" friction=\"{} 0.005 "
-        "0.0001\" group=\"2\" {} rgba=\"0.9 0.9 0.9 1\"/>\n",
-        hand, r, kFingertipMass, config.fingertip_friction, robot_bits);
-    xml += "    </body>\n";
-  }
+const std::string& RobotBits() {
+  static const std::string bits = fmt::format("contype=\"{}\" conaffinity=\"{}\"",
+                                              contact_bits::kRobot, contact_bits::kRobotAffinity);
+  return bits;
+}
 
-  // The parallel gripper: x, y, z, yaw, and two fingers sliding along the closing axis (local x).
-  // The body frame sits at the pads' centre height.
-  xml += "    <body name=\"gripper\" pos=\"0 0 0\">\n";
+// Two fingertips, each a sphere on three servoed slide joints (x, y, z); they differ only in
+// the vertical servo (the pusher's presses with a bounded force).
+std::string FingertipXml(const std::string& hand, const Servo& xy, const Servo& z,
+                         const WorldConfig& config) {
+  std::string xml = fmt::format("    <body name=\"{}\" pos=\"0 0 0\">\n", hand);
+  xml += "      " + Joint(hand + "_x", "slide", "1 0 0", xy, kTranslationArmature) + "\n";
+  xml += "      " + Joint(hand + "_y", "slide", "0 1 0", xy, kTranslationArmature) + "\n";
+  xml += "      " + Joint(hand + "_z", "slide", "0 0 1", z, kTranslationArmature) + "\n";
+  xml += fmt::format(
+      "      <geom name=\"{}\" type=\"sphere\" size=\"{}\" mass=\"{}\" friction=\"{} 0.005 "
+      "0.0001\" group=\"2\" {} rgba=\"0.9 0.9 0.9 1\"/>\n",
+      hand, config.cell.hands.fingertip_radius_m, kFingertipMass, config.fingertip_friction,
+      RobotBits());
+  return xml + "    </body>\n";
+}
+
+// The parallel gripper: x, y, z, yaw, and two fingers sliding along the closing axis (local x).
+// The body frame sits at the pads' centre height.
+std::string GripperXml(const Servos& servos, const GripperConfig& g) {
+  std::string xml = "    <body name=\"gripper\" pos=\"0 0 0\">\n";
   xml += fmt::format(
       "      <inertial pos=\"0 0 0.1\" mass=\"{}\" diaginertia=\"0.002 0.002 0.002\"/>\n",
       kGripperMass);
-  xml += "      " + Joint("gripper_x", "slide", "1 0 0", gripper_xyz, kTranslationArmature) + "\n";
-  xml += "      " + Joint("gripper_y", "slide", "0 1 0", gripper_xyz, kTranslationArmature) + "\n";
-  xml += "      " + Joint("gripper_z", "slide", "0 0 1", gripper_xyz, kTranslationArmature) + "\n";
-  xml += "      " + Joint("gripper_yaw", "hinge", "0 0 1", gripper_yaw, 0.05) + "\n";
+  const Servo& xyz = servos.gripper_xyz;
+  xml += "      " + Joint("gripper_x", "slide", "1 0 0", xyz, kTranslationArmature) + "\n";
+  xml += "      " + Joint("gripper_y", "slide", "0 1 0", xyz, kTranslationArmature) + "\n";
+  xml += "      " + Joint("gripper_z", "slide", "0 0 1", xyz, kTranslationArmature) + "\n";
+  xml += "      " + Joint("gripper_yaw", "hinge", "0 0 1", servos.gripper_yaw, 0.05) + "\n";
   const double finger_center_z = 0.5 * g.finger_height_m - 0.5 * g.pad_height_m;
   for (const char* side : {"a", "b"}) {
     xml += fmt::format("      <body name=\"finger_{}\" pos=\"0 0 0\">\n", side);
-    xml += "        " + Joint(fmt::format("finger_{}", side), "slide", "1 0 0", finger, 0.1) + "\n";
+    xml += "        " +
+           Joint(fmt::format("finger_{}", side), "slide", "1 0 0", servos.finger, 0.1) + "\n";
     xml += fmt::format(
         "        <geom name=\"finger_{}\" type=\"box\" size=\"{} {} {}\" pos=\"0 0 {}\" "
         "mass=\"{}\" friction=\"1.0 0.005 0.0001\" group=\"2\" {} rgba=\"0.3 0.3 0.3 1\"/>\n",
         side, 0.5 * g.finger_thickness_m, 0.5 * g.pad_width_m, 0.5 * g.finger_height_m,
-        finger_center_z, kFingerMass, robot_bits);
+        finger_center_z, kFingerMass, RobotBits());
     xml += "      </body>\n";
   }
-  xml += "    </body>\n";
-  xml += "  </worldbody>\n";
+  return xml + "    </body>\n";
+}
 
-  // A soft "sticky pad" between the pusher and each box, off until a slide presses on it: it
-  // stands for a high-friction fingertip that does not slip (a soft weld is allowed:
-  // docs/decisions.md).
-  xml += "  <equality>\n";
-  for (size_t i = 0; i < boxes.size(); ++i) {
+// A soft "sticky pad" between the pusher and each box, off until a slide presses on it: it
+// stands for a high-friction fingertip that does not slip (a soft weld is allowed:
+// docs/decisions.md).
+std::string PadsXml(size_t boxes) {
+  std::string xml = "  <equality>\n";
+  for (size_t i = 0; i < boxes; ++i) {
     xml += fmt::format(
         "    <connect name=\"pad{0}\" body1=\"pusher\" body2=\"obj{0}\" anchor=\"0 0 0\" "
         "active=\"false\" solref=\"0.005 1\"/>\n",
         i);
   }
-  xml += "  </equality>\n";
+  return xml + "  </equality>\n";
+}
 
-  xml += "  <actuator>\n";
-  for (const auto& [hand, z] : fingertips) {
-    xml += Actuator(hand + "_x", hand_xy);
-    xml += Actuator(hand + "_y", hand_xy);
-    xml += Actuator(hand + "_z", z);
+std::string ActuatorsXml(const Servos& servos) {
+  std::string xml = "  <actuator>\n";
+  for (const auto& [hand, z] :
+       {std::pair{"pusher", servos.pusher_z}, std::pair{"supporter", servos.supporter_z}}) {
+    xml += Actuator(std::string(hand) + "_x", servos.hand_xy);
+    xml += Actuator(std::string(hand) + "_y", servos.hand_xy);
+    xml += Actuator(std::string(hand) + "_z", z);
   }
-  xml += Actuator("gripper_x", gripper_xyz);
-  xml += Actuator("gripper_y", gripper_xyz);
-  xml += Actuator("gripper_z", gripper_xyz);
-  xml += Actuator("gripper_yaw", gripper_yaw);
-  xml += Actuator("finger_a", finger);
-  xml += Actuator("finger_b", finger);
-  xml += "  </actuator>\n";
-  xml += "</mujoco>\n";
-  return xml;
+  xml += Actuator("gripper_x", servos.gripper_xyz);
+  xml += Actuator("gripper_y", servos.gripper_xyz);
+  xml += Actuator("gripper_z", servos.gripper_xyz);
+  xml += Actuator("gripper_yaw", servos.gripper_yaw);
+  xml += Actuator("finger_a", servos.finger);
+  xml += Actuator("finger_b", servos.finger);
+  return xml + "  </actuator>\n";
+}
+
+}  // namespace
+
+// Geom groups: 0 boxes, 1 table and floor (both seen by the camera), 2 robot (never seen).
+// Collision bits: contact_bits.h.
+std::string BuildMjcf(const std::vector<core::Box>& boxes, const core::Table& table,
+                      const WorldConfig& config) {
+  const Servos servos = MakeServos(config);
+  std::string xml = "<mujoco model=\"clutterpick\">\n";
+  xml += OptionsXml(config);
+  xml += "  <worldbody>\n";
+  xml += FloorAndTableXml(table, config);
+  xml += BoxesXml(boxes);
+  xml += FingertipXml("pusher", servos.hand_xy, servos.pusher_z, config);
+  xml += FingertipXml("supporter", servos.hand_xy, servos.supporter_z, config);
+  xml += GripperXml(servos, config.cell.hands.gripper);
+  xml += "  </worldbody>\n";
+  xml += PadsXml(boxes.size());
+  xml += ActuatorsXml(servos);
+  return xml + "</mujoco>\n";
 }
 
 }  // namespace clutterpick::world

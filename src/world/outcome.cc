@@ -41,7 +41,7 @@ ActionResult World::Impl::Rejected(const std::string& reason) const {
 ActionResult World::Impl::Finish(const core::State& before, double t0, bool ok,
                                  const std::string& reason) {
   ParkRobot();
-  if (!fault) SettleBoxes(0.2);
+  if (!fault) SettleBoxes(config.action_settle_min_s);
   Sync();
   ActionResult result = Outcome(before);
   result.ok = ok && !fault;

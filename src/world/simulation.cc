@@ -148,28 +148,33 @@ double World::Impl::AngularSpeed(int i) const {
   return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-// Runs until every box is slower than the threshold for 50 ms (at least `min_s`, at most the
-// configured limit). Returns whether it came to rest; false also on a fault.
 // Steps until every box is at rest (true) or the time limit passes (false); `give_up`, when
 // set, is asked every few steps and ends the settling early (false) when it says so.
 bool World::Impl::SettleBoxes(double min_s, const std::function<bool()>& give_up) {
-  const int needed = static_cast<int>(std::ceil(0.05 / m->opt.timestep));
-  const double angular_limit = 0.02;  // rad/s
-  int quiet = 0;
   const int steps = static_cast<int>(std::ceil(config.settle_max_s / m->opt.timestep));
   const int min_steps = static_cast<int>(std::ceil(min_s / m->opt.timestep));
+  int quiet = 0;
   for (int k = 0; k < steps; ++k) {
     if (!Step()) return false;
-    bool at_rest = true;
-    for (size_t i = 0; i < boxes.size() && at_rest; ++i) {
-      at_rest = removed[i] ||
-                (LinearSpeed(i) < config.settle_speed_mps && AngularSpeed(i) < angular_limit);
-    }
-    quiet = at_rest ? quiet + 1 : 0;
-    if (quiet >= needed && k >= min_steps) return true;
+    quiet = BoxesAtRest() ? quiet + 1 : 0;
+    if (quiet >= QuietSteps() && k >= min_steps) return true;
     if (give_up && k % 10 == 0 && give_up()) return false;
   }
   return false;
+}
+
+// Every box in the workspace slower than the settling thresholds.
+bool World::Impl::BoxesAtRest() const {
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    if (removed[i]) continue;
+    if (LinearSpeed(i) >= config.settle_speed_mps || AngularSpeed(i) >= config.settle_turn_rad_s)
+      return false;
+  }
+  return true;
+}
+
+int World::Impl::QuietSteps() const {
+  return static_cast<int>(std::ceil(config.settle_quiet_s / m->opt.timestep));
 }
 
 Vec3 World::Impl::BoxPos(int i) const {
@@ -322,7 +327,7 @@ SettleReport World::Settle(bool stop_when_unstable) {
       return false;
     };
   }
-  report.settled = w.SettleBoxes(0.3, unstable);
+  report.settled = w.SettleBoxes(w.config.scene_settle_min_s, unstable);
   w.Sync();
   report.fault = w.fault;
   const core::State after = w.State();
@@ -348,6 +353,66 @@ bool World::Wait(double seconds) {
   return ok;
 }
 
+namespace {
+
+template <typename T>
+std::vector<T> Copied(const T* data, int n) {
+  return std::vector<T>(data, data + n);
+}
+
+template <typename T>
+void CopyBack(const std::vector<T>& from, T* to) {
+  std::copy(from.begin(), from.end(), to);
+}
+
+}  // namespace
+
+WorldCheckpoint World::Save() const {
+  const Impl& w = *impl_;
+  const mjModel* m = w.m;
+  const mjData* d = w.d;
+  WorldCheckpoint c;
+  c.time = d->time;
+  c.qpos = Copied(d->qpos, m->nq);
+  c.qvel = Copied(d->qvel, m->nv);
+  c.act = Copied(d->act, m->na);
+  c.ctrl = Copied(d->ctrl, m->nu);
+  c.qacc_warmstart = Copied(d->qacc_warmstart, m->nv);
+  c.qfrc_applied = Copied(d->qfrc_applied, m->nv);
+  c.xfrc_applied = Copied(d->xfrc_applied, 6 * m->nbody);
+  // MuJoCo 2.2 keeps the pads' switches and anchors in the model.
+  c.eq_data = Copied(m->eq_data, mjNEQDATA * m->neq);
+  c.eq_active = Copied(m->eq_active, m->neq);
+  for (int k = 0; k < mjNWARNING; ++k) c.warnings.push_back(d->warning[k].number);
+  c.removed = w.removed;
+  c.fault = w.fault;
+  return c;
+}
+
+void World::Restore(const WorldCheckpoint& c) {
+  Impl& w = *impl_;
+  mjData* d = w.d;
+  if (c.qpos.size() != static_cast<size_t>(w.m->nq) || c.removed.size() != w.boxes.size()) {
+    throw std::logic_error("World::Restore: a checkpoint of another world");
+  }
+  d->time = c.time;
+  CopyBack(c.qpos, d->qpos);
+  CopyBack(c.qvel, d->qvel);
+  CopyBack(c.act, d->act);
+  CopyBack(c.ctrl, d->ctrl);
+  CopyBack(c.qacc_warmstart, d->qacc_warmstart);
+  CopyBack(c.qfrc_applied, d->qfrc_applied);
+  CopyBack(c.xfrc_applied, d->xfrc_applied);
+  CopyBack(c.eq_data, w.m->eq_data);
+  CopyBack(c.eq_active, w.m->eq_active);
+  for (int k = 0; k < mjNWARNING; ++k) d->warning[k].number = c.warnings[k];
+  w.warnings_seen = 0;
+  for (int number : c.warnings) w.warnings_seen += number;
+  w.removed = c.removed;
+  w.fault = c.fault;
+  w.Sync();
+}
+
 core::State World::TrueState() const { return impl_->State(); }
 
 ObjectReport World::Report(int object) const { return impl_->Report(object); }
@@ -356,9 +421,17 @@ std::optional<GraspPose> World::NominalGraspPose(int object) const {
   return NominalGraspPoseOf(impl_->State().objects.at(object), impl_->config.cell.hands.gripper);
 }
 
-WorldConfig SizedForSettling(WorldConfig config, int boxes) {
+WorldConfig SizedForPile(WorldConfig config, int boxes) {
   config.max_constraint_rows = std::min(config.max_constraint_rows, 300 + 100 * boxes);
   config.max_contacts = std::min(config.max_contacts, 100 + 40 * boxes);
+  return config;
+}
+
+WorldConfig FixedPhaseWorld(WorldConfig config) {
+  config.sparse_solver = false;
+  config.scene_settle_min_s = 0.3;
+  config.action_settle_min_s = 0.2;
+  config.phases_end_at_rest = false;
   return config;
 }
 

@@ -11,6 +11,8 @@
 #include <functional>
 #include <numbers>
 #include <stdexcept>
+#include <string>
+#include <variant>
 
 #include <fmt/format.h>
 #include <mujoco/mujoco.h>
@@ -125,6 +127,9 @@ struct World::Impl {
   // Steps until every box is at rest (true) or the time limit passes (false); `give_up`, when
   // set, is asked every few steps and ends the settling early (false) when it says so.
   bool SettleBoxes(double min_s, const std::function<bool()>& give_up = {});
+  bool BoxesAtRest() const;
+  // Steps the boxes must stay at rest for to count as settled.
+  int QuietSteps() const;
 
   // --- reading the state -------------------------------------------------------------------------
 
@@ -166,6 +171,50 @@ struct World::Impl {
   std::optional<std::pair<Vec3, Vec2>> SupportPoint(int k, const Vec2& direction) const;
   std::optional<Vec3> PressPoint(int s, const Vec2& direction, double distance,
                                  const std::optional<Vec3>& supporter) const;
+
+  // --- the actions' stages (controllers.cc) -----------------------------------------------------
+
+  // Counts the steps for which `condition` and the boxes' rest have held together; true once
+  // they have held as long as settling asks.
+  std::function<bool()> AtRestWhile(std::function<bool()> condition);
+
+  // A slide checked and its contacts planned: the slid and the held box (or core::kNoSupport),
+  // the direction and length, where the supporter starts and the face's outward normal, and
+  // where the pusher presses.
+  struct SlidePlan {
+    int slid = 0;
+    int support = core::kNoSupport;
+    Vec2 direction = Vec2::Zero();
+    double distance_m = 0.0;
+    std::optional<std::pair<Vec3, Vec2>> support_contact;
+    Vec3 press = Vec3::Zero();
+  };
+  std::variant<SlidePlan, std::string> PlanSlide(double angle_rad, double distance_m, int support,
+                                                 int slid) const;
+  // The stages of a slide, each false on a fault.
+  bool ApproachSupporter(const SlidePlan& plan);
+  bool PressDown(const SlidePlan& plan, Vec3* below);
+  void AnchorPad(int slid);
+  bool PushAlong(const SlidePlan& plan, const Vec3& below);
+  bool Withdraw(const SlidePlan& plan);
+
+  // A pick-up checked: the box, the jaws' pose, the box's geometry before, where the gripper
+  // starts, how far apart its fingers are and the height the pads come down to.
+  struct GraspPlan {
+    int object = 0;
+    GraspPose pose;
+    core::YawBox box;
+    Vec3 start = Vec3::Zero();
+    double finger_offset = 0.0;
+    double z_goal = 0.0;
+  };
+  std::variant<GraspPlan, std::string> PlanGrasp(int object,
+                                                 const std::optional<GraspPose>& grasp_pose,
+                                                 bool is_grasp) const;
+  // The stages of a pick-up, each false on a fault.
+  bool DescendGripper(const GraspPlan& plan, int* collided);
+  bool CloseFingers();
+  bool LiftGripper();
 
   // --- the outcome of an action ---------------------------------------------------------------
 

@@ -320,3 +320,110 @@ TEST(WorldTest, SameSceneSameOutcome) {
 
 }  // namespace
 }  // namespace clutterpick::world
+
+namespace clutterpick::world {
+namespace {
+
+// MuJoCo recomputes what it derives from the restored state, which rounds differently in the
+// last bits; nothing physical can differ by a nanometre.
+TEST(CheckpointTest, ARestoredWorldGoesOnAsTheSavedOneDid) {
+  World fresh(SmallBoxOnLargeTarget());
+  fresh.Settle();
+  const ActionResult expected = fresh.Slide({3, 0.03, 1});
+
+  World world(SmallBoxOnLargeTarget());
+  world.Settle();
+  const WorldCheckpoint settled = world.Save();
+  const core::State at_rest = world.TrueState();
+  world.Slide({11, 0.03, core::kNoSupport});  // another slide first, then back to the start
+  world.Restore(settled);
+  EXPECT_EQ(world.TrueState().objects[1].pos, at_rest.objects[1].pos);  // the state itself
+  const ActionResult slid = world.Slide({3, 0.03, 1});
+  ASSERT_TRUE(slid.ok) << slid.reason;
+  for (size_t i = 0; i < slid.objects.size(); ++i) {
+    EXPECT_LT((slid.objects[i].pos - expected.objects[i].pos).norm(), 1e-9) << i;
+    EXPECT_NEAR(slid.objects[i].yaw, expected.objects[i].yaw, 1e-9) << i;
+  }
+  EXPECT_EQ(slid.sim_time_s, expected.sim_time_s);
+}
+
+TEST(SettleTest, APileAtRestIsDoneOnceItHasStayedStillForTheQuietTime) {
+  const core::Scene scene = MakeScene({MakeBox("t", {0.10, 0.08, 0.04}, {0, 0, 0.02})});
+  World world(scene);
+  const SettleReport report = world.Settle();
+  EXPECT_TRUE(report.stable);
+  const WorldConfig& config = world.config();
+  EXPECT_LE(world.sim_time_s(), config.scene_settle_min_s + config.settle_quiet_s + 0.01);
+  // The fixed-phase world waits its 0.3 s whatever the pile does.
+  World fixed(scene, FixedPhaseWorld());
+  EXPECT_TRUE(fixed.Settle().stable);
+  EXPECT_GE(fixed.sim_time_s(), 0.3);
+}
+
+TEST(SettleTest, ABoxDroppedOntoTheTableIsNotAtRestUntilItHasLanded) {
+  // 5 cm above the table: it lands after sqrt(2 h / g) = 0.10 s, and then comes to rest.
+  World world(MakeScene({MakeBox("t", {0.10, 0.08, 0.04}, {0, 0, 0.07})}));
+  const SettleReport report = world.Settle();
+  EXPECT_TRUE(report.settled);
+  EXPECT_GE(world.sim_time_s(), std::sqrt(2 * 0.05 / 9.81));
+  EXPECT_NEAR(world.TrueState().objects[0].pos.z(), 0.02, 0.0005);
+  const Vec3 rest = world.TrueState().objects[0].pos;
+  ASSERT_TRUE(world.Wait(1.0));
+  EXPECT_LT((world.TrueState().objects[0].pos - rest).norm(), 1e-4);
+}
+
+TEST(SlideTest, ASlideEndsOnceThePileHasComeToRest) {
+  const core::Scene scene = MakeScene({MakeBox("t", {0.10, 0.08, 0.04}, {0, 0, 0.02}, 0.2)});
+  World world(scene);
+  ASSERT_TRUE(world.Settle().stable);
+  const Vec3 start = world.TrueState().objects[0].pos;
+  const ActionResult result = world.Slide({0, 0.03, core::kNoSupport});
+  ASSERT_TRUE(result.ok) << result.reason;
+  const Vec3 end = world.TrueState().objects[0].pos;
+  EXPECT_NEAR((end - start).x(), 0.03, 0.0005);
+  // At rest when the slide ends: a second of waiting does not move it.
+  ASSERT_TRUE(world.Wait(1.0));
+  EXPECT_LT((world.TrueState().objects[0].pos - end).norm(), 1e-4);
+  // ... and sooner than with the fixed phase times: 0.6 s of sliding and at least 0.3 s more.
+  World fixed(scene, FixedPhaseWorld());
+  fixed.Settle();
+  const ActionResult fixed_result = fixed.Slide({0, 0.03, core::kNoSupport});
+  EXPECT_LT(result.sim_time_s, fixed_result.sim_time_s - 0.3);
+  EXPECT_GE(result.sim_time_s, 0.6);
+}
+
+// The scenes of the tests above, slid with and without the fixed phase times: every box ends
+// where it did, within the slide's tracking tolerance (docs/decisions.md, "Servo tracking").
+TEST(FixedPhaseTest, TheWorldsScenesEndAsInTheFixedPhaseWorld) {
+  const core::Scene lone = MakeScene({MakeBox("t", {0.10, 0.08, 0.04}, {0, 0, 0.02}, 0.2)});
+  core::Scene board = MakeScene({MakeBox("t", {0.10, 0.10, 0.04}, {-0.06, 0, 0.02}),
+                                 MakeBox("n", {0.10, 0.10, 0.04}, {0.05, 0, 0.02}),
+                                 MakeBox("b", {0.20, 0.17, 0.03}, {0.04, 0, 0.055})});
+  board.objects[2].mass = 0.3;
+  const std::vector<std::pair<core::Scene, core::Slide>> cases = {
+      {lone, {0, 0.03, core::kNoSupport}},
+      {lone, {5, 0.03, core::kNoSupport}},
+      {lone, {11, 0.03, core::kNoSupport}},
+      {SmallBoxOnLargeTarget(), {0, 0.03, 1}},
+      {SmallBoxOnLargeTarget(), {4, 0.03, 1}},
+      {SmallBoxOnLargeTarget(), {2, 0.03, 1}},
+      {SmallBoxOnLargeTarget(), {0, 0.03, core::kNoSupport}},
+      {board, {8, 0.07, 2}},
+  };
+  for (const auto& [scene, slide] : cases) {
+    World fast(scene);
+    World fixed(scene, FixedPhaseWorld());
+    fast.Settle();
+    fixed.Settle();
+    const ActionResult a = fast.Slide(slide);
+    const ActionResult b = fixed.Slide(slide);
+    ASSERT_EQ(a.ok, b.ok);
+    for (size_t i = 0; i < a.objects.size(); ++i) {
+      EXPECT_LT((a.objects[i].pos - b.objects[i].pos).norm(), 0.0005)
+          << "box " << i << ", direction " << slide.direction << ", support " << slide.support;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace clutterpick::world

@@ -11,7 +11,7 @@
 namespace clutterpick::physics {
 
 // The oracle transition model: the MuJoCo world built from the particle's state, settled, and
-// the slide carried out by the fingertips. Slow (about 0.1 s a prediction), exact up to the
+// the slide carried out by the fingertips. Slow (tens of ms a prediction), exact up to the
 // world's own physics. It lives beside the world, so that the modules that reason about the
 // pile (perception, model, planner, agent) never link the simulator; the apps hand it to them
 // as a model::TransitionModel.
@@ -25,15 +25,17 @@ std::unique_ptr<model::TransitionModel> LoadTransitionModel(
 
 class PhysicsModel final : public model::TransitionModel {
  public:
-  explicit PhysicsModel(const world::WorldConfig& config = {}) : config_(config) {}
+  explicit PhysicsModel(const world::WorldConfig& config = {});
   std::string name() const override { return "physics"; }
-  // A world per particle: nothing of `ws` is used.
+  // A world per particle, settled once and kept (per thread, the 32 most recent particles), each
+  // slide starting from its settled state: nothing of `ws` is used.
   void PredictSlotsInto(const std::vector<core::State>& slots,
                         const std::vector<model::SlideAction>& actions, core::Rng* noise,
                         model::Workspace& ws, std::vector<core::State>* out) const override;
 
  private:
   world::WorldConfig config_;
+  unsigned long id_;  // which model's kept worlds are this model's (a copy shares them)
 };
 
 }  // namespace clutterpick::physics

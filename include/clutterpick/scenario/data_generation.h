@@ -45,6 +45,11 @@ struct GenerationConfig {
 // sim: a random pile, one box moved 3 cm in one of 12 directions while another is held (or
 // not), states read from the simulator. Deterministic in (seed, index).
 std::optional<Sample> SimSample(const GenerationConfig& config, long index);
+// The sim sample of one pile, in a world as config.pile.world: settled, then a box drawn from
+// `rng` slid in a drawn direction while another is held (or not); nothing when the slide could
+// not be done or the simulation faulted.
+std::optional<Sample> PileSlideSample(const core::Scene& scene, const GenerationConfig& config,
+                                      core::Rng& rng);
 // slide: a slide-suite pile (SlidePile, the families in turn), the target moved 3 cm in
 // one of the planner's 16 directions while a box over it is held (in four fifths of the held
 // share), another box is held, or none; states read from the simulator.

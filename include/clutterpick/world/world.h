@@ -35,6 +35,12 @@ struct WorldConfig {
   std::array<double, 2> contact_impedance = {0.95, 0.99};  // solimp's dmin and dmax
   double impratio = 10.0;
   int noslip_iterations = 0;
+  // MuJoCo's Newton solver: its tolerance and iteration limit, and sparse matrices (the same
+  // equations, factored without the zeros between the boxes' and the hands' joints);
+  // docs/decisions.md, "The solver".
+  double solver_tolerance = 1e-10;
+  int solver_iterations = 100;
+  bool sparse_solver = true;
   // MuJoCo 2.2 preallocates its solver: dense matrices grow with the square of the row limit.
   int max_contacts = 500;
   int max_constraint_rows = 1500;
@@ -46,17 +52,31 @@ struct WorldConfig {
   double hand_stiffness_n_per_m = 5000.0;  // position-servo gain of the fingertips and gripper
   double slide_speed_mps = 0.05;
   double approach_speed_mps = 0.05;
-  double settle_speed_mps = 1e-3;  // boxes are settled when every one moves slower than this
+  double settle_speed_mps = 1e-3;   // boxes are settled when every one moves slower than this
+  double settle_turn_rad_s = 0.02;  // ... and turns slower than this
+  double settle_quiet_s = 0.05;     // ... for this long
   double settle_max_s = 4.0;
+  // Least settling time of a new scene and after an action (at rest earlier is not yet done).
+  double scene_settle_min_s = 0.05;
+  double action_settle_min_s = 0.0;
+  // A slide's phases end when what they wait for has happened (the pusher pressing, the pile at
+  // rest at the path's end, the hands clear); false: each runs its fixed time, as before
+  // 2026-12-25 (docs/decisions.md, "Phases that end at rest").
+  bool phases_end_at_rest = true;
   double unstable_shift_m = 0.005;  // settling a scene may move boxes this much ...
   double unstable_tilt_deg = 5.0;   // ... and tilt them this much
   cell::CellConfig cell;            // the hands, the camera and the rules of a collapse
 };
 
-// `config` with MuJoCo's solver limits sized for `boxes` boxes settling with the hands parked.
-// MuJoCo 2.2 zeroes solver memory that grows with the square of the row limit, so a world
-// built only to check a small pile's stability is several times cheaper this way.
-WorldConfig SizedForSettling(WorldConfig config, int boxes);
+// `config` with MuJoCo's solver limits sized for a pile of `boxes` boxes and the hands at work.
+// MuJoCo 2.2 zeroes solver memory that grows with the square of the row limit, so a world of a
+// small pile is several times cheaper to build this way.
+WorldConfig SizedForPile(WorldConfig config, int boxes);
+
+// The world as it was before 2026-12-25: dense solver, fixed phase times, settling for at least
+// 0.3 s (a scene) and 0.2 s (after an action), the solver sized for the largest pile. Kept to
+// check that the faster world gives the same outcomes (docs/benchmarks.md).
+WorldConfig FixedPhaseWorld(WorldConfig config = {});
 
 // Pose of one object after an action, as `simulate --json` prints it.
 struct ObjectReport {
@@ -93,6 +113,17 @@ struct SettleReport {
 // settling (largest tilt 3.0 deg)"; empty when the pile is stable. `ids` in State order.
 std::string DescribeInstability(const SettleReport& report, const std::vector<std::string>& ids);
 
+// What the simulation's next steps depend on, to come back to (World::Save, World::Restore):
+// one settled pile slid many ways. Restored, a world goes on exactly as the one saved did.
+struct WorldCheckpoint {
+  double time = 0.0;
+  std::vector<double> qpos, qvel, act, ctrl, qacc_warmstart, qfrc_applied, xfrc_applied, eq_data;
+  std::vector<unsigned char> eq_active;
+  std::vector<int> warnings;
+  std::vector<bool> removed;
+  std::optional<std::string> fault;
+};
+
 // The robot cell: a MuJoCo simulation of the pile, two fingertips, a parallel gripper and an
 // RGB-D camera. It is the planner's *world*; only its camera images may reach perception.
 // Objects are indexed in State order (target first; see core::TargetFirstOrder).
@@ -124,6 +155,10 @@ class World {
 
   // Lets the world run with the hands parked; false on a simulation fault.
   bool Wait(double seconds);
+
+  // The state now, and back to a state saved from this world (the same scene and config).
+  WorldCheckpoint Save() const;
+  void Restore(const WorldCheckpoint& checkpoint);
 
   // The simulator's true state; for evaluation, datasets and tests, never for the planner.
   core::State TrueState() const;
