@@ -84,8 +84,8 @@ std::map<std::string, std::string> GenerationConfig::Attributes() const {
 
 std::optional<Sample> PileSlideSample(const core::Scene& scene, const GenerationConfig& config,
                                       core::Rng& rng) {
-  world::World world(scene,
-                     world::SizedForPile(config.pile.world, static_cast<int>(scene.objects.size())));
+  world::World world(
+      scene, world::SizedForPile(config.pile.world, static_cast<int>(scene.objects.size())));
   if (world.Settle().fault) return std::nullopt;
   const core::State before = world.TrueState();
   const int n = before.size();
@@ -118,8 +118,8 @@ std::optional<Sample> SlideSuiteSample(const GenerationConfig& config, long inde
   const SlideFamily family = kSlideFamilies[index % std::size(kSlideFamilies)];
   for (int attempt = 0; attempt < kAttempts; ++attempt) {
     const core::Scene scene = SlidePile(family, PileConfig{}, rng, "sample");
-    world::World world(scene, world::SizedForPile(config.pile.world,
-                                                  static_cast<int>(scene.objects.size())));
+    world::World world(
+        scene, world::SizedForPile(config.pile.world, static_cast<int>(scene.objects.size())));
     if (world.Settle().fault) continue;
     const core::State before = world.TrueState();
     // Hold a box lying over the target, another box, or none.
