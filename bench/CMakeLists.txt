@@ -32,3 +32,7 @@ add_executable(planner_bench planner_bench.cc)
 target_link_libraries(planner_bench PRIVATE clutterpick::agent clutterpick::world
   benchmark::benchmark clutterpick_warnings)
 target_compile_definitions(planner_bench PRIVATE CLUTTERPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Not a Google Benchmark: the faster world against the fixed-phase one (docs/decisions.md).
+add_executable(phase_study phase_study.cc)
+target_link_libraries(phase_study PRIVATE clutterpick::scenario clutterpick_warnings)

@@ -70,10 +70,11 @@ Servos MakeServos(const WorldConfig& config) {
 std::string OptionsXml(const WorldConfig& config) {
   std::string xml = "  <compiler angle=\"radian\" inertiafromgeom=\"true\"/>\n";
   xml += fmt::format(
-      "  <option timestep=\"{}\" integrator=\"Euler\" cone=\"elliptic\" impratio=\"{}\" "
+      "  <option timestep=\"{}\" integrator=\"Euler\" cone=\"{}\" impratio=\"{}\" "
       "iterations=\"{}\" tolerance=\"{}\" noslip_iterations=\"{}\" jacobian=\"{}\"/>\n",
-      config.timestep_s, config.impratio, config.solver_iterations, config.solver_tolerance,
-      config.noslip_iterations, config.sparse_solver ? "sparse" : "auto");
+      config.timestep_s, config.elliptic_cones ? "elliptic" : "pyramidal", config.impratio,
+      config.solver_iterations, config.solver_tolerance, config.noslip_iterations,
+      config.sparse_solver ? "sparse" : "auto");
   xml += fmt::format("  <default><geom solref=\"{} 1\" solimp=\"{} {} 0.001\"/></default>\n",
                      config.contact_timeconst_s, config.contact_impedance[0],
                      config.contact_impedance[1]);

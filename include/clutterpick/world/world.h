@@ -41,6 +41,7 @@ struct WorldConfig {
   double solver_tolerance = 1e-10;
   int solver_iterations = 100;
   bool sparse_solver = true;
+  bool elliptic_cones = true;  // false: MuJoCo's pyramidal friction cones
   // MuJoCo 2.2 preallocates its solver: dense matrices grow with the square of the row limit.
   int max_contacts = 500;
   int max_constraint_rows = 1500;
