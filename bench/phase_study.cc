@@ -3,10 +3,11 @@
 // as a sim sample is, both ways; the largest distance between a box's poses, the two ways, and
 // the thread's CPU time a sample takes each way.
 //
-//   build/bench/phase_study [--piles N] [--tolerance X] [--dense] [--pyramidal]
+//   build/bench/phase_study [--piles N] [--fixed-phases] [--tolerance X] [--dense] [--pyramidal]
 //                           [--slide-speed MPS] [--timestep S]
 //
-// The flags change the faster world: its solver's tolerance, MuJoCo's choice of dense or sparse
+// The flags change the faster world: the fixed phase times and settling minimums kept (so that
+// only the solver differs), its solver's tolerance, MuJoCo's choice of dense or sparse
 // matrices, pyramidal friction cones, the pusher's speed along the slide, the time step.
 #include <time.h>
 
@@ -57,6 +58,13 @@ int main(int argc, char** argv) {
       fast.pile.world.slide_speed_mps = std::atof(argv[++a]);
     } else if (flag == "--timestep" && a + 1 < argc) {
       fast.pile.world.timestep_s = std::atof(argv[++a]);
+    } else if (flag == "--fixed-phases") {
+      fast.pile.world.phases_end_at_rest = false;
+      fast.pile.world.scene_settle_min_s = fixed.pile.world.scene_settle_min_s;
+      fast.pile.world.action_settle_min_s = fixed.pile.world.action_settle_min_s;
+    } else if (flag == "--rest-speed" && a + 1 < argc) {
+      fast.pile.world.settle_speed_mps = std::atof(argv[++a]);
+      fast.pile.world.settle_turn_rad_s = 20.0 * fast.pile.world.settle_speed_mps;
     } else if (flag == "--pyramidal") {
       fast.pile.world.elliptic_cones = false;
     } else if (flag == "--dense") {

@@ -53,7 +53,7 @@ clutterpick_add_test(world_test
   LIBS clutterpick::world)
 clutterpick_add_test(scenario_test
   SOURCES scenario/scene_generator_test.cc scenario/benchmark_scenes_test.cc
-    scenario/stability_test.cc scenario/slide_scenes_test.cc
+    scenario/stability_test.cc scenario/slide_scenes_test.cc scenario/sample_equivalence_test.cc
   LIBS clutterpick::scenario
   BENCHMARK StabilityTest.RandomPiles* SceneGeneratorTest.RandomPiles*)
 clutterpick_add_test(eval_test
