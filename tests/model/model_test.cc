@@ -197,6 +197,26 @@ TEST(DatasetTest, ATransformedSampleObeysPhysicsInvariance) {
   EXPECT_LT((after.objects[1].pos - pile.objects[1].pos).norm(), 0.005);
 }
 
+// The oracle settles a particle once and slides it from the saved state: a slide of a kept
+// particle is the slide of a freshly settled one.
+TEST(PhysicsModelTest, AKeptParticleSlidesAsAFreshlySettledOne) {
+  core::State pile;
+  pile.objects.resize(kSlots);
+  for (auto& o : pile.objects) o.present = false;
+  pile.objects[0] = {Vec3(0.0, 0.0, 0.02), 0.0, Vec3(0.14, 0.09, 0.04), true};
+  pile.objects[1] = {Vec3(0.04, 0.0, 0.065), 0.2, Vec3(0.06, 0.06, 0.05), true};
+  const SlideAction action{0.0, 0.03, true};
+  const core::State fresh = physics::PhysicsModel().PredictSlots({pile}, {action}, nullptr)[0];
+  const physics::PhysicsModel kept;
+  kept.PredictSlots({pile}, {SlideAction{2.0, 0.03, false}}, nullptr);  // settles and keeps it
+  const core::State again = kept.PredictSlots({pile}, {action}, nullptr)[0];
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_LT((again.objects[k].pos - fresh.objects[k].pos).norm(), 1e-9) << k;
+    EXPECT_NEAR(again.objects[k].yaw, fresh.objects[k].yaw, 1e-9) << k;
+  }
+  EXPECT_NEAR((fresh.objects[0].pos - pile.objects[0].pos).norm(), 0.03, 0.005);
+}
+
 // The network sees a slide in its own frame: turning the whole scene and its slide changes only
 // the columns that say where on the table it is (slot 0's x and y, the direction's cos and sin).
 TEST(TransitionModelTest, FeaturesAndTargetsDoNotChangeWhenTheSceneTurns) {
