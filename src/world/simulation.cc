@@ -422,7 +422,7 @@ std::optional<GraspPose> World::NominalGraspPose(int object) const {
 }
 
 WorldConfig SizedForPile(WorldConfig config, int boxes) {
-  config.max_constraint_rows = std::min(config.max_constraint_rows, 300 + 100 * boxes);
+  config.max_constraint_rows = std::min(config.max_constraint_rows, 100 + 40 * boxes);
   config.max_contacts = std::min(config.max_contacts, 100 + 40 * boxes);
   return config;
 }
