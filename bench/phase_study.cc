@@ -31,17 +31,6 @@ double ThreadSeconds() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-// The largest distance between a present box's poses in two samples, before or after.
-double LargestDifference(const scenario::Sample& a, const scenario::Sample& b) {
-  double worst = 0.0;
-  for (size_t k = 0; k < a.after.objects.size(); ++k) {
-    if (!a.after.objects[k].present) continue;
-    worst = std::max(worst, (a.after.objects[k].pos - b.after.objects[k].pos).norm());
-    worst = std::max(worst, (a.before.objects[k].pos - b.before.objects[k].pos).norm());
-  }
-  return worst;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -93,7 +82,7 @@ int main(int argc, char** argv) {
     }
     if (!a) continue;
     ++made;
-    differences.push_back(LargestDifference(*a, *b));
+    differences.push_back(scenario::LargestPoseDifference(*a, *b));
   }
   std::sort(differences.begin(), differences.end());
   auto at = [&](double q) {

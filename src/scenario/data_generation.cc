@@ -1,5 +1,6 @@
 #include "clutterpick/scenario/data_generation.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <mutex>
@@ -81,6 +82,16 @@ std::map<std::string, std::string> GenerationConfig::Attributes() const {
     a["mass_scale"] = fmt::format("{}-{}", mass_scale_lo, mass_scale_hi);
   }
   return a;
+}
+
+double LargestPoseDifference(const Sample& a, const Sample& b) {
+  double worst = 0.0;
+  for (size_t k = 0; k < a.after.objects.size(); ++k) {
+    if (!a.after.objects[k].present) continue;
+    worst = std::max(worst, (a.after.objects[k].pos - b.after.objects[k].pos).norm());
+    worst = std::max(worst, (a.before.objects[k].pos - b.before.objects[k].pos).norm());
+  }
+  return worst;
 }
 
 std::optional<Sample> PileSlideSample(const core::Scene& scene, const GenerationConfig& config,

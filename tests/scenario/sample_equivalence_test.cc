@@ -12,17 +12,6 @@
 namespace clutterpick::scenario {
 namespace {
 
-// The largest distance between a present box's poses in two samples of one pile, before or after.
-double LargestDifference(const Sample& a, const Sample& b) {
-  double worst = 0.0;
-  for (size_t k = 0; k < a.after.objects.size(); ++k) {
-    if (!a.after.objects[k].present) continue;
-    worst = std::max(worst, (a.after.objects[k].pos - b.after.objects[k].pos).norm());
-    worst = std::max(worst, (a.before.objects[k].pos - b.before.objects[k].pos).norm());
-  }
-  return worst;
-}
-
 // The largest box differences of the first `piles` sim piles, made in both worlds; the piles
 // themselves are drawn as the fixed-phase world builds them, so that both worlds get the same.
 std::vector<double> Differences(const world::WorldConfig& faster, int piles) {
@@ -37,7 +26,7 @@ std::vector<double> Differences(const world::WorldConfig& faster, int piles) {
     const auto a = PileSlideSample(scene, fixed_config, fixed_rng);
     const auto b = PileSlideSample(scene, faster_config, faster_rng);
     EXPECT_EQ(a.has_value(), b.has_value()) << "pile " << index;
-    if (a && b) differences.push_back(LargestDifference(*a, *b));
+    if (a && b) differences.push_back(LargestPoseDifference(*a, *b));
   }
   std::sort(differences.begin(), differences.end());
   return differences;

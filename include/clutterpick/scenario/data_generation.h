@@ -50,6 +50,9 @@ std::optional<Sample> SimSample(const GenerationConfig& config, long index);
 // not be done or the simulation faulted.
 std::optional<Sample> PileSlideSample(const core::Scene& scene, const GenerationConfig& config,
                                       core::Rng& rng);
+// The largest distance (m) between a box's positions in two samples of one pile, before or after
+// the slide, over the boxes present after it: how far two worlds' samples disagree.
+double LargestPoseDifference(const Sample& a, const Sample& b);
 // slide: a slide-suite pile (SlidePile, the families in turn), the target moved 3 cm in
 // one of the planner's 16 directions while a box over it is held (in four fifths of the held
 // share), another box is held, or none; states read from the simulator.
