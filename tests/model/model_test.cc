@@ -172,14 +172,20 @@ TEST(DatasetTest, AMissingColumnOrAForeignFileIsOneClearError) {
   EXPECT_THROW(LoadDataset(text), core::InputError);
 }
 
-// The outcome of physics turns with the scene: a hand-made calm pile (a box on the target,
-// held), slid, then the whole scene turned a quarter and moved, slid again.
-TEST(DatasetTest, ATransformedSampleObeysPhysicsInvariance) {
+// Slots of a hand-made calm pile: a box resting on the target, the other slots empty.
+core::State BoxOnTarget() {
   core::State pile;
   pile.objects.resize(kSlots);
   for (auto& o : pile.objects) o.present = false;
   pile.objects[0] = {Vec3(0.0, 0.0, 0.02), 0.0, Vec3(0.14, 0.09, 0.04), true};
   pile.objects[1] = {Vec3(0.04, 0.0, 0.065), 0.2, Vec3(0.06, 0.06, 0.05), true};
+  return pile;
+}
+
+// The outcome of physics turns with the scene: a hand-made calm pile (a box on the target,
+// held), slid, then the whole scene turned a quarter and moved, slid again.
+TEST(DatasetTest, ATransformedSampleObeysPhysicsInvariance) {
+  core::State pile = BoxOnTarget();
   pile.objects[2] = {Vec3(-0.15, 0.08, 0.025), 0.4, Vec3(0.08, 0.06, 0.05), true};
   const SlideAction action{0.0, 0.03, true};
   const physics::PhysicsModel physics;
@@ -200,11 +206,7 @@ TEST(DatasetTest, ATransformedSampleObeysPhysicsInvariance) {
 // The oracle settles a particle once and slides it from the saved state: a slide of a kept
 // particle is the slide of a freshly settled one.
 TEST(PhysicsModelTest, AKeptParticleSlidesAsAFreshlySettledOne) {
-  core::State pile;
-  pile.objects.resize(kSlots);
-  for (auto& o : pile.objects) o.present = false;
-  pile.objects[0] = {Vec3(0.0, 0.0, 0.02), 0.0, Vec3(0.14, 0.09, 0.04), true};
-  pile.objects[1] = {Vec3(0.04, 0.0, 0.065), 0.2, Vec3(0.06, 0.06, 0.05), true};
+  const core::State pile = BoxOnTarget();
   const SlideAction action{0.0, 0.03, true};
   const core::State fresh = physics::PhysicsModel().PredictSlots({pile}, {action}, nullptr)[0];
   const physics::PhysicsModel kept;
