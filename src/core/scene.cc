@@ -122,9 +122,19 @@ int Scene::TargetIndex() const {
 }
 
 Scene ParseScene(const std::string& text, const std::string& source) {
+  // A scene nests four levels deep. A document nested far deeper is no scene, and code that walks
+  // it recursively (an error message's dump, say) would run out of stack: refused while parsing.
+  constexpr int kMaxDepth = 32;
+  const auto depth_limit = [&](int depth, json::parse_event_t, json&) {
+    if (depth > kMaxDepth) {
+      throw InputError(source, "",
+                       fmt::format("invalid JSON: nested deeper than {} levels", kMaxDepth));
+    }
+    return true;
+  };
   json document;
   try {
-    document = json::parse(text);
+    document = json::parse(text, depth_limit);
   } catch (const json::out_of_range&) {
     throw InputError(source, "", "invalid JSON: a number is out of range");
   } catch (const json::parse_error& error) {

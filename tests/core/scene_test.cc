@@ -116,6 +116,21 @@ TEST(SceneTest, SmallInterpenetrationIsTolerated) {
   EXPECT_NO_THROW(ParseScene(With("[0.03, 0.00, 0.065]", "[0.03, 0.00, 0.0635]"), "ok.json"));
 }
 
+TEST(SceneTest, ADocumentNestedDeeperThanAnySceneIsOneClearError) {
+  // 100 000 brackets deep, balanced: once a stack overflow in the error path.
+  for (const std::string& inner : {std::string(100000, '[') + std::string(100000, ']'),
+                                   "{\"format\": \"clutterpick.scene/1\", \"objects\": " +
+                                       std::string(100000, '[') + std::string(100000, ']') + "}"}) {
+    try {
+      ParseScene(inner, "deep.json");
+      FAIL() << "accepted";
+    } catch (const InputError& error) {
+      EXPECT_EQ(error.source(), "deep.json");
+      EXPECT_NE(error.problem().find("nested deeper than"), std::string::npos) << error.what();
+    }
+  }
+}
+
 TEST(SceneTest, MissingFileIsAnInputError) {
   EXPECT_THROW(LoadScene("/nonexistent/scene.json"), InputError);
 }
