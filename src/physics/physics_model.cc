@@ -1,6 +1,7 @@
 #include "clutterpick/physics/physics_model.h"
 
 #include "clutterpick/model/mlp_model.h"
+#include "clutterpick/model/workspace.h"
 
 #include <atomic>
 #include <list>
@@ -58,9 +59,9 @@ struct SettledWorld {
   std::vector<int> slot_of;
 };
 
-// The settled worlds of one thread's recent particles, most recent first: a decision slides its
-// root's particles again and again. Worlds belong to the model that made them (`owner`).
-class SettledWorlds {
+// The settled worlds of a workspace's recent particles, most recent first: a decision slides
+// its root's particles again and again. Worlds belong to the model that made them (`owner`).
+class SettledWorlds final : public model::ModelScratch {
  public:
   static constexpr size_t kCapacity = 32;
 
@@ -111,8 +112,10 @@ PhysicsModel::PhysicsModel(const world::WorldConfig& config) : config_(config) {
 void PhysicsModel::PredictSlotsInto(const std::vector<core::State>& slots,
                                     const std::vector<SlideAction>& actions, core::Rng*,
                                     model::Workspace& ws, std::vector<core::State>* out) const {
-  // Per thread, as the model is shared by threads.
-  thread_local SettledWorlds worlds;
+  // Kept in the caller's workspace, as the model is shared by threads.
+  if (!dynamic_cast<SettledWorlds*>(ws.scratch.get()))
+    ws.scratch = std::make_unique<SettledWorlds>();
+  SettledWorlds& worlds = static_cast<SettledWorlds&>(*ws.scratch);
   out->clear();
   out->reserve(slots.size());
   const StaticModel fallback;

@@ -209,9 +209,15 @@ TEST(PhysicsModelTest, AKeptParticleSlidesAsAFreshlySettledOne) {
   const core::State pile = BoxOnTarget();
   const SlideAction action{0.0, 0.03, true};
   const core::State fresh = physics::PhysicsModel().PredictSlots({pile}, {action}, nullptr)[0];
+  // One workspace: the first call settles the particle and keeps it there, the second slides it
+  // from the saved state.
   const physics::PhysicsModel kept;
-  kept.PredictSlots({pile}, {SlideAction{2.0, 0.03, false}}, nullptr);  // settles and keeps it
-  const core::State again = kept.PredictSlots({pile}, {action}, nullptr)[0];
+  model::Workspace ws;
+  std::vector<core::State> out;
+  kept.PredictSlotsInto({pile}, {SlideAction{2.0, 0.03, false}}, nullptr, ws, &out);
+  ASSERT_NE(ws.scratch, nullptr);
+  kept.PredictSlotsInto({pile}, {action}, nullptr, ws, &out);
+  const core::State again = out[0];
   for (int k = 0; k < 2; ++k) {
     EXPECT_LT((again.objects[k].pos - fresh.objects[k].pos).norm(), 1e-9) << k;
     EXPECT_NEAR(again.objects[k].yaw, fresh.objects[k].yaw, 1e-9) << k;

@@ -12,6 +12,12 @@ namespace clutterpick::model {
 
 class OutputMemo;
 
+// What a model outside this module keeps between its calls in a workspace (the physics oracle's
+// settled worlds): made by that model at its first call, and its own to cast back.
+struct ModelScratch {
+  virtual ~ModelScratch() = default;
+};
+
 // The dense pass's buffers: two layers' activations, [samples][layer width padded to 16], and
 // each block of samples' nonzero inputs.
 struct DenseBuffers {
@@ -42,6 +48,8 @@ struct Workspace {
   DenseBuffers dense;
   // One-row outputs by pile, slide and network (OutputMemo), made at the first one-row call.
   std::unique_ptr<OutputMemo> memo;
+  // Another model's own kept state (ModelScratch), made at its first call.
+  std::unique_ptr<ModelScratch> scratch;
   // Piles predicted through this workspace (one per step of a slide longer than a model's
   // step): the cost a planner reports.
   long predictions = 0;

@@ -27,8 +27,8 @@ class PhysicsModel final : public model::TransitionModel {
  public:
   explicit PhysicsModel(const world::WorldConfig& config = {});
   std::string name() const override { return "physics"; }
-  // A world per particle, settled once and kept (per thread, the 32 most recent particles), each
-  // slide starting from its settled state: nothing of `ws` is used.
+  // A world per particle, settled once and kept in `ws` (the 32 most recent particles), each
+  // slide starting from its settled state.
   void PredictSlotsInto(const std::vector<core::State>& slots,
                         const std::vector<model::SlideAction>& actions, core::Rng* noise,
                         model::Workspace& ws, std::vector<core::State>* out) const override;
