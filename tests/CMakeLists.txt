@@ -42,7 +42,7 @@ function(clutterpick_add_test name)
 endfunction()
 
 clutterpick_add_test(core_test
-  SOURCES core/action_test.cc core/geometry_test.cc core/rng_test.cc core/scene_test.cc
+  SOURCES core/action_test.cc core/files_test.cc core/geometry_test.cc core/rng_test.cc core/scene_test.cc
     core/sha256_test.cc
   LIBS clutterpick::core)
 clutterpick_add_test(cell_test

@@ -28,7 +28,9 @@ void WriteTextAtomically(const fs::path& path, const std::string& text) {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     if (!out) throw InputError(path.string(), "", "cannot write the file");
     out << text;
-    if (!out) throw InputError(path.string(), "", "write failed");
+    // What the stream buffers reaches the disk only at close: a full disk fails there.
+    out.close();
+    if (!out) throw InputError(path.string(), "", "write failed (is the disk full?)");
   });
 }
 
