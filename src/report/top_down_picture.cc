@@ -1,5 +1,7 @@
 #include "clutterpick/report/top_down_picture.h"
 
+#include "clutterpick/core/files.h"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -74,10 +76,7 @@ std::string EncodePng(cairo_surface_t* surface) {
 
 void WriteTopDownPng(const TopDownPicture& picture, const std::filesystem::path& path,
                      double pixels_per_m) {
-  const std::string bytes = TopDownPngBytes(picture, pixels_per_m);
-  std::ofstream out(path, std::ios::binary);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  if (!out) throw std::runtime_error(fmt::format("{}: cannot write the picture", path.string()));
+  core::WriteTextAtomically(path, TopDownPngBytes(picture, pixels_per_m));
 }
 
 std::string DepthPreviewPngBytes(const cell::RgbdImage& image, int every) {
