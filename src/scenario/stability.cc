@@ -24,8 +24,7 @@ double Round(double x, double scale) { return std::round(x * scale) / scale; }
 }  // namespace
 
 Drift LeaveAlone(const core::Scene& scene, double seconds, const world::WorldConfig& config) {
-  world::World world(scene,
-                     world::SizedForPile(config, static_cast<int>(scene.objects.size())));
+  world::World world(scene, world::SizedForPile(config, static_cast<int>(scene.objects.size())));
   const core::State before = world.TrueState();
   Drift drift;
   drift.fault = !world.Wait(seconds);

@@ -4,8 +4,8 @@
 #include <vector>
 
 #include "clutterpick/cell/camera.h"
-#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/observation.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/perception/depth_view.h"
 #include "clutterpick/perception/graspability.h"
 #include "clutterpick/perception/segmentation.h"

@@ -2,8 +2,8 @@
 
 #include <vector>
 
-#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/observation.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/perception/depth_view.h"
 
 namespace clutterpick::perception {

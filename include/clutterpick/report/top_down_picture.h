@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "clutterpick/cell/camera.h"
-#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/observation.h"
+#include "clutterpick/core/rectangle.h"
 #include "clutterpick/core/scene.h"
 #include "clutterpick/core/state.h"
 
